@@ -1,0 +1,363 @@
+//! Contact laws: the force between two touching bodies, and its per-contact history.
+//!
+//! A [`ContactLaw`] turns the kinematics of one contact ([`Kinematics`]: normal, overlap,
+//! relative velocity of the contact points, effective mass) into the force on body *i*,
+//! updating the contact's history. It never searches for contacts: the neighbour list
+//! ([`crate::neighbour`]) hands it candidate pairs and the kernels here reject those that do
+//! not touch.
+//!
+//! # Conventions
+//! * **n** = (x_i − x_j)/|x_i − x_j| points from j to i (from the wall into the particle).
+//! * δ_n = r_i + r_j − |x_i − x_j| > 0 in contact.
+//! * Lever arms run from each centre to the contact point, the middle of the overlap:
+//!   a_i = r_i − δ_n/2, a_j = r_j − δ_n/2 (a_i + a_j = |x_i − x_j|). With these arms the
+//!   torques conserve angular momentum exactly and the work of the tangential force equals
+//!   **F**_t · **v**_t. (`SCENE.md` writes r_i; the difference is of order δ_n/r ≈ 1 %.)
+//! * **v** = (v_i − v_j) − (a_i ω_i + a_j ω_j) × **n** is the velocity of i's contact point
+//!   relative to j's; v_n = **v**·**n** < 0 while approaching.
+//! * Torques: τ_i = −a_i **n** × **F**, τ_j = −a_j **n** × **F**, with **F** the force on i.
+//!
+//! The paper's law is [`LinearSpringDashpot`] (Eqs. 1–2 of Third et al. 2010).
+
+use crate::error::{Error, Result, check_finite, check_positive};
+use crate::math::Vec3;
+
+/// What a contact law needs to know about one contact.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Kinematics {
+    /// Unit normal from j to i (from the wall into the particle).
+    pub normal: Vec3,
+    /// Overlap δ_n > 0, m.
+    pub overlap: f64,
+    /// Velocity of i's contact point relative to j's, m/s.
+    pub velocity: Vec3,
+    /// Effective mass m_ij (1/m_ij = 1/m_i + 1/m_j; m_i for a wall), kg.
+    pub effective_mass: f64,
+}
+
+/// A contact force law with per-contact history.
+///
+/// Implementations must return the force on body *i* and keep their history consistent:
+/// the history of a new contact is `History::default()`, and the engine resets it to the
+/// default when the contact ends.
+pub trait ContactLaw: Clone + Send + Sync + std::fmt::Debug + 'static {
+    /// State carried by one contact from step to step (the tangential spring, or `()`).
+    type History: Copy + Default + PartialEq + Send + Sync + std::fmt::Debug + 'static;
+
+    /// Force on body i (N) for a frictional contact, advancing `history` by `dt` (s).
+    fn force(&self, k: &Kinematics, history: &mut Self::History, dt: f64) -> Vec3;
+
+    /// Normal force magnitude (N) for a frictionless contact (end plates).
+    fn normal_force(&self, k: &Kinematics) -> f64;
+
+    /// Duration of a binary collision for effective mass `m_eff` (kg), s: the time-step
+    /// check compares dt with this for the lightest pair.
+    fn collision_time(&self, m_eff: f64) -> f64;
+
+    /// Checks the law's parameters.
+    fn validate(&self) -> Result<()>;
+}
+
+/// Which normal force bounds the tangential force in [`LinearSpringDashpot`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum CoulombCap {
+    /// The paper's Eq. 2: |F_t| ≤ μ k_n δ_n (the elastic part of the normal force).
+    #[default]
+    Elastic,
+    /// |F_t| ≤ μ F_n with the damped normal force (what LAMMPS and LIGGGHTS do).
+    TotalNormal,
+}
+
+/// The paper's linear spring–dashpot with tangential history (Third et al. 2010, Eqs. 1–2).
+///
+/// Normal (Eq. 1, damping-ratio form, no attraction):
+///
+/// F_n = max(0, k_n δ_n − c_n v_n),  c_n = 2 η_n √(m_ij k_n)
+///
+/// Tangential (Eq. 2): a spring **δ**_t = ∫ **v**_t dt kept per contact,
+///
+/// **F**_t = −(k_t **δ**_t + c_t **v**_t),  c_t = 2 η_t √(m_ij k_t),  |**F**_t| ≤ μ k_n δ_n
+///
+/// Each step the stored spring is first rotated into the current tangent plane (its
+/// magnitude kept), then incremented by **v**_t dt. When the trial force exceeds the Coulomb
+/// limit the force is scaled to the limit along the trial direction and the spring is
+/// truncated to **δ**_t = −**F**_t / k_t, so that the spring alone gives the capped force
+/// (Cundall–Strack). While sliding the dashpot therefore only steers the direction; it adds
+/// no magnitude beyond the cap.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LinearSpringDashpot {
+    /// Normal stiffness k_n, N/m.
+    pub kn: f64,
+    /// Tangential stiffness k_t, N/m.
+    pub kt: f64,
+    /// Normal damping ratio η_n, in [0, 1).
+    pub eta_n: f64,
+    /// Tangential damping ratio η_t, in [0, 1).
+    pub eta_t: f64,
+    /// Coulomb friction coefficient μ ≥ 0.
+    pub mu: f64,
+    /// Which normal force bounds the friction.
+    pub cap: CoulombCap,
+}
+
+impl Default for LinearSpringDashpot {
+    fn default() -> Self {
+        Self::table1()
+    }
+}
+
+impl LinearSpringDashpot {
+    /// Table 1 of the paper: k_n = 1000 N/m, k_t = 500 N/m, η_n = 0.22, η_t = 0.2, μ = 0.7,
+    /// with the paper's elastic Coulomb cap.
+    pub fn table1() -> Self {
+        LinearSpringDashpot { kn: 1000.0, kt: 500.0, eta_n: 0.22, eta_t: 0.2, mu: 0.7, cap: CoulombCap::Elastic }
+    }
+
+    /// Restitution coefficient of a head-on collision with the max(0, ·) cutoff
+    /// (independent of mass), from the closed form in `SCENE.md`.
+    pub fn restitution(&self) -> f64 {
+        let (_, e) = cutoff_collision(self.kn, self.eta_n, 1.0);
+        e
+    }
+
+    /// Time from first touch until the normal force returns to zero, with the cutoff, for
+    /// effective mass `m_eff` (kg), s.
+    pub fn force_duration(&self, m_eff: f64) -> f64 {
+        cutoff_collision(self.kn, self.eta_n, m_eff).0
+    }
+}
+
+/// Closed form of a damped linear collision with the no-attraction cutoff: returns the time
+/// until F_n = 0 and the restitution coefficient, for ζ < 1/√2.
+pub fn cutoff_collision(kn: f64, zeta: f64, m_eff: f64) -> (f64, f64) {
+    let w0 = (kn / m_eff).sqrt();
+    let wd = w0 * (1.0 - zeta * zeta).sqrt();
+    let beta = zeta * w0;
+    let tc = (std::f64::consts::PI - (2.0 * beta * wd / (wd * wd - beta * beta)).atan()) / wd;
+    (tc, (-beta * tc).exp())
+}
+
+fn check_ratio(name: &'static str, v: f64) -> Result<()> {
+    check_finite(name, v)?;
+    if !(0.0..1.0).contains(&v) {
+        return Err(Error::OutOfRange { name, value: v, range: "[0, 1)" });
+    }
+    Ok(())
+}
+
+/// Tangential spring: rotate into the tangent plane, keep its magnitude.
+#[inline(always)]
+pub fn project_spring(spring: Vec3, n: &Vec3) -> Vec3 {
+    let mag2 = spring.norm_squared();
+    if mag2 == 0.0 {
+        return spring;
+    }
+    let p = spring - n * spring.dot(n);
+    let p2 = p.norm_squared();
+    if p2 > 0.0 { p * (mag2 / p2).sqrt() } else { Vec3::zeros() }
+}
+
+impl ContactLaw for LinearSpringDashpot {
+    type History = Vec3;
+
+    #[inline(always)]
+    fn force(&self, k: &Kinematics, spring: &mut Vec3, dt: f64) -> Vec3 {
+        let n = &k.normal;
+        let sqrt_m = k.effective_mass.sqrt();
+        let vn = k.velocity.dot(n);
+        let vt = k.velocity - n * vn;
+        let elastic = self.kn * k.overlap;
+        let cn = 2.0 * self.eta_n * (self.kn).sqrt() * sqrt_m;
+        let fn_mag = (elastic - cn * vn).max(0.0);
+
+        // Tangential spring with history.
+        let ct = 2.0 * self.eta_t * (self.kt).sqrt() * sqrt_m;
+        let mut s = project_spring(*spring, n) + vt * dt;
+        let mut ft = -(s * self.kt + vt * ct);
+        let limit = self.mu
+            * match self.cap {
+                CoulombCap::Elastic => elastic,
+                CoulombCap::TotalNormal => fn_mag,
+            };
+        let ft2 = ft.norm_squared();
+        if ft2 > limit * limit {
+            ft = if ft2 > 0.0 { ft * (limit / ft2.sqrt()) } else { Vec3::zeros() };
+            s = -ft / self.kt;
+        }
+        *spring = s;
+        n * fn_mag + ft
+    }
+
+    #[inline(always)]
+    fn normal_force(&self, k: &Kinematics) -> f64 {
+        let vn = k.velocity.dot(&k.normal);
+        let cn = 2.0 * self.eta_n * (self.kn * k.effective_mass).sqrt();
+        (self.kn * k.overlap - cn * vn).max(0.0)
+    }
+
+    fn collision_time(&self, m_eff: f64) -> f64 {
+        // The classic duration π/ω_d (the longer of the two definitions, as in the paper).
+        let w0 = (self.kn / m_eff).sqrt();
+        std::f64::consts::PI / (w0 * (1.0 - self.eta_n * self.eta_n).sqrt())
+    }
+
+    fn validate(&self) -> Result<()> {
+        check_positive("normal stiffness k_n", self.kn)?;
+        check_positive("tangential stiffness k_t", self.kt)?;
+        check_ratio("normal damping ratio eta_n", self.eta_n)?;
+        check_ratio("tangential damping ratio eta_t", self.eta_t)?;
+        check_finite("friction coefficient mu", self.mu)?;
+        if self.mu < 0.0 {
+            return Err(Error::OutOfRange { name: "friction coefficient mu", value: self.mu, range: "[0, inf)" });
+        }
+        Ok(())
+    }
+}
+
+/// One rigid sphere's state, for evaluating a single contact outside a simulation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Body {
+    /// Centre, m.
+    pub position: Vec3,
+    /// Velocity, m/s.
+    pub velocity: Vec3,
+    /// Angular velocity, rad/s.
+    pub angular_velocity: Vec3,
+    /// Radius, m.
+    pub radius: f64,
+    /// Mass, kg.
+    pub mass: f64,
+}
+
+/// Forces and torques of one pair contact.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct PairForces {
+    /// Force on i, N.
+    pub force_i: Vec3,
+    /// Force on j (= −force_i), N.
+    pub force_j: Vec3,
+    /// Torque on i about its centre, N m.
+    pub torque_i: Vec3,
+    /// Torque on j about its centre, N m.
+    pub torque_j: Vec3,
+    /// Overlap δ_n (≤ 0 when apart), m.
+    pub overlap: f64,
+}
+
+/// The pair kernel shared by the simulation and [`evaluate_pair`].
+///
+/// `d` is the (minimum-image) separation x_i − x_j. Returns `None` (and resets the history)
+/// when the spheres do not overlap; otherwise (force on i, torque on i, torque on j, overlap).
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+pub fn pair_kernel<L: ContactLaw>(
+    law: &L,
+    d: Vec3,
+    ri: f64,
+    rj: f64,
+    vi: &Vec3,
+    vj: &Vec3,
+    wi: &Vec3,
+    wj: &Vec3,
+    m_eff: f64,
+    history: &mut L::History,
+    dt: f64,
+) -> Option<(Vec3, Vec3, Vec3, f64)> {
+    let sum = ri + rj;
+    let dist2 = d.norm_squared();
+    if dist2 >= sum * sum {
+        *history = L::History::default();
+        return None;
+    }
+    let dist = dist2.sqrt();
+    let overlap = sum - dist;
+    // Coincident centres have no normal; pick +x so the result stays finite (the overlap
+    // check of the engine reports such a state).
+    let n = if dist > 0.0 { d / dist } else { Vec3::x() };
+    let ai = ri - 0.5 * overlap;
+    let aj = rj - 0.5 * overlap;
+    let v = (vi - vj) - (wi * ai + wj * aj).cross(&n);
+    let k = Kinematics { normal: n, overlap, velocity: v, effective_mass: m_eff };
+    let f = law.force(&k, history, dt);
+    let nxf = n.cross(&f);
+    Some((f, nxf * -ai, nxf * -aj, overlap))
+}
+
+/// Evaluates one particle–particle contact: two bodies' states in, forces and torques out.
+///
+/// `history` is the contact's history (default for a new contact); it is advanced by `dt`
+/// (s) and reset when the bodies are apart, in which case all forces are zero. No periodic
+/// image is applied.
+pub fn evaluate_pair<L: ContactLaw>(law: &L, a: &Body, b: &Body, history: &mut L::History, dt: f64) -> PairForces {
+    let d = a.position - b.position;
+    let m_eff = a.mass * b.mass / (a.mass + b.mass);
+    match pair_kernel(
+        law,
+        d,
+        a.radius,
+        b.radius,
+        &a.velocity,
+        &b.velocity,
+        &a.angular_velocity,
+        &b.angular_velocity,
+        m_eff,
+        history,
+        dt,
+    ) {
+        Some((f, ti, tj, overlap)) => PairForces { force_i: f, force_j: -f, torque_i: ti, torque_j: tj, overlap },
+        None => PairForces { overlap: a.radius + b.radius - d.norm(), ..Default::default() },
+    }
+}
+
+/// The wall kernel shared by the simulation and [`evaluate_wall`]: a particle against a wall
+/// of infinite mass and radius. Returns (force, torque) on the particle.
+#[inline(always)]
+pub fn wall_kernel<L: ContactLaw>(
+    law: &L,
+    wall: &crate::geometry::WallContact,
+    r: f64,
+    v: &Vec3,
+    w: &Vec3,
+    mass: f64,
+    history: &mut L::History,
+    dt: f64,
+) -> (Vec3, Vec3) {
+    let n = wall.normal;
+    let a = r - 0.5 * wall.overlap;
+    let vrel = (v - wall.wall_velocity) - (w * a).cross(&n);
+    let k = Kinematics { normal: n, overlap: wall.overlap, velocity: vrel, effective_mass: mass };
+    if wall.frictional {
+        let f = law.force(&k, history, dt);
+        (f, n.cross(&f) * -a)
+    } else {
+        (n * law.normal_force(&k), Vec3::zeros())
+    }
+}
+
+/// Evaluates one particle–wall contact: the wall has infinite mass and radius and moves at
+/// `wall.wall_velocity` at the contact point. Returns (force, torque) on the particle.
+pub fn evaluate_wall<L: ContactLaw>(
+    law: &L,
+    body: &Body,
+    wall: &crate::geometry::WallContact,
+    history: &mut L::History,
+    dt: f64,
+) -> (Vec3, Vec3) {
+    wall_kernel(law, wall, body.radius, &body.velocity, &body.angular_velocity, body.mass, history, dt)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn closed_form_matches_scene_numbers() {
+        let law = LinearSpringDashpot::table1();
+        let m = 2500.0 * 4.0 / 3.0 * std::f64::consts::PI * 0.0015f64.powi(3);
+        assert!((m - 3.5343e-5).abs() < 1e-9);
+        assert!((law.restitution() - 0.54419).abs() < 2e-5);
+        assert!((law.force_duration(m / 2.0) - 3.677e-4).abs() < 1e-7);
+        assert!((law.force_duration(m) - 5.200e-4).abs() < 1e-7);
+        assert!((law.collision_time(m / 2.0) - 4.281e-4).abs() < 1e-7);
+    }
+}

@@ -1,0 +1,387 @@
+//! The container: free space, or a horizontal drum whose ends are periodic or capped.
+//!
+//! The drum axis is the z axis. The shell is the cylinder x² + y² = R² rotating at angular
+//! velocity Ω about +z, for z in `[0, L]`. The two ends are chosen by a type parameter
+//! ([`Periodic`] or [`Capped`]), so a scene pays only for the boundary it has: the periodic
+//! wrap ([`Geometry::wrap`]) and the minimum image ([`Geometry::min_image`]) compile to nothing
+//! for capped drums and free space, and the end plates compile to nothing for periodic drums.
+
+use crate::error::{Error, Result, check_finite, check_positive};
+use crate::math::{Vec3, vec3};
+
+/// Which wall a [`WallContact`] belongs to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum WallKind {
+    /// The cylindrical shell (frictional, rotating).
+    Shell,
+    /// The end plate at z = 0 (frictionless).
+    PlateLow,
+    /// The end plate at z = L (frictionless).
+    PlateHigh,
+}
+
+/// One particle–wall contact, as the geometry sees it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WallContact {
+    /// Which wall.
+    pub kind: WallKind,
+    /// Unit normal pointing from the wall into the particle.
+    pub normal: Vec3,
+    /// Overlap δ > 0, m.
+    pub overlap: f64,
+    /// Velocity of the wall material at the contact point, m/s.
+    pub wall_velocity: Vec3,
+    /// Whether the wall exerts friction (the shell) or only a normal force (end plates).
+    pub frictional: bool,
+}
+
+/// Axis-aligned box, m.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Aabb {
+    /// Lower corner.
+    pub min: Vec3,
+    /// Upper corner.
+    pub max: Vec3,
+}
+
+/// A container for particles. Implemented by [`FreeSpace`] and [`Drum`].
+///
+/// The methods called per particle per step are `#[inline]` and generic code is
+/// monomorphised over the implementing type, so a geometry without walls does no wall work.
+pub trait Geometry: Clone + Send + Sync + std::fmt::Debug + 'static {
+    /// Period along z, m, when the geometry is periodic along its axis.
+    fn period(&self) -> Option<f64>;
+
+    /// Minimum-image convention applied to a separation vector (identity unless periodic).
+    #[inline(always)]
+    fn min_image(&self, d: Vec3) -> Vec3 {
+        d
+    }
+
+    /// Wraps an axial coordinate into the periodic cell `[0, L)`, counting crossings in
+    /// `image`. Identity unless periodic.
+    #[inline(always)]
+    fn wrap(&self, z: f64, image: &mut i32) -> f64 {
+        let _ = image;
+        z
+    }
+
+    /// Calls `f` for every wall touched by a sphere of radius `r` at `x`, at time `t` (s).
+    fn wall_contacts(&self, x: &Vec3, r: f64, t: f64, f: impl FnMut(WallContact));
+
+    /// Fixed bounds for the neighbour-search grid, or `None` to use the particles' extent.
+    fn bounds(&self) -> Option<Aabb>;
+
+    /// Checks the geometry for particles up to radius `r_max` and a search cutoff `cutoff`
+    /// (largest diameter + skin).
+    fn validate(&self, r_max: f64, cutoff: f64) -> Result<()>;
+
+    /// Whether a sphere centre at `x` lies inside the container.
+    fn contains(&self, x: &Vec3) -> bool;
+
+    /// Lattice sites of spacing `spacing` (m) where a sphere of radius `r_max` fits without
+    /// touching a wall, lowest along `gravity` first. `None` when the geometry cannot be
+    /// filled (free space).
+    fn lattice_sites(&self, spacing: f64, r_max: f64, gravity: &Vec3) -> Option<Vec<Vec3>>;
+
+    /// Rotation angle of the shell at time `t`, rad (zero for non-rotating containers).
+    fn phase(&self, t: f64) -> f64 {
+        let _ = t;
+        0.0
+    }
+}
+
+/// No container at all: no walls, no periodicity (for collision tests).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct FreeSpace;
+
+impl Geometry for FreeSpace {
+    fn period(&self) -> Option<f64> {
+        None
+    }
+    #[inline(always)]
+    fn wall_contacts(&self, _: &Vec3, _: f64, _: f64, _: impl FnMut(WallContact)) {}
+    fn bounds(&self) -> Option<Aabb> {
+        None
+    }
+    fn validate(&self, _: f64, _: f64) -> Result<()> {
+        Ok(())
+    }
+    fn contains(&self, _: &Vec3) -> bool {
+        true
+    }
+    fn lattice_sites(&self, _: f64, _: f64, _: &Vec3) -> Option<Vec<Vec3>> {
+        None
+    }
+}
+
+/// How the drum's ends are modelled: [`Periodic`] or [`Capped`].
+pub trait Ends: Clone + Copy + Send + Sync + std::fmt::Debug + Default + 'static {
+    /// True for periodic ends.
+    const PERIODIC: bool;
+    /// Name, for output.
+    const NAME: &'static str;
+}
+
+/// Periodic ends: the axial coordinate wraps with period L and contacts across the seam use
+/// the minimum image.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Periodic;
+impl Ends for Periodic {
+    const PERIODIC: bool = true;
+    const NAME: &'static str = "periodic";
+}
+
+/// Capped ends: flat, frictionless plates at z = 0 and z = L (normal spring–dashpot only).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Capped;
+impl Ends for Capped {
+    const PERIODIC: bool = false;
+    const NAME: &'static str = "capped";
+}
+
+/// A horizontal drum: shell of radius R (m) about the z axis, length L (m), turning at
+/// Ω (rad/s, positive = counter-clockwise seen from +z), with ends `E`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Drum<E: Ends> {
+    /// Shell radius R, m.
+    pub radius: f64,
+    /// Length L (or periodic cell length), m.
+    pub length: f64,
+    /// Angular velocity Ω about +z, rad/s.
+    pub omega: f64,
+    /// The ends.
+    pub ends: E,
+}
+
+impl Drum<Periodic> {
+    /// A periodic drum of radius `radius` (m), cell length `length` (m), turning at `omega`
+    /// (rad/s).
+    pub fn periodic(radius: f64, length: f64, omega: f64) -> Self {
+        Drum { radius, length, omega, ends: Periodic }
+    }
+}
+
+impl Drum<Capped> {
+    /// A drum of radius `radius` (m) and length `length` (m) closed by frictionless plates,
+    /// turning at `omega` (rad/s).
+    pub fn capped(radius: f64, length: f64, omega: f64) -> Self {
+        Drum { radius, length, omega, ends: Capped }
+    }
+}
+
+/// Converts revolutions per minute to rad/s.
+pub fn rpm(revolutions_per_minute: f64) -> f64 {
+    revolutions_per_minute * std::f64::consts::TAU / 60.0
+}
+
+impl<E: Ends> Drum<E> {
+    /// The paper's drum (Table 1): D = 100 mm, L = 152 mm, 10 rpm.
+    pub fn table1() -> Self {
+        Drum { radius: 0.05, length: 0.152, omega: rpm(10.0), ends: E::default() }
+    }
+
+    /// The same drum turning at `omega` (rad/s).
+    pub fn with_omega(mut self, omega: f64) -> Self {
+        self.omega = omega;
+        self
+    }
+
+    /// Froude number Ω²R/g for gravity `g` (m/s²).
+    pub fn froude(&self, g: f64) -> f64 {
+        self.omega * self.omega * self.radius / g
+    }
+}
+
+impl<E: Ends> Geometry for Drum<E> {
+    fn period(&self) -> Option<f64> {
+        if E::PERIODIC { Some(self.length) } else { None }
+    }
+
+    #[inline(always)]
+    fn min_image(&self, mut d: Vec3) -> Vec3 {
+        if E::PERIODIC {
+            let l = self.length;
+            if d.z > 0.5 * l {
+                d.z -= l;
+            } else if d.z < -0.5 * l {
+                d.z += l;
+            }
+        }
+        d
+    }
+
+    #[inline(always)]
+    fn wrap(&self, z: f64, image: &mut i32) -> f64 {
+        if E::PERIODIC {
+            let l = self.length;
+            if (0.0..l).contains(&z) {
+                return z;
+            }
+            let k = (z / l).floor();
+            let mut w = z - k * l;
+            let mut k = k as i32;
+            // Guard the rounding edge where z - k L lands exactly on L.
+            if w >= l {
+                w -= l;
+                k += 1;
+            }
+            *image += k;
+            w
+        } else {
+            z
+        }
+    }
+
+    #[inline(always)]
+    fn wall_contacts(&self, x: &Vec3, r: f64, _t: f64, mut f: impl FnMut(WallContact)) {
+        let rho2 = x.x * x.x + x.y * x.y;
+        let reach = self.radius - r;
+        if rho2 > reach * reach || reach <= 0.0 {
+            let rho = rho2.sqrt();
+            let overlap = rho + r - self.radius;
+            if overlap > 0.0 {
+                // Unit radial vector; a particle on the axis cannot touch the shell of a
+                // validated drum, but keep the result finite anyway.
+                let (ex, ey) = if rho > 0.0 { (x.x / rho, x.y / rho) } else { (1.0, 0.0) };
+                let (px, py) = (self.radius * ex, self.radius * ey);
+                f(WallContact {
+                    kind: WallKind::Shell,
+                    normal: vec3(-ex, -ey, 0.0),
+                    overlap,
+                    wall_velocity: vec3(-self.omega * py, self.omega * px, 0.0),
+                    frictional: true,
+                });
+            }
+        }
+        if !E::PERIODIC {
+            let low = r - x.z;
+            if low > 0.0 {
+                f(WallContact {
+                    kind: WallKind::PlateLow,
+                    normal: vec3(0.0, 0.0, 1.0),
+                    overlap: low,
+                    wall_velocity: Vec3::zeros(),
+                    frictional: false,
+                });
+            }
+            let high = x.z + r - self.length;
+            if high > 0.0 {
+                f(WallContact {
+                    kind: WallKind::PlateHigh,
+                    normal: vec3(0.0, 0.0, -1.0),
+                    overlap: high,
+                    wall_velocity: Vec3::zeros(),
+                    frictional: false,
+                });
+            }
+        }
+    }
+
+    fn bounds(&self) -> Option<Aabb> {
+        let r = self.radius;
+        Some(Aabb { min: vec3(-r, -r, 0.0), max: vec3(r, r, self.length) })
+    }
+
+    fn validate(&self, r_max: f64, cutoff: f64) -> Result<()> {
+        check_positive("drum radius", self.radius)?;
+        check_positive("drum length", self.length)?;
+        check_finite("drum angular velocity", self.omega)?;
+        if self.radius <= 2.0 * r_max {
+            return Err(Error::DrumTooSmall { what: "radius", drum: self.radius, diameter: 2.0 * r_max });
+        }
+        if self.length <= 2.0 * r_max {
+            return Err(Error::DrumTooSmall { what: "length", drum: self.length, diameter: 2.0 * r_max });
+        }
+        if E::PERIODIC && self.length < 2.0 * cutoff {
+            return Err(Error::PeriodTooShort { length: self.length, cutoff });
+        }
+        Ok(())
+    }
+
+    fn contains(&self, x: &Vec3) -> bool {
+        let inside_axially = E::PERIODIC || (0.0..=self.length).contains(&x.z);
+        x.x * x.x + x.y * x.y < self.radius * self.radius && inside_axially
+    }
+
+    fn lattice_sites(&self, spacing: f64, r_max: f64, gravity: &Vec3) -> Option<Vec<Vec3>> {
+        // Axial layers: a whole number of layers per period, or end-to-end between the caps.
+        let (nz, dz, z0) = if E::PERIODIC {
+            let nz = (self.length / spacing).floor().max(1.0) as usize;
+            (nz, self.length / nz as f64, 0.5 * self.length / nz as f64)
+        } else {
+            let usable = self.length - 2.0 * r_max;
+            let nz = (usable / spacing).floor() as usize + 1;
+            let dz = if nz > 1 { usable / (nz - 1) as f64 } else { 0.0 };
+            (nz, dz, r_max)
+        };
+        // Cross-section: square grid centred on the axis, sites that keep a gap to the shell.
+        let reach = self.radius - r_max - 0.05 * spacing;
+        let half = (reach / spacing).floor() as i64;
+        let mut section = Vec::new();
+        for ix in -half..=half {
+            for iy in -half..=half {
+                let (x, y) = (ix as f64 * spacing, iy as f64 * spacing);
+                if x * x + y * y <= reach * reach {
+                    section.push((x, y));
+                }
+            }
+        }
+        let mut sites = Vec::with_capacity(section.len() * nz);
+        for &(x, y) in &section {
+            for k in 0..nz {
+                sites.push(vec3(x, y, z0 + k as f64 * dz));
+            }
+        }
+        // Lowest potential first: sort by height against gravity, then x, then z.
+        let up = if gravity.norm() > 0.0 { -gravity.normalize() } else { vec3(0.0, 1.0, 0.0) };
+        sites.sort_by(|a, b| {
+            let (ha, hb) = (a.dot(&up), b.dot(&up));
+            ha.total_cmp(&hb).then(a.x.total_cmp(&b.x)).then(a.z.total_cmp(&b.z))
+        });
+        Some(sites)
+    }
+
+    fn phase(&self, t: f64) -> f64 {
+        self.omega * t
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn wrap_then_unwrap_is_identity() {
+        let d = Drum::periodic(0.05, 0.152, 0.0);
+        for &z in &[-0.5, -0.152, -1e-12, 0.0, 0.07, 0.152, 0.3, 1.7] {
+            let mut image = 0;
+            let w = d.wrap(z, &mut image);
+            assert!((0.0..0.152).contains(&w), "{z} -> {w}");
+            let back = w + image as f64 * 0.152;
+            assert!((back - z).abs() < 1e-12, "{z} -> {w} + {image} L = {back}");
+        }
+    }
+
+    #[test]
+    fn min_image_picks_the_nearest_copy() {
+        let d = Drum::periodic(0.05, 0.152, 0.0);
+        let m = d.min_image(vec3(0.0, 0.0, 0.150));
+        assert!((m.z + 0.002).abs() < 1e-12);
+        let c = Drum::capped(0.05, 0.152, 0.0);
+        assert_eq!(c.min_image(vec3(0.0, 0.0, 0.150)).z, 0.150);
+    }
+
+    #[test]
+    fn shell_velocity_is_omega_cross_x() {
+        let d = Drum::capped(0.05, 0.152, 2.0);
+        let mut seen = Vec::new();
+        d.wall_contacts(&vec3(0.0, -0.049, 0.07), 0.0015, 0.0, |c| seen.push(c));
+        assert_eq!(seen.len(), 1);
+        let c = seen[0];
+        assert!((c.overlap - 0.0005).abs() < 1e-12);
+        // Ω ẑ × (0, -R, 0) = (Ω R, 0, 0)
+        assert!((c.wall_velocity - vec3(0.1, 0.0, 0.0)).norm() < 1e-12);
+        assert!((c.normal - vec3(0.0, 1.0, 0.0)).norm() < 1e-12);
+    }
+}

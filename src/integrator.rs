@@ -1,0 +1,176 @@
+//! Time integration: third-order Adams–Bashforth (the paper's scheme) and velocity Verlet.
+//!
+//! An [`Integrator`] advances positions, velocities and angular velocities by one step and
+//! asks a [`ForceField`] for forces when it needs them, so each scheme decides at which
+//! state the forces (and hence the tangential springs) are evaluated.
+//!
+//! Per-particle loops run in parallel over particles; each particle's update depends only on
+//! its own data, so results are bitwise independent of the thread count.
+
+use rayon::prelude::*;
+
+use crate::error::Result;
+use crate::math::Vec3;
+use crate::particles::Particles;
+
+/// Something that fills `particles.forces` and `particles.torques` (gravity included) for
+/// the particles' current state.
+pub trait ForceField {
+    /// Evaluates forces (N) and torques (N m) on every particle for its current state.
+    fn compute(&mut self, particles: &mut Particles) -> Result<()>;
+}
+
+/// A time-stepping scheme for translational and rotational motion of spheres.
+pub trait Integrator: Send + Sync + std::fmt::Debug + 'static {
+    /// Short name, for output.
+    fn name(&self) -> &'static str;
+    /// Advances `particles` by `dt` (s), calling `forces` as the scheme requires.
+    fn step<F: ForceField>(&mut self, particles: &mut Particles, forces: &mut F, dt: f64) -> Result<()>;
+    /// Forgets any history (after the state was changed from outside).
+    fn reset(&mut self);
+    /// Approximate heap memory held, bytes.
+    fn memory_bytes(&self) -> usize {
+        0
+    }
+}
+
+/// Minimum particles per parallel work item.
+const MIN_LEN: usize = 512;
+
+/// Third-order Adams–Bashforth for x, v and ω:
+///
+/// y_{n+1} = y_n + dt (23 f_n − 16 f_{n−1} + 5 f_{n−2}) / 12
+///
+/// with f = v for positions, F/m for velocities and τ/I for angular velocities. The scheme
+/// bootstraps honestly: forward Euler on the first step, AB2 on the second, AB3 from then on.
+#[derive(Debug, Clone, Default)]
+pub struct AdamsBashforth3 {
+    /// Per particle: [a_{n−1}, a_{n−2}, v_{n−1}, v_{n−2}, α_{n−1}, α_{n−2}].
+    history: Vec<[Vec3; 6]>,
+    /// Steps taken since the last reset (saturates at 2).
+    level: u8,
+}
+
+impl AdamsBashforth3 {
+    /// A fresh integrator with no history.
+    pub fn new() -> Self {
+        Self::default()
+    }
+    /// Order of the next step: 1 (Euler), 2 or 3.
+    pub fn next_order(&self) -> u8 {
+        self.level + 1
+    }
+}
+
+#[inline(always)]
+fn ab(level: u8, f0: &Vec3, f1: &Vec3, f2: &Vec3) -> Vec3 {
+    match level {
+        0 => *f0,
+        1 => (f0 * 3.0 - f1) * 0.5,
+        _ => (f0 * 23.0 - f1 * 16.0 + f2 * 5.0) * (1.0 / 12.0),
+    }
+}
+
+impl Integrator for AdamsBashforth3 {
+    fn name(&self) -> &'static str {
+        "adams-bashforth-3"
+    }
+
+    fn step<F: ForceField>(&mut self, p: &mut Particles, forces: &mut F, dt: f64) -> Result<()> {
+        forces.compute(p)?;
+        let n = p.len();
+        if self.history.len() != n {
+            self.history = vec![[Vec3::zeros(); 6]; n];
+            self.level = 0;
+        }
+        let level = self.level;
+        (
+            p.positions.par_iter_mut(),
+            p.velocities.par_iter_mut(),
+            p.angular_velocities.par_iter_mut(),
+            p.forces.par_iter(),
+            p.torques.par_iter(),
+            p.inv_masses.par_iter(),
+            p.inv_inertias.par_iter(),
+            self.history.par_iter_mut(),
+        )
+            .into_par_iter()
+            .with_min_len(MIN_LEN)
+            .for_each(|(x, v, w, f, t, im, ii, h)| {
+                let a = f * *im;
+                let alpha = t * *ii;
+                let dx = ab(level, v, &h[2], &h[3]);
+                let dv = ab(level, &a, &h[0], &h[1]);
+                let dw = ab(level, &alpha, &h[4], &h[5]);
+                *h = [a, h[0], *v, h[2], alpha, h[4]];
+                *x += dx * dt;
+                *v += dv * dt;
+                *w += dw * dt;
+            });
+        self.level = (level + 1).min(2);
+        Ok(())
+    }
+
+    fn reset(&mut self) {
+        self.history.clear();
+        self.level = 0;
+    }
+
+    fn memory_bytes(&self) -> usize {
+        self.history.capacity() * std::mem::size_of::<[Vec3; 6]>()
+    }
+}
+
+/// Velocity Verlet (kick–drift–kick), as in LAMMPS and LIGGGHTS: forces are evaluated at the
+/// new positions with the half-step velocities, which is also the state at which the
+/// tangential springs advance.
+#[derive(Debug, Clone, Default)]
+pub struct VelocityVerlet {
+    have_forces: bool,
+}
+
+impl VelocityVerlet {
+    /// A fresh integrator.
+    pub fn new() -> Self {
+        Self::default()
+    }
+}
+
+fn kick(p: &mut Particles, half_dt: f64) {
+    (
+        p.velocities.par_iter_mut(),
+        p.angular_velocities.par_iter_mut(),
+        p.forces.par_iter(),
+        p.torques.par_iter(),
+        p.inv_masses.par_iter(),
+        p.inv_inertias.par_iter(),
+    )
+        .into_par_iter()
+        .with_min_len(MIN_LEN)
+        .for_each(|(v, w, f, t, im, ii)| {
+            *v += f * (*im * half_dt);
+            *w += t * (*ii * half_dt);
+        });
+}
+
+impl Integrator for VelocityVerlet {
+    fn name(&self) -> &'static str {
+        "velocity-verlet"
+    }
+
+    fn step<F: ForceField>(&mut self, p: &mut Particles, forces: &mut F, dt: f64) -> Result<()> {
+        if !self.have_forces {
+            forces.compute(p)?;
+            self.have_forces = true;
+        }
+        kick(p, 0.5 * dt);
+        p.positions.par_iter_mut().zip(p.velocities.par_iter()).with_min_len(MIN_LEN).for_each(|(x, v)| *x += v * dt);
+        forces.compute(p)?;
+        kick(p, 0.5 * dt);
+        Ok(())
+    }
+
+    fn reset(&mut self) {
+        self.have_forces = false;
+    }
+}

@@ -1,0 +1,69 @@
+//! # drumdem
+//!
+//! Discrete element method (DEM) simulation of soft spheres in horizontal rotating drums,
+//! built to reproduce Third, Scott, Scott & Müller (2010), *Effect of periodic boundary
+//! conditions on granular motion in horizontal rotating cylinders modelled using the DEM*,
+//! Granular Matter 12, 587–595.
+//!
+//! All quantities are SI (m, s, kg, N, rad). The drum axis is z; gravity defaults to
+//! 9.81 m/s² along −y.
+//!
+//! ## Modules, one per concept
+//! * [`particles`]: struct-of-arrays particle state, size distribution, initial lattice fill.
+//! * [`contact`]: the [`ContactLaw`] trait and the paper's [`LinearSpringDashpot`]
+//!   (Eqs. 1–2: damping-ratio normal dashpot with no attraction, tangential spring with
+//!   history and the Coulomb cap μ k_n δ_n); single-contact evaluation for tests.
+//! * [`geometry`]: [`FreeSpace`] and [`Drum`] with [`Periodic`] or [`Capped`] ends; the
+//!   periodic wrap and minimum image.
+//! * [`neighbour`]: cell list + Verlet skin, half pair list in CSR form.
+//! * [`integrator`]: [`AdamsBashforth3`] (the paper's scheme) and [`VelocityVerlet`].
+//! * [`simulation`]: [`SimulationBuilder`] → [`Simulation`], observers.
+//! * [`measure`]: bed angle and other bulk read-outs.
+//!
+//! ## Example
+//! ```
+//! use drumdem::prelude::*;
+//!
+//! // A small periodic drum at 10 rpm with the Table 1 law.
+//! let mut sim = SimulationBuilder::new()
+//!     .geometry(Drum::periodic(0.02, 0.02, rpm(10.0)))
+//!     .fill(Fill::lattice(200))
+//!     .seed(7)
+//!     .threads(1)
+//!     .build()?;
+//! sim.run_steps(100)?;
+//! assert_eq!(sim.particles().len(), 200);
+//! println!("KE = {:.3e} J", sim.particles().kinetic_energy());
+//! # Ok::<(), drumdem::Error>(())
+//! ```
+#![warn(missing_docs)]
+
+pub mod contact;
+pub mod error;
+pub mod geometry;
+pub mod integrator;
+pub mod math;
+pub mod measure;
+pub mod neighbour;
+pub mod particles;
+pub mod simulation;
+
+pub use contact::{Body, ContactLaw, CoulombCap, Kinematics, LinearSpringDashpot, PairForces};
+pub use error::{Error, Result};
+pub use geometry::{Capped, Drum, Ends, FreeSpace, Geometry, Periodic, WallContact, WallKind, rpm};
+pub use integrator::{AdamsBashforth3, ForceField, Integrator, VelocityVerlet};
+pub use math::{Vec3, vec3};
+pub use particles::{Fill, ParticleInit, Particles, SizeDistribution};
+pub use simulation::{Frame, Observer, ObserverId, Simulation, SimulationBuilder};
+
+/// Everything a typical user needs, in one import.
+pub mod prelude {
+    pub use crate::contact::{Body, ContactLaw, CoulombCap, Kinematics, LinearSpringDashpot};
+    pub use crate::error::{Error, Result};
+    pub use crate::geometry::{Capped, Drum, FreeSpace, Geometry, Periodic, rpm};
+    pub use crate::integrator::{AdamsBashforth3, Integrator, VelocityVerlet};
+    pub use crate::math::{Vec3, vec3};
+    pub use crate::measure::bed_angle_degrees;
+    pub use crate::particles::{Fill, ParticleInit, Particles, SizeDistribution};
+    pub use crate::simulation::{Frame, Observer, Simulation, SimulationBuilder};
+}

@@ -1,0 +1,358 @@
+//! Neighbour search: a cell list with a Verlet skin, producing a half pair list in CSR form.
+//!
+//! Contract (as between a broad and a narrow phase): the list may hold pairs that do not
+//! touch, but it never misses a pair that touches while no particle has moved more than
+//! half the skin since the list was built. Pairs are stored once, with `i < j`, row `i`
+//! sorted by `j`; a transposed index gives, for each particle, the pairs in which it is the
+//! second member, so forces can be gathered per particle in a fixed order without atomics.
+//!
+//! Periodic drums wrap the grid along z and test candidates with the minimum image.
+//! Contact history lives in an array aligned with the pair list; [`NeighbourList::rebuild`]
+//! carries each surviving pair's history over to its new slot.
+
+use rayon::prelude::*;
+
+use crate::geometry::{Aabb, Geometry};
+use crate::math::{Vec3, vec3};
+
+/// Particles per work item of the parallel build; fixed, so results never depend on the
+/// number of threads.
+const BUILD_CHUNK: usize = 512;
+
+/// A half neighbour list in CSR form, with its transpose and the reference positions used
+/// by the rebuild criterion.
+#[derive(Debug, Clone, Default)]
+pub struct NeighbourList {
+    skin: f64,
+    /// `row_start[i]..row_start[i + 1]` indexes the pairs whose first member is `i`.
+    row_start: Vec<u32>,
+    /// First member of each pair.
+    first: Vec<u32>,
+    /// Second member of each pair (`> first`).
+    second: Vec<u32>,
+    /// `col_start[j]..col_start[j + 1]` indexes `col_pairs`: the pairs whose second member is
+    /// `j`, ascending.
+    col_start: Vec<u32>,
+    col_pairs: Vec<u32>,
+    /// Unwrapped positions at the last build, m.
+    reference: Vec<Vec3>,
+    builds: u64,
+    // Scratch for the cell list, kept to avoid allocation.
+    cell_of: Vec<u32>,
+    cell_start: Vec<u32>,
+    sorted: Vec<u32>,
+}
+
+/// The grid of a cell list.
+#[derive(Debug, Clone, Copy)]
+struct Grid {
+    origin: Vec3,
+    inv_size: Vec3,
+    dims: [usize; 3],
+    periodic_z: bool,
+}
+
+impl Grid {
+    fn new(bounds: Aabb, min_size: f64, periodic_z: bool, max_cells: usize) -> Grid {
+        let extent = bounds.max - bounds.min;
+        let mut size = min_size;
+        loop {
+            let mut dims = [0usize; 3];
+            for a in 0..3 {
+                dims[a] = ((extent[a] / size).floor() as usize).max(1);
+            }
+            let total = dims[0] * dims[1] * dims[2];
+            if total <= max_cells.max(27) || (dims[0] == 1 && dims[1] == 1 && dims[2] == 1) {
+                let inv_size = vec3(
+                    dims[0] as f64 / extent.x.max(f64::MIN_POSITIVE),
+                    dims[1] as f64 / extent.y.max(f64::MIN_POSITIVE),
+                    dims[2] as f64 / extent.z.max(f64::MIN_POSITIVE),
+                );
+                return Grid { origin: bounds.min, inv_size, dims, periodic_z };
+            }
+            size *= 1.25;
+        }
+    }
+
+    #[inline]
+    fn coords(&self, x: &Vec3) -> [usize; 3] {
+        let mut c = [0usize; 3];
+        for a in 0..3 {
+            let f = ((x[a] - self.origin[a]) * self.inv_size[a]).floor();
+            let d = self.dims[a] as f64;
+            c[a] = if a == 2 && self.periodic_z {
+                f.rem_euclid(d) as usize % self.dims[2]
+            } else {
+                f.clamp(0.0, d - 1.0) as usize
+            };
+        }
+        c
+    }
+
+    #[inline]
+    fn index(&self, c: [usize; 3]) -> usize {
+        (c[2] * self.dims[1] + c[1]) * self.dims[0] + c[0]
+    }
+
+    /// Neighbouring cell coordinates along axis `a` (deduplicated, wrapped on periodic z).
+    fn around(&self, a: usize, c: usize, out: &mut [usize; 3]) -> usize {
+        let n = self.dims[a];
+        let mut k = 0;
+        let lo = c as i64 - 1;
+        for v in lo..=lo + 2 {
+            let w = if a == 2 && self.periodic_z {
+                v.rem_euclid(n as i64) as usize
+            } else if v < 0 || v >= n as i64 {
+                continue;
+            } else {
+                v as usize
+            };
+            if !out[..k].contains(&w) {
+                out[k] = w;
+                k += 1;
+            }
+        }
+        k
+    }
+}
+
+impl NeighbourList {
+    /// An empty list with skin `skin` (m).
+    pub fn new(skin: f64) -> Self {
+        NeighbourList { skin, ..Default::default() }
+    }
+
+    /// The Verlet skin, m.
+    pub fn skin(&self) -> f64 {
+        self.skin
+    }
+
+    /// Number of pairs in the list.
+    pub fn len(&self) -> usize {
+        self.second.len()
+    }
+
+    /// True when the list holds no pairs.
+    pub fn is_empty(&self) -> bool {
+        self.second.is_empty()
+    }
+
+    /// How many times the list has been built.
+    pub fn builds(&self) -> u64 {
+        self.builds
+    }
+
+    /// The pairs `(i, j)`, `i < j`, in storage order.
+    pub fn pairs(&self) -> impl Iterator<Item = (u32, u32)> + '_ {
+        self.first.iter().copied().zip(self.second.iter().copied())
+    }
+
+    pub(crate) fn first(&self) -> &[u32] {
+        &self.first
+    }
+    pub(crate) fn second(&self) -> &[u32] {
+        &self.second
+    }
+    /// Pair indices whose first member is `i`.
+    #[inline(always)]
+    pub(crate) fn row(&self, i: usize) -> std::ops::Range<usize> {
+        self.row_start[i] as usize..self.row_start[i + 1] as usize
+    }
+    /// Pair indices whose second member is `j`.
+    #[inline(always)]
+    pub(crate) fn column(&self, j: usize) -> &[u32] {
+        &self.col_pairs[self.col_start[j] as usize..self.col_start[j + 1] as usize]
+    }
+
+    /// Unwrapped positions at the last build (m), or `None` before the first build.
+    pub fn reference(&self) -> Option<&[Vec3]> {
+        if self.builds == 0 { None } else { Some(&self.reference) }
+    }
+
+    /// Whether a particle has moved more than half the skin since the last build.
+    pub fn needs_rebuild(&self, max_displacement2: f64) -> bool {
+        max_displacement2 > 0.25 * self.skin * self.skin
+    }
+
+    /// Rebuilds the list for `positions` (wrapped), `unwrapped` (for the rebuild criterion)
+    /// and `radii`, carrying each surviving pair's entry of `history` to its new slot (new
+    /// pairs start from `H::default()`).
+    pub fn rebuild<G: Geometry, H: Copy + Default + Send + Sync>(
+        &mut self,
+        geometry: &G,
+        positions: &[Vec3],
+        unwrapped: &[Vec3],
+        radii: &[f64],
+        history: &mut Vec<H>,
+    ) {
+        let n = positions.len();
+        let r_max = radii.iter().copied().fold(0.0, f64::max);
+        let cutoff = 2.0 * r_max + self.skin;
+        let bounds = geometry.bounds().unwrap_or_else(|| {
+            let mut b = Aabb { min: Vec3::repeat(f64::INFINITY), max: Vec3::repeat(f64::NEG_INFINITY) };
+            for x in positions {
+                b.min = b.min.inf(x);
+                b.max = b.max.sup(x);
+            }
+            if n == 0 {
+                b = Aabb { min: Vec3::zeros(), max: Vec3::zeros() };
+            }
+            b
+        });
+        let grid = Grid::new(bounds, cutoff, geometry.period().is_some(), 4 * n + 64);
+
+        // Counting sort of particles by cell.
+        let ncell = grid.dims.iter().product::<usize>();
+        self.cell_of.clear();
+        self.cell_of.extend(positions.iter().map(|x| grid.index(grid.coords(x)) as u32));
+        self.cell_start.clear();
+        self.cell_start.resize(ncell + 1, 0);
+        for &c in &self.cell_of {
+            self.cell_start[c as usize + 1] += 1;
+        }
+        for c in 0..ncell {
+            self.cell_start[c + 1] += self.cell_start[c];
+        }
+        self.sorted.clear();
+        self.sorted.resize(n, 0);
+        {
+            let mut fill = self.cell_start.clone();
+            for (i, &c) in self.cell_of.iter().enumerate() {
+                self.sorted[fill[c as usize] as usize] = i as u32;
+                fill[c as usize] += 1;
+            }
+        }
+
+        // Rows in parallel over fixed chunks of particles.
+        let skin = self.skin;
+        let (cell_of, cell_start, sorted) = (&self.cell_of, &self.cell_start, &self.sorted);
+        let chunks: Vec<(Vec<u32>, Vec<u32>)> = (0..n.div_ceil(BUILD_CHUNK))
+            .into_par_iter()
+            .map(|chunk| {
+                let lo = chunk * BUILD_CHUNK;
+                let hi = (lo + BUILD_CHUNK).min(n);
+                let mut counts = Vec::with_capacity(hi - lo);
+                let mut partners = Vec::with_capacity(4 * (hi - lo));
+                let mut cand: Vec<u32> = Vec::with_capacity(16);
+                for i in lo..hi {
+                    cand.clear();
+                    let xi = positions[i];
+                    let ri = radii[i];
+                    let c = cell_of[i] as usize;
+                    let cc = [c % grid.dims[0], (c / grid.dims[0]) % grid.dims[1], c / (grid.dims[0] * grid.dims[1])];
+                    let (mut ax, mut ay, mut az) = ([0; 3], [0; 3], [0; 3]);
+                    let nx = grid.around(0, cc[0], &mut ax);
+                    let ny = grid.around(1, cc[1], &mut ay);
+                    let nz = grid.around(2, cc[2], &mut az);
+                    for &z in &az[..nz] {
+                        for &y in &ay[..ny] {
+                            for &x in &ax[..nx] {
+                                let cell = grid.index([x, y, z]);
+                                for &j in &sorted[cell_start[cell] as usize..cell_start[cell + 1] as usize] {
+                                    if (j as usize) <= i {
+                                        continue;
+                                    }
+                                    let d = geometry.min_image(xi - positions[j as usize]);
+                                    let reach = ri + radii[j as usize] + skin;
+                                    if d.norm_squared() < reach * reach {
+                                        cand.push(j);
+                                    }
+                                }
+                            }
+                        }
+                    }
+                    cand.sort_unstable();
+                    counts.push(cand.len() as u32);
+                    partners.extend_from_slice(&cand);
+                }
+                (counts, partners)
+            })
+            .collect();
+
+        // Assemble the CSR arrays, carrying history over by merging old and new rows.
+        let old_row_start = std::mem::take(&mut self.row_start);
+        let old_second = std::mem::take(&mut self.second);
+        let old_history = std::mem::take(history);
+        let total: usize = chunks.iter().map(|c| c.1.len()).sum();
+        self.row_start.reserve(n + 1);
+        self.row_start.push(0);
+        self.first.clear();
+        self.second.reserve(total);
+        history.reserve(total);
+        let mut i = 0usize;
+        for (counts, partners) in &chunks {
+            let mut at = 0usize;
+            for &cnt in counts {
+                let row = &partners[at..at + cnt as usize];
+                at += cnt as usize;
+                let (olo, ohi) = if i + 1 < old_row_start.len() {
+                    (old_row_start[i] as usize, old_row_start[i + 1] as usize)
+                } else {
+                    (0, 0)
+                };
+                let mut o = olo;
+                for &j in row {
+                    while o < ohi && old_second[o] < j {
+                        o += 1;
+                    }
+                    let h = if o < ohi && old_second[o] == j { old_history[o] } else { H::default() };
+                    history.push(h);
+                    self.first.push(i as u32);
+                    self.second.push(j);
+                }
+                self.row_start.push(self.second.len() as u32);
+                i += 1;
+            }
+        }
+
+        // Transpose: pairs by second member, ascending pair index.
+        self.col_start.clear();
+        self.col_start.resize(n + 1, 0);
+        for &j in &self.second {
+            self.col_start[j as usize + 1] += 1;
+        }
+        for j in 0..n {
+            self.col_start[j + 1] += self.col_start[j];
+        }
+        self.col_pairs.clear();
+        self.col_pairs.resize(self.second.len(), 0);
+        let mut fill = self.col_start.clone();
+        for (k, &j) in self.second.iter().enumerate() {
+            self.col_pairs[fill[j as usize] as usize] = k as u32;
+            fill[j as usize] += 1;
+        }
+
+        self.reference.clear();
+        self.reference.extend_from_slice(unwrapped);
+        self.builds += 1;
+    }
+
+    /// Approximate heap memory held by the list, bytes.
+    pub fn memory_bytes(&self) -> usize {
+        4 * (self.row_start.capacity()
+            + self.first.capacity()
+            + self.second.capacity()
+            + self.col_start.capacity()
+            + self.col_pairs.capacity()
+            + self.cell_of.capacity()
+            + self.cell_start.capacity()
+            + self.sorted.capacity())
+            + 24 * self.reference.capacity()
+    }
+}
+
+/// Reference O(N²) search: every pair `(i, j)`, `i < j`, whose (minimum-image) gap is below
+/// `skin`. For tests of the cell list.
+pub fn brute_force_pairs<G: Geometry>(geometry: &G, positions: &[Vec3], radii: &[f64], skin: f64) -> Vec<(u32, u32)> {
+    let mut out = Vec::new();
+    for i in 0..positions.len() {
+        for j in i + 1..positions.len() {
+            let d = geometry.min_image(positions[i] - positions[j]);
+            let reach = radii[i] + radii[j] + skin;
+            if d.norm_squared() < reach * reach {
+                out.push((i as u32, j as u32));
+            }
+        }
+    }
+    out
+}

@@ -1,0 +1,336 @@
+//! Particle storage (struct of arrays), size distributions and the initial state.
+//!
+//! Particles are solid spheres. Index `i` addresses every array; the stable id of the
+//! particle at index `i` is `ids()[i]` and never changes during a run.
+
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, Uniform};
+
+use crate::error::{Error, Result, check_finite, check_positive};
+use crate::geometry::Geometry;
+use crate::math::{Vec3, is_finite};
+
+/// Struct-of-arrays storage of the particles' state.
+///
+/// The axial coordinate of `positions` is wrapped into the periodic cell for periodic
+/// drums; `images` counts the crossings, so the unwrapped coordinate is
+/// `z + image · L` ([`Particles::unwrapped_position`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Particles {
+    pub(crate) ids: Vec<u32>,
+    pub(crate) positions: Vec<Vec3>,
+    pub(crate) velocities: Vec<Vec3>,
+    pub(crate) angular_velocities: Vec<Vec3>,
+    pub(crate) radii: Vec<f64>,
+    pub(crate) masses: Vec<f64>,
+    pub(crate) inv_masses: Vec<f64>,
+    pub(crate) inv_inertias: Vec<f64>,
+    pub(crate) images: Vec<i32>,
+    pub(crate) forces: Vec<Vec3>,
+    pub(crate) torques: Vec<Vec3>,
+    pub(crate) period: Option<f64>,
+}
+
+/// One particle's initial state, for scenes built particle by particle.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ParticleInit {
+    /// Centre, m.
+    pub position: Vec3,
+    /// Velocity, m/s.
+    pub velocity: Vec3,
+    /// Angular velocity, rad/s.
+    pub angular_velocity: Vec3,
+    /// Radius, m.
+    pub radius: f64,
+}
+
+impl ParticleInit {
+    /// A particle at rest at `position` (m) with radius `radius` (m).
+    pub fn at_rest(position: Vec3, radius: f64) -> Self {
+        ParticleInit { position, velocity: Vec3::zeros(), angular_velocity: Vec3::zeros(), radius }
+    }
+    /// The same particle moving at `velocity` (m/s).
+    pub fn with_velocity(mut self, velocity: Vec3) -> Self {
+        self.velocity = velocity;
+        self
+    }
+    /// The same particle spinning at `angular_velocity` (rad/s).
+    pub fn with_angular_velocity(mut self, angular_velocity: Vec3) -> Self {
+        self.angular_velocity = angular_velocity;
+        self
+    }
+}
+
+/// Particle diameters: uniform in `[min, max]` (m).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SizeDistribution {
+    /// Smallest diameter, m.
+    pub min_diameter: f64,
+    /// Largest diameter, m.
+    pub max_diameter: f64,
+}
+
+impl SizeDistribution {
+    /// Table 1: 3 mm nominal, ±5 % (uniform in [2.85, 3.15] mm).
+    pub fn table1() -> Self {
+        Self::uniform_spread(3e-3, 0.05)
+    }
+    /// Uniform in `nominal · [1 − spread, 1 + spread]` (m).
+    pub fn uniform_spread(nominal: f64, spread: f64) -> Self {
+        SizeDistribution { min_diameter: nominal * (1.0 - spread), max_diameter: nominal * (1.0 + spread) }
+    }
+    /// All particles of one diameter (m).
+    pub fn monodisperse(diameter: f64) -> Self {
+        SizeDistribution { min_diameter: diameter, max_diameter: diameter }
+    }
+    pub(crate) fn validate(&self) -> Result<()> {
+        check_positive("minimum diameter", self.min_diameter)?;
+        check_positive("maximum diameter", self.max_diameter)?;
+        if self.max_diameter < self.min_diameter {
+            return Err(Error::OutOfRange {
+                name: "maximum diameter",
+                value: self.max_diameter,
+                range: "[minimum diameter, inf)",
+            });
+        }
+        Ok(())
+    }
+    fn sample(&self, rng: &mut ChaCha8Rng) -> f64 {
+        if self.max_diameter > self.min_diameter {
+            Uniform::new_inclusive(self.min_diameter, self.max_diameter).expect("validated range").sample(rng)
+        } else {
+            self.min_diameter
+        }
+    }
+}
+
+/// The paper's initial state: `count` particles on a regular lattice in the lower part of the
+/// container, sizes from the size distribution, random velocities with zero net momentum.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Fill {
+    /// Number of particles.
+    pub count: usize,
+    /// Lattice spacing, m; `None` uses 1.05 × the largest diameter (3.3 mm for Table 1).
+    pub spacing: Option<f64>,
+    /// Each velocity component is drawn uniformly in `[−speed, speed]` (m/s) before the
+    /// mean momentum is removed.
+    pub speed: f64,
+}
+
+impl Fill {
+    /// `count` particles, default spacing, random speeds up to 0.05 m/s per component.
+    pub fn lattice(count: usize) -> Self {
+        Fill { count, spacing: None, speed: 0.05 }
+    }
+    /// Table 1: 11 220 particles.
+    pub fn table1() -> Self {
+        Self::lattice(11_220)
+    }
+}
+
+/// Mass (kg) of a sphere of radius `r` (m) and density `rho` (kg/m³).
+pub fn sphere_mass(rho: f64, r: f64) -> f64 {
+    rho * 4.0 / 3.0 * std::f64::consts::PI * r * r * r
+}
+
+impl Particles {
+    /// Builds storage from explicit initial states; ids are `first_id..`.
+    pub(crate) fn from_inits(inits: &[ParticleInit], density: f64, period: Option<f64>) -> Result<Self> {
+        let n = inits.len();
+        let mut p = Particles {
+            ids: Vec::with_capacity(n),
+            positions: Vec::with_capacity(n),
+            velocities: Vec::with_capacity(n),
+            angular_velocities: Vec::with_capacity(n),
+            radii: Vec::with_capacity(n),
+            masses: Vec::with_capacity(n),
+            inv_masses: Vec::with_capacity(n),
+            inv_inertias: Vec::with_capacity(n),
+            images: vec![0; n],
+            forces: vec![Vec3::zeros(); n],
+            torques: vec![Vec3::zeros(); n],
+            period,
+        };
+        for (k, q) in inits.iter().enumerate() {
+            check_positive("particle radius", q.radius)?;
+            for (name, v) in [
+                ("particle position", &q.position),
+                ("particle velocity", &q.velocity),
+                ("particle angular velocity", &q.angular_velocity),
+            ] {
+                if !is_finite(v) {
+                    let bad = [v.x, v.y, v.z].into_iter().find(|c| !c.is_finite()).unwrap_or(f64::NAN);
+                    check_finite(name, bad)?;
+                }
+            }
+            let m = sphere_mass(density, q.radius);
+            p.ids.push(k as u32);
+            p.positions.push(q.position);
+            p.velocities.push(q.velocity);
+            p.angular_velocities.push(q.angular_velocity);
+            p.radii.push(q.radius);
+            p.masses.push(m);
+            p.inv_masses.push(1.0 / m);
+            p.inv_inertias.push(1.0 / (0.4 * m * q.radius * q.radius));
+        }
+        Ok(p)
+    }
+
+    /// Number of particles.
+    pub fn len(&self) -> usize {
+        self.ids.len()
+    }
+    /// True when there are no particles.
+    pub fn is_empty(&self) -> bool {
+        self.ids.is_empty()
+    }
+    /// Stable ids, by index.
+    pub fn ids(&self) -> &[u32] {
+        &self.ids
+    }
+    /// Centres, m (axial coordinate wrapped into the cell when periodic).
+    pub fn positions(&self) -> &[Vec3] {
+        &self.positions
+    }
+    /// Velocities, m/s.
+    pub fn velocities(&self) -> &[Vec3] {
+        &self.velocities
+    }
+    /// Angular velocities, rad/s.
+    pub fn angular_velocities(&self) -> &[Vec3] {
+        &self.angular_velocities
+    }
+    /// Radii, m.
+    pub fn radii(&self) -> &[f64] {
+        &self.radii
+    }
+    /// Masses, kg.
+    pub fn masses(&self) -> &[f64] {
+        &self.masses
+    }
+    /// Moment of inertia of particle `i` (solid sphere, 2/5 m r²), kg m².
+    pub fn inertia(&self, i: usize) -> f64 {
+        1.0 / self.inv_inertias[i]
+    }
+    /// Axial image counts (periodic crossings; always 0 unless periodic).
+    pub fn images(&self) -> &[i32] {
+        &self.images
+    }
+    /// Total force (contacts + gravity) evaluated at the start of the last step, N.
+    pub fn forces(&self) -> &[Vec3] {
+        &self.forces
+    }
+    /// Total torque evaluated at the start of the last step, N m.
+    pub fn torques(&self) -> &[Vec3] {
+        &self.torques
+    }
+    /// Period along z, m, for periodic drums.
+    pub fn period(&self) -> Option<f64> {
+        self.period
+    }
+    /// Unwrapped axial coordinate of particle `i`, m.
+    pub fn unwrapped_z(&self, i: usize) -> f64 {
+        match self.period {
+            Some(l) => self.positions[i].z + self.images[i] as f64 * l,
+            None => self.positions[i].z,
+        }
+    }
+    /// Unwrapped position of particle `i`, m.
+    pub fn unwrapped_position(&self, i: usize) -> Vec3 {
+        let mut x = self.positions[i];
+        x.z = self.unwrapped_z(i);
+        x
+    }
+    /// Total kinetic energy, translational plus rotational, J.
+    pub fn kinetic_energy(&self) -> f64 {
+        (0..self.len())
+            .map(|i| {
+                0.5 * self.masses[i] * self.velocities[i].norm_squared()
+                    + 0.5 * self.angular_velocities[i].norm_squared() / self.inv_inertias[i]
+            })
+            .sum()
+    }
+    /// Total linear momentum, kg m/s.
+    pub fn momentum(&self) -> Vec3 {
+        (0..self.len()).map(|i| self.velocities[i] * self.masses[i]).sum()
+    }
+    /// Total angular momentum about `origin` (unwrapped positions), kg m²/s.
+    pub fn angular_momentum(&self, origin: &Vec3) -> Vec3 {
+        (0..self.len())
+            .map(|i| {
+                (self.unwrapped_position(i) - origin).cross(&(self.velocities[i] * self.masses[i]))
+                    + self.angular_velocities[i] / self.inv_inertias[i]
+            })
+            .sum()
+    }
+    /// Centre of mass (unwrapped positions), m.
+    pub fn center_of_mass(&self) -> Vec3 {
+        let m: f64 = self.masses.iter().sum();
+        (0..self.len()).map(|i| self.unwrapped_position(i) * self.masses[i]).sum::<Vec3>() / m
+    }
+    /// Index of the particle with stable id `id`.
+    pub fn index_of(&self, id: u32) -> Option<usize> {
+        self.ids.iter().position(|&x| x == id)
+    }
+}
+
+/// Generates the paper's initial state: lattice sites in `geometry`, sizes from `sizes`,
+/// velocities uniform per component with zero net momentum. Deterministic in `seed`.
+pub(crate) fn lattice_fill<G: Geometry>(
+    geometry: &G,
+    fill: &Fill,
+    sizes: &SizeDistribution,
+    density: f64,
+    gravity: &Vec3,
+    seed: u64,
+) -> Result<Vec<ParticleInit>> {
+    let r_max = 0.5 * sizes.max_diameter;
+    let spacing = fill.spacing.unwrap_or(1.05 * sizes.max_diameter);
+    check_positive("fill spacing", spacing)?;
+    check_finite("fill speed", fill.speed)?;
+    if fill.speed < 0.0 {
+        return Err(Error::OutOfRange { name: "fill speed", value: fill.speed, range: "[0, inf)" });
+    }
+    if spacing < sizes.max_diameter {
+        return Err(Error::OutOfRange { name: "fill spacing", value: spacing, range: "[largest diameter, inf)" });
+    }
+    let sites = geometry.lattice_sites(spacing, r_max, gravity).ok_or_else(|| Error::FillImpossible {
+        requested: fill.count,
+        available: 0,
+        reason: "in free space (no container to fill)".into(),
+    })?;
+    if sites.len() < fill.count {
+        return Err(Error::FillImpossible {
+            requested: fill.count,
+            available: sites.len(),
+            reason: format!("in the container at spacing {spacing} m"),
+        });
+    }
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut out: Vec<ParticleInit> = sites[..fill.count]
+        .iter()
+        .map(|&x| {
+            let d = sizes.sample(&mut rng);
+            let mut v = Vec3::zeros();
+            if fill.speed > 0.0 {
+                for c in v.iter_mut() {
+                    *c = rng.random_range(-fill.speed..=fill.speed);
+                }
+            }
+            ParticleInit { position: x, velocity: v, angular_velocity: Vec3::zeros(), radius: 0.5 * d }
+        })
+        .collect();
+    // Remove the mean momentum exactly (mass-weighted mean velocity).
+    let (mut p, mut m) = (Vec3::zeros(), 0.0);
+    for q in &out {
+        let mi = sphere_mass(density, q.radius);
+        p += q.velocity * mi;
+        m += mi;
+    }
+    let vmean = p / m;
+    for q in &mut out {
+        q.velocity -= vmean;
+    }
+    Ok(out)
+}
