@@ -54,7 +54,7 @@ pub use geometry::{Capped, Drum, Ends, FreeSpace, Geometry, Periodic, WallContac
 pub use integrator::{AdamsBashforth3, ForceField, Integrator, VelocityVerlet};
 pub use math::{Vec3, vec3};
 pub use particles::{Fill, ParticleInit, Particles, SizeDistribution};
-pub use simulation::{Frame, Observer, ObserverId, Simulation, SimulationBuilder};
+pub use simulation::{Frame, Observer, ObserverId, Simulation, SimulationBuilder, StageTimes};
 
 /// Everything a typical user needs, in one import.
 pub mod prelude {

@@ -7,6 +7,7 @@
 //! are the one coarse-grained `dyn` hook.
 
 use std::any::Any;
+use std::time::Instant;
 
 use rayon::prelude::*;
 
@@ -87,6 +88,31 @@ impl Worst {
     }
 }
 
+/// Wall-clock time spent in each stage of the step since the simulation was built, s.
+///
+/// Measured with `std::time::Instant` around each stage (a few calls per step, negligible).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct StageTimes {
+    /// Periodic wrap and the displacement check of the rebuild criterion.
+    pub wrap: f64,
+    /// Neighbour-list rebuilds, history carried over.
+    pub rebuild: f64,
+    /// Pair contact forces.
+    pub pairs: f64,
+    /// Per-particle gather of pair forces, wall contacts and gravity.
+    pub gather: f64,
+    /// Everything else in the step: the integrator's updates, the finite-state check,
+    /// observers.
+    pub other: f64,
+}
+
+impl StageTimes {
+    /// Sum of all stages, s.
+    pub fn total(&self) -> f64 {
+        self.wrap + self.rebuild + self.pairs + self.gather + self.other
+    }
+}
+
 /// Minimum items per parallel work item in the force loops.
 const MIN_LEN: usize = 256;
 
@@ -106,6 +132,7 @@ struct Engine<L: ContactLaw, G: Geometry> {
     unwrapped: Vec<Vec3>,
     step: u64,
     time: f64,
+    times: StageTimes,
 }
 
 impl<L: ContactLaw, G: Geometry> Engine<L, G> {
@@ -240,11 +267,20 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
 
 impl<L: ContactLaw, G: Geometry> ForceField for Engine<L, G> {
     fn compute(&mut self, p: &mut Particles) -> Result<()> {
+        let t0 = Instant::now();
         let disp2 = self.wrap_and_displacement(p);
+        let t1 = Instant::now();
+        self.times.wrap += (t1 - t0).as_secs_f64();
         if self.neighbours.needs_rebuild(disp2) {
             self.rebuild(p);
         }
-        let worst = Worst::max(self.pair_forces(p), self.gather(p));
+        let t2 = Instant::now();
+        self.times.rebuild += (t2 - t1).as_secs_f64();
+        let pairs = self.pair_forces(p);
+        let t3 = Instant::now();
+        self.times.pairs += (t3 - t2).as_secs_f64();
+        let worst = Worst::max(pairs, self.gather(p));
+        self.times.gather += t3.elapsed().as_secs_f64();
         if worst.ratio > self.max_overlap_fraction {
             let other = match worst.other {
                 Other::Particle(j) => format!("particle {}", p.ids[j]),
@@ -287,7 +323,7 @@ pub struct Simulation<L: ContactLaw = LinearSpringDashpot, G: Geometry = FreeSpa
     integrator: I,
     time: f64,
     step: u64,
-    pool: rayon::ThreadPool,
+    pool: std::sync::Arc<rayon::ThreadPool>,
     observers: Vec<Option<(u64, Box<dyn Observer>)>>,
 }
 
@@ -310,25 +346,39 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
     /// On error (non-finite state, excessive overlap) the state is left as it was when the
     /// problem was detected and the error names the particle and the step.
     pub fn step(&mut self) -> Result<()> {
+        self.run_steps(1)
+    }
+
+    /// Advances by `n` steps (inside one entry into the thread pool, so prefer this to
+    /// calling [`Self::step`] in a loop).
+    pub fn run_steps(&mut self, n: u64) -> Result<()> {
+        let pool = std::sync::Arc::clone(&self.pool);
+        pool.install(|| {
+            for _ in 0..n {
+                self.step_in_pool()?;
+            }
+            Ok(())
+        })
+    }
+
+    fn step_in_pool(&mut self) -> Result<()> {
+        let t0 = Instant::now();
+        let force_time = self.engine.times.total();
+        let out = self.step_unmeasured();
+        let elapsed = t0.elapsed().as_secs_f64();
+        self.engine.times.other += elapsed - (self.engine.times.total() - force_time);
+        out
+    }
+
+    fn step_unmeasured(&mut self) -> Result<()> {
         self.engine.step = self.step;
         self.engine.time = self.time;
         let dt = self.engine.dt;
-        let (p, e, integ) = (&mut self.particles, &mut self.engine, &mut self.integrator);
-        self.pool.install(|| -> Result<()> {
-            integ.step(p, e, dt)?;
-            check_state(p, self.step + 1)
-        })?;
+        self.integrator.step(&mut self.particles, &mut self.engine, dt)?;
+        check_state(&self.particles, self.step + 1)?;
         self.step += 1;
         self.time = self.step as f64 * dt;
         self.notify(false);
-        Ok(())
-    }
-
-    /// Advances by `n` steps.
-    pub fn run_steps(&mut self, n: u64) -> Result<()> {
-        for _ in 0..n {
-            self.step()?;
-        }
         Ok(())
     }
 
@@ -382,6 +432,11 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
     /// Detaches observer `id` and gives it back.
     pub fn detach(&mut self, id: ObserverId) -> Option<Box<dyn Observer>> {
         self.observers.get_mut(id.0)?.take().map(|(_, o)| o)
+    }
+
+    /// Wall-clock time spent in each stage of the step so far.
+    pub fn stage_times(&self) -> StageTimes {
+        self.engine.times
     }
 
     /// The particles.
@@ -707,17 +762,22 @@ impl<L: ContactLaw, G: Geometry, I: Integrator + Clone> SimulationBuilder<L, G, 
         if self.steps_per_collision == 0 {
             return Err(Error::NotPositive { name: "steps per collision", value: 0.0 });
         }
-        let mut inits = self.explicit.clone();
-        if let Some(fill) = &self.fill {
-            self.sizes.validate()?;
-            inits.extend(lattice_fill(&self.geometry, fill, &self.sizes, self.density, &self.gravity, self.seed)?);
-        }
-        if inits.is_empty() {
+        if self.explicit.is_empty() && self.fill.is_none() {
             return Err(Error::NoParticles);
         }
-        let mut particles = Particles::from_inits(&inits, self.density, self.geometry.period())?;
-        let r_max = particles.radii.iter().copied().fold(0.0, f64::max);
+        // Explicit particles are checked first, then the geometry for the largest size.
+        let mut particles = Particles::from_inits(&self.explicit, self.density, self.geometry.period())?;
+        let mut r_max = particles.radii.iter().copied().fold(0.0, f64::max);
+        if self.fill.is_some() {
+            self.sizes.validate()?;
+            r_max = r_max.max(0.5 * self.sizes.max_diameter);
+        }
         self.geometry.validate(r_max, 2.0 * r_max + self.skin)?;
+        if let Some(fill) = &self.fill {
+            let mut inits = self.explicit.clone();
+            inits.extend(lattice_fill(&self.geometry, fill, &self.sizes, self.density, &self.gravity, self.seed)?);
+            particles = Particles::from_inits(&inits, self.density, self.geometry.period())?;
+        }
         for (k, q) in self.explicit.iter().enumerate() {
             if !self.geometry.contains(&q.position) {
                 let x = q.position;
@@ -760,12 +820,13 @@ impl<L: ContactLaw, G: Geometry, I: Integrator + Clone> SimulationBuilder<L, G, 
                 unwrapped: Vec::with_capacity(n),
                 step: 0,
                 time: 0.0,
+                times: StageTimes::default(),
             },
             particles,
             integrator: self.integrator,
             time: 0.0,
             step: 0,
-            pool,
+            pool: std::sync::Arc::new(pool),
             observers: Vec::new(),
         })
     }

@@ -1,0 +1,56 @@
+//! Criterion benches of the step's kernels: one contact evaluation, a neighbour rebuild of
+//! the reference scene, and one integrator update of 11 220 particles.
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use drumdem::contact::evaluate_pair;
+use drumdem::integrator::ForceField;
+use drumdem::neighbour::NeighbourList;
+use drumdem::prelude::*;
+use std::hint::black_box;
+
+fn contact(c: &mut Criterion) {
+    let law = LinearSpringDashpot::table1();
+    let a = Body {
+        position: vec3(0.0, 0.0, 2.99e-3),
+        velocity: vec3(0.01, 0.02, -0.1),
+        angular_velocity: vec3(3.0, -2.0, 1.0),
+        radius: 1.5e-3,
+        mass: 3.5e-5,
+    };
+    let b = Body { position: Vec3::zeros(), velocity: Vec3::zeros(), angular_velocity: Vec3::zeros(), ..a };
+    let mut h = vec3(1e-6, 0.0, 0.0);
+    c.bench_function("contact/evaluate_pair", |bch| {
+        bch.iter(|| evaluate_pair(black_box(&law), black_box(&a), black_box(&b), &mut h, 1e-5))
+    });
+}
+
+fn rebuild(c: &mut Criterion) {
+    let sim = SimulationBuilder::table1(Drum::<Periodic>::table1()).threads(1).build().unwrap();
+    let p = sim.particles();
+    let x = p.positions().to_vec();
+    let r = p.radii().to_vec();
+    let g = *sim.geometry();
+    let mut nl = NeighbourList::new(3e-4);
+    let mut hist: Vec<Vec3> = Vec::new();
+    c.bench_function("neighbour/rebuild_11220", |bch| bch.iter(|| nl.rebuild(&g, &x, &x, &r, &mut hist)));
+}
+
+struct NoForces;
+impl ForceField for NoForces {
+    fn compute(&mut self, _: &mut Particles) -> drumdem::Result<()> {
+        Ok(())
+    }
+}
+
+fn integrate(c: &mut Criterion) {
+    let sim = SimulationBuilder::table1(Drum::<Periodic>::table1()).threads(1).build().unwrap();
+    let mut p = sim.particles().clone();
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+    let mut ab3 = AdamsBashforth3::new();
+    c.bench_function("integrator/ab3_11220", |bch| {
+        bch.iter(|| pool.install(|| ab3.step(&mut p, &mut NoForces, 1e-9).unwrap()))
+    });
+}
+
+criterion_group!(benches, contact, rebuild, integrate);
+criterion_main!(benches);

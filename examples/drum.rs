@@ -1,0 +1,134 @@
+//! The reference drum of Third et al. (2010), Table 1: 11 220 spheres, 10 rpm, periodic or
+//! capped ends.
+//!
+//! ```text
+//! cargo run --release --example drum -- [--ends periodic|capped] [--seconds S] [--seed N]
+//!                                       [--threads N] [--every S]
+//! ```
+//! Prints progress with kinetic energy, bed angle and mean axial displacement, and the
+//! throughput in particle-steps per second.
+
+use std::time::Instant;
+
+use drumdem::measure::{bed_angle_degrees, mean_axial_displacement};
+use drumdem::prelude::*;
+use drumdem::{Ends, Geometry};
+
+struct Args {
+    ends: String,
+    seconds: f64,
+    seed: u64,
+    threads: usize,
+    every: f64,
+}
+
+fn parse() -> std::result::Result<Args, String> {
+    let mut a = Args { ends: "periodic".into(), seconds: 0.5, seed: 1, threads: 0, every: 0.05 };
+    let mut it = std::env::args().skip(1);
+    while let Some(flag) = it.next() {
+        let mut value = || it.next().ok_or(format!("{flag} needs a value"));
+        match flag.as_str() {
+            "--ends" => a.ends = value()?,
+            "--seconds" => a.seconds = value()?.parse().map_err(|e| format!("--seconds: {e}"))?,
+            "--seed" => a.seed = value()?.parse().map_err(|e| format!("--seed: {e}"))?,
+            "--threads" => a.threads = value()?.parse().map_err(|e| format!("--threads: {e}"))?,
+            "--every" => a.every = value()?.parse().map_err(|e| format!("--every: {e}"))?,
+            "-h" | "--help" => {
+                println!("usage: drum [--ends periodic|capped] [--seconds S] [--seed N] [--threads N] [--every S]");
+                std::process::exit(0);
+            }
+            other => return Err(format!("unknown argument {other}")),
+        }
+    }
+    if !(a.seconds >= 0.0 && a.seconds.is_finite()) {
+        return Err(format!("--seconds must be a finite number >= 0, got {}", a.seconds));
+    }
+    if !(a.every > 0.0 && a.every.is_finite()) {
+        return Err(format!("--every must be > 0, got {}", a.every));
+    }
+    Ok(a)
+}
+
+fn run<E: Ends>(args: &Args) -> drumdem::Result<()>
+where
+    Drum<E>: Geometry,
+{
+    let drum = Drum::<E>::table1();
+    let t0 = Instant::now();
+    let mut sim = SimulationBuilder::table1(drum).seed(args.seed).threads(args.threads).build()?;
+    let n = sim.particles().len();
+    println!(
+        "drumdem reference drum: {n} particles, R = {} m, L = {} m, {} ends, {:.2} rpm, dt = {:e} s, {} threads (built in {:.2} s)",
+        drum.radius,
+        drum.length,
+        E::NAME,
+        drum.omega * 60.0 / std::f64::consts::TAU,
+        sim.dt(),
+        sim.threads(),
+        t0.elapsed().as_secs_f64()
+    );
+    let z0: Vec<f64> = (0..n).map(|i| sim.particles().unwrapped_z(i)).collect();
+    println!("{:>8} {:>12} {:>10} {:>14} {:>12} {:>14}", "t [s]", "KE [J]", "angle[deg]", "<dz> [m]", "rebuilds", "p-steps/s");
+    let chunk = (args.every / sim.dt()).round().max(1.0) as u64;
+    let total = (args.seconds / sim.dt()).round() as u64;
+    let start = Instant::now();
+    let mut done = 0;
+    while done < total {
+        let k = chunk.min(total - done);
+        let t = Instant::now();
+        sim.run_steps(k)?;
+        done += k;
+        let rate = (n as u64 * k) as f64 / t.elapsed().as_secs_f64();
+        let p = sim.particles();
+        println!(
+            "{:>8.3} {:>12.4e} {:>10.1} {:>14.3e} {:>12} {:>14.3e}",
+            sim.time(),
+            p.kinetic_energy(),
+            bed_angle_degrees(p),
+            mean_axial_displacement(p, &z0),
+            sim.neighbours().builds(),
+            rate
+        );
+    }
+    let wall = start.elapsed().as_secs_f64();
+    let ps = (n as u64 * total) as f64 / wall;
+    println!(
+        "done: {total} steps of {n} particles in {wall:.1} s: {ps:.3e} particle-steps/s; {:.1} rebuilds per 1000 steps; {} contacts ({:.2} per particle)",
+        1000.0 * sim.neighbours().builds() as f64 / total.max(1) as f64,
+        sim.contacts().len(),
+        2.0 * sim.contacts().len() as f64 / n as f64
+    );
+    let st = sim.stage_times();
+    let pct = |x: f64| 100.0 * x / st.total();
+    println!(
+        "time per stage: pairs {:.1} %, gather+walls {:.1} %, rebuild {:.1} %, wrap {:.1} %, integrate+other {:.1} %",
+        pct(st.pairs),
+        pct(st.gather),
+        pct(st.rebuild),
+        pct(st.wrap),
+        pct(st.other)
+    );
+    Ok(())
+}
+
+fn main() {
+    let args = match parse() {
+        Ok(a) => a,
+        Err(e) => {
+            eprintln!("error: {e}");
+            std::process::exit(2);
+        }
+    };
+    let r = match args.ends.as_str() {
+        "periodic" => run::<Periodic>(&args),
+        "capped" => run::<Capped>(&args),
+        other => {
+            eprintln!("error: --ends must be periodic or capped, got {other}");
+            std::process::exit(2);
+        }
+    };
+    if let Err(e) = r {
+        eprintln!("error: {e}");
+        std::process::exit(1);
+    }
+}

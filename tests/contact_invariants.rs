@@ -1,0 +1,177 @@
+//! Property tests of one contact's invariants, on random pair states:
+//! Newton's third law, conservation of angular momentum about any point, no attraction,
+//! the Coulomb bound |F_t| ≤ μ k_n δ_n, zero force when apart, objectivity under rotation and
+//! translation, and the stored tangential spring lying in the tangent plane.
+
+use drumdem::contact::{evaluate_pair, evaluate_wall};
+use drumdem::geometry::{WallContact, WallKind};
+use drumdem::prelude::*;
+use nalgebra::{Rotation3, Unit};
+use proptest::prelude::*;
+
+fn v3(r: f64) -> impl Strategy<Value = Vec3> {
+    (-r..r, -r..r, -r..r).prop_map(|(x, y, z)| vec3(x, y, z))
+}
+
+/// Two touching (or nearly touching) spheres with random kinematics and history.
+fn pair_state() -> impl Strategy<Value = (Body, Body, Vec3)> {
+    (
+        1.4e-3..1.6e-3f64,
+        1.4e-3..1.6e-3f64,
+        v3(1.0).prop_filter("direction", |d| d.norm() > 1e-3),
+        -0.2e-3..0.1e-3f64,
+        v3(0.5),
+        v3(0.5),
+        v3(300.0),
+        v3(300.0),
+        v3(2e-4),
+        1.0e-5..6.0e-5f64,
+        1.0e-5..6.0e-5f64,
+    )
+        .prop_map(|(ri, rj, dir, gap, vi, vj, wi, wj, hist, mi, mj)| {
+            let n = dir.normalize();
+            let xj = vec3(0.01, -0.02, 0.03);
+            let xi = xj + n * (ri + rj + gap);
+            (
+                Body { position: xi, velocity: vi, angular_velocity: wi, radius: ri, mass: mi },
+                Body { position: xj, velocity: vj, angular_velocity: wj, radius: rj, mass: mj },
+                hist,
+            )
+        })
+}
+
+fn law() -> LinearSpringDashpot {
+    LinearSpringDashpot::table1()
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(512))]
+
+    #[test]
+    fn newton_third_law((a, b, h) in pair_state()) {
+        let mut hist = h;
+        let f = evaluate_pair(&law(), &a, &b, &mut hist, 1e-5);
+        prop_assert_eq!(f.force_i, -f.force_j);
+    }
+
+    #[test]
+    fn angular_momentum_about_any_point_is_conserved((a, b, h) in pair_state(), o in v3(0.1)) {
+        let mut hist = h;
+        let f = evaluate_pair(&law(), &a, &b, &mut hist, 1e-5);
+        let dl = (a.position - o).cross(&f.force_i) + (b.position - o).cross(&f.force_j) + f.torque_i + f.torque_j;
+        let scale = f.force_i.norm() * (a.position - o).norm().max(1e-3) + 1e-30;
+        prop_assert!(dl.norm() <= 1e-12 * scale, "dL/dt = {:?} scale {}", dl, scale);
+    }
+
+    #[test]
+    fn no_attraction((a, b, h) in pair_state()) {
+        let mut hist = h;
+        let f = evaluate_pair(&law(), &a, &b, &mut hist, 1e-5);
+        let n = (a.position - b.position).normalize();
+        prop_assert!(f.force_i.dot(&n) >= -1e-15 * f.force_i.norm());
+    }
+
+    #[test]
+    fn tangential_force_obeys_coulomb_limit((a, b, h) in pair_state()) {
+        let l = law();
+        let mut hist = h;
+        let f = evaluate_pair(&l, &a, &b, &mut hist, 1e-5);
+        let n = (a.position - b.position).normalize();
+        let ft = f.force_i - n * f.force_i.dot(&n);
+        let limit = l.mu * l.kn * f.overlap.max(0.0);
+        prop_assert!(ft.norm() <= limit * (1.0 + 1e-12) + 1e-18, "|Ft| = {} > {}", ft.norm(), limit);
+    }
+
+    #[test]
+    fn zero_force_and_fresh_history_when_apart((a, b, h) in pair_state()) {
+        let mut hist = h;
+        let f = evaluate_pair(&law(), &a, &b, &mut hist, 1e-5);
+        if f.overlap <= 0.0 {
+            prop_assert_eq!(f.force_i, Vec3::zeros());
+            prop_assert_eq!(f.torque_i, Vec3::zeros());
+            prop_assert_eq!(f.torque_j, Vec3::zeros());
+            prop_assert_eq!(hist, Vec3::zeros());
+        }
+    }
+
+    #[test]
+    fn spring_lies_in_tangent_plane((a, b, h) in pair_state()) {
+        let mut hist = h;
+        let f = evaluate_pair(&law(), &a, &b, &mut hist, 1e-5);
+        let n = (a.position - b.position).normalize();
+        prop_assert!(hist.dot(&n).abs() <= 1e-12 * hist.norm() + 1e-30, "f={:?}", f);
+    }
+
+    #[test]
+    fn objective_under_rotation_and_translation(
+        (a, b, h) in pair_state(),
+        axis in v3(1.0).prop_filter("axis", |v| v.norm() > 1e-3),
+        angle in -3.1..3.1f64,
+        shift in v3(1.0),
+    ) {
+        let rot = Rotation3::from_axis_angle(&Unit::new_normalize(axis), angle);
+        let tr = |q: &Body| Body {
+            position: rot * q.position + shift,
+            velocity: rot * q.velocity,
+            angular_velocity: rot * q.angular_velocity,
+            ..*q
+        };
+        let (mut h1, mut h2) = (h, rot * h);
+        let f1 = evaluate_pair(&law(), &a, &b, &mut h1, 1e-5);
+        let f2 = evaluate_pair(&law(), &tr(&a), &tr(&b), &mut h2, 1e-5);
+        let tol = 1e-9 * (f1.force_i.norm() + 1e-12);
+        prop_assert!((rot * f1.force_i - f2.force_i).norm() <= tol);
+        prop_assert!((rot * f1.torque_i - f2.torque_i).norm() <= 1e-9 * (f1.torque_i.norm() + 1e-15));
+        prop_assert!((rot * f1.torque_j - f2.torque_j).norm() <= 1e-9 * (f1.torque_j.norm() + 1e-15));
+        prop_assert!((rot * h1 - h2).norm() <= 1e-9 * (h1.norm() + 1e-15));
+    }
+
+    #[test]
+    fn dissipative_contact_never_creates_energy_in_a_collision(
+        dir in v3(1.0).prop_filter("direction", |d| d.norm() > 1e-3),
+        offset in -0.9..0.9f64,
+        speed in 0.05..1.0f64,
+        wi in v3(200.0),
+        wj in v3(200.0),
+        ri in 1.4e-3..1.6e-3f64,
+        rj in 1.4e-3..1.6e-3f64,
+    ) {
+        // A full oblique collision with spin, integrated with the engine (no gravity): total
+        // kinetic energy after the contact is never above its value before.
+        let n = dir.normalize();
+        let side = if n.x.abs() < 0.9 { Vec3::x() } else { Vec3::y() };
+        let t = n.cross(&side).normalize();
+        let gap = 2e-5;
+        let xi = n * (ri + rj + gap) * 0.5 + t * offset * (ri + rj) * 0.5;
+        let xj = -xi;
+        let rel = -(xi - xj).normalize() * speed;
+        let mut sim = SimulationBuilder::new()
+            .gravity(Vec3::zeros())
+            .dt(1e-6)
+            .threads(1)
+            .add_particle(ParticleInit::at_rest(xi, ri).with_velocity(rel * 0.5).with_angular_velocity(wi))
+            .add_particle(ParticleInit::at_rest(xj, rj).with_velocity(-rel * 0.5).with_angular_velocity(wj))
+            .build()
+            .unwrap();
+        let e0 = sim.particles().kinetic_energy();
+        sim.run_steps(2000).unwrap();
+        let e1 = sim.particles().kinetic_energy();
+        prop_assert!(e1 <= e0 * (1.0 + 1e-9), "KE grew from {} to {}", e0, e1);
+    }
+
+    #[test]
+    fn wall_contact_bounds((a, _b, h) in pair_state(), overlap in 1e-7..1e-4f64, wv in v3(0.2)) {
+        let l = law();
+        let n = vec3(0.0, 1.0, 0.0);
+        let wall = WallContact { kind: WallKind::Shell, normal: n, overlap, wall_velocity: vec3(wv.x, 0.0, wv.z), frictional: true };
+        let mut hist = h;
+        let (f, t) = evaluate_wall(&l, &a, &wall, &mut hist, 1e-5);
+        prop_assert!(f.dot(&n) >= 0.0);
+        let ft = f - n * f.dot(&n);
+        prop_assert!(ft.norm() <= l.mu * l.kn * overlap * (1.0 + 1e-12));
+        // Torque is the tangential force acting at the contact point, -a n x F.
+        let arm = a.radius - 0.5 * overlap;
+        prop_assert!((t + n.cross(&f) * arm).norm() <= 1e-12 * (t.norm() + 1e-20));
+        prop_assert!(hist.dot(&n).abs() <= 1e-12 * hist.norm() + 1e-30);
+    }
+}

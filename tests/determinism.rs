@@ -1,0 +1,48 @@
+//! Determinism contract: the same seed gives bitwise identical particle state after N steps
+//! for any rayon thread count.
+
+use drumdem::prelude::*;
+
+fn state<G: Geometry>(sim: &Simulation<LinearSpringDashpot, G>) -> Vec<u64> {
+    let p = sim.particles();
+    let mut out = Vec::new();
+    for i in 0..p.len() {
+        for v in [p.positions()[i], p.velocities()[i], p.angular_velocities()[i], p.forces()[i]] {
+            out.extend(v.iter().map(|c| c.to_bits()));
+        }
+        out.push(p.images()[i] as u64);
+    }
+    out.extend(sim.pair_history().iter().flat_map(|h| h.iter().map(|c| c.to_bits())));
+    out
+}
+
+fn run<G: Geometry>(g: G, threads: usize, steps: u64) -> Vec<u64> {
+    let mut sim = SimulationBuilder::new().geometry(g).fill(Fill::lattice(1500)).seed(11).threads(threads).build().unwrap();
+    sim.run_steps(steps).unwrap();
+    assert!(sim.neighbours().builds() > 1, "the test must cover neighbour rebuilds");
+    state(&sim)
+}
+
+#[test]
+fn periodic_drum_is_bitwise_identical_for_1_and_2_threads() {
+    let g = Drum::periodic(0.03, 0.04, rpm(10.0));
+    let a = run(g, 1, 4000);
+    let b = run(g, 2, 4000);
+    assert!(a == b, "1 and 2 threads differ");
+}
+
+#[test]
+fn capped_drum_is_bitwise_identical_for_1_and_3_threads() {
+    let g = Drum::capped(0.03, 0.04, rpm(10.0));
+    let a = run(g, 1, 3000);
+    let b = run(g, 3, 3000);
+    assert!(a == b, "1 and 3 threads differ");
+}
+
+#[test]
+fn different_seeds_differ() {
+    let g = Drum::periodic(0.03, 0.04, rpm(10.0));
+    let a = SimulationBuilder::new().geometry(g).fill(Fill::lattice(200)).seed(1).build().unwrap();
+    let b = SimulationBuilder::new().geometry(g).fill(Fill::lattice(200)).seed(2).build().unwrap();
+    assert_ne!(state(&a), state(&b));
+}

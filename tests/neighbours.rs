@@ -1,0 +1,110 @@
+//! The cell list with Verlet skin finds exactly the pairs an O(N²) search finds, with and
+//! without periodic wrap, and keeps contact history across rebuilds.
+
+use drumdem::geometry::{Capped, Drum, FreeSpace, Geometry, Periodic};
+use drumdem::math::{Vec3, vec3};
+use drumdem::neighbour::{NeighbourList, brute_force_pairs};
+use proptest::prelude::*;
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+fn random_cloud<G: Geometry>(g: &G, n: usize, seed: u64, radius: f64, length: f64) -> (Vec<Vec3>, Vec<f64>) {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut x = Vec::new();
+    let mut r = Vec::new();
+    while x.len() < n {
+        let p = vec3(rng.random_range(-radius..radius), rng.random_range(-radius..radius), rng.random_range(0.0..length));
+        if g.contains(&p) {
+            x.push(p);
+            r.push(rng.random_range(1.4e-3..1.6e-3));
+        }
+    }
+    (x, r)
+}
+
+fn check<G: Geometry>(g: &G, x: &[Vec3], r: &[f64], skin: f64) {
+    let mut nl = NeighbourList::new(skin);
+    let mut hist: Vec<()> = Vec::new();
+    nl.rebuild(g, x, x, r, &mut hist);
+    let mut got: Vec<(u32, u32)> = nl.pairs().collect();
+    got.sort();
+    let want = brute_force_pairs(g, x, r, skin);
+    assert_eq!(got, want, "cell list and brute force disagree");
+    assert_eq!(hist.len(), nl.len());
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(24))]
+
+    #[test]
+    fn periodic_drum_matches_brute_force(seed in 0u64..10_000, n in 50usize..800) {
+        let g = Drum::periodic(0.02, 0.03, 0.0);
+        let (x, r) = random_cloud(&g, n, seed, 0.02, 0.03);
+        check(&g, &x, &r, 3e-4);
+    }
+
+    #[test]
+    fn capped_drum_matches_brute_force(seed in 0u64..10_000, n in 50usize..800) {
+        let g = Drum::capped(0.02, 0.03, 0.0);
+        let (x, r) = random_cloud(&g, n, seed, 0.02, 0.03);
+        check(&g, &x, &r, 3e-4);
+    }
+
+    #[test]
+    fn free_space_matches_brute_force(seed in 0u64..10_000, n in 2usize..400) {
+        let (x, r) = random_cloud(&FreeSpace, n, seed, 0.01, 0.02);
+        check(&FreeSpace, &x, &r, 1e-3);
+    }
+
+    #[test]
+    fn short_periodic_cell_matches_brute_force(seed in 0u64..10_000, n in 10usize..200) {
+        // Fewer than three cells along the axis: the stencil must not count a cell twice.
+        let g = Drum::periodic(0.01, 0.0075, 0.0);
+        let (x, r) = random_cloud(&g, n, seed, 0.01, 0.0075);
+        check(&g, &x, &r, 3e-4);
+    }
+}
+
+#[test]
+fn pairs_across_the_seam_are_found() {
+    let g: Drum<Periodic> = Drum::periodic(0.02, 0.03, 0.0);
+    let x = vec![vec3(0.0, 0.0, 0.0005), vec3(0.0, 0.0, 0.0295)];
+    let r = vec![1.5e-3, 1.5e-3];
+    let mut nl = NeighbourList::new(3e-4);
+    let mut hist: Vec<()> = Vec::new();
+    nl.rebuild(&g, &x, &x, &r, &mut hist);
+    assert_eq!(nl.pairs().collect::<Vec<_>>(), vec![(0, 1)]);
+    let c: Drum<Capped> = Drum::capped(0.02, 0.03, 0.0);
+    nl.rebuild(&c, &x, &x, &r, &mut hist);
+    assert!(nl.is_empty());
+}
+
+#[test]
+fn history_survives_rebuild() {
+    let g = Drum::periodic(0.02, 0.03, 0.0);
+    let (x, r) = random_cloud(&g, 400, 3, 0.02, 0.03);
+    let mut nl = NeighbourList::new(3e-4);
+    let mut hist: Vec<u64> = Vec::new();
+    nl.rebuild(&g, &x, &x, &r, &mut hist);
+    // Tag every pair with a value derived from its members.
+    let tags: Vec<u64> = nl.pairs().map(|(i, j)| (i as u64) << 32 | j as u64).collect();
+    hist.copy_from_slice(&tags);
+    // Shift every particle a little (wrapping z) and rebuild: surviving pairs keep their tag.
+    let moved: Vec<Vec3> = x
+        .iter()
+        .map(|p| {
+            let mut im = 0;
+            let z = g.wrap(p.z + 1e-4, &mut im);
+            vec3(p.x * 0.999, p.y, z)
+        })
+        .collect();
+    nl.rebuild(&g, &moved, &moved, &r, &mut hist);
+    let mut kept = 0;
+    for ((i, j), h) in nl.pairs().zip(&hist) {
+        if *h != 0 {
+            assert_eq!(*h, (i as u64) << 32 | j as u64);
+            kept += 1;
+        }
+    }
+    assert!(kept > 0);
+}
