@@ -98,12 +98,12 @@ where
         sim.contacts().len(),
         2.0 * sim.contacts().len() as f64 / n as f64
     );
+    println!("pair list: {} pairs ({:.2} per particle)", sim.neighbours().len(), sim.neighbours().len() as f64 / n as f64);
     let st = sim.stage_times();
     let pct = |x: f64| 100.0 * x / st.total();
     println!(
-        "time per stage: pairs {:.1} %, gather+walls {:.1} %, rebuild {:.1} %, wrap {:.1} %, integrate+other {:.1} %",
-        pct(st.pairs),
-        pct(st.gather),
+        "time per stage: contact forces {:.1} %, rebuild {:.1} %, wrap {:.1} %, integrate+other {:.1} %",
+        pct(st.forces),
         pct(st.rebuild),
         pct(st.wrap),
         pct(st.other)

@@ -22,16 +22,46 @@ pub trait ForceField {
 
 /// A time-stepping scheme for translational and rotational motion of spheres.
 pub trait Integrator: Send + Sync + std::fmt::Debug + 'static {
+    /// True when [`Integrator::step`] itself reports non-finite state
+    /// ([`crate::Error::NonFiniteState`]); otherwise the simulation checks after each step.
+    const CHECKS_FINITE: bool = false;
     /// Short name, for output.
     fn name(&self) -> &'static str;
     /// Advances `particles` by `dt` (s), calling `forces` as the scheme requires.
     fn step<F: ForceField>(&mut self, particles: &mut Particles, forces: &mut F, dt: f64) -> Result<()>;
     /// Forgets any history (after the state was changed from outside).
     fn reset(&mut self);
+    /// Reorders per-particle history along with the particles: the particle at index
+    /// `order[k]` moved to index `k` (see [`Particles::permute`]).
+    fn permute(&mut self, order: &[u32]);
     /// Approximate heap memory held, bytes.
     fn memory_bytes(&self) -> usize {
         0
     }
+}
+
+/// A sum that is finite exactly when every component of x, v and w is finite (NaN and
+/// infinity propagate; finite values this large do not occur in a validated scene), so
+/// the non-finite check costs a few additions per particle.
+#[inline(always)]
+fn finite_sum(x: &Vec3, v: &Vec3, w: &Vec3) -> f64 {
+    // Multiplying by zero turns every finite value into 0 and keeps NaN/inf as NaN.
+    ((x.x + x.y + x.z) + (v.x + v.y + v.z) + (w.x + w.y + w.z)) * 0.0
+}
+
+/// Reports the first particle (by index) with a non-finite position, velocity or angular
+/// velocity as [`crate::Error::NonFiniteState`] (step 0: the simulation fills in the step).
+pub fn first_non_finite(p: &Particles) -> Result<()> {
+    for i in 0..p.len() {
+        for (what, v) in
+            [("position", &p.positions[i]), ("velocity", &p.velocities[i]), ("angular velocity", &p.angular_velocities[i])]
+        {
+            if !crate::math::is_finite(v) {
+                return Err(crate::Error::NonFiniteState { id: p.ids[i], what, step: 0 });
+            }
+        }
+    }
+    Ok(())
 }
 
 /// Minimum particles per parallel work item.
@@ -72,6 +102,8 @@ fn ab(level: u8, f0: &Vec3, f1: &Vec3, f2: &Vec3) -> Vec3 {
 }
 
 impl Integrator for AdamsBashforth3 {
+    const CHECKS_FINITE: bool = true;
+
     fn name(&self) -> &'static str {
         "adams-bashforth-3"
     }
@@ -84,7 +116,7 @@ impl Integrator for AdamsBashforth3 {
             self.level = 0;
         }
         let level = self.level;
-        (
+        let finite = (
             p.positions.par_iter_mut(),
             p.velocities.par_iter_mut(),
             p.angular_velocities.par_iter_mut(),
@@ -96,7 +128,7 @@ impl Integrator for AdamsBashforth3 {
         )
             .into_par_iter()
             .with_min_len(MIN_LEN)
-            .for_each(|(x, v, w, f, t, im, ii, h)| {
+            .map(|(x, v, w, f, t, im, ii, h)| {
                 let a = f * *im;
                 let alpha = t * *ii;
                 let dx = ab(level, v, &h[2], &h[3]);
@@ -106,14 +138,23 @@ impl Integrator for AdamsBashforth3 {
                 *x += dx * dt;
                 *v += dv * dt;
                 *w += dw * dt;
-            });
+                finite_sum(x, v, w)
+            })
+            .reduce(|| 0.0, |a, b| a + b)
+            .is_finite();
         self.level = (level + 1).min(2);
-        Ok(())
+        if finite { Ok(()) } else { first_non_finite(p) }
     }
 
     fn reset(&mut self) {
         self.history.clear();
         self.level = 0;
+    }
+
+    fn permute(&mut self, order: &[u32]) {
+        if self.history.len() == order.len() {
+            crate::particles::permute_vec(&mut self.history, order);
+        }
     }
 
     fn memory_bytes(&self) -> usize {
@@ -136,8 +177,10 @@ impl VelocityVerlet {
     }
 }
 
-fn kick(p: &mut Particles, half_dt: f64) {
+/// v += F/m · h, ω += τ/I · h; returns whether the state is finite afterwards.
+fn kick(p: &mut Particles, half_dt: f64) -> bool {
     (
+        p.positions.par_iter(),
         p.velocities.par_iter_mut(),
         p.angular_velocities.par_iter_mut(),
         p.forces.par_iter(),
@@ -147,13 +190,18 @@ fn kick(p: &mut Particles, half_dt: f64) {
     )
         .into_par_iter()
         .with_min_len(MIN_LEN)
-        .for_each(|(v, w, f, t, im, ii)| {
+        .map(|(x, v, w, f, t, im, ii)| {
             *v += f * (*im * half_dt);
             *w += t * (*ii * half_dt);
-        });
+            finite_sum(x, v, w)
+        })
+        .reduce(|| 0.0, |a, b| a + b)
+        .is_finite()
 }
 
 impl Integrator for VelocityVerlet {
+    const CHECKS_FINITE: bool = true;
+
     fn name(&self) -> &'static str {
         "velocity-verlet"
     }
@@ -163,14 +211,15 @@ impl Integrator for VelocityVerlet {
             forces.compute(p)?;
             self.have_forces = true;
         }
-        kick(p, 0.5 * dt);
+        let _ = kick(p, 0.5 * dt);
         p.positions.par_iter_mut().zip(p.velocities.par_iter()).with_min_len(MIN_LEN).for_each(|(x, v)| *x += v * dt);
         forces.compute(p)?;
-        kick(p, 0.5 * dt);
-        Ok(())
+        if kick(p, 0.5 * dt) { Ok(()) } else { first_non_finite(p) }
     }
 
     fn reset(&mut self) {
         self.have_forces = false;
     }
+
+    fn permute(&mut self, _order: &[u32]) {}
 }

@@ -30,10 +30,6 @@ pub struct NeighbourList {
     first: Vec<u32>,
     /// Second member of each pair (`> first`).
     second: Vec<u32>,
-    /// `col_start[j]..col_start[j + 1]` indexes `col_pairs`: the pairs whose second member is
-    /// `j`, ascending.
-    col_start: Vec<u32>,
-    col_pairs: Vec<u32>,
     /// Unwrapped positions at the last build, m.
     reference: Vec<Vec3>,
     builds: u64,
@@ -158,12 +154,11 @@ impl NeighbourList {
     pub(crate) fn row(&self, i: usize) -> std::ops::Range<usize> {
         self.row_start[i] as usize..self.row_start[i + 1] as usize
     }
-    /// Pair indices whose second member is `j`.
+    /// End of the pair range of rows `..i` (the start of row `i`, or the total for `i = n`).
     #[inline(always)]
-    pub(crate) fn column(&self, j: usize) -> &[u32] {
-        &self.col_pairs[self.col_start[j] as usize..self.col_start[j + 1] as usize]
+    pub(crate) fn row_end(&self, i: usize) -> usize {
+        self.row_start[i] as usize
     }
-
     /// Unwrapped positions at the last build (m), or `None` before the first build.
     pub fn reference(&self) -> Option<&[Vec3]> {
         if self.builds == 0 { None } else { Some(&self.reference) }
@@ -174,17 +169,8 @@ impl NeighbourList {
         max_displacement2 > 0.25 * self.skin * self.skin
     }
 
-    /// Rebuilds the list for `positions` (wrapped), `unwrapped` (for the rebuild criterion)
-    /// and `radii`, carrying each surviving pair's entry of `history` to its new slot (new
-    /// pairs start from `H::default()`).
-    pub fn rebuild<G: Geometry, H: Copy + Default + Send + Sync>(
-        &mut self,
-        geometry: &G,
-        positions: &[Vec3],
-        unwrapped: &[Vec3],
-        radii: &[f64],
-        history: &mut Vec<H>,
-    ) {
+    /// Sorts particles into cells (counting sort) and returns the grid.
+    fn sort_into_cells<G: Geometry>(&mut self, geometry: &G, positions: &[Vec3], radii: &[f64]) -> Grid {
         let n = positions.len();
         let r_max = radii.iter().copied().fold(0.0, f64::max);
         let cutoff = 2.0 * r_max + self.skin;
@@ -200,8 +186,6 @@ impl NeighbourList {
             b
         });
         let grid = Grid::new(bounds, cutoff, geometry.period().is_some(), 4 * n + 64);
-
-        // Counting sort of particles by cell.
         let ncell = grid.dims.iter().product::<usize>();
         self.cell_of.clear();
         self.cell_of.extend(positions.iter().map(|x| grid.index(grid.coords(x)) as u32));
@@ -215,13 +199,49 @@ impl NeighbourList {
         }
         self.sorted.clear();
         self.sorted.resize(n, 0);
-        {
-            let mut fill = self.cell_start.clone();
-            for (i, &c) in self.cell_of.iter().enumerate() {
-                self.sorted[fill[c as usize] as usize] = i as u32;
-                fill[c as usize] += 1;
-            }
+        let mut fill = self.cell_start.clone();
+        for (i, &c) in self.cell_of.iter().enumerate() {
+            self.sorted[fill[c as usize] as usize] = i as u32;
+            fill[c as usize] += 1;
         }
+        grid
+    }
+
+    /// The particles' order by cell (z slab, then y, then x; ties in index order): entry `k`
+    /// is the current index of the particle that should move to index `k`. Reordering the
+    /// particles by it puts neighbours close in memory.
+    pub fn cell_order<G: Geometry>(&mut self, geometry: &G, positions: &[Vec3], radii: &[f64]) -> Vec<u32> {
+        self.sort_into_cells(geometry, positions, radii);
+        self.sorted.clone()
+    }
+
+    /// Rebuilds the list for `positions` (wrapped), `unwrapped` (for the rebuild criterion)
+    /// and `radii`, carrying each surviving pair's entry of `history` to its new slot (new
+    /// pairs start from `H::default()`).
+    pub fn rebuild<G: Geometry, H: Copy + Default + Send + Sync>(
+        &mut self,
+        geometry: &G,
+        positions: &[Vec3],
+        unwrapped: &[Vec3],
+        radii: &[f64],
+        history: &mut Vec<H>,
+    ) {
+        self.rebuild_reordered(geometry, positions, unwrapped, radii, history, None)
+    }
+
+    /// As [`Self::rebuild`], after the particles were reordered: `previous[i]` is the index
+    /// that particle `i` had when the list was last built.
+    pub fn rebuild_reordered<G: Geometry, H: Copy + Default + Send + Sync>(
+        &mut self,
+        geometry: &G,
+        positions: &[Vec3],
+        unwrapped: &[Vec3],
+        radii: &[f64],
+        history: &mut Vec<H>,
+        previous: Option<&[u32]>,
+    ) {
+        let n = positions.len();
+        let grid = self.sort_into_cells(geometry, positions, radii);
 
         // Rows in parallel over fixed chunks of particles.
         let skin = self.skin;
@@ -279,47 +299,49 @@ impl NeighbourList {
         self.first.clear();
         self.second.reserve(total);
         history.reserve(total);
+        let old_n = old_row_start.len().saturating_sub(1);
         let mut i = 0usize;
         for (counts, partners) in &chunks {
             let mut at = 0usize;
             for &cnt in counts {
                 let row = &partners[at..at + cnt as usize];
                 at += cnt as usize;
-                let (olo, ohi) = if i + 1 < old_row_start.len() {
-                    (old_row_start[i] as usize, old_row_start[i + 1] as usize)
-                } else {
-                    (0, 0)
-                };
-                let mut o = olo;
-                for &j in row {
-                    while o < ohi && old_second[o] < j {
-                        o += 1;
+                match previous {
+                    None => {
+                        // Same order as before: merge the sorted old and new rows.
+                        let (olo, ohi) =
+                            if i < old_n { (old_row_start[i] as usize, old_row_start[i + 1] as usize) } else { (0, 0) };
+                        let mut o = olo;
+                        for &j in row {
+                            while o < ohi && old_second[o] < j {
+                                o += 1;
+                            }
+                            history.push(if o < ohi && old_second[o] == j { old_history[o] } else { H::default() });
+                        }
                     }
-                    let h = if o < ohi && old_second[o] == j { old_history[o] } else { H::default() };
-                    history.push(h);
-                    self.first.push(i as u32);
-                    self.second.push(j);
+                    Some(prev) => {
+                        // Reordered: look each pair up under its old indices.
+                        for &j in row {
+                            let (a, b) = (prev[i].min(prev[j as usize]), prev[i].max(prev[j as usize]));
+                            let h = if (a as usize) < old_n {
+                                let lo = old_row_start[a as usize] as usize;
+                                let hi = old_row_start[a as usize + 1] as usize;
+                                match old_second[lo..hi].binary_search(&b) {
+                                    Ok(o) => old_history[lo + o],
+                                    Err(_) => H::default(),
+                                }
+                            } else {
+                                H::default()
+                            };
+                            history.push(h);
+                        }
+                    }
                 }
+                self.first.extend(std::iter::repeat_n(i as u32, row.len()));
+                self.second.extend_from_slice(row);
                 self.row_start.push(self.second.len() as u32);
                 i += 1;
             }
-        }
-
-        // Transpose: pairs by second member, ascending pair index.
-        self.col_start.clear();
-        self.col_start.resize(n + 1, 0);
-        for &j in &self.second {
-            self.col_start[j as usize + 1] += 1;
-        }
-        for j in 0..n {
-            self.col_start[j + 1] += self.col_start[j];
-        }
-        self.col_pairs.clear();
-        self.col_pairs.resize(self.second.len(), 0);
-        let mut fill = self.col_start.clone();
-        for (k, &j) in self.second.iter().enumerate() {
-            self.col_pairs[fill[j as usize] as usize] = k as u32;
-            fill[j as usize] += 1;
         }
 
         self.reference.clear();
@@ -332,8 +354,6 @@ impl NeighbourList {
         4 * (self.row_start.capacity()
             + self.first.capacity()
             + self.second.capacity()
-            + self.col_start.capacity()
-            + self.col_pairs.capacity()
             + self.cell_of.capacity()
             + self.cell_start.capacity()
             + self.sorted.capacity())

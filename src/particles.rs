@@ -269,10 +269,33 @@ impl Particles {
         let m: f64 = self.masses.iter().sum();
         (0..self.len()).map(|i| self.unwrapped_position(i) * self.masses[i]).sum::<Vec3>() / m
     }
+    /// Reorders every per-particle array: the particle at index `order[k]` moves to index `k`.
+    /// `order` must be a permutation of `0..len()`.
+    pub fn permute(&mut self, order: &[u32]) {
+        debug_assert_eq!(order.len(), self.len());
+        permute_vec(&mut self.ids, order);
+        permute_vec(&mut self.positions, order);
+        permute_vec(&mut self.velocities, order);
+        permute_vec(&mut self.angular_velocities, order);
+        permute_vec(&mut self.radii, order);
+        permute_vec(&mut self.masses, order);
+        permute_vec(&mut self.inv_masses, order);
+        permute_vec(&mut self.inv_inertias, order);
+        permute_vec(&mut self.images, order);
+        permute_vec(&mut self.forces, order);
+        permute_vec(&mut self.torques, order);
+    }
+
     /// Index of the particle with stable id `id`.
     pub fn index_of(&self, id: u32) -> Option<usize> {
         self.ids.iter().position(|&x| x == id)
     }
+}
+
+/// Reorders `v` so that `v_new[k] = v_old[order[k]]`.
+pub fn permute_vec<T: Copy>(v: &mut Vec<T>, order: &[u32]) {
+    let old = std::mem::take(v);
+    v.extend(order.iter().map(|&o| old[o as usize]));
 }
 
 /// Generates the paper's initial state: lattice sites in `geometry`, sizes from `sizes`,

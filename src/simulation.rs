@@ -15,7 +15,7 @@ use crate::contact::{ContactLaw, LinearSpringDashpot, pair_kernel, wall_kernel};
 use crate::error::{Error, Result, check_finite, check_positive};
 use crate::geometry::{FreeSpace, Geometry, WallKind};
 use crate::integrator::{AdamsBashforth3, ForceField, Integrator};
-use crate::math::{Vec3, is_finite, vec3};
+use crate::math::{Vec3, vec3};
 use crate::neighbour::NeighbourList;
 use crate::particles::{Fill, ParticleInit, Particles, SizeDistribution, lattice_fill};
 
@@ -97,10 +97,8 @@ pub struct StageTimes {
     pub wrap: f64,
     /// Neighbour-list rebuilds, history carried over.
     pub rebuild: f64,
-    /// Pair contact forces.
-    pub pairs: f64,
-    /// Per-particle gather of pair forces, wall contacts and gravity.
-    pub gather: f64,
+    /// Pair contact forces, wall contacts and gravity.
+    pub forces: f64,
     /// Everything else in the step: the integrator's updates, the finite-state check,
     /// observers.
     pub other: f64,
@@ -109,7 +107,7 @@ pub struct StageTimes {
 impl StageTimes {
     /// Sum of all stages, s.
     pub fn total(&self) -> f64 {
-        self.wrap + self.rebuild + self.pairs + self.gather + self.other
+        self.wrap + self.rebuild + self.forces + self.other
     }
 }
 
@@ -128,11 +126,23 @@ struct Engine<L: ContactLaw, G: Geometry> {
     neighbours: NeighbourList,
     pair_history: Vec<L::History>,
     wall_history: Vec<L::History>,
-    results: Vec<PairResult>,
+    /// Particle ranges of the blocks of the parallel force loop.
+    blocks: Vec<(u32, u32)>,
+    /// Pairs whose members lie in different blocks, ascending; `boundary_start[b]..` per block.
+    boundary: Vec<u32>,
+    boundary_start: Vec<u32>,
+    boundary_results: Vec<PairResult>,
+    /// For each particle, the slots of `boundary` in which it is the second member.
+    incoming_start: Vec<u32>,
+    incoming: Vec<u32>,
     unwrapped: Vec<Vec3>,
     step: u64,
     time: f64,
     times: StageTimes,
+    /// Reorder particles by cell at each rebuild.
+    spatial_sort: bool,
+    /// Set by `prepare`: the next `compute` may skip the displacement check.
+    prepared: bool,
 }
 
 impl<L: ContactLaw, G: Geometry> Engine<L, G> {
@@ -167,120 +177,273 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
         }
     }
 
-    fn rebuild(&mut self, p: &Particles) {
+    fn rebuild(&mut self, p: &Particles, previous: Option<&[u32]>) {
         self.unwrapped.clear();
         self.unwrapped.extend((0..p.len()).map(|i| p.unwrapped_position(i)));
-        self.neighbours.rebuild(&self.geometry, &p.positions, &self.unwrapped, &p.radii, &mut self.pair_history);
-        self.results.resize(self.neighbours.len(), PairResult::default());
+        self.neighbours.rebuild_reordered(
+            &self.geometry,
+            &p.positions,
+            &self.unwrapped,
+            &p.radii,
+            &mut self.pair_history,
+            previous,
+        );
+        self.plan_blocks(p.len());
     }
 
-    fn pair_forces(&mut self, p: &Particles) -> Worst {
-        let (geometry, law, dt) = (&self.geometry, &self.law, self.dt);
-        let (first, second) = (self.neighbours.first(), self.neighbours.second());
-        self.results
-            .par_iter_mut()
-            .zip(self.pair_history.par_iter_mut())
-            .enumerate()
-            .with_min_len(MIN_LEN)
-            .map(|(k, (res, hist))| {
-                let i = first[k] as usize;
-                let j = second[k] as usize;
-                let d = geometry.min_image(p.positions[i] - p.positions[j]);
-                let (mi, mj) = (p.masses[i], p.masses[j]);
-                let (ri, rj) = (p.radii[i], p.radii[j]);
-                match pair_kernel(
-                    law,
-                    d,
-                    ri,
-                    rj,
-                    &p.velocities[i],
-                    &p.velocities[j],
-                    &p.angular_velocities[i],
-                    &p.angular_velocities[j],
-                    mi * mj / (mi + mj),
-                    hist,
-                    dt,
-                ) {
-                    Some((force, torque_i, torque_j, overlap)) => {
-                        *res = PairResult { force, torque_i, torque_j };
-                        let radius = ri.min(rj);
-                        Worst { ratio: overlap / radius, i, other: Other::Particle(j), overlap, radius }
-                    }
-                    None => {
-                        *res = PairResult::default();
-                        Worst::NONE
-                    }
-                }
-            })
-            .reduce(|| Worst::NONE, Worst::max)
-    }
-
-    fn gather(&mut self, p: &mut Particles) -> Worst {
-        let (geometry, law, dt, g, t) = (&self.geometry, &self.wall_law, self.dt, self.gravity, self.time);
-        let (results, nl) = (&self.results, &self.neighbours);
-        let (positions, velocities, omegas, radii, masses) =
-            (&p.positions, &p.velocities, &p.angular_velocities, &p.radii, &p.masses);
-        p.forces
-            .par_iter_mut()
-            .zip(p.torques.par_iter_mut())
-            .zip(self.wall_history.par_iter_mut())
-            .enumerate()
-            .with_min_len(MIN_LEN)
-            .map(|(i, ((fo, to), wh))| {
-                let mut f = Vec3::zeros();
-                let mut t_ = Vec3::zeros();
-                for &k in nl.column(i) {
-                    let r = &results[k as usize];
-                    f -= r.force;
-                    t_ += r.torque_j;
-                }
-                for k in nl.row(i) {
-                    let r = &results[k];
-                    f += r.force;
-                    t_ += r.torque_i;
-                }
-                let mut worst = Worst::NONE;
-                let mut touched_shell = false;
-                let (x, r, m) = (&positions[i], radii[i], masses[i]);
-                geometry.wall_contacts(x, r, t, |c| {
-                    if c.frictional {
-                        touched_shell = true;
-                    }
-                    let (wf, wt) = wall_kernel(law, &c, r, &velocities[i], &omegas[i], m, wh, dt);
-                    f += wf;
-                    t_ += wt;
-                    worst = Worst::max(
-                        worst,
-                        Worst { ratio: c.overlap / r, i, other: Other::Wall(c.kind), overlap: c.overlap, radius: r },
-                    );
-                });
-                if !touched_shell {
-                    *wh = L::History::default();
-                }
-                *fo = f + g * m;
-                *to = t_;
-                worst
-            })
-            .reduce(|| Worst::NONE, Worst::max)
-    }
-}
-
-impl<L: ContactLaw, G: Geometry> ForceField for Engine<L, G> {
-    fn compute(&mut self, p: &mut Particles) -> Result<()> {
+    /// Start of a step: wrap, check the rebuild criterion, and when a rebuild is due, first
+    /// reorder particles (and the integrator's history) by cell.
+    fn prepare<I: Integrator>(&mut self, p: &mut Particles, integrator: &mut I) {
         let t0 = Instant::now();
         let disp2 = self.wrap_and_displacement(p);
         let t1 = Instant::now();
         self.times.wrap += (t1 - t0).as_secs_f64();
         if self.neighbours.needs_rebuild(disp2) {
-            self.rebuild(p);
+            if self.spatial_sort {
+                let order = self.neighbours.cell_order(&self.geometry, &p.positions, &p.radii);
+                p.permute(&order);
+                integrator.permute(&order);
+                crate::particles::permute_vec(&mut self.wall_history, &order);
+                self.rebuild(p, Some(&order));
+            } else {
+                self.rebuild(p, None);
+            }
+        }
+        self.times.rebuild += t1.elapsed().as_secs_f64();
+        self.prepared = true;
+    }
+
+    /// Splits the particles into contiguous blocks for the parallel force loop and indexes
+    /// the pairs that cross from one block into a later one.
+    fn plan_blocks(&mut self, n: usize) {
+        let threads = rayon::current_num_threads();
+        let nb = if threads <= 1 { 1 } else { (4 * threads).min(n / 128).max(1) };
+        self.blocks.clear();
+        for b in 0..nb {
+            self.blocks.push(((b * n / nb) as u32, ((b + 1) * n / nb) as u32));
+        }
+        let (first, second) = (self.neighbours.first(), self.neighbours.second());
+        self.boundary.clear();
+        self.boundary_start.clear();
+        for &(lo, hi) in &self.blocks {
+            self.boundary_start.push(self.boundary.len() as u32);
+            let _ = lo;
+            for k in self.neighbours.row(lo as usize).start..self.neighbours.row_end(hi as usize) {
+                debug_assert!(first[k] >= lo && first[k] < hi);
+                if second[k] >= hi {
+                    self.boundary.push(k as u32);
+                }
+            }
+        }
+        self.boundary_start.push(self.boundary.len() as u32);
+        self.boundary_results.resize(self.boundary.len(), PairResult::default());
+        // Incoming boundary pairs per particle (second member), in ascending pair order.
+        self.incoming_start.clear();
+        self.incoming_start.resize(n + 1, 0);
+        for &k in &self.boundary {
+            self.incoming_start[second[k as usize] as usize + 1] += 1;
+        }
+        for j in 0..n {
+            self.incoming_start[j + 1] += self.incoming_start[j];
+        }
+        self.incoming.clear();
+        self.incoming.resize(self.boundary.len(), 0);
+        let mut fill = self.incoming_start.clone();
+        for (slot, &k) in self.boundary.iter().enumerate() {
+            let j = second[k as usize] as usize;
+            self.incoming[fill[j] as usize] = slot as u32;
+            fill[j] += 1;
+        }
+    }
+
+    /// Contact forces, wall forces and gravity, accumulated per particle in ascending pair
+    /// order whatever the blocking, so the result is bitwise independent of thread count.
+    ///
+    /// Phase 1 evaluates the pairs that cross blocks into a buffer. Phase 2 runs the blocks
+    /// in parallel: each particle starts from its incoming cross-block contributions (all of
+    /// which precede the block's own pairs in pair order), then the block's pairs are
+    /// evaluated in order and added to both members directly, then walls and gravity.
+    fn contact_forces(&mut self, p: &mut Particles) -> Worst {
+        let (geometry, law, wall_law, dt, g, t) =
+            (&self.geometry, &self.law, &self.wall_law, self.dt, self.gravity, self.time);
+        let nl = &self.neighbours;
+        let (first, second) = (nl.first(), nl.second());
+        let (positions, velocities, omegas, radii, masses) =
+            (&p.positions, &p.velocities, &p.angular_velocities, &p.radii, &p.masses);
+        let blocks = &self.blocks;
+        let (boundary, bstart) = (&self.boundary, &self.boundary_start);
+        let pair_range = |b: usize| nl.row(blocks[b].0 as usize).start..nl.row_end(blocks[b].1 as usize);
+        let pair = |k: usize, hist: &mut L::History| {
+            let i = first[k] as usize;
+            let j = second[k] as usize;
+            let d = geometry.min_image(positions[i] - positions[j]);
+            let (mi, mj) = (masses[i], masses[j]);
+            let (ri, rj) = (radii[i], radii[j]);
+            let out = pair_kernel(
+                law,
+                d,
+                ri,
+                rj,
+                &velocities[i],
+                &velocities[j],
+                &omegas[i],
+                &omegas[j],
+                mi * mj / (mi + mj),
+                hist,
+                dt,
+            );
+            (i, j, out)
+        };
+        let worst_pair = |i: usize, j: usize, overlap: f64, ri: f64, rj: f64| {
+            let radius = ri.min(rj);
+            Worst { ratio: overlap / radius, i, other: Other::Particle(j), overlap, radius }
+        };
+
+        // Split the per-pair history by block.
+        let mut hist_chunks: Vec<&mut [L::History]> = Vec::with_capacity(blocks.len());
+        {
+            let mut rest: &mut [L::History] = &mut self.pair_history;
+            let mut at = 0;
+            for b in 0..blocks.len() {
+                let r = pair_range(b);
+                let (_, tail) = std::mem::take(&mut rest).split_at_mut(r.start - at);
+                let (mine, tail) = tail.split_at_mut(r.len());
+                hist_chunks.push(mine);
+                rest = tail;
+                at = r.end;
+            }
+        }
+
+        // Phase 1: cross-block pairs into the buffer.
+        let mut worst = Worst::NONE;
+        if !boundary.is_empty() {
+            let mut res_chunks: Vec<&mut [PairResult]> = Vec::with_capacity(blocks.len());
+            let mut rest: &mut [PairResult] = &mut self.boundary_results;
+            for b in 0..blocks.len() {
+                let (mine, tail) = std::mem::take(&mut rest).split_at_mut((bstart[b + 1] - bstart[b]) as usize);
+                res_chunks.push(mine);
+                rest = tail;
+            }
+            worst = hist_chunks
+                .par_iter_mut()
+                .zip(res_chunks.into_par_iter())
+                .enumerate()
+                .map(|(b, (hist, res))| {
+                    let k0 = pair_range(b).start;
+                    let mut w = Worst::NONE;
+                    for (slot, &k) in boundary[bstart[b] as usize..bstart[b + 1] as usize].iter().enumerate() {
+                        let k = k as usize;
+                        res[slot] = match pair(k, &mut hist[k - k0]) {
+                            (i, j, Some((force, torque_i, torque_j, overlap))) => {
+                                w = Worst::max(w, worst_pair(i, j, overlap, radii[i], radii[j]));
+                                PairResult { force, torque_i, torque_j }
+                            }
+                            _ => PairResult::default(),
+                        };
+                    }
+                    w
+                })
+                .reduce(|| Worst::NONE, Worst::max);
+        }
+
+        // Phase 2: blocks in parallel, accumulating directly.
+        let (bres, incoming, incoming_start) = (&self.boundary_results, &self.incoming, &self.incoming_start);
+        let mut items = Vec::with_capacity(blocks.len());
+        {
+            let mut f_rest: &mut [Vec3] = &mut p.forces;
+            let mut t_rest: &mut [Vec3] = &mut p.torques;
+            let mut w_rest: &mut [L::History] = &mut self.wall_history;
+            for (b, hist) in hist_chunks.into_iter().enumerate() {
+                let len = (blocks[b].1 - blocks[b].0) as usize;
+                let (f, ft) = std::mem::take(&mut f_rest).split_at_mut(len);
+                let (tq, tt) = std::mem::take(&mut t_rest).split_at_mut(len);
+                let (wh, wt) = std::mem::take(&mut w_rest).split_at_mut(len);
+                items.push((b, hist, f, tq, wh));
+                f_rest = ft;
+                t_rest = tt;
+                w_rest = wt;
+            }
+        }
+        let worst2 = items
+            .into_par_iter()
+            .map(|(b, hist, f, tq, wh)| {
+                let (lo, hi) = (blocks[b].0 as usize, blocks[b].1 as usize);
+                for j in lo..hi {
+                    let (mut fj, mut tj) = (Vec3::zeros(), Vec3::zeros());
+                    for &s in &incoming[incoming_start[j] as usize..incoming_start[j + 1] as usize] {
+                        let r = &bres[s as usize];
+                        fj -= r.force;
+                        tj += r.torque_j;
+                    }
+                    f[j - lo] = fj;
+                    tq[j - lo] = tj;
+                }
+                let range = pair_range(b);
+                let k0 = range.start;
+                let mut slot = bstart[b] as usize;
+                let mut w = Worst::NONE;
+                for k in range {
+                    let j = second[k] as usize;
+                    if j < hi {
+                        if let (i, j, Some((force, torque_i, torque_j, overlap))) = pair(k, &mut hist[k - k0]) {
+                            f[i - lo] += force;
+                            tq[i - lo] += torque_i;
+                            f[j - lo] -= force;
+                            tq[j - lo] += torque_j;
+                            w = Worst::max(w, worst_pair(i, j, overlap, radii[i], radii[j]));
+                        }
+                    } else {
+                        let i = first[k] as usize;
+                        let r = &bres[slot];
+                        slot += 1;
+                        f[i - lo] += r.force;
+                        tq[i - lo] += r.torque_i;
+                    }
+                }
+                for i in lo..hi {
+                    let (x, r, m) = (&positions[i], radii[i], masses[i]);
+                    let (fi, ti, whi) = (&mut f[i - lo], &mut tq[i - lo], &mut wh[i - lo]);
+                    let mut touched_shell = false;
+                    geometry.wall_contacts(x, r, t, |c| {
+                        if c.frictional {
+                            touched_shell = true;
+                        }
+                        let (wf, wt) = wall_kernel(wall_law, &c, r, &velocities[i], &omegas[i], m, whi, dt);
+                        *fi += wf;
+                        *ti += wt;
+                        w = Worst::max(
+                            w,
+                            Worst { ratio: c.overlap / r, i, other: Other::Wall(c.kind), overlap: c.overlap, radius: r },
+                        );
+                    });
+                    if !touched_shell && *whi != L::History::default() {
+                        *whi = L::History::default();
+                    }
+                    *fi += g * m;
+                }
+                w
+            })
+            .reduce(|| Worst::NONE, Worst::max);
+        Worst::max(worst, worst2)
+    }
+}
+
+impl<L: ContactLaw, G: Geometry> ForceField for Engine<L, G> {
+    fn compute(&mut self, p: &mut Particles) -> Result<()> {
+        if !std::mem::take(&mut self.prepared) {
+            // Positions moved inside the integrator's step (e.g. a Verlet drift).
+            let t0 = Instant::now();
+            let disp2 = self.wrap_and_displacement(p);
+            let t1 = Instant::now();
+            self.times.wrap += (t1 - t0).as_secs_f64();
+            if self.neighbours.needs_rebuild(disp2) {
+                self.rebuild(p, None);
+            }
+            self.times.rebuild += t1.elapsed().as_secs_f64();
         }
         let t2 = Instant::now();
-        self.times.rebuild += (t2 - t1).as_secs_f64();
-        let pairs = self.pair_forces(p);
-        let t3 = Instant::now();
-        self.times.pairs += (t3 - t2).as_secs_f64();
-        let worst = Worst::max(pairs, self.gather(p));
-        self.times.gather += t3.elapsed().as_secs_f64();
+        let worst = self.contact_forces(p);
+        self.times.forces += t2.elapsed().as_secs_f64();
         if worst.ratio > self.max_overlap_fraction {
             let other = match worst.other {
                 Other::Particle(j) => format!("particle {}", p.ids[j]),
@@ -308,8 +471,8 @@ pub struct ContactInfo {
     pub id_i: u32,
     /// Stable id of the second particle.
     pub id_j: u32,
-    /// Force on the first particle at the last evaluation, N.
-    pub force: Vec3,
+    /// Overlap, m.
+    pub overlap: f64,
 }
 
 /// A running simulation: particles, forces, integrator, clock and observers.
@@ -374,8 +537,14 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
         self.engine.step = self.step;
         self.engine.time = self.time;
         let dt = self.engine.dt;
-        self.integrator.step(&mut self.particles, &mut self.engine, dt)?;
-        check_state(&self.particles, self.step + 1)?;
+        self.engine.prepare(&mut self.particles, &mut self.integrator);
+        let stepped = self.integrator.step(&mut self.particles, &mut self.engine, dt).and_then(|()| {
+            if I::CHECKS_FINITE { Ok(()) } else { crate::integrator::first_non_finite(&self.particles) }
+        });
+        if let Err(Error::NonFiniteState { id, what, .. }) = stepped {
+            return Err(Error::NonFiniteState { id, what, step: self.step + 1 });
+        }
+        stepped?;
         self.step += 1;
         self.time = self.step as f64 * dt;
         self.notify(false);
@@ -492,15 +661,18 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
         &self.engine.wall_history
     }
 
-    /// Particle–particle contacts that carried a force at the last evaluation.
+    /// Particle–particle pairs that overlap in the current state.
     pub fn contacts(&self) -> Vec<ContactInfo> {
-        let ids = &self.particles.ids;
+        let p = &self.particles;
         self.engine
             .neighbours
             .pairs()
-            .zip(&self.engine.results)
-            .filter(|(_, r)| r.force != Vec3::zeros() || r.torque_i != Vec3::zeros())
-            .map(|((i, j), r)| ContactInfo { id_i: ids[i as usize], id_j: ids[j as usize], force: r.force })
+            .filter_map(|(i, j)| {
+                let (i, j) = (i as usize, j as usize);
+                let d = self.engine.geometry.min_image(p.positions[i] - p.positions[j]);
+                let overlap = p.radii[i] + p.radii[j] - d.norm();
+                (overlap > 0.0).then(|| ContactInfo { id_i: p.ids[i], id_j: p.ids[j], overlap })
+            })
             .collect()
     }
 
@@ -514,28 +686,9 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
             + self.engine.neighbours.memory_bytes()
             + self.engine.pair_history.capacity() * h
             + self.engine.wall_history.capacity() * h
-            + self.engine.results.capacity() * std::mem::size_of::<PairResult>()
+            + self.engine.boundary_results.capacity() * std::mem::size_of::<PairResult>()
+            + 4 * (self.engine.boundary.capacity() + self.engine.incoming.capacity() + self.engine.incoming_start.capacity())
             + self.integrator.memory_bytes()
-    }
-}
-
-/// Finds the first particle with a non-finite position, velocity or angular velocity.
-fn check_state(p: &Particles, step: u64) -> Result<()> {
-    let bad = (0..p.len()).into_par_iter().with_min_len(1024).find_first(|&i| {
-        !(is_finite(&p.positions[i]) && is_finite(&p.velocities[i]) && is_finite(&p.angular_velocities[i]))
-    });
-    match bad {
-        None => Ok(()),
-        Some(i) => {
-            let what = if !is_finite(&p.positions[i]) {
-                "position"
-            } else if !is_finite(&p.velocities[i]) {
-                "velocity"
-            } else {
-                "angular velocity"
-            };
-            Err(Error::NonFiniteState { id: p.ids[i], what, step })
-        }
     }
 }
 
@@ -567,6 +720,7 @@ pub struct SimulationBuilder<
     steps_per_collision: u32,
     allow_large_dt: bool,
     max_overlap_fraction: f64,
+    spatial_sort: bool,
 }
 
 impl Default for SimulationBuilder {
@@ -595,6 +749,7 @@ impl SimulationBuilder {
             steps_per_collision: 30,
             allow_large_dt: false,
             max_overlap_fraction: 0.5,
+            spatial_sort: true,
         }
     }
 
@@ -625,6 +780,7 @@ impl<L: ContactLaw, G: Geometry, I: Integrator + Clone> SimulationBuilder<L, G, 
             steps_per_collision: self.steps_per_collision,
             allow_large_dt: self.allow_large_dt,
             max_overlap_fraction: self.max_overlap_fraction,
+            spatial_sort: self.spatial_sort,
         }
     }
 
@@ -648,6 +804,7 @@ impl<L: ContactLaw, G: Geometry, I: Integrator + Clone> SimulationBuilder<L, G, 
             steps_per_collision: self.steps_per_collision,
             allow_large_dt: self.allow_large_dt,
             max_overlap_fraction: self.max_overlap_fraction,
+            spatial_sort: self.spatial_sort,
         }
     }
 
@@ -670,6 +827,7 @@ impl<L: ContactLaw, G: Geometry, I: Integrator + Clone> SimulationBuilder<L, G, 
             steps_per_collision: self.steps_per_collision,
             allow_large_dt: self.allow_large_dt,
             max_overlap_fraction: self.max_overlap_fraction,
+            spatial_sort: self.spatial_sort,
         }
     }
 
@@ -737,6 +895,13 @@ impl<L: ContactLaw, G: Geometry, I: Integrator + Clone> SimulationBuilder<L, G, 
     /// (default 0.5, allowed (0, 1]).
     pub fn max_overlap_fraction(mut self, f: f64) -> Self {
         self.max_overlap_fraction = f;
+        self
+    }
+
+    /// Whether to reorder particles by cell at each neighbour rebuild (default `true`).
+    /// Sorting improves memory locality; indices then change at rebuilds while ids stay.
+    pub fn spatial_sort(mut self, on: bool) -> Self {
+        self.spatial_sort = on;
         self
     }
 
@@ -816,11 +981,18 @@ impl<L: ContactLaw, G: Geometry, I: Integrator + Clone> SimulationBuilder<L, G, 
                 neighbours: NeighbourList::new(self.skin),
                 pair_history: Vec::new(),
                 wall_history: vec![L::History::default(); n],
-                results: Vec::new(),
+                blocks: Vec::new(),
+                boundary: Vec::new(),
+                boundary_start: Vec::new(),
+                boundary_results: Vec::new(),
+                incoming_start: Vec::new(),
+                incoming: Vec::new(),
                 unwrapped: Vec::with_capacity(n),
                 step: 0,
                 time: 0.0,
                 times: StageTimes::default(),
+                spatial_sort: self.spatial_sort,
+                prepared: false,
             },
             particles,
             integrator: self.integrator,
