@@ -68,7 +68,10 @@ where
         t0.elapsed().as_secs_f64()
     );
     let z0: Vec<f64> = (0..n).map(|i| sim.particles().unwrapped_z(i)).collect();
-    println!("{:>8} {:>12} {:>10} {:>14} {:>12} {:>14}", "t [s]", "KE [J]", "angle[deg]", "<dz> [m]", "rebuilds", "p-steps/s");
+    println!(
+        "{:>8} {:>12} {:>10} {:>14} {:>12} {:>14}",
+        "t [s]", "KE [J]", "angle[deg]", "<dz> [m]", "rebuilds", "p-steps/s"
+    );
     let chunk = (args.every / sim.dt()).round().max(1.0) as u64;
     let total = (args.seconds / sim.dt()).round() as u64;
     let start = Instant::now();
@@ -98,7 +101,11 @@ where
         sim.contacts().len(),
         2.0 * sim.contacts().len() as f64 / n as f64
     );
-    println!("pair list: {} pairs ({:.2} per particle)", sim.neighbours().len(), sim.neighbours().len() as f64 / n as f64);
+    println!(
+        "pair list: {} pairs ({:.2} per particle)",
+        sim.neighbours().len(),
+        sim.neighbours().len() as f64 / n as f64
+    );
     let st = sim.stage_times();
     let pct = |x: f64| 100.0 * x / st.total();
     println!(

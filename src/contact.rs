@@ -148,13 +148,11 @@ fn check_ratio(name: &'static str, v: f64) -> Result<()> {
 /// Tangential spring: rotate into the tangent plane, keep its magnitude.
 #[inline(always)]
 pub fn project_spring(spring: Vec3, n: &Vec3) -> Vec3 {
-    let mag2 = spring.norm_squared();
-    if mag2 == 0.0 {
-        return spring;
-    }
     let p = spring - n * spring.dot(n);
     let p2 = p.norm_squared();
-    if p2 > 0.0 { p * (mag2 / p2).sqrt() } else { Vec3::zeros() }
+    // p2 = 0 for a fresh contact (zero spring) or a spring exactly along n: nothing is left
+    // in the tangent plane.
+    if p2 > 0.0 { p * (spring.norm_squared() / p2).sqrt() } else { Vec3::zeros() }
 }
 
 impl ContactLaw for LinearSpringDashpot {
@@ -172,19 +170,22 @@ impl ContactLaw for LinearSpringDashpot {
 
         // Tangential spring with history.
         let ct = 2.0 * self.eta_t * (self.kt).sqrt() * sqrt_m;
-        let mut s = project_spring(*spring, n) + vt * dt;
-        let mut ft = -(s * self.kt + vt * ct);
+        let s = project_spring(*spring, n) + vt * dt;
+        let trial = -(s * self.kt + vt * ct);
         let limit = self.mu
             * match self.cap {
                 CoulombCap::Elastic => elastic,
                 CoulombCap::TotalNormal => fn_mag,
             };
-        let ft2 = ft.norm_squared();
-        if ft2 > limit * limit {
-            ft = if ft2 > 0.0 { ft * (limit / ft2.sqrt()) } else { Vec3::zeros() };
-            s = -ft / self.kt;
-        }
-        *spring = s;
+        // Coulomb cap without a data-dependent branch: scale = min(1, limit / |trial|)
+        // (1 when |trial| = 0, where the quotient is infinite or NaN and `min` keeps 1).
+        let t2 = trial.norm_squared();
+        let sliding = t2 > limit * limit;
+        let scale = (limit / t2.sqrt()).min(1.0);
+        let ft = trial * scale;
+        // While sliding, truncate the spring so that it alone gives the capped force.
+        let truncated = ft * (-1.0 / self.kt);
+        *spring = if sliding { truncated } else { s };
         n * fn_mag + ft
     }
 
@@ -244,6 +245,13 @@ pub struct PairForces {
     pub overlap: f64,
 }
 
+/// Whether two spheres of radii `ri`, `rj` (m) at separation `d` (m) overlap.
+#[inline(always)]
+pub fn touching(d: &Vec3, ri: f64, rj: f64) -> bool {
+    let sum = ri + rj;
+    d.norm_squared() < sum * sum
+}
+
 /// The pair kernel shared by the simulation and [`evaluate_pair`].
 ///
 /// `d` is the (minimum-image) separation x_i − x_j. Returns `None` (and resets the history)
@@ -263,24 +271,44 @@ pub fn pair_kernel<L: ContactLaw>(
     history: &mut L::History,
     dt: f64,
 ) -> Option<(Vec3, Vec3, Vec3, f64)> {
-    let sum = ri + rj;
-    let dist2 = d.norm_squared();
-    if dist2 >= sum * sum {
-        *history = L::History::default();
+    if !touching(&d, ri, rj) {
+        if *history != L::History::default() {
+            *history = L::History::default();
+        }
         return None;
     }
-    let dist = dist2.sqrt();
-    let overlap = sum - dist;
+    Some(contact_kernel(law, d, ri, rj, vi, vj, wi, wj, m_eff, history, dt))
+}
+
+/// The pair kernel for spheres known to overlap ([`touching`]): (force on i, torque on i,
+/// torque on j, overlap).
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+pub fn contact_kernel<L: ContactLaw>(
+    law: &L,
+    d: Vec3,
+    ri: f64,
+    rj: f64,
+    vi: &Vec3,
+    vj: &Vec3,
+    wi: &Vec3,
+    wj: &Vec3,
+    m_eff: f64,
+    history: &mut L::History,
+    dt: f64,
+) -> (Vec3, Vec3, Vec3, f64) {
+    let dist = d.norm_squared().sqrt();
+    let overlap = (ri + rj) - dist;
     // Coincident centres have no normal; pick +x so the result stays finite (the overlap
     // check of the engine reports such a state).
-    let n = if dist > 0.0 { d / dist } else { Vec3::x() };
+    let n = if dist > 0.0 { d * (1.0 / dist) } else { Vec3::x() };
     let ai = ri - 0.5 * overlap;
     let aj = rj - 0.5 * overlap;
     let v = (vi - vj) - (wi * ai + wj * aj).cross(&n);
     let k = Kinematics { normal: n, overlap, velocity: v, effective_mass: m_eff };
     let f = law.force(&k, history, dt);
     let nxf = n.cross(&f);
-    Some((f, nxf * -ai, nxf * -aj, overlap))
+    (f, nxf * -ai, nxf * -aj, overlap)
 }
 
 /// Evaluates one particle–particle contact: two bodies' states in, forces and torques out.
@@ -311,6 +339,7 @@ pub fn evaluate_pair<L: ContactLaw>(law: &L, a: &Body, b: &Body, history: &mut L
 
 /// The wall kernel shared by the simulation and [`evaluate_wall`]: a particle against a wall
 /// of infinite mass and radius. Returns (force, torque) on the particle.
+#[allow(clippy::too_many_arguments)]
 #[inline(always)]
 pub fn wall_kernel<L: ContactLaw>(
     law: &L,

@@ -53,9 +53,11 @@ fn finite_sum(x: &Vec3, v: &Vec3, w: &Vec3) -> f64 {
 /// velocity as [`crate::Error::NonFiniteState`] (step 0: the simulation fills in the step).
 pub fn first_non_finite(p: &Particles) -> Result<()> {
     for i in 0..p.len() {
-        for (what, v) in
-            [("position", &p.positions[i]), ("velocity", &p.velocities[i]), ("angular velocity", &p.angular_velocities[i])]
-        {
+        for (what, v) in [
+            ("position", &p.positions[i]),
+            ("velocity", &p.velocities[i]),
+            ("angular velocity", &p.angular_velocities[i]),
+        ] {
             if !crate::math::is_finite(v) {
                 return Err(crate::Error::NonFiniteState { id: p.ids[i], what, step: 0 });
             }

@@ -42,6 +42,7 @@ pub mod contact;
 pub mod error;
 pub mod geometry;
 pub mod integrator;
+pub mod io;
 pub mod math;
 pub mod measure;
 pub mod neighbour;

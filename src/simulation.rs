@@ -11,7 +11,7 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 
-use crate::contact::{ContactLaw, LinearSpringDashpot, pair_kernel, wall_kernel};
+use crate::contact::{ContactLaw, LinearSpringDashpot, contact_kernel, pair_kernel, touching, wall_kernel};
 use crate::error::{Error, Result, check_finite, check_positive};
 use crate::geometry::{FreeSpace, Geometry, WallKind};
 use crate::integrator::{AdamsBashforth3, ForceField, Integrator};
@@ -63,10 +63,9 @@ struct PairResult {
     torque_j: Vec3,
 }
 
-/// Worst overlap seen in one force evaluation: (δ / r, particle index, other).
+/// Worst overlap seen in one force evaluation: overlap / radius, particle index, other.
 #[derive(Debug, Clone, Copy)]
 struct Worst {
-    ratio: f64,
     i: usize,
     other: Other,
     overlap: f64,
@@ -81,10 +80,16 @@ enum Other {
 }
 
 impl Worst {
-    const NONE: Worst = Worst { ratio: 0.0, i: usize::MAX, other: Other::None, overlap: 0.0, radius: 0.0 };
-    /// Deterministic maximum: larger ratio wins, ties go to the lower index.
+    const NONE: Worst = Worst { i: usize::MAX, other: Other::None, overlap: 0.0, radius: 1.0 };
+    /// Deterministic maximum of overlap / radius (compared without dividing): the larger
+    /// ratio wins, ties go to the lower index.
+    #[inline(always)]
     fn max(a: Worst, b: Worst) -> Worst {
-        if b.ratio > a.ratio || (b.ratio == a.ratio && b.i < a.i) { b } else { a }
+        let (lhs, rhs) = (b.overlap * a.radius, a.overlap * b.radius);
+        if lhs > rhs || (lhs == rhs && b.i < a.i) { b } else { a }
+    }
+    fn ratio(&self) -> f64 {
+        self.overlap / self.radius
     }
 }
 
@@ -135,6 +140,8 @@ struct Engine<L: ContactLaw, G: Geometry> {
     /// For each particle, the slots of `boundary` in which it is the second member.
     incoming_start: Vec<u32>,
     incoming: Vec<u32>,
+    /// Per-block scratch: the touching pairs of the current evaluation.
+    pair_lists: Vec<Vec<u32>>,
     unwrapped: Vec<Vec3>,
     step: u64,
     time: f64,
@@ -296,7 +303,7 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
         };
         let worst_pair = |i: usize, j: usize, overlap: f64, ri: f64, rj: f64| {
             let radius = ri.min(rj);
-            Worst { ratio: overlap / radius, i, other: Other::Particle(j), overlap, radius }
+            Worst { i, other: Other::Particle(j), overlap, radius }
         };
 
         // Split the per-pair history by block.
@@ -348,17 +355,19 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
 
         // Phase 2: blocks in parallel, accumulating directly.
         let (bres, incoming, incoming_start) = (&self.boundary_results, &self.incoming, &self.incoming_start);
+        let mut lists = std::mem::take(&mut self.pair_lists);
+        lists.resize_with(blocks.len(), Vec::new);
         let mut items = Vec::with_capacity(blocks.len());
         {
             let mut f_rest: &mut [Vec3] = &mut p.forces;
             let mut t_rest: &mut [Vec3] = &mut p.torques;
             let mut w_rest: &mut [L::History] = &mut self.wall_history;
-            for (b, hist) in hist_chunks.into_iter().enumerate() {
+            for ((b, hist), list) in hist_chunks.into_iter().enumerate().zip(lists.iter_mut()) {
                 let len = (blocks[b].1 - blocks[b].0) as usize;
                 let (f, ft) = std::mem::take(&mut f_rest).split_at_mut(len);
                 let (tq, tt) = std::mem::take(&mut t_rest).split_at_mut(len);
                 let (wh, wt) = std::mem::take(&mut w_rest).split_at_mut(len);
-                items.push((b, hist, f, tq, wh));
+                items.push((b, hist, f, tq, wh, list));
                 f_rest = ft;
                 t_rest = tt;
                 w_rest = wt;
@@ -366,7 +375,7 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
         }
         let worst2 = items
             .into_par_iter()
-            .map(|(b, hist, f, tq, wh)| {
+            .map(|(b, hist, f, tq, wh, list)| {
                 let (lo, hi) = (blocks[b].0 as usize, blocks[b].1 as usize);
                 for j in lo..hi {
                     let (mut fj, mut tj) = (Vec3::zeros(), Vec3::zeros());
@@ -380,22 +389,62 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
                 }
                 let range = pair_range(b);
                 let k0 = range.start;
+                // Pass A: which of the block's pairs touch (cross-block pairs always pass,
+                // their forces are in the buffer). Branch-free, so the unpredictable contact
+                // test costs no mispredictions; ended contacts drop their history.
+                list.clear();
+                list.resize(range.len(), 0);
+                let mut kept = 0;
+                for k in range.clone() {
+                    let i = first[k] as usize;
+                    let j = second[k] as usize;
+                    let cross = j >= hi;
+                    let jj = if cross { i } else { j };
+                    let d = geometry.min_image(positions[i] - positions[jj]);
+                    let touch = touching(&d, radii[i], radii[jj]);
+                    let h = &mut hist[k - k0];
+                    if !touch & !cross & (*h != L::History::default()) {
+                        *h = L::History::default();
+                    }
+                    // Write unconditionally, advance only when kept.
+                    list[kept] = k as u32;
+                    kept += usize::from(touch | cross);
+                }
+                list.truncate(kept);
+                // Pass B: the touching pairs, in ascending pair order.
                 let mut slot = bstart[b] as usize;
                 let mut w = Worst::NONE;
-                for k in range {
+                for &k in list.iter() {
+                    let k = k as usize;
+                    let i = first[k] as usize;
                     let j = second[k] as usize;
                     if j < hi {
-                        if let (i, j, Some((force, torque_i, torque_j, overlap))) = pair(k, &mut hist[k - k0]) {
-                            f[i - lo] += force;
-                            tq[i - lo] += torque_i;
-                            f[j - lo] -= force;
-                            tq[j - lo] += torque_j;
-                            w = Worst::max(w, worst_pair(i, j, overlap, radii[i], radii[j]));
-                        }
+                        let d = geometry.min_image(positions[i] - positions[j]);
+                        let (mi, mj) = (masses[i], masses[j]);
+                        let (force, torque_i, torque_j, overlap) = contact_kernel(
+                            law,
+                            d,
+                            radii[i],
+                            radii[j],
+                            &velocities[i],
+                            &velocities[j],
+                            &omegas[i],
+                            &omegas[j],
+                            mi * mj / (mi + mj),
+                            &mut hist[k - k0],
+                            dt,
+                        );
+                        f[i - lo] += force;
+                        tq[i - lo] += torque_i;
+                        f[j - lo] -= force;
+                        tq[j - lo] += torque_j;
+                        w = Worst::max(w, worst_pair(i, j, overlap, radii[i], radii[j]));
                     } else {
-                        let i = first[k] as usize;
+                        // Cross-block pairs are in `boundary` in the same ascending order.
+                        while boundary[slot] as usize != k {
+                            slot += 1;
+                        }
                         let r = &bres[slot];
-                        slot += 1;
                         f[i - lo] += r.force;
                         tq[i - lo] += r.torque_i;
                     }
@@ -411,10 +460,7 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
                         let (wf, wt) = wall_kernel(wall_law, &c, r, &velocities[i], &omegas[i], m, whi, dt);
                         *fi += wf;
                         *ti += wt;
-                        w = Worst::max(
-                            w,
-                            Worst { ratio: c.overlap / r, i, other: Other::Wall(c.kind), overlap: c.overlap, radius: r },
-                        );
+                        w = Worst::max(w, Worst { i, other: Other::Wall(c.kind), overlap: c.overlap, radius: r });
                     });
                     if !touched_shell && *whi != L::History::default() {
                         *whi = L::History::default();
@@ -424,6 +470,7 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
                 w
             })
             .reduce(|| Worst::NONE, Worst::max);
+        self.pair_lists = lists;
         Worst::max(worst, worst2)
     }
 }
@@ -444,7 +491,7 @@ impl<L: ContactLaw, G: Geometry> ForceField for Engine<L, G> {
         let t2 = Instant::now();
         let worst = self.contact_forces(p);
         self.times.forces += t2.elapsed().as_secs_f64();
-        if worst.ratio > self.max_overlap_fraction {
+        if worst.ratio() > self.max_overlap_fraction {
             let other = match worst.other {
                 Other::Particle(j) => format!("particle {}", p.ids[j]),
                 Other::Wall(WallKind::Shell) => "the shell".into(),
@@ -547,7 +594,7 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
         stepped?;
         self.step += 1;
         self.time = self.step as f64 * dt;
-        self.notify(false);
+        self.notify();
         Ok(())
     }
 
@@ -557,7 +604,7 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
         self.run_steps(n)
     }
 
-    fn notify(&mut self, all: bool) {
+    fn notify(&mut self) {
         if self.observers.is_empty() {
             return;
         }
@@ -569,7 +616,7 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
             particles: &self.particles,
         };
         for (interval, obs) in self.observers.iter_mut().flatten() {
-            if all || self.step % *interval == 0 {
+            if self.step.is_multiple_of(*interval) {
                 obs.observe(&frame);
             }
         }
@@ -687,7 +734,9 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
             + self.engine.pair_history.capacity() * h
             + self.engine.wall_history.capacity() * h
             + self.engine.boundary_results.capacity() * std::mem::size_of::<PairResult>()
-            + 4 * (self.engine.boundary.capacity() + self.engine.incoming.capacity() + self.engine.incoming_start.capacity())
+            + 4 * (self.engine.boundary.capacity()
+                + self.engine.incoming.capacity()
+                + self.engine.incoming_start.capacity())
             + self.integrator.memory_bytes()
     }
 }
@@ -856,6 +905,11 @@ impl<L: ContactLaw, G: Geometry, I: Integrator + Clone> SimulationBuilder<L, G, 
         self.explicit.push(p);
         self
     }
+    /// Adds particles; ids continue from the particles added so far.
+    pub fn add_particles(mut self, ps: impl IntoIterator<Item = ParticleInit>) -> Self {
+        self.explicit.extend(ps);
+        self
+    }
     /// Gravity, m/s².
     pub fn gravity(mut self, g: Vec3) -> Self {
         self.gravity = g;
@@ -987,6 +1041,7 @@ impl<L: ContactLaw, G: Geometry, I: Integrator + Clone> SimulationBuilder<L, G, 
                 boundary_results: Vec::new(),
                 incoming_start: Vec::new(),
                 incoming: Vec::new(),
+                pair_lists: Vec::new(),
                 unwrapped: Vec::with_capacity(n),
                 step: 0,
                 time: 0.0,

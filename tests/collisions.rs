@@ -92,8 +92,13 @@ fn shell_collision(dt: f64, phase: f64) -> Measured {
 
 #[test]
 fn closed_form_constants() {
+    // SCENE.md: e = 0.54419 with the cutoff; F_n returns to zero after 3.677e-4 s (pair) and
+    // 5.200e-4 s (shell) for 3 mm spheres of 2500 kg/m³.
     let law = LinearSpringDashpot::table1();
-    assert!((law.restitution() - 0.54419).abs() < 1e-5);
+    let m = 2500.0 * std::f64::consts::PI / 6.0 * 3e-3f64.powi(3);
+    approx::assert_relative_eq!(law.restitution(), 0.54419, max_relative = 2e-5);
+    approx::assert_relative_eq!(law.force_duration(m / 2.0), 3.677e-4, max_relative = 3e-4);
+    approx::assert_relative_eq!(law.force_duration(m), 5.200e-4, max_relative = 3e-4);
 }
 
 /// Where contact starts within a step changes the discrete result at first order in dt;

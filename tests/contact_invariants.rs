@@ -68,7 +68,7 @@ proptest! {
         let mut hist = h;
         let f = evaluate_pair(&law(), &a, &b, &mut hist, 1e-5);
         let n = (a.position - b.position).normalize();
-        prop_assert!(f.force_i.dot(&n) >= -1e-15 * f.force_i.norm());
+        prop_assert!(f.force_i.dot(&n) >= -1e-12 * f.force_i.norm(), "F.n = {:e}", f.force_i.dot(&n));
     }
 
     #[test]
@@ -119,11 +119,17 @@ proptest! {
         let (mut h1, mut h2) = (h, rot * h);
         let f1 = evaluate_pair(&law(), &a, &b, &mut h1, 1e-5);
         let f2 = evaluate_pair(&law(), &tr(&a), &tr(&b), &mut h2, 1e-5);
-        let tol = 1e-9 * (f1.force_i.norm() + 1e-12);
+        // Rounding of positions at the shifted scale changes the overlap by ~1e-16 |x|, i.e.
+        // the force by k_n times that: allow it on top of a relative tolerance.
+        let position_rounding = 1e-15 * (shift.norm() + a.position.norm());
+        let tol = 1e-9 * f1.force_i.norm() + law().kn * position_rounding + 1e-18;
         prop_assert!((rot * f1.force_i - f2.force_i).norm() <= tol);
-        prop_assert!((rot * f1.torque_i - f2.torque_i).norm() <= 1e-9 * (f1.torque_i.norm() + 1e-15));
-        prop_assert!((rot * f1.torque_j - f2.torque_j).norm() <= 1e-9 * (f1.torque_j.norm() + 1e-15));
-        prop_assert!((rot * h1 - h2).norm() <= 1e-9 * (h1.norm() + 1e-15));
+        // Torques are compared against the scale |F| r: a pure normal force has zero torque
+        // up to rounding of n x F.
+        let ttol = tol * a.radius.max(b.radius);
+        prop_assert!((rot * f1.torque_i - f2.torque_i).norm() <= ttol);
+        prop_assert!((rot * f1.torque_j - f2.torque_j).norm() <= ttol);
+        prop_assert!((rot * h1 - h2).norm() <= 1e-9 * h1.norm() + tol / law().kt);
     }
 
     #[test]

@@ -17,7 +17,8 @@ fn state<G: Geometry>(sim: &Simulation<LinearSpringDashpot, G>) -> Vec<u64> {
 }
 
 fn run<G: Geometry>(g: G, threads: usize, steps: u64) -> Vec<u64> {
-    let mut sim = SimulationBuilder::new().geometry(g).fill(Fill::lattice(1500)).seed(11).threads(threads).build().unwrap();
+    let mut sim =
+        SimulationBuilder::new().geometry(g).fill(Fill::lattice(1500)).seed(11).threads(threads).build().unwrap();
     sim.run_steps(steps).unwrap();
     assert!(sim.neighbours().builds() > 1, "the test must cover neighbour rebuilds");
     state(&sim)

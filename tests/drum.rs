@@ -31,12 +31,17 @@ const SETTLED_KE_PER_PARTICLE: f64 = 1e-10;
 fn bed_at_rest_settles_and_stays_inside() {
     let (r, l) = (0.02, 0.03);
     let n = table1_count(r, l);
-    let mut sim = SimulationBuilder::new().geometry(Drum::capped(r, l, 0.0)).fill(Fill::lattice(n)).seed(1).build().unwrap();
+    let mut sim =
+        SimulationBuilder::new().geometry(Drum::capped(r, l, 0.0)).fill(Fill::lattice(n)).seed(1).build().unwrap();
     let pe0: f64 = sim.particles().positions().iter().zip(sim.particles().masses()).map(|(x, m)| m * 9.81 * x.y).sum();
     sim.run_for(1.0).unwrap();
     let ke = sim.particles().kinetic_energy();
     let pe1: f64 = sim.particles().positions().iter().zip(sim.particles().masses()).map(|(x, m)| m * 9.81 * x.y).sum();
-    println!("{n} particles, KE after 1 s at rest: {ke:.3e} J ({:.3e} J/particle), PE drop {:.3e} J", ke / n as f64, pe0 - pe1);
+    println!(
+        "{n} particles, KE after 1 s at rest: {ke:.3e} J ({:.3e} J/particle), PE drop {:.3e} J",
+        ke / n as f64,
+        pe0 - pe1
+    );
     assert!(ke / (n as f64) < SETTLED_KE_PER_PARTICLE, "KE {ke} J has not settled");
     assert!(pe1 < pe0, "the bed must fall, not rise");
     assert_inside(&sim, r, Some(l));
@@ -54,8 +59,12 @@ fn bed_at_rest_settles_and_stays_inside() {
 fn rotating_drum_lifts_the_bed() {
     let (r, l) = (0.025, 0.03);
     let n = table1_count(r, l);
-    let mut sim =
-        SimulationBuilder::new().geometry(Drum::periodic(r, l, rpm(10.0))).fill(Fill::lattice(n)).seed(2).build().unwrap();
+    let mut sim = SimulationBuilder::new()
+        .geometry(Drum::periodic(r, l, rpm(10.0)))
+        .fill(Fill::lattice(n))
+        .seed(2)
+        .build()
+        .unwrap();
     let start = sim.particles().center_of_mass();
     sim.run_for(0.5).unwrap();
     let mut angles = Vec::new();
@@ -66,7 +75,10 @@ fn rotating_drum_lifts_the_bed() {
     let late = &angles[4..];
     let mean = late.iter().sum::<f64>() / late.len() as f64;
     let c = sim.particles().center_of_mass();
-    println!("{n} particles, 10 rpm: centre of mass moved from ({:.4}, {:.4}) to ({:.4}, {:.4}) m", start.x, start.y, c.x, c.y);
+    println!(
+        "{n} particles, 10 rpm: centre of mass moved from ({:.4}, {:.4}) to ({:.4}, {:.4}) m",
+        start.x, start.y, c.x, c.y
+    );
     println!("bed angle every 0.25 s: {angles:.1?} deg; mean over the last 1.5 s {mean:.1} deg");
     // Counter-clockwise rotation drags the bed towards +x.
     assert!(c.x > 2e-3, "centre of mass did not shift with the rotation");

@@ -13,7 +13,8 @@ fn random_cloud<G: Geometry>(g: &G, n: usize, seed: u64, radius: f64, length: f6
     let mut x = Vec::new();
     let mut r = Vec::new();
     while x.len() < n {
-        let p = vec3(rng.random_range(-radius..radius), rng.random_range(-radius..radius), rng.random_range(0.0..length));
+        let p =
+            vec3(rng.random_range(-radius..radius), rng.random_range(-radius..radius), rng.random_range(0.0..length));
         if g.contains(&p) {
             x.push(p);
             r.push(rng.random_range(1.4e-3..1.6e-3));

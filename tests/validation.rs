@@ -22,29 +22,87 @@ fn good_scene_builds() {
 #[test]
 fn bad_settings_are_refused_with_named_errors() {
     let cases: Vec<(&str, drumdem::Result<()>, &str)> = vec![
-        ("negative radius", SimulationBuilder::new().add_particle(ParticleInit::at_rest(Vec3::zeros(), -1e-3)).build().map(|_| ()), "particle radius must be > 0"),
+        (
+            "negative radius",
+            SimulationBuilder::new().add_particle(ParticleInit::at_rest(Vec3::zeros(), -1e-3)).build().map(|_| ()),
+            "particle radius must be > 0",
+        ),
         ("zero density", drum().density(0.0).build().map(|_| ()), "density must be > 0"),
         ("NaN density", drum().density(f64::NAN).build().map(|_| ()), "density must be finite"),
         ("zero k_n", drum().law(law(|l| l.kn = 0.0)).build().map(|_| ()), "normal stiffness k_n must be > 0"),
         ("negative k_t", drum().law(law(|l| l.kt = -1.0)).build().map(|_| ()), "tangential stiffness k_t must be > 0"),
-        ("eta_n = 1", drum().law(law(|l| l.eta_n = 1.0)).build().map(|_| ()), "normal damping ratio eta_n = 1 is outside the allowed range [0, 1)"),
-        ("eta_t < 0", drum().law(law(|l| l.eta_t = -0.1)).build().map(|_| ()), "tangential damping ratio eta_t = -0.1 is outside"),
-        ("negative mu", drum().law(law(|l| l.mu = -0.5)).build().map(|_| ()), "friction coefficient mu = -0.5 is outside the allowed range [0, inf)"),
-        ("infinite mu", drum().law(law(|l| l.mu = f64::INFINITY)).build().map(|_| ()), "friction coefficient mu must be finite"),
+        (
+            "eta_n = 1",
+            drum().law(law(|l| l.eta_n = 1.0)).build().map(|_| ()),
+            "normal damping ratio eta_n = 1 is outside the allowed range [0, 1)",
+        ),
+        (
+            "eta_t < 0",
+            drum().law(law(|l| l.eta_t = -0.1)).build().map(|_| ()),
+            "tangential damping ratio eta_t = -0.1 is outside",
+        ),
+        (
+            "negative mu",
+            drum().law(law(|l| l.mu = -0.5)).build().map(|_| ()),
+            "friction coefficient mu = -0.5 is outside the allowed range [0, inf)",
+        ),
+        (
+            "infinite mu",
+            drum().law(law(|l| l.mu = f64::INFINITY)).build().map(|_| ()),
+            "friction coefficient mu must be finite",
+        ),
         ("large dt", drum().dt(2e-5).build().map(|_| ()), "exceeds t_col/30"),
         ("zero dt", drum().dt(0.0).build().map(|_| ()), "time step dt must be > 0"),
-        ("drum smaller than particle", SimulationBuilder::new().geometry(Drum::periodic(0.001, 0.03, 0.0)).fill(Fill::lattice(1)).build().map(|_| ()), "drum radius"),
-        ("short period", SimulationBuilder::new().geometry(Drum::periodic(0.02, 0.005, 0.0)).fill(Fill::lattice(1)).build().map(|_| ()), "periodic length 0.005 m must be at least"),
+        (
+            "drum smaller than particle",
+            SimulationBuilder::new()
+                .geometry(Drum::periodic(0.001, 0.03, 0.0))
+                .fill(Fill::lattice(1))
+                .build()
+                .map(|_| ()),
+            "drum radius",
+        ),
+        (
+            "short period",
+            SimulationBuilder::new()
+                .geometry(Drum::periodic(0.02, 0.005, 0.0))
+                .fill(Fill::lattice(1))
+                .build()
+                .map(|_| ()),
+            "periodic length 0.005 m must be at least",
+        ),
         ("overfull", drum().fill(Fill::lattice(100_000)).build().map(|_| ()), "cannot place 100000 particles"),
         ("fill free space", SimulationBuilder::new().fill(Fill::lattice(10)).build().map(|_| ()), "free space"),
         ("NaN gravity", drum().gravity(vec3(0.0, f64::NAN, 0.0)).build().map(|_| ()), "gravity must be finite"),
-        ("NaN velocity", SimulationBuilder::new().add_particle(ParticleInit::at_rest(Vec3::zeros(), 1e-3).with_velocity(vec3(f64::NAN, 0.0, 0.0))).build().map(|_| ()), "particle velocity must be finite"),
-        ("infinite position", SimulationBuilder::new().add_particle(ParticleInit::at_rest(vec3(0.0, f64::INFINITY, 0.0), 1e-3)).build().map(|_| ()), "particle position must be finite"),
-        ("outside drum", drum().add_particle(ParticleInit::at_rest(vec3(0.5, 0.0, 0.01), 1.5e-3)).build().map(|_| ()), "lies outside the geometry"),
+        (
+            "NaN velocity",
+            SimulationBuilder::new()
+                .add_particle(ParticleInit::at_rest(Vec3::zeros(), 1e-3).with_velocity(vec3(f64::NAN, 0.0, 0.0)))
+                .build()
+                .map(|_| ()),
+            "particle velocity must be finite",
+        ),
+        (
+            "infinite position",
+            SimulationBuilder::new()
+                .add_particle(ParticleInit::at_rest(vec3(0.0, f64::INFINITY, 0.0), 1e-3))
+                .build()
+                .map(|_| ()),
+            "particle position must be finite",
+        ),
+        (
+            "outside drum",
+            drum().add_particle(ParticleInit::at_rest(vec3(0.5, 0.0, 0.01), 1.5e-3)).build().map(|_| ()),
+            "lies outside the geometry",
+        ),
         ("no particles", SimulationBuilder::new().build().map(|_| ()), "no particles"),
         ("zero skin", drum().skin(0.0).build().map(|_| ()), "skin must be > 0"),
         ("overlap fraction", drum().max_overlap_fraction(1.5).build().map(|_| ()), "max overlap fraction = 1.5"),
-        ("bad sizes", drum().sizes(SizeDistribution { min_diameter: 3e-3, max_diameter: 2e-3 }).build().map(|_| ()), "maximum diameter"),
+        (
+            "bad sizes",
+            drum().sizes(SizeDistribution { min_diameter: 3e-3, max_diameter: 2e-3 }).build().map(|_| ()),
+            "maximum diameter",
+        ),
     ];
     for (what, result, expect) in cases {
         let err = result.expect_err(what);

@@ -1,0 +1,185 @@
+//! Throughput of the reference drum in steady rotation: particle-steps per second.
+//!
+//! ```text
+//! cargo run --release --example throughput -- [--threads N] [--steps N] [--warm N]
+//!       [--state FILE | --lattice] [--ends periodic|capped] [--skin M] [--frictionless]
+//! ```
+//! By default the run starts from the settled, rotating state that the LIGGGHTS and LAMMPS
+//! benchmarks start from (`../shared/peers/data/state_spun_pbc.data`: 0.25 s settling and 1 s
+//! at 10 rpm), runs `--warm` untimed steps (2000, as the peers do, to rebuild contact
+//! history), then times `--steps` steps (10 000). `--lattice` instead builds the paper's
+//! lattice and rotates it for one untimed second first.
+//!
+//! Prints `<rate> particle-steps/s`, neighbour rebuilds per 1000 steps, mean contacts per
+//! particle, the time per stage, and memory per particle.
+
+use std::time::Instant;
+
+use drumdem::io::read_lammps_data;
+use drumdem::prelude::*;
+use drumdem::{ContactLaw, Ends, Geometry};
+
+struct Args {
+    threads: usize,
+    steps: u64,
+    warm: u64,
+    state: Option<String>,
+    ends: String,
+    skin: f64,
+    frictionless: bool,
+}
+
+fn parse() -> std::result::Result<Args, String> {
+    let mut a = Args {
+        threads: 1,
+        steps: 10_000,
+        warm: 2_000,
+        state: None,
+        ends: "periodic".into(),
+        skin: 3e-4,
+        frictionless: false,
+    };
+    let mut lattice = false;
+    let mut it = std::env::args().skip(1);
+    while let Some(flag) = it.next() {
+        let mut value = || it.next().ok_or(format!("{flag} needs a value"));
+        match flag.as_str() {
+            "--threads" => a.threads = value()?.parse().map_err(|e| format!("--threads: {e}"))?,
+            "--steps" => a.steps = value()?.parse().map_err(|e| format!("--steps: {e}"))?,
+            "--warm" => a.warm = value()?.parse().map_err(|e| format!("--warm: {e}"))?,
+            "--state" => a.state = Some(value()?),
+            "--lattice" => lattice = true,
+            "--ends" => a.ends = value()?,
+            "--skin" => a.skin = value()?.parse().map_err(|e| format!("--skin: {e}"))?,
+            "--frictionless" => a.frictionless = true,
+            other => return Err(format!("unknown argument {other}")),
+        }
+    }
+    if a.state.is_none() && !lattice {
+        let file = if a.ends == "capped" { "state_spun_walls.data" } else { "state_spun_pbc.data" };
+        let p = format!("../shared/peers/data/{file}");
+        if std::path::Path::new(&p).exists() {
+            a.state = Some(p);
+        } else {
+            eprintln!("note: {p} not found; starting from the lattice with 1 s of untimed rotation");
+        }
+    }
+    Ok(a)
+}
+
+fn peak_rss_bytes() -> Option<u64> {
+    let s = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = s.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb * 1024)
+}
+
+fn run<E: Ends, L: ContactLaw>(a: &Args, law: L) -> std::result::Result<(), Box<dyn std::error::Error>>
+where
+    Drum<E>: Geometry,
+{
+    let drum = Drum::<E>::table1();
+    let builder = SimulationBuilder::new().law(law).geometry(drum).threads(a.threads).skin(a.skin);
+    let (mut sim, origin) = match &a.state {
+        Some(path) => {
+            let atoms = read_lammps_data(path)?;
+            // Clamp into the capped drum: the peers' files store walls' states in a box
+            // 1 mm wider than the drum.
+            let inits = atoms.iter().map(|x| x.init);
+            (builder.density(atoms[0].density).add_particles(inits).build()?, path.clone())
+        }
+        None => {
+            let mut sim = builder.fill(Fill::table1()).seed(1).build()?;
+            sim.run_for(1.0)?;
+            (sim, "lattice + 1 s rotation".to_string())
+        }
+    };
+    let n = sim.particles().len();
+    sim.run_steps(a.warm)?;
+    let builds0 = sim.neighbours().builds();
+    let st0 = sim.stage_times();
+    let t = Instant::now();
+    sim.run_steps(a.steps)?;
+    let wall = t.elapsed().as_secs_f64();
+    let rate = (n as u64 * a.steps) as f64 / wall;
+    let st = sim.stage_times();
+    let rebuilds = sim.neighbours().builds() - builds0;
+    let contacts = sim.contacts().len();
+    let pct = |x: f64, x0: f64| 100.0 * (x - x0) / (st.total() - st0.total());
+    println!(
+        "scene: {n} particles, {} ends, start {origin}, {} threads, skin {} m, law {:?}",
+        E::NAME,
+        sim.threads(),
+        a.skin,
+        sim.law()
+    );
+    println!("timed: {} steps after {} untimed, {wall:.2} s", a.steps, a.warm);
+    println!("{rate:.4e} particle-steps/s");
+    println!("ms per step: {:.4}", 1e3 * wall / a.steps as f64);
+    println!("neighbour rebuilds per 1000 steps: {:.1}", 1000.0 * rebuilds as f64 / a.steps as f64);
+    println!(
+        "pairs in list per particle: {:.2}; contacts per particle (coordination): {:.2}",
+        sim.neighbours().len() as f64 / n as f64,
+        2.0 * contacts as f64 / n as f64
+    );
+    println!(
+        "stages: forces {:.1} %, rebuild {:.1} %, wrap {:.1} %, integrate+other {:.1} %",
+        pct(st.forces, st0.forces),
+        pct(st.rebuild, st0.rebuild),
+        pct(st.wrap, st0.wrap),
+        pct(st.other, st0.other)
+    );
+    println!(
+        "memory: {:.0} B/particle held by the simulation (state, pair list, history, integrator); peak RSS {} B/particle",
+        sim.memory_bytes() as f64 / n as f64,
+        peak_rss_bytes().map_or("n/a".to_string(), |b| format!("{:.0}", b as f64 / n as f64))
+    );
+    Ok(())
+}
+
+fn main() {
+    let a = match parse() {
+        Ok(a) => a,
+        Err(e) => {
+            eprintln!("error: {e}");
+            std::process::exit(2);
+        }
+    };
+    let law = LinearSpringDashpot::table1();
+    let r = match (a.ends.as_str(), a.frictionless) {
+        ("periodic", false) => run::<Periodic, _>(&a, law),
+        ("capped", false) => run::<Capped, _>(&a, law),
+        ("periodic", true) => run::<Periodic, _>(&a, Frictionless(law)),
+        ("capped", true) => run::<Capped, _>(&a, Frictionless(law)),
+        (other, _) => {
+            eprintln!("error: --ends must be periodic or capped, got {other}");
+            std::process::exit(2);
+        }
+    };
+    if let Err(e) = r {
+        eprintln!("error: {e}");
+        std::process::exit(1);
+    }
+}
+
+/// The Table 1 normal law without friction: no tangential spring, no history.
+#[derive(Debug, Clone, Copy)]
+struct Frictionless(LinearSpringDashpot);
+
+impl ContactLaw for Frictionless {
+    type History = ();
+    #[inline(always)]
+    fn force(&self, k: &Kinematics, _: &mut (), _: f64) -> Vec3 {
+        k.normal * self.0.normal_force(k)
+    }
+    #[inline(always)]
+    fn normal_force(&self, k: &Kinematics) -> f64 {
+        self.0.normal_force(k)
+    }
+    fn collision_time(&self, m: f64) -> f64 {
+        self.0.collision_time(m)
+    }
+    fn validate(&self) -> drumdem::Result<()> {
+        self.0.validate()
+    }
+}
