@@ -37,7 +37,7 @@ fn rebuild(c: &mut Criterion) {
 
 struct NoForces;
 impl ForceField for NoForces {
-    fn compute(&mut self, _: &mut Particles) -> drumdem::Result<()> {
+    fn compute(&mut self, _: &mut Particles, _: f64) -> drumdem::Result<()> {
         Ok(())
     }
 }

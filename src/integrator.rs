@@ -1,4 +1,5 @@
-//! Time integration: third-order Adams–Bashforth (the paper's scheme) and velocity Verlet.
+//! Time integration: third-order Adams–Bashforth (the paper's scheme), velocity Verlet and
+//! symplectic Euler.
 //!
 //! An [`Integrator`] advances positions, velocities and angular velocities by one step and
 //! asks a [`ForceField`] for forces when it needs them, so each scheme decides at which
@@ -16,8 +17,12 @@ use crate::particles::Particles;
 /// Something that fills `particles.forces` and `particles.torques` (gravity included) for
 /// the particles' current state.
 pub trait ForceField {
-    /// Evaluates forces (N) and torques (N m) on every particle for its current state.
-    fn compute(&mut self, particles: &mut Particles) -> Result<()>;
+    /// Evaluates forces (N) and torques (N m) on every particle for its current state,
+    /// advancing the contact histories (tangential springs) by `history_dt` (s): the time
+    /// that has passed since the last evaluation. An integrator that evaluates forces twice
+    /// at one time level passes 0 for the second evaluation, so that springs stay at a
+    /// consistent time level.
+    fn compute(&mut self, particles: &mut Particles, history_dt: f64) -> Result<()>;
 }
 
 /// A time-stepping scheme for translational and rotational motion of spheres.
@@ -111,7 +116,7 @@ impl Integrator for AdamsBashforth3 {
     }
 
     fn step<F: ForceField>(&mut self, p: &mut Particles, forces: &mut F, dt: f64) -> Result<()> {
-        forces.compute(p)?;
+        forces.compute(p, dt)?;
         let n = p.len();
         if self.history.len() != n {
             self.history = vec![[Vec3::zeros(); 6]; n];
@@ -165,8 +170,13 @@ impl Integrator for AdamsBashforth3 {
 }
 
 /// Velocity Verlet (kick–drift–kick), as in LAMMPS and LIGGGHTS: forces are evaluated at the
-/// new positions with the half-step velocities, which is also the state at which the
-/// tangential springs advance.
+/// new positions with the half-step velocities.
+///
+/// The tangential springs advance once per step, by v_t(n+½) dt at the evaluation after the
+/// drift: that increment spans exactly the displacement from x_n to x_{n+1}, so springs and
+/// positions stay at the same time level. The very first evaluation (before any drift) does
+/// not advance them. Evaluating the spring with v_n, or advancing it at both force calls of a
+/// step, is the classic pitfall (an O(dt) spring error).
 #[derive(Debug, Clone, Default)]
 pub struct VelocityVerlet {
     have_forces: bool,
@@ -177,6 +187,55 @@ impl VelocityVerlet {
     pub fn new() -> Self {
         Self::default()
     }
+}
+
+/// Symplectic (semi-implicit) Euler, common in DEM codes: v_{n+1} = v_n + dt F(x_n, v_n)/m,
+/// then x_{n+1} = x_n + dt v_{n+1} (likewise ω). First order, one force evaluation per step,
+/// no history; the springs advance by v_t(n) dt.
+#[derive(Debug, Clone, Default)]
+pub struct SymplecticEuler;
+
+impl SymplecticEuler {
+    /// A new integrator.
+    pub fn new() -> Self {
+        SymplecticEuler
+    }
+}
+
+impl Integrator for SymplecticEuler {
+    const CHECKS_FINITE: bool = true;
+
+    fn name(&self) -> &'static str {
+        "symplectic-euler"
+    }
+
+    fn step<F: ForceField>(&mut self, p: &mut Particles, forces: &mut F, dt: f64) -> Result<()> {
+        forces.compute(p, dt)?;
+        let finite = (
+            p.positions.par_iter_mut(),
+            p.velocities.par_iter_mut(),
+            p.angular_velocities.par_iter_mut(),
+            p.forces.par_iter(),
+            p.torques.par_iter(),
+            p.inv_masses.par_iter(),
+            p.inv_inertias.par_iter(),
+        )
+            .into_par_iter()
+            .with_min_len(MIN_LEN)
+            .map(|(x, v, w, f, t, im, ii)| {
+                *v += f * (*im * dt);
+                *w += t * (*ii * dt);
+                *x += *v * dt;
+                finite_sum(x, v, w)
+            })
+            .reduce(|| 0.0, |a, b| a + b)
+            .is_finite();
+        if finite { Ok(()) } else { first_non_finite(p) }
+    }
+
+    fn reset(&mut self) {}
+
+    fn permute(&mut self, _order: &[u32]) {}
 }
 
 /// v += F/m · h, ω += τ/I · h; returns whether the state is finite afterwards.
@@ -210,12 +269,12 @@ impl Integrator for VelocityVerlet {
 
     fn step<F: ForceField>(&mut self, p: &mut Particles, forces: &mut F, dt: f64) -> Result<()> {
         if !self.have_forces {
-            forces.compute(p)?;
+            forces.compute(p, 0.0)?;
             self.have_forces = true;
         }
         let _ = kick(p, 0.5 * dt);
         p.positions.par_iter_mut().zip(p.velocities.par_iter()).with_min_len(MIN_LEN).for_each(|(x, v)| *x += v * dt);
-        forces.compute(p)?;
+        forces.compute(p, dt)?;
         if kick(p, 0.5 * dt) { Ok(()) } else { first_non_finite(p) }
     }
 

@@ -16,7 +16,8 @@
 //! * [`geometry`]: [`FreeSpace`] and [`Drum`] with [`Periodic`] or [`Capped`] ends; the
 //!   periodic wrap and minimum image.
 //! * [`neighbour`]: cell list + Verlet skin, half pair list in CSR form.
-//! * [`integrator`]: [`AdamsBashforth3`] (the paper's scheme) and [`VelocityVerlet`].
+//! * [`integrator`]: [`AdamsBashforth3`] (the paper's scheme), [`VelocityVerlet`] and
+//!   [`SymplecticEuler`].
 //! * [`simulation`]: [`SimulationBuilder`] → [`Simulation`], observers.
 //! * [`measure`]: bed angle and other bulk read-outs.
 //!
@@ -52,17 +53,22 @@ pub mod simulation;
 pub use contact::{Body, ContactLaw, CoulombCap, Kinematics, LinearSpringDashpot, PairForces};
 pub use error::{Error, Result};
 pub use geometry::{Capped, Drum, Ends, FreeSpace, Geometry, Periodic, WallContact, WallKind, rpm};
-pub use integrator::{AdamsBashforth3, ForceField, Integrator, VelocityVerlet};
+pub use integrator::{AdamsBashforth3, ForceField, Integrator, SymplecticEuler, VelocityVerlet};
 pub use math::{Vec3, vec3};
 pub use particles::{Fill, ParticleInit, Particles, SizeDistribution};
 pub use simulation::{Frame, Observer, ObserverId, Simulation, SimulationBuilder, StageTimes};
+
+/// The README's code, compiled as a doctest.
+#[doc = include_str!("../README.md")]
+#[cfg(doctest)]
+pub struct ReadmeDoctests;
 
 /// Everything a typical user needs, in one import.
 pub mod prelude {
     pub use crate::contact::{Body, ContactLaw, CoulombCap, Kinematics, LinearSpringDashpot};
     pub use crate::error::{Error, Result};
     pub use crate::geometry::{Capped, Drum, FreeSpace, Geometry, Periodic, rpm};
-    pub use crate::integrator::{AdamsBashforth3, Integrator, VelocityVerlet};
+    pub use crate::integrator::{AdamsBashforth3, Integrator, SymplecticEuler, VelocityVerlet};
     pub use crate::math::{Vec3, vec3};
     pub use crate::measure::bed_angle_degrees;
     pub use crate::particles::{Fill, ParticleInit, Particles, SizeDistribution};

@@ -88,9 +88,6 @@ impl Worst {
         let (lhs, rhs) = (b.overlap * a.radius, a.overlap * b.radius);
         if lhs > rhs || (lhs == rhs && b.i < a.i) { b } else { a }
     }
-    fn ratio(&self) -> f64 {
-        self.overlap / self.radius
-    }
 }
 
 /// Wall-clock time spent in each stage of the step since the simulation was built, s.
@@ -263,6 +260,28 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
         }
     }
 
+    /// The deepest overlap (relative to the smaller radius) among pairs and walls: the slow
+    /// path that names the culprit once a step has failed.
+    fn worst_overlap(&self, p: &Particles) -> Worst {
+        let mut worst = Worst::NONE;
+        for (i, j) in self.neighbours.pairs() {
+            let (i, j) = (i as usize, j as usize);
+            let d = self.geometry.min_image(p.positions[i] - p.positions[j]);
+            let overlap = p.radii[i] + p.radii[j] - d.norm();
+            if overlap > 0.0 {
+                let radius = p.radii[i].min(p.radii[j]);
+                worst = Worst::max(worst, Worst { i, other: Other::Particle(j), overlap, radius });
+            }
+        }
+        for i in 0..p.len() {
+            let r = p.radii[i];
+            self.geometry.wall_contacts(&p.positions[i], r, self.time, |c| {
+                worst = Worst::max(worst, Worst { i, other: Other::Wall(c.kind), overlap: c.overlap, radius: r });
+            });
+        }
+        worst
+    }
+
     /// Contact forces, wall forces and gravity, accumulated per particle in ascending pair
     /// order whatever the blocking, so the result is bitwise independent of thread count.
     ///
@@ -270,9 +289,8 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
     /// in parallel: each particle starts from its incoming cross-block contributions (all of
     /// which precede the block's own pairs in pair order), then the block's pairs are
     /// evaluated in order and added to both members directly, then walls and gravity.
-    fn contact_forces(&mut self, p: &mut Particles) -> Worst {
-        let (geometry, law, wall_law, dt, g, t) =
-            (&self.geometry, &self.law, &self.wall_law, self.dt, self.gravity, self.time);
+    fn contact_forces(&mut self, p: &mut Particles, dt: f64) -> bool {
+        let (geometry, law, wall_law, g, t) = (&self.geometry, &self.law, &self.wall_law, self.gravity, self.time);
         let nl = &self.neighbours;
         let (first, second) = (nl.first(), nl.second());
         let (positions, velocities, omegas, radii, masses) =
@@ -301,10 +319,9 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
             );
             (i, j, out)
         };
-        let worst_pair = |i: usize, j: usize, overlap: f64, ri: f64, rj: f64| {
-            let radius = ri.min(rj);
-            Worst { i, other: Other::Particle(j), overlap, radius }
-        };
+        // Cheap per-contact test; the worst offender is found afterwards, only on failure.
+        let frac = self.max_overlap_fraction;
+        let too_deep = |overlap: f64, ri: f64, rj: f64| overlap > frac * ri.min(rj);
 
         // Split the per-pair history by block.
         let mut hist_chunks: Vec<&mut [L::History]> = Vec::with_capacity(blocks.len());
@@ -322,7 +339,7 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
         }
 
         // Phase 1: cross-block pairs into the buffer.
-        let mut worst = Worst::NONE;
+        let mut bad = false;
         if !boundary.is_empty() {
             let mut res_chunks: Vec<&mut [PairResult]> = Vec::with_capacity(blocks.len());
             let mut rest: &mut [PairResult] = &mut self.boundary_results;
@@ -331,18 +348,18 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
                 res_chunks.push(mine);
                 rest = tail;
             }
-            worst = hist_chunks
+            bad = hist_chunks
                 .par_iter_mut()
                 .zip(res_chunks.into_par_iter())
                 .enumerate()
                 .map(|(b, (hist, res))| {
                     let k0 = pair_range(b).start;
-                    let mut w = Worst::NONE;
+                    let mut w = false;
                     for (slot, &k) in boundary[bstart[b] as usize..bstart[b + 1] as usize].iter().enumerate() {
                         let k = k as usize;
                         res[slot] = match pair(k, &mut hist[k - k0]) {
                             (i, j, Some((force, torque_i, torque_j, overlap))) => {
-                                w = Worst::max(w, worst_pair(i, j, overlap, radii[i], radii[j]));
+                                w |= too_deep(overlap, radii[i], radii[j]);
                                 PairResult { force, torque_i, torque_j }
                             }
                             _ => PairResult::default(),
@@ -350,7 +367,7 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
                     }
                     w
                 })
-                .reduce(|| Worst::NONE, Worst::max);
+                .reduce(|| false, |a, b| a | b);
         }
 
         // Phase 2: blocks in parallel, accumulating directly.
@@ -413,7 +430,7 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
                 list.truncate(kept);
                 // Pass B: the touching pairs, in ascending pair order.
                 let mut slot = bstart[b] as usize;
-                let mut w = Worst::NONE;
+                let mut w = false;
                 for &k in list.iter() {
                     let k = k as usize;
                     let i = first[k] as usize;
@@ -438,7 +455,7 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
                         tq[i - lo] += torque_i;
                         f[j - lo] -= force;
                         tq[j - lo] += torque_j;
-                        w = Worst::max(w, worst_pair(i, j, overlap, radii[i], radii[j]));
+                        w |= too_deep(overlap, radii[i], radii[j]);
                     } else {
                         // Cross-block pairs are in `boundary` in the same ascending order.
                         while boundary[slot] as usize != k {
@@ -460,7 +477,7 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
                         let (wf, wt) = wall_kernel(wall_law, &c, r, &velocities[i], &omegas[i], m, whi, dt);
                         *fi += wf;
                         *ti += wt;
-                        w = Worst::max(w, Worst { i, other: Other::Wall(c.kind), overlap: c.overlap, radius: r });
+                        w |= c.overlap > frac * r;
                     });
                     if !touched_shell && *whi != L::History::default() {
                         *whi = L::History::default();
@@ -469,14 +486,14 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
                 }
                 w
             })
-            .reduce(|| Worst::NONE, Worst::max);
+            .reduce(|| false, |a, b| a | b);
         self.pair_lists = lists;
-        Worst::max(worst, worst2)
+        bad | worst2
     }
 }
 
 impl<L: ContactLaw, G: Geometry> ForceField for Engine<L, G> {
-    fn compute(&mut self, p: &mut Particles) -> Result<()> {
+    fn compute(&mut self, p: &mut Particles, history_dt: f64) -> Result<()> {
         if !std::mem::take(&mut self.prepared) {
             // Positions moved inside the integrator's step (e.g. a Verlet drift).
             let t0 = Instant::now();
@@ -489,9 +506,10 @@ impl<L: ContactLaw, G: Geometry> ForceField for Engine<L, G> {
             self.times.rebuild += t1.elapsed().as_secs_f64();
         }
         let t2 = Instant::now();
-        let worst = self.contact_forces(p);
+        let bad = self.contact_forces(p, history_dt);
         self.times.forces += t2.elapsed().as_secs_f64();
-        if worst.ratio() > self.max_overlap_fraction {
+        if bad {
+            let worst = self.worst_overlap(p);
             let other = match worst.other {
                 Other::Particle(j) => format!("particle {}", p.ids[j]),
                 Other::Wall(WallKind::Shell) => "the shell".into(),
