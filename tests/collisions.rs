@@ -216,3 +216,66 @@ fn hard_impact_is_reported_not_silently_wrong() {
     println!("{err}");
     assert!(matches!(err, Error::ExcessiveOverlap { .. }), "{err:?}");
 }
+
+/// Head-on restitution with integrator `I`, contact beginning half a step before step 4.
+fn restitution_with<I: Integrator + Clone>(integrator: I, dt: f64) -> f64 {
+    let v = 0.25;
+    let gap = v * dt * 3.5;
+    let mut sim = SimulationBuilder::new()
+        .integrator(integrator)
+        .gravity(Vec3::zeros())
+        .dt(dt)
+        .threads(1)
+        .add_particle(ParticleInit::at_rest(vec3(-R - gap, 0.0, 0.0), R).with_velocity(vec3(v, 0.0, 0.0)))
+        .add_particle(ParticleInit::at_rest(vec3(R + gap, 0.0, 0.0), R).with_velocity(vec3(-v, 0.0, 0.0)))
+        .build()
+        .unwrap();
+    sim.run_for(1.5e-3).unwrap();
+    let p = sim.particles();
+    (p.velocities()[1].x - p.velocities()[0].x) / (2.0 * v)
+}
+
+#[test]
+fn every_integrator_converges_to_the_closed_form_restitution() {
+    let e0 = LinearSpringDashpot::table1().restitution();
+    for dt in [1e-5, 1e-6] {
+        let ab3 = restitution_with(AdamsBashforth3::new(), dt);
+        let vv = restitution_with(VelocityVerlet::new(), dt);
+        let se = restitution_with(SymplecticEuler::new(), dt);
+        println!("dt={dt:e}: AB3 {ab3:.5}, VV {vv:.5}, SE {se:.5} (closed form {e0:.5})");
+        let tol = if dt > 5e-6 { 0.03 } else { 0.004 };
+        for (name, e) in [("AB3", ab3), ("VV", vv), ("SE", se)] {
+            assert!((e / e0 - 1.0).abs() < tol, "{name} at dt={dt}: e={e}");
+        }
+    }
+}
+
+/// Tangential spring after the first step of a contact that already touches at t = 0 with a
+/// tangential velocity v_t well below sliding: it must be v_t dt (one increment), for every
+/// integrator.
+fn first_spring<I: Integrator + Clone>(integrator: I) -> f64 {
+    let dt = 1e-6;
+    let mut sim = SimulationBuilder::new()
+        .integrator(integrator)
+        .gravity(Vec3::zeros())
+        .dt(dt)
+        .threads(1)
+        .add_particle(ParticleInit::at_rest(vec3(-R + 1e-5, 0.0, 0.0), R).with_velocity(vec3(0.0, 0.005, 0.0)))
+        .add_particle(ParticleInit::at_rest(vec3(R - 1e-5, 0.0, 0.0), R).with_velocity(vec3(0.0, -0.005, 0.0)))
+        .build()
+        .unwrap();
+    sim.step().unwrap();
+    sim.pair_history()[0].norm() / (0.01 * dt)
+}
+
+#[test]
+fn springs_advance_once_per_step_for_every_integrator() {
+    for (name, ratio) in [
+        ("AB3", first_spring(AdamsBashforth3::new())),
+        ("VV", first_spring(VelocityVerlet::new())),
+        ("SE", first_spring(SymplecticEuler::new())),
+    ] {
+        println!("{name}: spring after one step = {ratio:.6} v_t dt");
+        assert!((ratio - 1.0).abs() < 0.01, "{name}: spring advanced by {ratio} v_t dt");
+    }
+}

@@ -1,0 +1,249 @@
+//! Numerical stability on hard cases. Each case either runs stably with a physical result or
+//! stops with a typed error; none may produce NaN, lose a particle through a wall, or create
+//! energy.
+
+use drumdem::prelude::*;
+
+const R: f64 = 1.5e-3;
+
+fn all_finite(p: &Particles) -> bool {
+    (0..p.len()).all(|i| {
+        drumdem::math::is_finite(&p.positions()[i])
+            && drumdem::math::is_finite(&p.velocities()[i])
+            && drumdem::math::is_finite(&p.angular_velocities()[i])
+    })
+}
+
+fn head_on(v_rel: f64, max_overlap: f64) -> (drumdem::Result<()>, f64, f64, Simulation) {
+    let gap = 1e-5;
+    let mut sim = SimulationBuilder::new()
+        .gravity(Vec3::zeros())
+        .threads(1)
+        .dt(1e-6)
+        .max_overlap_fraction(max_overlap)
+        .add_particle(ParticleInit::at_rest(vec3(-R - gap, 0.0, 0.0), R).with_velocity(vec3(0.5 * v_rel, 0.0, 0.0)))
+        .add_particle(ParticleInit::at_rest(vec3(R + gap, 0.0, 0.0), R).with_velocity(vec3(-0.5 * v_rel, 0.0, 0.0)))
+        .build()
+        .unwrap();
+    let ke0 = sim.particles().kinetic_energy();
+    let r = sim.run_steps(2000);
+    let p = sim.particles();
+    let e = (p.velocities()[1].x - p.velocities()[0].x) / v_rel;
+    (r, ke0, e, sim)
+}
+
+#[test]
+fn fast_head_on_impacts_are_physical_or_refused() {
+    // 5 m/s closing speed: peak overlap ≈ 0.45 r, inside the default guard; the linear law's
+    // restitution does not depend on speed.
+    let (r, ke0, e, sim) = head_on(5.0, 0.5);
+    r.unwrap();
+    let e0 = LinearSpringDashpot::table1().restitution();
+    println!("5 m/s: e = {e:.4} (closed form {e0:.4})");
+    assert!((e / e0 - 1.0).abs() < 0.01);
+    assert!(sim.particles().kinetic_energy() < ke0);
+    // 10 m/s: peak overlap ≈ 0.9 r. The default guard refuses it with a typed error …
+    let (r, _, _, sim) = head_on(10.0, 0.5);
+    let err = r.unwrap_err();
+    println!("10 m/s, default guard: {err}");
+    assert!(matches!(err, Error::ExcessiveOverlap { .. }));
+    assert!(all_finite(sim.particles()));
+    // … and with the guard opened to 1.0 r it completes with the same restitution.
+    let (r, ke0, e, sim) = head_on(10.0, 1.0);
+    r.unwrap();
+    println!("10 m/s, guard 1.0 r: e = {e:.4}");
+    assert!((e / e0 - 1.0).abs() < 0.01);
+    assert!(sim.particles().kinetic_energy() < ke0);
+}
+
+#[test]
+fn coincident_centres_stop_with_a_typed_error() {
+    for offset in [0.0, 1e-12, 1e-9] {
+        let mut sim = SimulationBuilder::new()
+            .gravity(Vec3::zeros())
+            .threads(1)
+            .add_particle(ParticleInit::at_rest(vec3(0.0, 0.0, 0.0), R))
+            .add_particle(ParticleInit::at_rest(vec3(offset, 0.0, 0.0), R))
+            .build()
+            .unwrap();
+        let err = sim.step().unwrap_err();
+        println!("offset {offset:e}: {err}");
+        assert!(matches!(err, Error::ExcessiveOverlap { .. }));
+        assert!(all_finite(sim.particles()));
+    }
+}
+
+#[test]
+fn particle_created_overlapping_the_shell_is_pushed_back_without_gaining_energy() {
+    // 20 % of the radius into the shell: the spring pushes it out; the kinetic energy it
+    // gains is bounded by the stored elastic energy ½ k_n δ².
+    let delta = 0.2 * R;
+    let mut sim = SimulationBuilder::new()
+        .geometry(Drum::capped(0.02, 0.03, 0.0))
+        .gravity(Vec3::zeros())
+        .threads(1)
+        .add_particle(ParticleInit::at_rest(vec3(0.02 - R + delta, 0.0, 0.015), R))
+        .build()
+        .unwrap();
+    sim.run_steps(5000).unwrap();
+    let ke = sim.particles().kinetic_energy();
+    let stored = 0.5 * 1000.0 * delta * delta;
+    let x = sim.particles().positions()[0];
+    println!("KE after release {ke:.3e} J, stored {stored:.3e} J, x = {:.5} m", x.x);
+    assert!(ke < stored);
+    assert!(x.x + R < 0.02, "still inside the shell");
+}
+
+#[test]
+fn time_step_above_the_stability_limit_is_refused_or_reported() {
+    // Built normally, dt > t_col/30 is refused.
+    let b = || SimulationBuilder::new().geometry(Drum::capped(0.02, 0.03, 0.0)).fill(Fill::lattice(300)).seed(4);
+    assert!(matches!(b().dt(1.5e-4).build().unwrap_err(), Error::TimeStepTooLarge { .. }));
+    // Opted out, AB3 at dt = 1.5e-4 s (ω₀ dt ≈ 1.1, beyond its stability limit ≈ 0.72) blows
+    // up: the run must stop with a typed error, never continue with NaN.
+    for dt in [1.5e-4, 3e-4] {
+        let mut sim = b().dt(dt).allow_large_dt().build().unwrap();
+        let r = sim.run_steps(20_000);
+        println!("dt = {dt:e}: {r:?}");
+        let err = r.expect_err("an unstable run must be reported");
+        assert!(matches!(err, Error::ExcessiveOverlap { .. } | Error::NonFiniteState { .. }));
+    }
+    // At the limit itself (t_col/30) the same bed runs and loses energy.
+    let mut sim = b().dt(1.3e-5).build().unwrap();
+    let ke0 = sim.particles().kinetic_energy();
+    sim.run_steps(20_000).unwrap();
+    assert!(sim.particles().kinetic_energy() < ke0);
+    assert!(all_finite(sim.particles()));
+}
+
+#[test]
+fn deep_static_bed_does_not_creep_or_gain_energy() {
+    // A bed about 10 layers deep at rest in a capped drum, settled, then 20 000 more steps.
+    let mut sim = SimulationBuilder::new()
+        .geometry(Drum::capped(0.025, 0.02, 0.0))
+        .fill(Fill::lattice(700))
+        .seed(5)
+        .build()
+        .unwrap();
+    sim.run_for(1.5).unwrap();
+    let ke0 = sim.particles().kinetic_energy();
+    let x0: Vec<Vec3> = sim.particles().positions().to_vec();
+    let mut ke_max: f64 = 0.0;
+    for _ in 0..20 {
+        sim.run_steps(1000).unwrap();
+        ke_max = ke_max.max(sim.particles().kinetic_energy());
+    }
+    let mut moved: Vec<f64> = sim.particles().positions().iter().zip(&x0).map(|(a, b)| (a - b).norm()).collect();
+    moved.sort_by(f64::total_cmp);
+    let (p50, p99, max) = (moved[moved.len() / 2], moved[moved.len() * 99 / 100], moved[moved.len() - 1]);
+    println!(
+        "KE settled {ke0:.3e} J, largest over 20 000 more steps {ke_max:.3e} J; displacement median {p50:.2e} m, 99th percentile {p99:.2e} m, max {max:.2e} m"
+    );
+    assert!(ke0 < 1e-8, "bed did not settle: {ke0}");
+    assert!(ke_max <= ke0.max(1e-12) * 10.0, "energy grew in a static bed");
+    // The bulk does not creep: 99 % of the particles move less than 1 µm in 0.2 s. (Free
+    // spheres on the surface may still roll: the model has no rolling resistance.)
+    assert!(p99 < 1e-6, "static bed crept: 99th percentile {p99} m");
+}
+
+/// Two spheres sliding past each other along z, touching; their pair is placed across the
+/// periodic seam (z0 = 0) or in the middle of the cell (z0 = L/2). Returns the relative
+/// velocity and spin history.
+fn seam_pair(z0: f64) -> Vec<[f64; 4]> {
+    let l = 0.03;
+    let overlap = 2e-5;
+    let mut sim = SimulationBuilder::new()
+        .geometry(Drum::periodic(0.02, l, 0.0))
+        .gravity(Vec3::zeros())
+        .threads(1)
+        .dt(1e-6)
+        .add_particle(
+            ParticleInit::at_rest(vec3(0.0, 0.0, z0 - R + 0.5 * overlap), R).with_velocity(vec3(0.02, 0.0, 0.3)),
+        )
+        .add_particle(
+            ParticleInit::at_rest(vec3(0.0, 0.0, z0 + R - 0.5 * overlap), R).with_velocity(vec3(-0.02, 0.0, 0.3)),
+        )
+        .build()
+        .unwrap();
+    let mut out = Vec::new();
+    for _ in 0..400 {
+        sim.step().unwrap();
+        let p = sim.particles();
+        let (a, b) = (p.index_of(0).unwrap(), p.index_of(1).unwrap());
+        let dz = p.unwrapped_z(b) - p.unwrapped_z(a);
+        out.push([p.velocities()[a].x, p.velocities()[b].x, p.angular_velocities()[a].y, dz]);
+    }
+    out
+}
+
+#[test]
+fn contacts_across_the_periodic_seam_behave_as_anywhere_else() {
+    // The pair straddles z = 0 and drifts across it (0.3 m/s for 0.4 ms) while in contact:
+    // the seam must be invisible: same forces, history carried across the wrap.
+    let at_seam = seam_pair(1e-5);
+    let in_middle = seam_pair(0.015);
+    let mut worst: f64 = 0.0;
+    for (a, b) in at_seam.iter().zip(&in_middle) {
+        for k in 0..4 {
+            worst = worst.max((a[k] - b[k]).abs() / (b[k].abs() + 1e-6));
+        }
+    }
+    println!("largest relative difference seam vs middle: {worst:e}");
+    assert!(worst < 1e-6);
+    // The contact actually acted: the x velocities changed sign or at least changed.
+    assert!((at_seam.last().unwrap()[0] - 0.02).abs() > 1e-3);
+}
+
+#[test]
+fn sticking_contacts_stay_bounded_over_long_times() {
+    // A settled bed in a drum turning very slowly: contacts stick with tiny relative
+    // velocities for a long time; the stored springs must stay within the Coulomb bound.
+    let law = LinearSpringDashpot::table1();
+    let mut sim = SimulationBuilder::new()
+        .geometry(Drum::capped(0.02, 0.02, 1e-3))
+        .fill(Fill::lattice(400))
+        .seed(6)
+        .build()
+        .unwrap();
+    sim.run_for(1.5).unwrap();
+    let p = sim.particles();
+    let mut worst: f64 = 0.0;
+    let mut stuck = 0;
+    for ((i, j), h) in sim.neighbours().pairs().zip(sim.pair_history()) {
+        let (i, j) = (i as usize, j as usize);
+        let d = sim.geometry().min_image(p.positions()[i] - p.positions()[j]);
+        let delta = p.radii()[i] + p.radii()[j] - d.norm();
+        if delta > 0.0 && h.norm() > 0.0 {
+            stuck += 1;
+            worst = worst.max(law.kt * h.norm() / (law.mu * law.kn * delta));
+        }
+    }
+    println!("{stuck} contacts with springs; largest k_t|δt| / (μ k_n δn) = {worst:.3}");
+    assert!(stuck > 100);
+    assert!(worst <= 1.0 + 1e-9, "a spring exceeds the Coulomb bound");
+    assert!(all_finite(p));
+}
+
+#[test]
+fn cataracting_drum_keeps_every_particle_inside() {
+    // Froude number Ω²R/g = 1: particles are thrown across the drum.
+    let r: f64 = 0.02;
+    let omega = (9.81f64 / r).sqrt();
+    let mut sim = SimulationBuilder::new()
+        .geometry(Drum::capped(r, 0.02, omega))
+        .fill(Fill::lattice(300))
+        .seed(7)
+        .build()
+        .unwrap();
+    sim.run_for(1.0).unwrap();
+    let p = sim.particles();
+    assert!(all_finite(p));
+    let speed = drumdem::measure::max_speed(p);
+    println!("Froude 1: max speed {speed:.3} m/s (shell speed {:.3} m/s)", omega * r);
+    for i in 0..p.len() {
+        let x = p.positions()[i];
+        assert!((x.x * x.x + x.y * x.y).sqrt() < r, "particle {} left through the shell", p.ids()[i]);
+        assert!(x.z > 0.0 && x.z < 0.02, "particle {} left through an end plate", p.ids()[i]);
+    }
+    assert!(speed < 5.0 * omega * r, "unphysical speeds");
+}
