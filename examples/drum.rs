@@ -3,10 +3,12 @@
 //!
 //! ```text
 //! cargo run --release --example drum -- [--ends periodic|capped] [--seconds S] [--seed N]
-//!                                       [--threads N] [--every S]
+//!                                       [--threads N] [--every S] [--vtk DIR] [--vtk-every S]
 //! ```
 //! Prints progress with kinetic energy, bed angle and mean axial displacement, and the
-//! throughput in particle-steps per second.
+//! throughput in particle-steps per second. `--vtk DIR` writes ParaView frames
+//! (`DIR/particles.pvd`, one `.vtp` per `--vtk-every` seconds, default 0.01 s) and the drum
+//! surface (`DIR/drum.vtp`); see `drumdem::vtk` for rendering spheres by radius.
 
 use std::time::Instant;
 
@@ -20,10 +22,13 @@ struct Args {
     seed: u64,
     threads: usize,
     every: f64,
+    vtk: Option<String>,
+    vtk_every: f64,
 }
 
 fn parse() -> std::result::Result<Args, String> {
-    let mut a = Args { ends: "periodic".into(), seconds: 0.5, seed: 1, threads: 0, every: 0.05 };
+    let mut a =
+        Args { ends: "periodic".into(), seconds: 0.5, seed: 1, threads: 0, every: 0.05, vtk: None, vtk_every: 0.01 };
     let mut it = std::env::args().skip(1);
     while let Some(flag) = it.next() {
         let mut value = || it.next().ok_or(format!("{flag} needs a value"));
@@ -33,8 +38,12 @@ fn parse() -> std::result::Result<Args, String> {
             "--seed" => a.seed = value()?.parse().map_err(|e| format!("--seed: {e}"))?,
             "--threads" => a.threads = value()?.parse().map_err(|e| format!("--threads: {e}"))?,
             "--every" => a.every = value()?.parse().map_err(|e| format!("--every: {e}"))?,
+            "--vtk" => a.vtk = Some(value()?),
+            "--vtk-every" => a.vtk_every = value()?.parse().map_err(|e| format!("--vtk-every: {e}"))?,
             "-h" | "--help" => {
-                println!("usage: drum [--ends periodic|capped] [--seconds S] [--seed N] [--threads N] [--every S]");
+                println!(
+                    "usage: drum [--ends periodic|capped] [--seconds S] [--seed N] [--threads N] [--every S] [--vtk DIR] [--vtk-every S]"
+                );
                 std::process::exit(0);
             }
             other => return Err(format!("unknown argument {other}")),
@@ -46,10 +55,13 @@ fn parse() -> std::result::Result<Args, String> {
     if !(a.every > 0.0 && a.every.is_finite()) {
         return Err(format!("--every must be > 0, got {}", a.every));
     }
+    if !(a.vtk_every > 0.0 && a.vtk_every.is_finite()) {
+        return Err(format!("--vtk-every must be > 0, got {}", a.vtk_every));
+    }
     Ok(a)
 }
 
-fn run<E: Ends>(args: &Args) -> drumdem::Result<()>
+fn run<E: Ends>(args: &Args) -> std::result::Result<(), Box<dyn std::error::Error>>
 where
     Drum<E>: Geometry,
 {
@@ -68,6 +80,16 @@ where
         t0.elapsed().as_secs_f64()
     );
     let z0: Vec<f64> = (0..n).map(|i| sim.particles().unwrapped_z(i)).collect();
+    let vtk = match &args.vtk {
+        Some(dir) => {
+            let out = drumdem::vtk::VtkOutput::new(dir)?;
+            drumdem::vtk::write_drum(std::path::Path::new(dir).join("drum.vtp"), &drum, 0.0)?;
+            let every = (args.vtk_every / sim.dt()).round().max(1.0) as u64;
+            println!("writing ParaView frames every {every} steps to {dir}/particles.pvd");
+            Some(sim.attach(every, out))
+        }
+        None => None,
+    };
     println!(
         "{:>8} {:>12} {:>10} {:>14} {:>12} {:>14}",
         "t [s]", "KE [J]", "angle[deg]", "<dz> [m]", "rebuilds", "p-steps/s"
@@ -106,6 +128,13 @@ where
         sim.neighbours().len(),
         sim.neighbours().len() as f64 / n as f64
     );
+    if let Some(id) = vtk {
+        let out = sim.observer::<drumdem::vtk::VtkOutput>(id).expect("vtk observer");
+        if let Some(e) = out.error() {
+            eprintln!("warning: ParaView output failed: {e}");
+        }
+        println!("wrote {} ParaView frames", out.frames().len());
+    }
     let st = sim.stage_times();
     let pct = |x: f64| 100.0 * x / st.total();
     println!(

@@ -42,7 +42,7 @@ pub struct Kinematics {
 /// default when the contact ends.
 pub trait ContactLaw: Clone + Send + Sync + std::fmt::Debug + 'static {
     /// State carried by one contact from step to step (the tangential spring, or `()`).
-    type History: Copy + Default + PartialEq + Send + Sync + std::fmt::Debug + 'static;
+    type History: Copy + Default + PartialEq + Send + Sync + std::fmt::Debug + crate::checkpoint::HistoryData + 'static;
 
     /// Force on body i (N) for a frictional contact, advancing `history` by `dt` (s).
     fn force(&self, k: &Kinematics, history: &mut Self::History, dt: f64) -> Vec3;

@@ -114,6 +114,12 @@ pub enum Error {
         /// Step at which it was detected.
         step: u64,
     },
+    /// A checkpoint could not be written, read or restored.
+    #[error("checkpoint refused: {reason}")]
+    Checkpoint {
+        /// What was wrong.
+        reason: String,
+    },
     /// An overlap exceeded the allowed fraction of the smaller radius.
     #[error(
         "overlap {overlap:e} m between particle {id} and {other} at step {step} exceeds \
@@ -133,6 +139,14 @@ pub enum Error {
         /// Step at which it was detected.
         step: u64,
     },
+}
+
+/// Checkpoint errors live in the same enum (see [`crate::checkpoint`]).
+impl Error {
+    /// Shorthand for [`Error::Checkpoint`].
+    pub fn checkpoint(reason: impl Into<String>) -> Self {
+        Error::Checkpoint { reason: reason.into() }
+    }
 }
 
 /// Result alias for this crate.

@@ -10,6 +10,7 @@
 
 use rayon::prelude::*;
 
+use crate::checkpoint::{Reader, Writer};
 use crate::error::Result;
 use crate::math::Vec3;
 use crate::particles::Particles;
@@ -26,7 +27,7 @@ pub trait ForceField {
 }
 
 /// A time-stepping scheme for translational and rotational motion of spheres.
-pub trait Integrator: Send + Sync + std::fmt::Debug + 'static {
+pub trait Integrator: Clone + Send + Sync + std::fmt::Debug + 'static {
     /// True when [`Integrator::step`] itself reports non-finite state
     /// ([`crate::Error::NonFiniteState`]); otherwise the simulation checks after each step.
     const CHECKS_FINITE: bool = false;
@@ -43,6 +44,10 @@ pub trait Integrator: Send + Sync + std::fmt::Debug + 'static {
     fn memory_bytes(&self) -> usize {
         0
     }
+    /// Writes the integrator's history to a checkpoint.
+    fn save(&self, w: &mut Writer);
+    /// Reads what [`Integrator::save`] wrote, for `n` particles.
+    fn load(&mut self, r: &mut Reader<'_>, n: usize) -> Result<()>;
 }
 
 /// A sum that is finite exactly when every component of x, v and w is finite (NaN and
@@ -167,6 +172,29 @@ impl Integrator for AdamsBashforth3 {
     fn memory_bytes(&self) -> usize {
         self.history.capacity() * std::mem::size_of::<[Vec3; 6]>()
     }
+
+    fn save(&self, w: &mut Writer) {
+        w.u64(self.level as u64);
+        let flat: Vec<Vec3> = self.history.iter().flatten().copied().collect();
+        w.vecs(&flat);
+    }
+
+    fn load(&mut self, r: &mut Reader<'_>, n: usize) -> Result<()> {
+        let level = r.u64()?;
+        if level > 2 {
+            return Err(crate::Error::checkpoint(format!("Adams-Bashforth level {level}")));
+        }
+        let flat = r.vecs(None, "AB3 history")?;
+        if !(flat.is_empty() || flat.len() == 6 * n) {
+            return Err(crate::Error::checkpoint(format!(
+                "AB3 history for {} particles, expected {n}",
+                flat.len() / 6
+            )));
+        }
+        self.level = level as u8;
+        self.history = flat.chunks(6).map(|c| [c[0], c[1], c[2], c[3], c[4], c[5]]).collect();
+        Ok(())
+    }
 }
 
 /// Velocity Verlet (kick–drift–kick), as in LAMMPS and LIGGGHTS: forces are evaluated at the
@@ -236,6 +264,12 @@ impl Integrator for SymplecticEuler {
     fn reset(&mut self) {}
 
     fn permute(&mut self, _order: &[u32]) {}
+
+    fn save(&self, _w: &mut Writer) {}
+
+    fn load(&mut self, _r: &mut Reader<'_>, _n: usize) -> Result<()> {
+        Ok(())
+    }
 }
 
 /// v += F/m · h, ω += τ/I · h; returns whether the state is finite afterwards.
@@ -283,4 +317,13 @@ impl Integrator for VelocityVerlet {
     }
 
     fn permute(&mut self, _order: &[u32]) {}
+
+    fn save(&self, w: &mut Writer) {
+        w.u64(self.have_forces as u64);
+    }
+
+    fn load(&mut self, r: &mut Reader<'_>, _n: usize) -> Result<()> {
+        self.have_forces = r.u64()? != 0;
+        Ok(())
+    }
 }

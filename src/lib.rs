@@ -39,6 +39,7 @@
 //! ```
 #![warn(missing_docs)]
 
+pub mod checkpoint;
 pub mod contact;
 pub mod error;
 pub mod geometry;
@@ -49,6 +50,7 @@ pub mod measure;
 pub mod neighbour;
 pub mod particles;
 pub mod simulation;
+pub mod vtk;
 
 pub use contact::{Body, ContactLaw, CoulombCap, Kinematics, LinearSpringDashpot, PairForces};
 pub use error::{Error, Result};

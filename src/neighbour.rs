@@ -349,6 +349,37 @@ impl NeighbourList {
         self.builds += 1;
     }
 
+    /// Writes the list (skin, pairs, reference positions, build count) to a checkpoint.
+    pub fn save(&self, w: &mut crate::checkpoint::Writer) {
+        w.f64(self.skin);
+        w.u64(self.builds);
+        w.u32s(&self.row_start);
+        w.u32s(&self.first);
+        w.u32s(&self.second);
+        w.vecs(&self.reference);
+    }
+
+    /// Reads a list written by [`Self::save`] for `n` particles.
+    pub fn load(&mut self, r: &mut crate::checkpoint::Reader<'_>, n: usize) -> crate::Result<()> {
+        let skin = r.f64()?;
+        if skin != self.skin {
+            return Err(crate::Error::checkpoint(format!("skin {skin} m, the simulation has {} m", self.skin)));
+        }
+        let builds = r.u64()?;
+        let row_start = if builds == 0 { r.u32s(None, "row starts")? } else { r.u32s(Some(n + 1), "row starts")? };
+        let first = r.u32s(None, "pairs")?;
+        let second = r.u32s(Some(first.len()), "pairs")?;
+        let reference = if builds == 0 { r.vecs(None, "reference")? } else { r.vecs(Some(n), "reference")? };
+        let ok = first.iter().zip(&second).all(|(&i, &j)| i < j && (j as usize) < n)
+            && row_start.windows(2).all(|w| w[0] <= w[1])
+            && row_start.last().is_none_or(|&e| e as usize == first.len());
+        if !ok {
+            return Err(crate::Error::checkpoint("inconsistent pair list"));
+        }
+        *self = NeighbourList { skin, row_start, first, second, reference, builds, ..Default::default() };
+        Ok(())
+    }
+
     /// Approximate heap memory held by the list, bytes.
     pub fn memory_bytes(&self) -> usize {
         4 * (self.row_start.capacity()

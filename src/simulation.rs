@@ -43,6 +43,15 @@ pub struct Frame<'a> {
 pub trait Observer: Any + Send {
     /// Called after every `interval`-th step (and once at attach time, with the state then).
     fn observe(&mut self, frame: &Frame<'_>);
+    /// State to keep in a checkpoint (default: none, for stateless observers).
+    fn save(&self) -> Option<Vec<u8>> {
+        None
+    }
+    /// Restores what [`Observer::save`] returned.
+    fn load(&mut self, bytes: &[u8]) -> Result<()> {
+        let _ = bytes;
+        Ok(())
+    }
 }
 
 impl<F: FnMut(&Frame<'_>) + Send + 'static> Observer for F {
@@ -739,6 +748,150 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
                 (overlap > 0.0).then(|| ContactInfo { id_i: p.ids[i], id_j: p.ids[j], overlap })
             })
             .collect()
+    }
+
+    /// Everything the run needs to continue, as checkpoint bytes (see [`crate::checkpoint`]).
+    pub fn checkpoint_bytes(&self) -> Vec<u8> {
+        use crate::checkpoint::HistoryData;
+        let mut w = crate::checkpoint::Writer::default();
+        w.bytes(self.fingerprint().as_bytes());
+        w.u64(self.step);
+        w.f64(self.time);
+        let p = &self.particles;
+        w.u32s(&p.ids);
+        w.vecs(&p.positions);
+        w.vecs(&p.velocities);
+        w.vecs(&p.angular_velocities);
+        w.f64s(&p.radii);
+        w.f64s(&p.masses);
+        w.f64s(&p.inv_masses);
+        w.f64s(&p.inv_inertias);
+        w.i32s(&p.images);
+        w.vecs(&p.forces);
+        w.vecs(&p.torques);
+        self.engine.neighbours.save(&mut w);
+        let mut h = Vec::new();
+        self.engine.pair_history.iter().for_each(|x| x.store(&mut h));
+        w.f64s(&h);
+        h.clear();
+        self.engine.wall_history.iter().for_each(|x| x.store(&mut h));
+        w.f64s(&h);
+        self.integrator.save(&mut w);
+        w.u64(self.observers.len() as u64);
+        for o in &self.observers {
+            match o.as_ref().and_then(|(_, o)| o.save()) {
+                Some(b) => {
+                    w.u64(1);
+                    w.bytes(&b);
+                }
+                None => w.u64(0),
+            }
+        }
+        w.finish()
+    }
+
+    /// Writes a checkpoint to `path` (through a temporary file and a rename, so an
+    /// interrupted write never replaces a good checkpoint with a broken one).
+    pub fn save_checkpoint(&self, path: impl AsRef<std::path::Path>) -> Result<()> {
+        let path = path.as_ref();
+        let tmp = path.with_extension("tmp");
+        let io = |e: std::io::Error| Error::checkpoint(format!("{}: {e}", path.display()));
+        std::fs::write(&tmp, self.checkpoint_bytes()).map_err(io)?;
+        std::fs::rename(&tmp, path).map_err(io)
+    }
+
+    /// Restores a checkpoint written by [`Self::save_checkpoint`] into this simulation,
+    /// which must have been built from the same scene. Nothing is changed unless the whole
+    /// checkpoint is valid.
+    pub fn restore_checkpoint(&mut self, path: impl AsRef<std::path::Path>) -> Result<()> {
+        let path = path.as_ref();
+        let bytes = std::fs::read(path).map_err(|e| Error::checkpoint(format!("{}: {e}", path.display())))?;
+        self.restore_bytes(&bytes)
+    }
+
+    /// Restores checkpoint bytes (see [`Self::restore_checkpoint`]).
+    pub fn restore_bytes(&mut self, bytes: &[u8]) -> Result<()> {
+        use crate::checkpoint::HistoryData;
+        let mut r = crate::checkpoint::Reader::open(bytes)?;
+        let fp = r.bytes()?;
+        if fp != self.fingerprint().as_bytes() {
+            return Err(Error::checkpoint(format!(
+                "written for another scene:\n  checkpoint: {}\n  this run:   {}",
+                String::from_utf8_lossy(&fp),
+                self.fingerprint()
+            )));
+        }
+        let n = self.particles.len();
+        let step = r.u64()?;
+        let time = r.f64()?;
+        let mut p = self.particles.clone();
+        p.ids = r.u32s(Some(n), "ids")?;
+        p.positions = r.vecs(Some(n), "positions")?;
+        p.velocities = r.vecs(Some(n), "velocities")?;
+        p.angular_velocities = r.vecs(Some(n), "angular velocities")?;
+        p.radii = r.f64s(Some(n), "radii")?;
+        p.masses = r.f64s(Some(n), "masses")?;
+        p.inv_masses = r.f64s(Some(n), "inverse masses")?;
+        p.inv_inertias = r.f64s(Some(n), "inverse inertias")?;
+        p.images = r.i32s(Some(n), "images")?;
+        p.forces = r.vecs(Some(n), "forces")?;
+        p.torques = r.vecs(Some(n), "torques")?;
+        let mut nl = NeighbourList::new(self.engine.neighbours.skin());
+        nl.load(&mut r, n)?;
+        let hl = <L::History as HistoryData>::LEN;
+        let ph = r.f64s(Some(nl.len() * hl), "pair history")?;
+        let wh = r.f64s(Some(n * hl), "wall history")?;
+        let mut integrator = self.integrator.clone();
+        integrator.load(&mut r, n)?;
+        let n_obs = r.u64()? as usize;
+        if n_obs != self.observers.len() {
+            return Err(Error::checkpoint(format!("{n_obs} observers saved, {} attached", self.observers.len())));
+        }
+        let mut obs_states = Vec::with_capacity(n_obs);
+        for _ in 0..n_obs {
+            obs_states.push(if r.u64()? == 1 { Some(r.bytes()?) } else { None });
+        }
+        r.done()?;
+        // Everything read and checked: commit.
+        for (o, st) in self.observers.iter_mut().zip(obs_states) {
+            if let (Some((_, o)), Some(b)) = (o.as_mut(), st) {
+                o.load(&b)?;
+            }
+        }
+        self.integrator = integrator;
+        self.particles = p;
+        self.engine.neighbours = nl;
+        self.engine.pair_history =
+            ph.chunks(hl.max(1)).take(self.engine.neighbours.len()).map(L::History::load).collect();
+        if hl == 0 {
+            self.engine.pair_history = vec![L::History::default(); self.engine.neighbours.len()];
+        }
+        self.engine.wall_history =
+            if hl == 0 { vec![L::History::default(); n] } else { wh.chunks(hl).map(L::History::load).collect() };
+        self.step = step;
+        self.time = time;
+        self.engine.prepared = false;
+        let pool = std::sync::Arc::clone(&self.pool);
+        let n = self.particles.len();
+        pool.install(|| self.engine.plan_blocks(n));
+        Ok(())
+    }
+
+    /// The scene a checkpoint belongs to: geometry, laws, integrator, time step, gravity,
+    /// skin, overlap guard and particle count, as text.
+    fn fingerprint(&self) -> String {
+        format!(
+            "drumdem scene: {:?}; law {:?}; wall law {:?}; integrator {}; dt {:?}; gravity {:?}; skin {:?}; max overlap {:?}; {} particles",
+            self.engine.geometry,
+            self.engine.law,
+            self.engine.wall_law,
+            self.integrator.name(),
+            self.engine.dt,
+            [self.engine.gravity.x, self.engine.gravity.y, self.engine.gravity.z],
+            self.engine.neighbours.skin(),
+            self.engine.max_overlap_fraction,
+            self.particles.len()
+        )
     }
 
     /// Approximate heap memory of the particle state, neighbour list, contact history and

@@ -1,0 +1,234 @@
+//! Checkpoints: everything a run needs to continue, in a versioned, platform-independent
+//! binary file.
+//!
+//! Layout (all little-endian): the 8-byte magic `DRUMDEM\0`, the format version (`u32`), the
+//! payload length (`u64`), the payload, and an FNV-1a 64-bit hash of the payload (`u64`).
+//! A file with another magic or version, a length that does not match, or a hash that does
+//! not match is refused before anything is loaded, so a truncated or corrupted checkpoint is
+//! never half-loaded.
+//!
+//! The payload holds the clock, the particles (every per-particle array, in storage order),
+//! the neighbour list (pair order and reference positions, so the force sums keep their
+//! order), the contact histories, the integrator's history and the state of every attached
+//! observer that implements [`crate::Observer::save`]. The initial-state RNG is consumed at
+//! build time and holds no state afterwards. A checkpoint is restored into a simulation built
+//! from the same scene (same geometry, laws, integrator type, time step and particle count);
+//! a mismatch is refused with [`crate::Error::Checkpoint`].
+
+use crate::error::{Error, Result};
+use crate::math::Vec3;
+
+/// Format version written by this crate.
+pub const VERSION: u32 = 1;
+const MAGIC: &[u8; 8] = b"DRUMDEM\0";
+
+/// FNV-1a, 64 bit.
+fn fnv1a(bytes: &[u8]) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for &b in bytes {
+        h ^= b as u64;
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    h
+}
+
+/// Little-endian writer of the payload.
+#[derive(Debug, Default)]
+pub struct Writer {
+    buf: Vec<u8>,
+}
+
+impl Writer {
+    /// Appends a `u64`.
+    pub fn u64(&mut self, v: u64) {
+        self.buf.extend_from_slice(&v.to_le_bytes());
+    }
+    /// Appends an `f64` (bit pattern preserved).
+    pub fn f64(&mut self, v: f64) {
+        self.buf.extend_from_slice(&v.to_le_bytes());
+    }
+    /// Appends a length-prefixed slice of `f64`.
+    pub fn f64s(&mut self, v: &[f64]) {
+        self.u64(v.len() as u64);
+        for &x in v {
+            self.f64(x);
+        }
+    }
+    /// Appends a length-prefixed slice of vectors.
+    pub fn vecs(&mut self, v: &[Vec3]) {
+        self.u64(v.len() as u64);
+        for x in v {
+            self.f64(x.x);
+            self.f64(x.y);
+            self.f64(x.z);
+        }
+    }
+    /// Appends a length-prefixed slice of `u32`.
+    pub fn u32s(&mut self, v: &[u32]) {
+        self.u64(v.len() as u64);
+        for &x in v {
+            self.buf.extend_from_slice(&x.to_le_bytes());
+        }
+    }
+    /// Appends a length-prefixed slice of `i32`.
+    pub fn i32s(&mut self, v: &[i32]) {
+        self.u64(v.len() as u64);
+        for &x in v {
+            self.buf.extend_from_slice(&x.to_le_bytes());
+        }
+    }
+    /// Appends a length-prefixed byte string.
+    pub fn bytes(&mut self, v: &[u8]) {
+        self.u64(v.len() as u64);
+        self.buf.extend_from_slice(v);
+    }
+    /// The framed file contents: magic, version, length, payload, hash.
+    pub fn finish(self) -> Vec<u8> {
+        let mut out = Vec::with_capacity(self.buf.len() + 28);
+        out.extend_from_slice(MAGIC);
+        out.extend_from_slice(&VERSION.to_le_bytes());
+        out.extend_from_slice(&(self.buf.len() as u64).to_le_bytes());
+        out.extend_from_slice(&self.buf);
+        out.extend_from_slice(&fnv1a(&self.buf).to_le_bytes());
+        out
+    }
+}
+
+fn bad(reason: impl Into<String>) -> Error {
+    Error::Checkpoint { reason: reason.into() }
+}
+
+/// Little-endian reader of a verified payload.
+#[derive(Debug)]
+pub struct Reader<'a> {
+    buf: &'a [u8],
+    at: usize,
+}
+
+impl<'a> Reader<'a> {
+    /// Checks the framing (magic, version, length, hash) and returns a reader of the payload.
+    pub fn open(file: &'a [u8]) -> Result<Self> {
+        if file.len() < 28 || &file[..8] != MAGIC {
+            return Err(bad("not a drumdem checkpoint (bad magic)"));
+        }
+        let version = u32::from_le_bytes(file[8..12].try_into().expect("4 bytes"));
+        if version != VERSION {
+            return Err(bad(format!("format version {version}, this build reads version {VERSION}")));
+        }
+        let len = u64::from_le_bytes(file[12..20].try_into().expect("8 bytes")) as usize;
+        if file.len() != 20 + len + 8 {
+            return Err(bad(format!("truncated or padded: payload of {len} bytes in a file of {} bytes", file.len())));
+        }
+        let payload = &file[20..20 + len];
+        let hash = u64::from_le_bytes(file[20 + len..].try_into().expect("8 bytes"));
+        if fnv1a(payload) != hash {
+            return Err(bad("corrupted: the payload hash does not match"));
+        }
+        Ok(Reader { buf: payload, at: 0 })
+    }
+    fn take(&mut self, n: usize) -> Result<&'a [u8]> {
+        if self.at + n > self.buf.len() {
+            return Err(bad("payload ends early"));
+        }
+        let s = &self.buf[self.at..self.at + n];
+        self.at += n;
+        Ok(s)
+    }
+    /// Reads a `u64`.
+    pub fn u64(&mut self) -> Result<u64> {
+        Ok(u64::from_le_bytes(self.take(8)?.try_into().expect("8 bytes")))
+    }
+    /// Reads an `f64`.
+    pub fn f64(&mut self) -> Result<f64> {
+        Ok(f64::from_le_bytes(self.take(8)?.try_into().expect("8 bytes")))
+    }
+    fn len(&mut self, expect: Option<usize>, what: &str) -> Result<usize> {
+        let n = self.u64()? as usize;
+        if let Some(e) = expect
+            && e != n
+        {
+            return Err(bad(format!("{what}: {n} entries, the simulation has {e}")));
+        }
+        if n > self.buf.len() {
+            return Err(bad(format!("{what}: impossible length {n}")));
+        }
+        Ok(n)
+    }
+    /// Reads a length-prefixed `f64` slice, checking its length when `expect` is given.
+    pub fn f64s(&mut self, expect: Option<usize>, what: &str) -> Result<Vec<f64>> {
+        let n = self.len(expect, what)?;
+        (0..n).map(|_| self.f64()).collect()
+    }
+    /// Reads a length-prefixed vector slice.
+    pub fn vecs(&mut self, expect: Option<usize>, what: &str) -> Result<Vec<Vec3>> {
+        let n = self.len(expect, what)?;
+        (0..n).map(|_| Ok(Vec3::new(self.f64()?, self.f64()?, self.f64()?))).collect()
+    }
+    /// Reads a length-prefixed `u32` slice.
+    pub fn u32s(&mut self, expect: Option<usize>, what: &str) -> Result<Vec<u32>> {
+        let n = self.len(expect, what)?;
+        (0..n).map(|_| Ok(u32::from_le_bytes(self.take(4)?.try_into().expect("4 bytes")))).collect()
+    }
+    /// Reads a length-prefixed `i32` slice.
+    pub fn i32s(&mut self, expect: Option<usize>, what: &str) -> Result<Vec<i32>> {
+        let n = self.len(expect, what)?;
+        (0..n).map(|_| Ok(i32::from_le_bytes(self.take(4)?.try_into().expect("4 bytes")))).collect()
+    }
+    /// Reads a length-prefixed byte string.
+    pub fn bytes(&mut self) -> Result<Vec<u8>> {
+        let n = self.len(None, "bytes")?;
+        Ok(self.take(n)?.to_vec())
+    }
+    /// Fails unless the whole payload was read.
+    pub fn done(&self) -> Result<()> {
+        if self.at == self.buf.len() { Ok(()) } else { Err(bad("payload has trailing data")) }
+    }
+}
+
+/// Per-contact history that can be stored in a checkpoint as a fixed number of `f64`.
+pub trait HistoryData: Sized {
+    /// Number of `f64` per contact.
+    const LEN: usize;
+    /// Appends the history's values.
+    fn store(&self, out: &mut Vec<f64>);
+    /// Rebuilds a history from `LEN` values.
+    fn load(values: &[f64]) -> Self;
+}
+
+impl HistoryData for Vec3 {
+    const LEN: usize = 3;
+    fn store(&self, out: &mut Vec<f64>) {
+        out.extend_from_slice(&[self.x, self.y, self.z]);
+    }
+    fn load(v: &[f64]) -> Self {
+        Vec3::new(v[0], v[1], v[2])
+    }
+}
+
+impl HistoryData for () {
+    const LEN: usize = 0;
+    fn store(&self, _: &mut Vec<f64>) {}
+    fn load(_: &[f64]) -> Self {}
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn framing_rejects_damage() {
+        let mut w = Writer::default();
+        w.f64s(&[1.0, 2.0]);
+        let file = w.finish();
+        let mut r = Reader::open(&file).unwrap();
+        assert_eq!(r.f64s(Some(2), "x").unwrap(), vec![1.0, 2.0]);
+        r.done().unwrap();
+        assert!(Reader::open(&file[..file.len() - 1]).is_err());
+        let mut flipped = file.clone();
+        flipped[25] ^= 1;
+        assert!(Reader::open(&flipped).unwrap_err().to_string().contains("corrupted"));
+        let mut version = file.clone();
+        version[8] = 9;
+        assert!(Reader::open(&version).unwrap_err().to_string().contains("version 9"));
+    }
+}

@@ -1,0 +1,219 @@
+//! ParaView output: particle frames and the drum surface as VTK XML PolyData (`.vtp`, raw
+//! binary appended data, little-endian, UInt64 block headers), and a `.pvd` collection that
+//! lists the frames with their times.
+//!
+//! In ParaView: open `particles.pvd`, apply the *Glyph* filter with glyph type *Sphere*,
+//! *Scale Array* = `radius`, *Scale Factor* = 2 (the sphere source has radius 0.5, so this
+//! draws each sphere at its true size), *Glyph Mode* = *All Points*; colour by `velocity`
+//! or `unwrapped_z`. Open `drum.vtp` for the shell (set its opacity to 0.3).
+
+use std::fmt::Write as _;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use crate::geometry::{Drum, Ends};
+use crate::math::Vec3;
+use crate::particles::Particles;
+use crate::simulation::{Frame, Observer};
+
+enum Block<'a> {
+    F64(&'a [f64], usize, &'a str),
+    U32(&'a [u32], &'a str),
+}
+
+/// Serialises one PolyData piece: points, named point-data arrays, and vertex or polygon
+/// cells.
+fn write_polydata(
+    path: &Path,
+    points: &[f64],
+    point_data: &[Block<'_>],
+    cells: (&str, Vec<i64>, Vec<i64>),
+    field_time: Option<f64>,
+) -> std::io::Result<()> {
+    let n_points = points.len() / 3;
+    let (cell_kind, connectivity, offsets) = cells;
+    let n_cells = offsets.len();
+    let mut xml = String::new();
+    let mut blob: Vec<u8> = Vec::new();
+    let push = |blob: &mut Vec<u8>, bytes: &[u8]| -> usize {
+        let at = blob.len();
+        blob.extend_from_slice(&(bytes.len() as u64).to_le_bytes());
+        blob.extend_from_slice(bytes);
+        at
+    };
+    let f64_bytes = |v: &[f64]| v.iter().flat_map(|x| x.to_le_bytes()).collect::<Vec<u8>>();
+    xml.push_str("<?xml version=\"1.0\"?>\n");
+    xml.push_str(
+        "<VTKFile type=\"PolyData\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n<PolyData>\n",
+    );
+    if let Some(t) = field_time {
+        let at = push(&mut blob, &t.to_le_bytes());
+        let _ = writeln!(
+            xml,
+            "<FieldData><DataArray type=\"Float64\" Name=\"TimeValue\" NumberOfTuples=\"1\" format=\"appended\" offset=\"{at}\"/></FieldData>"
+        );
+    }
+    let (nv, np) = if cell_kind == "Verts" { (n_cells, 0) } else { (0, n_cells) };
+    let _ = writeln!(
+        xml,
+        "<Piece NumberOfPoints=\"{n_points}\" NumberOfVerts=\"{nv}\" NumberOfLines=\"0\" NumberOfStrips=\"0\" NumberOfPolys=\"{np}\">"
+    );
+    xml.push_str("<PointData>\n");
+    for b in point_data {
+        match b {
+            Block::F64(v, comps, name) => {
+                let at = push(&mut blob, &f64_bytes(v));
+                let _ = writeln!(
+                    xml,
+                    "<DataArray type=\"Float64\" Name=\"{name}\" NumberOfComponents=\"{comps}\" format=\"appended\" offset=\"{at}\"/>"
+                );
+            }
+            Block::U32(v, name) => {
+                let bytes: Vec<u8> = v.iter().flat_map(|x| x.to_le_bytes()).collect();
+                let at = push(&mut blob, &bytes);
+                let _ =
+                    writeln!(xml, "<DataArray type=\"UInt32\" Name=\"{name}\" format=\"appended\" offset=\"{at}\"/>");
+            }
+        }
+    }
+    xml.push_str("</PointData>\n<Points>\n");
+    let at = push(&mut blob, &f64_bytes(points));
+    let _ = writeln!(
+        xml,
+        "<DataArray type=\"Float64\" Name=\"Points\" NumberOfComponents=\"3\" format=\"appended\" offset=\"{at}\"/>"
+    );
+    let _ = writeln!(xml, "</Points>\n<{cell_kind}>");
+    let conn: Vec<u8> = connectivity.iter().flat_map(|x| x.to_le_bytes()).collect();
+    let at = push(&mut blob, &conn);
+    let _ = writeln!(xml, "<DataArray type=\"Int64\" Name=\"connectivity\" format=\"appended\" offset=\"{at}\"/>");
+    let offs: Vec<u8> = offsets.iter().flat_map(|x| x.to_le_bytes()).collect();
+    let at = push(&mut blob, &offs);
+    let _ = writeln!(xml, "<DataArray type=\"Int64\" Name=\"offsets\" format=\"appended\" offset=\"{at}\"/>");
+    let _ = writeln!(xml, "</{cell_kind}>\n</Piece>\n</PolyData>\n<AppendedData encoding=\"raw\">");
+    let mut f = std::io::BufWriter::new(std::fs::File::create(path)?);
+    f.write_all(xml.as_bytes())?;
+    f.write_all(b"_")?;
+    f.write_all(&blob)?;
+    f.write_all(b"\n</AppendedData>\n</VTKFile>\n")?;
+    f.flush()
+}
+
+/// Writes the particles as a `.vtp` file: points at the centres (axial coordinate wrapped),
+/// one vertex cell per particle, and point arrays `id`, `radius` (m), `velocity` (m/s),
+/// `angular_velocity` (rad/s), `unwrapped_z` (m); the time (s) as field data `TimeValue`.
+pub fn write_particles(path: impl AsRef<Path>, p: &Particles, time: f64) -> std::io::Result<()> {
+    let n = p.len();
+    let flat = |v: &[Vec3]| v.iter().flat_map(|x| [x.x, x.y, x.z]).collect::<Vec<f64>>();
+    let points = flat(p.positions());
+    let vel = flat(p.velocities());
+    let omega = flat(p.angular_velocities());
+    let uz: Vec<f64> = (0..n).map(|i| p.unwrapped_z(i)).collect();
+    write_polydata(
+        path.as_ref(),
+        &points,
+        &[
+            Block::U32(p.ids(), "id"),
+            Block::F64(p.radii(), 1, "radius"),
+            Block::F64(&vel, 3, "velocity"),
+            Block::F64(&omega, 3, "angular_velocity"),
+            Block::F64(&uz, 1, "unwrapped_z"),
+        ],
+        ("Verts", (0..n as i64).collect(), (1..=n as i64).collect()),
+        Some(time),
+    )
+}
+
+/// Writes the drum's shell (and, for capped drums, its end plates) as polygons, with the
+/// surface velocity Ω × x (m/s) as point data and a point array `azimuth` (rad, measured in
+/// the turning frame at time `t`, so a rendering can show the rotation).
+pub fn write_drum<E: Ends>(path: impl AsRef<Path>, drum: &Drum<E>, t: f64) -> std::io::Result<()> {
+    let (nt, nz) = (96usize, 16usize);
+    let mut pts = Vec::new();
+    let mut vel = Vec::new();
+    let mut az = Vec::new();
+    for k in 0..=nz {
+        let z = drum.length * k as f64 / nz as f64;
+        for a in 0..nt {
+            let th = std::f64::consts::TAU * a as f64 / nt as f64;
+            let (x, y) = (drum.radius * th.cos(), drum.radius * th.sin());
+            pts.extend([x, y, z]);
+            vel.extend([-drum.omega * y, drum.omega * x, 0.0]);
+            az.push((th - drum.omega * t).rem_euclid(std::f64::consts::TAU));
+        }
+    }
+    let (mut conn, mut offs) = (Vec::new(), Vec::new());
+    for k in 0..nz {
+        for a in 0..nt {
+            let b = (a + 1) % nt;
+            conn.extend([k * nt + a, k * nt + b, (k + 1) * nt + b, (k + 1) * nt + a].map(|x| x as i64));
+            offs.push(conn.len() as i64);
+        }
+    }
+    if !E::PERIODIC {
+        for k in [0, nz] {
+            conn.extend((0..nt).map(|a| (k * nt + a) as i64));
+            offs.push(conn.len() as i64);
+        }
+    }
+    write_polydata(
+        path.as_ref(),
+        &pts,
+        &[Block::F64(&vel, 3, "surface_velocity"), Block::F64(&az, 1, "azimuth")],
+        ("Polys", conn, offs),
+        Some(t),
+    )
+}
+
+/// Writes a `.pvd` collection listing `frames` as (time in s, file name relative to the
+/// collection).
+pub fn write_collection(path: impl AsRef<Path>, frames: &[(f64, String)]) -> std::io::Result<()> {
+    let mut s = String::from("<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\">\n<Collection>\n");
+    for (t, file) in frames {
+        let _ = writeln!(s, "<DataSet timestep=\"{t:e}\" part=\"0\" file=\"{file}\"/>");
+    }
+    s.push_str("</Collection>\n</VTKFile>\n");
+    std::fs::write(path, s)
+}
+
+/// An observer that writes one particle frame per call into a directory, and keeps
+/// `particles.pvd` there up to date (valid even if the run is interrupted).
+///
+/// I/O errors do not stop the simulation; the first one is kept in [`VtkOutput::error`].
+#[derive(Debug)]
+pub struct VtkOutput {
+    dir: PathBuf,
+    frames: Vec<(f64, String)>,
+    error: Option<String>,
+}
+
+impl VtkOutput {
+    /// Writes into `dir`, creating it.
+    pub fn new(dir: impl Into<PathBuf>) -> std::io::Result<Self> {
+        let dir = dir.into();
+        std::fs::create_dir_all(&dir)?;
+        Ok(VtkOutput { dir, frames: Vec::new(), error: None })
+    }
+    /// Frames written so far: (time in s, file name).
+    pub fn frames(&self) -> &[(f64, String)] {
+        &self.frames
+    }
+    /// The first I/O error met, if any.
+    pub fn error(&self) -> Option<&str> {
+        self.error.as_deref()
+    }
+}
+
+impl Observer for VtkOutput {
+    fn observe(&mut self, frame: &Frame<'_>) {
+        let name = format!("particles_{:08}.vtp", frame.step);
+        let r = write_particles(self.dir.join(&name), frame.particles, frame.time).and_then(|()| {
+            self.frames.push((frame.time, name));
+            write_collection(self.dir.join("particles.pvd"), &self.frames)
+        });
+        if let Err(e) = r
+            && self.error.is_none()
+        {
+            self.error = Some(format!("{}: {e}", self.dir.display()));
+        }
+    }
+}

@@ -1,0 +1,114 @@
+//! Checkpoints: restart then continue is bitwise identical to an uninterrupted run (any
+//! thread count); other versions, truncated or corrupted files and other scenes are refused
+//! without touching the running simulation.
+
+use drumdem::prelude::*;
+
+fn builder(threads: usize) -> SimulationBuilder<LinearSpringDashpot, Drum<Periodic>> {
+    SimulationBuilder::new()
+        .geometry(Drum::periodic(0.02, 0.03, rpm(10.0)))
+        .fill(Fill::lattice(400))
+        .seed(9)
+        .threads(threads)
+}
+
+fn state<G: Geometry>(sim: &Simulation<LinearSpringDashpot, G>) -> Vec<u64> {
+    let p = sim.particles();
+    let mut out = vec![sim.steps(), sim.time().to_bits()];
+    for i in 0..p.len() {
+        out.push(p.ids()[i] as u64);
+        out.push(p.images()[i] as u64);
+        for v in [p.positions()[i], p.velocities()[i], p.angular_velocities()[i], p.forces()[i], p.torques()[i]] {
+            out.extend(v.iter().map(|c| c.to_bits()));
+        }
+    }
+    out.extend(sim.pair_history().iter().flat_map(|h| h.iter().map(|c| c.to_bits())));
+    out.extend(sim.wall_history().iter().flat_map(|h| h.iter().map(|c| c.to_bits())));
+    out
+}
+
+/// An observer with state: counts its calls and sums the kinetic energy it saw.
+#[derive(Default)]
+struct Tally {
+    calls: u64,
+    energy: f64,
+}
+impl Observer for Tally {
+    fn observe(&mut self, f: &Frame<'_>) {
+        self.calls += 1;
+        self.energy += f.particles.kinetic_energy();
+    }
+    fn save(&self) -> Option<Vec<u8>> {
+        Some([self.calls.to_le_bytes(), self.energy.to_le_bytes()].concat())
+    }
+    fn load(&mut self, b: &[u8]) -> drumdem::Result<()> {
+        if b.len() != 16 {
+            return Err(Error::checkpoint("tally state"));
+        }
+        self.calls = u64::from_le_bytes(b[..8].try_into().unwrap());
+        self.energy = f64::from_le_bytes(b[8..].try_into().unwrap());
+        Ok(())
+    }
+}
+
+#[test]
+fn restart_is_bitwise_identical_to_an_uninterrupted_run() {
+    let mut a = builder(1).build().unwrap();
+    let ta = a.attach(100, Tally::default());
+    a.run_steps(1500).unwrap();
+    let path = std::env::temp_dir().join(format!("drumdem-ck-{}.bin", std::process::id()));
+    a.save_checkpoint(&path).unwrap();
+    a.run_steps(1500).unwrap();
+
+    for threads in [1, 2] {
+        let mut b = builder(threads).build().unwrap();
+        let tb = b.attach(100, Tally::default());
+        b.restore_checkpoint(&path).unwrap();
+        assert_eq!(b.steps(), 1500);
+        b.run_steps(1500).unwrap();
+        assert!(state(&a) == state(&b), "restart with {threads} threads differs from the uninterrupted run");
+        let (x, y) = (a.observer::<Tally>(ta).unwrap(), b.observer::<Tally>(tb).unwrap());
+        assert_eq!((x.calls, x.energy.to_bits()), (y.calls, y.energy.to_bits()), "observer state");
+    }
+    std::fs::remove_file(&path).unwrap();
+}
+
+#[test]
+fn damaged_or_foreign_checkpoints_are_refused_and_change_nothing() {
+    let mut a = builder(1).build().unwrap();
+    a.run_steps(300).unwrap();
+    let good = a.checkpoint_bytes();
+    let mut b = builder(1).build().unwrap();
+    b.run_steps(10).unwrap();
+    let before = state(&b);
+
+    let mut truncated = good.clone();
+    truncated.truncate(good.len() / 2);
+    let mut corrupted = good.clone();
+    let mid = good.len() / 2;
+    corrupted[mid] ^= 0x40;
+    let mut version = good.clone();
+    version[8..12].copy_from_slice(&99u32.to_le_bytes());
+    let cases = [
+        ("truncated", truncated, "truncated"),
+        ("corrupted", corrupted, "corrupted"),
+        ("other version", version, "format version 99"),
+        ("not a checkpoint", b"hello world, this is not a checkpoint".to_vec(), "bad magic"),
+    ];
+    for (what, bytes, expect) in cases {
+        let err = b.restore_bytes(&bytes).unwrap_err();
+        println!("{what}: {err}");
+        assert!(err.to_string().contains(expect), "{what}: {err}");
+        assert!(state(&b) == before, "{what}: a refused checkpoint changed the simulation");
+    }
+
+    // Another scene: a different time step.
+    let mut c = builder(1).dt(5e-6).build().unwrap();
+    let err = c.restore_bytes(&good).unwrap_err();
+    println!("other scene: {err}");
+    assert!(err.to_string().contains("another scene"));
+
+    // The good one restores.
+    b.restore_bytes(&good).unwrap();
+    assert!(state(&b) == state(&a));
+}
