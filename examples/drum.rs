@@ -4,7 +4,12 @@
 //! ```text
 //! cargo run --release --example drum -- [--ends periodic|capped] [--seconds S] [--seed N]
 //!                                       [--threads N] [--every S] [--vtk DIR] [--vtk-every S]
+//!                                       [--scene FILE] [--quiet]
 //! ```
+//! `--scene FILE` reads the scene from a TOML file (`examples/table1.toml` is Table 1; see
+//! `drumdem::scene`); `--ends`, `--seed` and `--threads`, when given, override it.
+//! A progress bar shows simulated time, rate and the remaining wall time; `--quiet` prints
+//! only the summary.
 //! Prints progress with kinetic energy, bed angle and mean axial displacement, and the
 //! throughput in particle-steps per second. `--vtk DIR` writes ParaView frames
 //! (`DIR/particles.pvd`, one `.vtp` per `--vtk-every` seconds, default 0.01 s) and the drum
@@ -14,7 +19,9 @@ use std::time::Instant;
 
 use drumdem::measure::{bed_angle_degrees, mean_axial_displacement};
 use drumdem::prelude::*;
+use drumdem::scene::{EndsKind, Scene};
 use drumdem::{Ends, Geometry};
+use indicatif::{ProgressBar, ProgressStyle};
 
 struct Args {
     ends: String,
@@ -24,25 +31,53 @@ struct Args {
     every: f64,
     vtk: Option<String>,
     vtk_every: f64,
+    scene: Option<String>,
+    quiet: bool,
+    ends_given: bool,
+    seed_given: bool,
+    threads_given: bool,
 }
 
 fn parse() -> std::result::Result<Args, String> {
-    let mut a =
-        Args { ends: "periodic".into(), seconds: 0.5, seed: 1, threads: 0, every: 0.05, vtk: None, vtk_every: 0.01 };
+    let mut a = Args {
+        ends: "periodic".into(),
+        seconds: 0.5,
+        seed: 1,
+        threads: 0,
+        every: 0.05,
+        vtk: None,
+        vtk_every: 0.01,
+        scene: None,
+        quiet: false,
+        ends_given: false,
+        seed_given: false,
+        threads_given: false,
+    };
     let mut it = std::env::args().skip(1);
     while let Some(flag) = it.next() {
         let mut value = || it.next().ok_or(format!("{flag} needs a value"));
         match flag.as_str() {
-            "--ends" => a.ends = value()?,
+            "--ends" => {
+                a.ends = value()?;
+                a.ends_given = true;
+            }
+            "--scene" => a.scene = Some(value()?),
+            "--quiet" => a.quiet = true,
             "--seconds" => a.seconds = value()?.parse().map_err(|e| format!("--seconds: {e}"))?,
-            "--seed" => a.seed = value()?.parse().map_err(|e| format!("--seed: {e}"))?,
-            "--threads" => a.threads = value()?.parse().map_err(|e| format!("--threads: {e}"))?,
+            "--seed" => {
+                a.seed = value()?.parse().map_err(|e| format!("--seed: {e}"))?;
+                a.seed_given = true;
+            }
+            "--threads" => {
+                a.threads = value()?.parse().map_err(|e| format!("--threads: {e}"))?;
+                a.threads_given = true;
+            }
             "--every" => a.every = value()?.parse().map_err(|e| format!("--every: {e}"))?,
             "--vtk" => a.vtk = Some(value()?),
             "--vtk-every" => a.vtk_every = value()?.parse().map_err(|e| format!("--vtk-every: {e}"))?,
             "-h" | "--help" => {
                 println!(
-                    "usage: drum [--ends periodic|capped] [--seconds S] [--seed N] [--threads N] [--every S] [--vtk DIR] [--vtk-every S]"
+                    "usage: drum [--ends periodic|capped] [--seconds S] [--seed N] [--threads N] [--every S] [--vtk DIR] [--vtk-every S] [--scene FILE] [--quiet]"
                 );
                 std::process::exit(0);
             }
@@ -61,13 +96,16 @@ fn parse() -> std::result::Result<Args, String> {
     Ok(a)
 }
 
-fn run<E: Ends>(args: &Args) -> std::result::Result<(), Box<dyn std::error::Error>>
+fn run<E: Ends>(
+    args: &Args,
+    builder: SimulationBuilder<LinearSpringDashpot, Drum<E>>,
+) -> std::result::Result<(), Box<dyn std::error::Error>>
 where
     Drum<E>: Geometry,
 {
-    let drum = Drum::<E>::table1();
     let t0 = Instant::now();
-    let mut sim = SimulationBuilder::table1(drum).seed(args.seed).threads(args.threads).build()?;
+    let mut sim = builder.build()?;
+    let drum = *sim.geometry();
     let n = sim.particles().len();
     println!(
         "drumdem reference drum: {n} particles, R = {} m, L = {} m, {} ends, {:.2} rpm, dt = {:e} s, {} threads (built in {:.2} s)",
@@ -90,10 +128,24 @@ where
         }
         None => None,
     };
-    println!(
+    let bar =
+        if args.quiet { ProgressBar::hidden() } else { ProgressBar::new((args.seconds / sim.dt()).round() as u64) };
+    bar.set_style(
+        ProgressStyle::with_template("{bar:30} {msg}  {per_sec:>12} steps  ETA {eta}").expect("valid template"),
+    );
+    // Rows go above the bar on a terminal, to stdout otherwise (a hidden bar prints nothing).
+    let say = |line: String| {
+        if args.quiet {
+        } else if bar.is_hidden() {
+            println!("{line}");
+        } else {
+            bar.println(line);
+        }
+    };
+    say(format!(
         "{:>8} {:>12} {:>10} {:>14} {:>12} {:>14}",
         "t [s]", "KE [J]", "angle[deg]", "<dz> [m]", "rebuilds", "p-steps/s"
-    );
+    ));
     let chunk = (args.every / sim.dt()).round().max(1.0) as u64;
     let total = (args.seconds / sim.dt()).round() as u64;
     let start = Instant::now();
@@ -103,9 +155,11 @@ where
         let t = Instant::now();
         sim.run_steps(k)?;
         done += k;
+        bar.set_position(done);
+        bar.set_message(format!("t = {:.3} / {:.3} s", sim.time(), args.seconds));
         let rate = (n as u64 * k) as f64 / t.elapsed().as_secs_f64();
         let p = sim.particles();
-        println!(
+        say(format!(
             "{:>8.3} {:>12.4e} {:>10.1} {:>14.3e} {:>12} {:>14.3e}",
             sim.time(),
             p.kinetic_energy(),
@@ -113,8 +167,9 @@ where
             mean_axial_displacement(p, &z0),
             sim.neighbours().builds(),
             rate
-        );
+        ));
     }
+    bar.finish_and_clear();
     let wall = start.elapsed().as_secs_f64();
     let ps = (n as u64 * total) as f64 / wall;
     println!(
@@ -155,14 +210,29 @@ fn main() {
             std::process::exit(2);
         }
     };
-    let r = match args.ends.as_str() {
-        "periodic" => run::<Periodic>(&args),
-        "capped" => run::<Capped>(&args),
-        other => {
-            eprintln!("error: --ends must be periodic or capped, got {other}");
-            std::process::exit(2);
+    let r = (|| -> std::result::Result<(), Box<dyn std::error::Error>> {
+        let mut scene = match &args.scene {
+            Some(f) => Scene::from_file(f)?,
+            None => Scene::default(),
+        };
+        if args.ends_given || args.scene.is_none() {
+            scene.drum.ends = match args.ends.as_str() {
+                "periodic" => EndsKind::Periodic,
+                "capped" => EndsKind::Capped,
+                other => return Err(format!("--ends must be periodic or capped, got {other}").into()),
+            };
         }
-    };
+        if args.seed_given || args.scene.is_none() {
+            scene.particles.seed = args.seed;
+        }
+        if args.threads_given || args.scene.is_none() {
+            scene.run.threads = args.threads;
+        }
+        match scene.drum.ends {
+            EndsKind::Periodic => run(&args, scene.periodic_builder()?),
+            EndsKind::Capped => run(&args, scene.capped_builder()?),
+        }
+    })();
     if let Err(e) = r {
         eprintln!("error: {e}");
         std::process::exit(1);

@@ -114,6 +114,14 @@ pub enum Error {
         /// Step at which it was detected.
         step: u64,
     },
+    /// A scene file has an unknown key or a value out of range.
+    #[error("scene file: `{key}`: {reason}")]
+    SceneFile {
+        /// The key (`table.key`), or what could be identified of it.
+        key: String,
+        /// What is wrong.
+        reason: String,
+    },
     /// A checkpoint could not be written, read or restored.
     #[error("checkpoint refused: {reason}")]
     Checkpoint {

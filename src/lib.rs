@@ -49,6 +49,7 @@ pub mod math;
 pub mod measure;
 pub mod neighbour;
 pub mod particles;
+pub mod scene;
 pub mod simulation;
 pub mod vtk;
 

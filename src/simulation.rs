@@ -912,6 +912,16 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
     }
 }
 
+impl<L: ContactLaw, E: crate::geometry::Ends, I: Integrator> Simulation<L, crate::geometry::Drum<E>, I> {
+    /// Changes the drum's angular velocity (rad/s) from the next step on, for staged runs
+    /// (settle at rest, then rotate).
+    pub fn set_drum_speed(&mut self, omega: f64) -> Result<()> {
+        check_finite("drum angular velocity", omega)?;
+        self.engine.geometry.omega = omega;
+        Ok(())
+    }
+}
+
 /// Composes and validates a [`Simulation`].
 ///
 /// Defaults: free space, Table 1 contact law for pairs and walls, Adams–Bashforth 3,

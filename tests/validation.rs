@@ -148,3 +148,29 @@ fn run_time_errors_name_particle_and_step() {
         e => panic!("unexpected {e:?}"),
     }
 }
+
+#[test]
+fn the_shipped_scene_file_is_table1_and_builds() {
+    let s = drumdem::scene::Scene::from_file(concat!(env!("CARGO_MANIFEST_DIR"), "/examples/table1.toml")).unwrap();
+    assert_eq!(s, drumdem::scene::Scene::default());
+    let sim = s.periodic_builder().unwrap().threads(1).build().unwrap();
+    assert_eq!(sim.particles().len(), 11_220);
+    assert_eq!(*sim.law(), LinearSpringDashpot::table1());
+    assert!(s.capped_builder().is_err(), "a periodic scene is not capped");
+}
+
+#[test]
+fn scene_file_errors_name_the_key() {
+    use drumdem::scene::Scene;
+    for (text, key) in [
+        ("[particles]\ndensity_kg_m3 = -1\n", "particles.density_kg_m3"),
+        ("[contact]\nfriction = -0.1\n", "contact.friction"),
+        ("[particles]\ndiameter_min_m = 3e-3\ndiameter_max_m = 2e-3\n", "particles.diameter_max_m"),
+        ("[run]\nskin_mm = 1\n", "skin_mm"),
+    ] {
+        let err = Scene::from_toml(text).unwrap_err();
+        println!("{err}");
+        assert!(matches!(err, Error::SceneFile { .. }));
+        assert!(err.to_string().contains(key), "{err}");
+    }
+}
