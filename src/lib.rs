@@ -41,6 +41,7 @@
 
 pub mod checkpoint;
 pub mod contact;
+pub mod dispersion;
 pub mod error;
 pub mod geometry;
 pub mod integrator;

@@ -1,0 +1,388 @@
+//! Axial dispersion statistics: mean displacement, mean square displacement, the
+//! drift-corrected variance and the dispersion coefficient D_ax (Third et al. 2010,
+//! Eqs. 3–4).
+//!
+//! [`AxialSampler`] is an [`Observer`] that records the unwrapped axial coordinate of a
+//! tracked set of particles (all of them, or a pulse that starts in an axial band) and
+//! accumulates, for each of several time origins, the mean ⟨Δz⟩ and mean square ⟨Δz²⟩ of
+//! the displacement since that origin. From these:
+//!
+//! * ⟨Δz⟩(t), ⟨Δz²⟩(t) and the corrected variance ⟨Δz²⟩ − ⟨Δz⟩² (Eq. 4), per origin and
+//!   averaged over origins ([`AxialSampler::series`]);
+//! * D_ax as half the slope of a least-squares line through the origin-averaged curve over a
+//!   stated window ([`fit_line`], [`AxialSampler::diffusion`]); the standard error comes from
+//!   the spread of the per-origin slopes (samples within one origin are strongly correlated,
+//!   so the regression's own error would be far too small). With a single origin the error
+//!   is the regression's and is marked as a lower bound;
+//! * for a pulse between reflecting end plates, the confined-diffusion solution
+//!   ([`confined_msd`], [`fit_confined`]), which the early-time linear fit cannot follow once
+//!   the pulse feels the plates;
+//! * the bed's mean axial velocity over a window ([`AxialSampler::mean_velocity`]).
+//!
+//! Results are plain data; [`write_csv`] writes a series as CSV.
+
+use std::collections::HashMap;
+use std::io::Write;
+
+use crate::particles::Particles;
+use crate::simulation::{Frame, Observer};
+
+/// Which particles are tracked.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Tracked {
+    /// Every particle.
+    All,
+    /// The particles whose unwrapped z at the start of sampling lies in `[lo, hi]` (m).
+    Pulse {
+        /// Lower edge, m.
+        lo: f64,
+        /// Upper edge, m.
+        hi: f64,
+    },
+}
+
+/// One point of a displacement series.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Sample {
+    /// Time since the origin, s.
+    pub t: f64,
+    /// ⟨Δz⟩, m.
+    pub mean: f64,
+    /// ⟨Δz²⟩, m².
+    pub msd: f64,
+    /// ⟨Δz²⟩ − ⟨Δz⟩², m².
+    pub corrected: f64,
+}
+
+/// A straight-line fit y = a + b t.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LineFit {
+    /// Intercept.
+    pub intercept: f64,
+    /// Slope.
+    pub slope: f64,
+    /// Standard error of the slope.
+    pub slope_se: f64,
+    /// Points used.
+    pub points: usize,
+}
+
+/// Least-squares line through the points with `lo <= t <= hi`. `None` with fewer than three.
+pub fn fit_line(points: impl IntoIterator<Item = (f64, f64)>, lo: f64, hi: f64) -> Option<LineFit> {
+    let p: Vec<(f64, f64)> = points.into_iter().filter(|q| q.0 >= lo && q.0 <= hi).collect();
+    let n = p.len();
+    if n < 3 {
+        return None;
+    }
+    let nf = n as f64;
+    let mt = p.iter().map(|q| q.0).sum::<f64>() / nf;
+    let my = p.iter().map(|q| q.1).sum::<f64>() / nf;
+    let stt = p.iter().map(|q| (q.0 - mt).powi(2)).sum::<f64>();
+    if stt <= 0.0 {
+        return None;
+    }
+    let slope = p.iter().map(|q| (q.0 - mt) * (q.1 - my)).sum::<f64>() / stt;
+    let intercept = my - slope * mt;
+    let rss = p.iter().map(|q| (q.1 - intercept - slope * q.0).powi(2)).sum::<f64>();
+    Some(LineFit { intercept, slope, slope_se: (rss / (nf - 2.0) / stt).sqrt(), points: n })
+}
+
+/// A dispersion coefficient with its error and fit window.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Diffusion {
+    /// D_ax, m²/s.
+    pub d: f64,
+    /// Standard error of D_ax, m²/s.
+    pub se: f64,
+    /// Fit window start, s.
+    pub t_start: f64,
+    /// Fit window end, s.
+    pub t_end: f64,
+    /// Number of time origins averaged.
+    pub origins: usize,
+    /// True when `se` is the regression error of a single origin (a lower bound).
+    pub se_is_lower_bound: bool,
+}
+
+#[derive(Debug, Clone)]
+struct Origin {
+    t0: f64,
+    z0: Vec<f64>,
+    series: Vec<Sample>,
+}
+
+/// Records axial displacements of a tracked set of particles; see the module docs.
+#[derive(Debug, Clone)]
+pub struct AxialSampler {
+    tracked: Tracked,
+    origin_every: usize,
+    max_origins: usize,
+    ids: Vec<u32>,
+    samples_seen: usize,
+    origins: Vec<Origin>,
+}
+
+impl AxialSampler {
+    /// Tracks `tracked`; a new time origin starts every `origin_every` samples (≥ 1), up to
+    /// `max_origins` (≥ 1). One origin reproduces the paper's single time series.
+    pub fn new(tracked: Tracked, origin_every: usize, max_origins: usize) -> Self {
+        AxialSampler {
+            tracked,
+            origin_every: origin_every.max(1),
+            max_origins: max_origins.max(1),
+            ids: Vec::new(),
+            samples_seen: 0,
+            origins: Vec::new(),
+        }
+    }
+
+    /// Ids of the tracked particles (fixed at the first sample).
+    pub fn tracked_ids(&self) -> &[u32] {
+        &self.ids
+    }
+
+    /// Records one sample at time `t` (s) from `p`.
+    pub fn record(&mut self, t: f64, p: &Particles) {
+        let z: Vec<f64> = (0..p.len()).map(|i| p.unwrapped_z(i)).collect();
+        self.record_values(t, p.ids(), &z);
+    }
+
+    /// Records one sample at time `t` (s) from unwrapped axial coordinates `z` (m) of the
+    /// particles with ids `ids` (any order; the tracked set is chosen at the first sample).
+    pub fn record_values(&mut self, t: f64, ids: &[u32], z: &[f64]) {
+        let index: HashMap<u32, usize> = ids.iter().enumerate().map(|(i, &id)| (id, i)).collect();
+        if self.samples_seen == 0 {
+            self.ids = ids
+                .iter()
+                .zip(z)
+                .filter(|(_, zi)| match self.tracked {
+                    Tracked::All => true,
+                    Tracked::Pulse { lo, hi } => (lo..=hi).contains(*zi),
+                })
+                .map(|(&id, _)| id)
+                .collect();
+        }
+        let z: Vec<f64> = self.ids.iter().map(|id| z[index[id]]).collect();
+        if self.samples_seen.is_multiple_of(self.origin_every) && self.origins.len() < self.max_origins {
+            self.origins.push(Origin { t0: t, z0: z.clone(), series: Vec::new() });
+        }
+        let n = z.len().max(1) as f64;
+        for o in &mut self.origins {
+            let (mut s1, mut s2) = (0.0, 0.0);
+            for (a, b) in z.iter().zip(&o.z0) {
+                let d = a - b;
+                s1 += d;
+                s2 += d * d;
+            }
+            let (mean, msd) = (s1 / n, s2 / n);
+            o.series.push(Sample { t: t - o.t0, mean, msd, corrected: msd - mean * mean });
+        }
+        self.samples_seen += 1;
+    }
+
+    /// Number of time origins started.
+    pub fn origins(&self) -> usize {
+        self.origins.len()
+    }
+
+    /// The series of origin `k` (0 = the first, the paper's single series).
+    pub fn origin_series(&self, k: usize) -> &[Sample] {
+        &self.origins[k].series
+    }
+
+    /// The series averaged over all origins that reached each lag.
+    pub fn series(&self) -> Vec<Sample> {
+        let len = self.origins.first().map_or(0, |o| o.series.len());
+        (0..len)
+            .filter_map(|lag| {
+                let with: Vec<&Sample> = self.origins.iter().filter_map(|o| o.series.get(lag)).collect();
+                let k = with.len() as f64;
+                (k > 0.0).then(|| Sample {
+                    t: with[0].t,
+                    mean: with.iter().map(|s| s.mean).sum::<f64>() / k,
+                    msd: with.iter().map(|s| s.msd).sum::<f64>() / k,
+                    corrected: with.iter().map(|s| s.corrected).sum::<f64>() / k,
+                })
+            })
+            .collect()
+    }
+
+    /// D_ax = slope / 2 of the drift-corrected variance (`corrected = true`, Eq. 4) or of the
+    /// MSD (Eq. 3) over lags in `[lo, hi]` (s), averaged over the origins that cover the
+    /// window; the error is the standard error of the per-origin values.
+    pub fn diffusion(&self, corrected: bool, lo: f64, hi: f64) -> Option<Diffusion> {
+        let pick = |s: &Sample| if corrected { s.corrected } else { s.msd };
+        let per: Vec<f64> = self
+            .origins
+            .iter()
+            .filter(|o| o.series.last().is_some_and(|s| s.t >= hi))
+            .filter_map(|o| fit_line(o.series.iter().map(|s| (s.t, pick(s))), lo, hi))
+            .map(|f| 0.5 * f.slope)
+            .collect();
+        match per.len() {
+            0 => None,
+            1 => {
+                let o = self.origins.iter().find(|o| o.series.last().is_some_and(|s| s.t >= hi))?;
+                let f = fit_line(o.series.iter().map(|s| (s.t, pick(s))), lo, hi)?;
+                Some(Diffusion {
+                    d: per[0],
+                    se: 0.5 * f.slope_se,
+                    t_start: lo,
+                    t_end: hi,
+                    origins: 1,
+                    se_is_lower_bound: true,
+                })
+            }
+            k => {
+                let m = per.iter().sum::<f64>() / k as f64;
+                let var = per.iter().map(|d| (d - m).powi(2)).sum::<f64>() / (k as f64 - 1.0);
+                Some(Diffusion {
+                    d: m,
+                    se: (var / k as f64).sqrt(),
+                    t_start: lo,
+                    t_end: hi,
+                    origins: k,
+                    se_is_lower_bound: false,
+                })
+            }
+        }
+    }
+
+    /// Mean axial velocity of the tracked set between `lo` and `hi` (s after the first
+    /// origin), m/s: the least-squares slope of ⟨Δz⟩.
+    pub fn mean_velocity(&self, lo: f64, hi: f64) -> Option<f64> {
+        let o = self.origins.first()?;
+        fit_line(o.series.iter().map(|s| (s.t, s.mean)), lo, hi).map(|f| f.slope)
+    }
+}
+
+impl Observer for AxialSampler {
+    fn observe(&mut self, frame: &Frame<'_>) {
+        self.record(frame.time, frame.particles);
+    }
+
+    fn save(&self) -> Option<Vec<u8>> {
+        let mut w = crate::checkpoint::Writer::default();
+        w.u32s(&self.ids);
+        w.u64(self.samples_seen as u64);
+        w.u64(self.origins.len() as u64);
+        for o in &self.origins {
+            w.f64(o.t0);
+            w.f64s(&o.z0);
+            let flat: Vec<f64> = o.series.iter().flat_map(|s| [s.t, s.mean, s.msd, s.corrected]).collect();
+            w.f64s(&flat);
+        }
+        // Reuse the framing for integrity; strip nothing: the bytes are nested in the checkpoint.
+        Some(w.finish())
+    }
+
+    fn load(&mut self, bytes: &[u8]) -> crate::Result<()> {
+        let mut r = crate::checkpoint::Reader::open(bytes)?;
+        let ids = r.u32s(None, "tracked ids")?;
+        let samples_seen = r.u64()? as usize;
+        let n = r.u64()? as usize;
+        let mut origins = Vec::with_capacity(n.min(1 << 16));
+        for _ in 0..n {
+            let t0 = r.f64()?;
+            let z0 = r.f64s(Some(ids.len()), "origin positions")?;
+            let flat = r.f64s(None, "series")?;
+            let series =
+                flat.chunks_exact(4).map(|c| Sample { t: c[0], mean: c[1], msd: c[2], corrected: c[3] }).collect();
+            origins.push(Origin { t0, z0, series });
+        }
+        r.done()?;
+        self.ids = ids;
+        self.samples_seen = samples_seen;
+        self.origins = origins;
+        Ok(())
+    }
+}
+
+/// Mean square displacement at time `t` (s) of particles that start uniformly in the pulse
+/// `[a, b]` and diffuse with coefficient `d` (m²/s) between reflecting walls at 0 and `l`
+/// (m). Closed form from the Neumann heat kernel
+/// p(z, t | z0) = 1/l + (2/l) Σ cos(k z0) cos(k z) exp(−k² d t), k = nπ/l, integrated term by
+/// term over z ∈ [0, l] and z0 ∈ [a, b]; the series is summed until its terms fall below
+/// 1e-14 of the result.
+pub fn confined_msd(d: f64, t: f64, a: f64, b: f64, l: f64) -> f64 {
+    if t <= 0.0 {
+        return 0.0;
+    }
+    let w = b - a;
+    // Uniform part: (1/(l w)) ∫_a^b ((l − z0)³ + z0³)/3 dz0.
+    let prim = |z0: f64| (z0.powi(4) - (l - z0).powi(4)) / 12.0;
+    let mut total = (prim(b) - prim(a)) / (l * w);
+    let pi = std::f64::consts::PI;
+    for n in 1..200_000 {
+        let k = n as f64 * pi / l;
+        let decay = (-k * k * d * t).exp();
+        if decay < 1e-14 {
+            break;
+        }
+        let sign = if n % 2 == 0 { 1.0 } else { -1.0 };
+        // ∫_0^l (z − z0)² cos(kz) dz = A − B z0.
+        let big_a = 2.0 * l * sign / (k * k);
+        let big_b = 2.0 * (sign - 1.0) / (k * k);
+        // ∫_a^b cos(k z0) dz0 and ∫_a^b z0 cos(k z0) dz0.
+        let c0 = ((k * b).sin() - (k * a).sin()) / k;
+        let zc = |z: f64| z * (k * z).sin() / k + (k * z).cos() / (k * k);
+        let c1 = zc(b) - zc(a);
+        total += 2.0 / (l * w) * decay * (big_a * c0 - big_b * c1);
+    }
+    total
+}
+
+/// Fits `d` (m²/s) of [`confined_msd`] to measured (t, MSD) points by least squares
+/// (golden-section search between `d_lo` and `d_hi`).
+pub fn fit_confined(points: &[(f64, f64)], a: f64, b: f64, l: f64, d_lo: f64, d_hi: f64) -> f64 {
+    let cost = |d: f64| points.iter().map(|&(t, m)| (confined_msd(d, t, a, b, l) - m).powi(2)).sum::<f64>();
+    let g = 0.5 * (5f64.sqrt() - 1.0);
+    let (mut lo, mut hi) = (d_lo.ln(), d_hi.ln());
+    let mut x1 = hi - g * (hi - lo);
+    let mut x2 = lo + g * (hi - lo);
+    let (mut f1, mut f2) = (cost(x1.exp()), cost(x2.exp()));
+    for _ in 0..40 {
+        if f1 < f2 {
+            hi = x2;
+            x2 = x1;
+            f2 = f1;
+            x1 = hi - g * (hi - lo);
+            f1 = cost(x1.exp());
+        } else {
+            lo = x1;
+            x1 = x2;
+            f1 = f2;
+            x2 = lo + g * (hi - lo);
+            f2 = cost(x2.exp());
+        }
+    }
+    (0.5 * (lo + hi)).exp()
+}
+
+/// Writes a series as CSV: `t_s,mean_dz_m,msd_m2,corrected_var_m2`.
+pub fn write_csv(path: impl AsRef<std::path::Path>, series: &[Sample]) -> std::io::Result<()> {
+    let mut f = std::io::BufWriter::new(std::fs::File::create(path)?);
+    writeln!(f, "t_s,mean_dz_m,msd_m2,corrected_var_m2")?;
+    for s in series {
+        writeln!(f, "{:e},{:e},{:e},{:e}", s.t, s.mean, s.msd, s.corrected)?;
+    }
+    f.flush()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn confined_pulse_matches_scene_numbers() {
+        // SCENE.md: D = 1.8e-6, 0.1 m pulse centred in 0.152 m: MSD/(2Dt) ≈ 0.96 at 100 s and
+        // 0.81 at 300 s; and ≈ 1 at early times.
+        let (d, l) = (1.8e-6, 0.152);
+        let (a, b) = (0.026, 0.126);
+        let r = |t: f64| confined_msd(d, t, a, b, l) / (2.0 * d * t);
+        println!("ratio at 1 s {:.4}, 100 s {:.4}, 300 s {:.4}", r(1.0), r(100.0), r(300.0));
+        assert!((r(1.0) - 1.0).abs() < 0.01);
+        assert!((r(100.0) - 0.96).abs() < 0.01);
+        assert!((r(300.0) - 0.81).abs() < 0.01);
+    }
+}
