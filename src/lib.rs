@@ -70,7 +70,7 @@ pub struct ReadmeDoctests;
 /// Everything a typical user needs, in one import.
 pub mod prelude {
     pub use crate::contact::{Body, ContactLaw, CoulombCap, Kinematics, LinearSpringDashpot};
-    pub use crate::error::{Error, Result};
+    pub use crate::error::Error;
     pub use crate::geometry::{Capped, Drum, FreeSpace, Geometry, Periodic, rpm};
     pub use crate::integrator::{AdamsBashforth3, Integrator, SymplecticEuler, VelocityVerlet};
     pub use crate::math::{Vec3, vec3};

@@ -112,3 +112,26 @@ fn damaged_or_foreign_checkpoints_are_refused_and_change_nothing() {
     b.restore_bytes(&good).unwrap();
     assert!(state(&b) == state(&a));
 }
+
+#[test]
+fn dispersion_sampling_resumes_bitwise() {
+    // The reproduction's pattern on a small scene: sample axial displacements, checkpoint
+    // mid-run, resume in a fresh simulation; the series must equal the uninterrupted one.
+    use drumdem::dispersion::{AxialSampler, Tracked};
+    let sampler = || AxialSampler::new(Tracked::All, 5, 4);
+    let mut a = builder(1).build().unwrap();
+    let ia = a.attach(50, sampler());
+    a.run_steps(1000).unwrap();
+    let bytes = a.checkpoint_bytes();
+    a.run_steps(1000).unwrap();
+    let mut b = builder(2).build().unwrap();
+    let ib = b.attach(50, sampler());
+    b.restore_bytes(&bytes).unwrap();
+    b.run_steps(1000).unwrap();
+    let (sa, sb) = (a.observer::<AxialSampler>(ia).unwrap(), b.observer::<AxialSampler>(ib).unwrap());
+    assert_eq!(sa.origins(), 4);
+    for k in 0..4 {
+        assert_eq!(sa.origin_series(k), sb.origin_series(k), "origin {k}");
+    }
+    assert!(sa.origin_series(0).len() > 30);
+}

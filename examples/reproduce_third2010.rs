@@ -1,0 +1,241 @@
+//! Reproduces Third et al. (2010): the reference drum with capped ends and with periodic ends
+//! for several seeds, warm-up then measurement of axial dispersion.
+//!
+//! ```text
+//! cargo run --release --example reproduce_third2010 -- [--warm S] [--measure S] [--full]
+//!       [--seeds 1,2,3] [--threads N] [--dir DIR] [--checkpoint-every S] [--only capped|periodic]
+//! ```
+//! Defaults (0.2 s + 0.3 s) show the pipeline in a few minutes; `--full` runs the paper's
+//! 20 s + 300 s. Each run lives in `DIR/<ends>_seed<k>/`: it writes `run.ckpt` every
+//! `--checkpoint-every` simulated seconds (default 1 s) and, when started again, resumes from
+//! it, bitwise identically to an uninterrupted run. At the end of each run it writes
+//! `series.csv` (t, ⟨Δz⟩, ⟨Δz²⟩, corrected variance), and at the end of all runs the three
+//! figures of the paper (`fig1_msd.svg`, `fig2_mean_capped_vs_periodic.svg`,
+//! `fig3_mean_seeds.svg`) and `results.txt`.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use drumdem::dispersion::{AxialSampler, Sample, Tracked, fit_confined, write_csv};
+use drumdem::prelude::*;
+use drumdem::{Ends, Geometry, Observer};
+use plotters::prelude::*;
+
+const D_PAPER: f64 = 1.8e-6;
+const PULSE: (f64, f64) = (0.026, 0.126);
+
+/// The sampler, silent until the measurement starts.
+struct Measure {
+    start: f64,
+    sampler: AxialSampler,
+}
+
+impl Observer for Measure {
+    fn observe(&mut self, f: &Frame<'_>) {
+        if f.time >= self.start - 0.5 * f.dt {
+            self.sampler.record(f.time - self.start, f.particles);
+        }
+    }
+    fn save(&self) -> Option<Vec<u8>> {
+        self.sampler.save()
+    }
+    fn load(&mut self, b: &[u8]) -> drumdem::Result<()> {
+        self.sampler.load(b)
+    }
+}
+
+struct Opts {
+    warm: f64,
+    measure: f64,
+    seeds: Vec<u64>,
+    threads: usize,
+    dir: PathBuf,
+    every: f64,
+    only: Option<String>,
+}
+
+struct Outcome {
+    label: String,
+    series: Vec<Sample>,
+    sampler: AxialSampler,
+    wall: f64,
+}
+
+fn run<E: Ends>(o: &Opts, seed: u64) -> Result<Outcome, Box<dyn std::error::Error>>
+where
+    Drum<E>: Geometry,
+{
+    let label = format!("{}_seed{seed}", E::NAME);
+    let dir = o.dir.join(&label);
+    std::fs::create_dir_all(&dir)?;
+    let ckpt = dir.join("run.ckpt");
+    let mut sim = SimulationBuilder::table1(Drum::<E>::table1()).seed(seed).threads(o.threads).build()?;
+    let tracked = if E::PERIODIC { Tracked::All } else { Tracked::Pulse { lo: PULSE.0, hi: PULSE.1 } };
+    let sample_every = (0.01 / sim.dt()).round() as u64; // 0.01 s
+    let origin_every = ((o.measure / 10.0).max(0.01) / 0.01).round() as usize; // 10 origins
+    let id = sim.attach(sample_every, Measure { start: o.warm, sampler: AxialSampler::new(tracked, origin_every, 10) });
+    if ckpt.exists() {
+        sim.restore_checkpoint(&ckpt)?;
+        println!("{label}: resumed from {} at t = {:.3} s", ckpt.display(), sim.time());
+    }
+    let total = o.warm + o.measure;
+    let t0 = Instant::now();
+    while sim.time() < total - 0.5 * sim.dt() {
+        let chunk = o.every.min(total - sim.time());
+        sim.run_for(chunk)?;
+        sim.save_checkpoint(&ckpt)?;
+        println!(
+            "{label}: t = {:.2} / {total:.2} s, bed angle {:.1} deg, {:.0} s wall so far",
+            sim.time(),
+            drumdem::measure::bed_angle_degrees(sim.particles()),
+            t0.elapsed().as_secs_f64()
+        );
+    }
+    let sampler = sim.observer::<Measure>(id).expect("measure observer").sampler.clone();
+    let series = if sampler.origins() > 0 { sampler.origin_series(0).to_vec() } else { Vec::new() };
+    write_csv(dir.join("series.csv"), &series)?;
+    Ok(Outcome { label, series, sampler, wall: t0.elapsed().as_secs_f64() })
+}
+
+fn chart(
+    path: &Path,
+    title: &str,
+    y_label: &str,
+    curves: &[(String, Vec<(f64, f64)>, RGBColor)],
+) -> Result<(), Box<dyn std::error::Error>> {
+    let root = SVGBackend::new(path, (760, 480)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let xmax = curves.iter().flat_map(|c| c.1.iter().map(|p| p.0)).fold(1e-9, f64::max);
+    let (ymin, ymax) =
+        curves.iter().flat_map(|c| c.1.iter().map(|p| p.1)).fold((0.0f64, 0.0f64), |(a, b), y| (a.min(y), b.max(y)));
+    let pad = 0.05 * (ymax - ymin).max(1e-12);
+    let mut ch = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 18))
+        .margin(10)
+        .x_label_area_size(40)
+        .y_label_area_size(80)
+        .build_cartesian_2d(0.0..xmax, (ymin - pad)..(ymax + pad))?;
+    ch.configure_mesh().x_desc("t (s)").y_desc(y_label).draw()?;
+    for (name, pts, c) in curves {
+        let c = *c;
+        ch.draw_series(LineSeries::new(pts.iter().copied(), c.stroke_width(2)))?
+            .label(name.as_str())
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c));
+    }
+    ch.configure_series_labels().border_style(BLACK).background_style(WHITE).draw()?;
+    root.present()?;
+    Ok(())
+}
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let mut o = Opts {
+        warm: 0.2,
+        measure: 0.3,
+        seeds: vec![1, 2, 3],
+        threads: 0,
+        dir: "out/reproduce".into(),
+        every: 1.0,
+        only: None,
+    };
+    let mut it = std::env::args().skip(1);
+    while let Some(a) = it.next() {
+        let mut v = || it.next().ok_or(format!("{a} needs a value"));
+        match a.as_str() {
+            "--warm" => o.warm = v()?.parse()?,
+            "--measure" => o.measure = v()?.parse()?,
+            "--full" => {
+                o.warm = 20.0;
+                o.measure = 300.0;
+            }
+            "--seeds" => o.seeds = v()?.split(',').map(|s| s.trim().parse()).collect::<Result<_, _>>()?,
+            "--threads" => o.threads = v()?.parse()?,
+            "--dir" => o.dir = v()?.into(),
+            "--checkpoint-every" => o.every = v()?.parse()?,
+            "--only" => o.only = Some(v()?),
+            other => return Err(format!("unknown argument {other}").into()),
+        }
+    }
+    if !(o.warm >= 0.0 && o.measure > 0.0 && o.every > 0.0) {
+        return Err("--warm must be >= 0, --measure and --checkpoint-every > 0".into());
+    }
+    std::fs::create_dir_all(&o.dir)?;
+    let mut report = String::new();
+    let mut capped = None;
+    if o.only.as_deref() != Some("periodic") {
+        capped = Some(run::<Capped>(&o, o.seeds[0])?);
+    }
+    let mut periodic = Vec::new();
+    if o.only.as_deref() != Some("capped") {
+        for &s in &o.seeds {
+            periodic.push(run::<Periodic>(&o, s)?);
+        }
+    }
+    report.push_str(&format!("warm-up {} s, measurement {} s, dt 1e-5 s, 11 220 particles\n", o.warm, o.measure));
+    if let Some(c) = &capped {
+        let pts: Vec<(f64, f64)> = c.series.iter().map(|s| (s.t, s.msd)).collect();
+        let d_conf = fit_confined(&pts, PULSE.0, PULSE.1, 0.152, 1e-9, 1e-3);
+        let early = c.sampler.diffusion(false, 0.0, o.measure / 3.0);
+        report.push_str(&format!(
+            "{}: pulse of {} particles; D_ax (confined-diffusion fit, 0–{:.2} s) = {d_conf:.3e} m²/s; linear MSD fit 0–{:.2} s: {}; wall {:.0} s\n",
+            c.label,
+            c.sampler.tracked_ids().len(),
+            o.measure,
+            o.measure / 3.0,
+            early.map_or("n/a".into(), |d| format!("{:.3e} ± {:.1e} m²/s ({} origins)", d.d, d.se, d.origins)),
+            c.wall
+        ));
+    }
+    for p in &periodic {
+        let corr = p.sampler.diffusion(true, 0.0, o.measure / 3.0);
+        let raw = p.sampler.diffusion(false, 0.0, o.measure / 3.0);
+        let last = p.series.last().copied().unwrap_or_default();
+        let w = 4.0f64.min(o.measure);
+        let v = p.sampler.mean_velocity(o.measure - w, o.measure);
+        report.push_str(&format!(
+            "{}: drift <dz>(end) = {:.3e} m; D_ax corrected (0–{:.2} s) = {}; from raw MSD = {}; mean bed velocity over the last {w:.2} s = {}; wall {:.0} s\n",
+            p.label,
+            last.mean,
+            o.measure / 3.0,
+            corr.map_or("n/a".into(), |d| format!("{:.3e} ± {:.1e} m²/s", d.d, d.se)),
+            raw.map_or("n/a".into(), |d| format!("{:.3e} ± {:.1e} m²/s", d.d, d.se)),
+            v.map_or("n/a".into(), |v| format!("{v:.2e} m/s")),
+            p.wall
+        ));
+    }
+    print!("{report}");
+    std::fs::write(o.dir.join("results.txt"), &report)?;
+
+    // Figures.
+    if let Some(p) = periodic.first() {
+        let eq3: Vec<(f64, f64)> = p.series.iter().map(|s| (s.t, 2.0 * D_PAPER * s.t)).collect();
+        chart(
+            &o.dir.join("fig1_msd.svg"),
+            &format!("Periodic ends ({}): MSD and Eq. 4", p.label),
+            "m²",
+            &[
+                ("<dz²>".into(), p.series.iter().map(|s| (s.t, s.msd)).collect(), BLACK),
+                ("<dz>²".into(), p.series.iter().map(|s| (s.t, s.mean * s.mean)).collect(), RGBColor(150, 150, 150)),
+                ("<dz²> - <dz>² (Eq. 4)".into(), p.series.iter().map(|s| (s.t, s.corrected)).collect(), BLUE),
+                ("2 D t, D = 1.8e-6 (Eq. 3)".into(), eq3, RED),
+            ],
+        )?;
+        let mut curves =
+            vec![(format!("periodic {}", p.label), p.series.iter().map(|s| (s.t, s.mean)).collect(), BLUE)];
+        if let Some(c) = &capped {
+            curves.push(("capped (pulse)".into(), c.series.iter().map(|s| (s.t, s.mean)).collect(), BLACK));
+        }
+        chart(&o.dir.join("fig2_mean_capped_vs_periodic.svg"), "Mean axial displacement", "<dz> (m)", &curves)?;
+        let colours = [RED, GREEN, MAGENTA, CYAN];
+        let curves: Vec<_> = periodic
+            .iter()
+            .skip(1)
+            .zip(colours)
+            .map(|(p, c)| (p.label.clone(), p.series.iter().map(|s| (s.t, s.mean)).collect(), c))
+            .collect();
+        if !curves.is_empty() {
+            chart(&o.dir.join("fig3_mean_seeds.svg"), "Mean axial displacement, other seeds", "<dz> (m)", &curves)?;
+        }
+    }
+    println!("wrote {}", o.dir.display());
+    Ok(())
+}
