@@ -97,12 +97,10 @@ where
     Ok(Outcome { label, series, sampler, wall: t0.elapsed().as_secs_f64() })
 }
 
-fn chart(
-    path: &Path,
-    title: &str,
-    y_label: &str,
-    curves: &[(String, Vec<(f64, f64)>, RGBColor)],
-) -> Result<(), Box<dyn std::error::Error>> {
+/// A named line of (t, y) points in one colour.
+type Curve = (String, Vec<(f64, f64)>, RGBColor);
+
+fn chart(path: &Path, title: &str, y_label: &str, curves: &[Curve]) -> Result<(), Box<dyn std::error::Error>> {
     let root = SVGBackend::new(path, (760, 480)).into_drawing_area();
     root.fill(&WHITE)?;
     let xmax = curves.iter().flat_map(|c| c.1.iter().map(|p| p.0)).fold(1e-9, f64::max);
