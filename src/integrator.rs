@@ -239,25 +239,9 @@ impl Integrator for SymplecticEuler {
 
     fn step<F: ForceField>(&mut self, p: &mut Particles, forces: &mut F, dt: f64) -> Result<()> {
         forces.compute(p, dt)?;
-        let finite = (
-            p.positions.par_iter_mut(),
-            p.velocities.par_iter_mut(),
-            p.angular_velocities.par_iter_mut(),
-            p.forces.par_iter(),
-            p.torques.par_iter(),
-            p.inv_masses.par_iter(),
-            p.inv_inertias.par_iter(),
-        )
-            .into_par_iter()
-            .with_min_len(MIN_LEN)
-            .map(|(x, v, w, f, t, im, ii)| {
-                *v += f * (*im * dt);
-                *w += t * (*ii * dt);
-                *x += *v * dt;
-                finite_sum(x, v, w)
-            })
-            .reduce(|| 0.0, |a, b| a + b)
-            .is_finite();
+        // x, v_{n+1} and ω finite implies x + v_{n+1} dt finite: check before the drift.
+        let finite = kick(p, dt);
+        drift(p, dt);
         if finite { Ok(()) } else { first_non_finite(p) }
     }
 
@@ -270,6 +254,11 @@ impl Integrator for SymplecticEuler {
     fn load(&mut self, _r: &mut Reader<'_>, _n: usize) -> Result<()> {
         Ok(())
     }
+}
+
+/// x += v dt.
+fn drift(p: &mut Particles, dt: f64) {
+    p.positions.par_iter_mut().zip(p.velocities.par_iter()).with_min_len(MIN_LEN).for_each(|(x, v)| *x += v * dt);
 }
 
 /// v += F/m · h, ω += τ/I · h; returns whether the state is finite afterwards.
