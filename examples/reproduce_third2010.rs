@@ -4,7 +4,10 @@
 //! ```text
 //! cargo run --release --example reproduce_third2010 -- [--warm S] [--measure S] [--full]
 //!       [--seeds 1,2,3] [--threads N] [--dir DIR] [--checkpoint-every S] [--only capped|periodic]
+//!       [--quiet]
 //! ```
+//! On a terminal a progress bar shows the simulated time, the rate and the remaining wall
+//! time; `--quiet` prints only the results.
 //! Defaults (0.2 s + 0.3 s) show the pipeline in a few minutes; `--full` runs the paper's
 //! 20 s + 300 s. Each run lives in `DIR/<ends>_seed<k>/`: it writes `run.ckpt` every
 //! `--checkpoint-every` simulated seconds (default 1 s) and, when started again, resumes from
@@ -19,6 +22,7 @@ use std::time::Instant;
 use drumdem::dispersion::{AxialSampler, Sample, Tracked, fit_confined, write_csv};
 use drumdem::prelude::*;
 use drumdem::{Ends, Geometry, Observer};
+use indicatif::{ProgressBar, ProgressStyle};
 use plotters::prelude::*;
 
 const D_PAPER: f64 = 1.8e-6;
@@ -52,6 +56,7 @@ struct Opts {
     dir: PathBuf,
     every: f64,
     only: Option<String>,
+    quiet: bool,
 }
 
 struct Outcome {
@@ -80,17 +85,38 @@ where
     }
     let total = o.warm + o.measure;
     let t0 = Instant::now();
+    let steps = |t: f64| (t / 1e-5).round() as u64;
+    let bar = if o.quiet { ProgressBar::hidden() } else { ProgressBar::new(steps(total)) };
+    bar.set_style(
+        ProgressStyle::with_template("{prefix} {bar:30} {msg} {per_sec:>12} steps  ETA {eta}").expect("template"),
+    );
+    bar.set_prefix(label.clone());
+    bar.set_position(steps(sim.time()));
+    bar.reset_eta();
     while sim.time() < total - 0.5 * sim.dt() {
-        let chunk = o.every.min(total - sim.time());
-        sim.run_for(chunk)?;
+        // Advance to the next checkpoint in slices small enough for a live progress bar.
+        let target = (sim.time() + o.every).min(total);
+        while sim.time() < target - 0.5 * sim.dt() {
+            sim.run_for((target - sim.time()).min(0.01))?;
+            bar.set_position(steps(sim.time()));
+            bar.set_message(format!("t = {:.2} / {total:.2} s", sim.time()));
+        }
         sim.save_checkpoint(&ckpt)?;
-        println!(
-            "{label}: t = {:.2} / {total:.2} s, bed angle {:.1} deg, {:.0} s wall so far",
+        let line = format!(
+            "{label}: t = {:.2} / {total:.2} s, bed angle {:.1} deg, {:.0} s wall so far, checkpoint saved",
             sim.time(),
             drumdem::measure::bed_angle_degrees(sim.particles()),
             t0.elapsed().as_secs_f64()
         );
+        if bar.is_hidden() {
+            if !o.quiet {
+                println!("{line}");
+            }
+        } else {
+            bar.println(line);
+        }
     }
+    bar.finish_and_clear();
     let sampler = sim.observer::<Measure>(id).expect("measure observer").sampler.clone();
     let series = if sampler.origins() > 0 { sampler.origin_series(0).to_vec() } else { Vec::new() };
     write_csv(dir.join("series.csv"), &series)?;
@@ -134,6 +160,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         dir: "out/reproduce".into(),
         every: 1.0,
         only: None,
+        quiet: false,
     };
     let mut it = std::env::args().skip(1);
     while let Some(a) = it.next() {
@@ -150,6 +177,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             "--dir" => o.dir = v()?.into(),
             "--checkpoint-every" => o.every = v()?.parse()?,
             "--only" => o.only = Some(v()?),
+            "--quiet" => o.quiet = true,
             other => return Err(format!("unknown argument {other}").into()),
         }
     }
