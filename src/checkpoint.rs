@@ -18,8 +18,11 @@
 use crate::error::{Error, Result};
 use crate::math::Vec3;
 
-/// Format version written by this crate.
-pub const VERSION: u32 = 1;
+/// Format version written by this crate. Version 2 added the shell's rotation angle.
+pub const VERSION: u32 = 2;
+/// Oldest format version this crate still reads (version 1: the rotation angle is taken as
+/// Ω t).
+pub const OLDEST_READABLE: u32 = 1;
 const MAGIC: &[u8; 8] = b"DRUMDEM\0";
 
 /// FNV-1a, 64 bit.
@@ -103,6 +106,7 @@ fn bad(reason: impl Into<String>) -> Error {
 pub struct Reader<'a> {
     buf: &'a [u8],
     at: usize,
+    version: u32,
 }
 
 impl<'a> Reader<'a> {
@@ -112,8 +116,10 @@ impl<'a> Reader<'a> {
             return Err(bad("not a drumdem checkpoint (bad magic)"));
         }
         let version = u32::from_le_bytes(file[8..12].try_into().expect("4 bytes"));
-        if version != VERSION {
-            return Err(bad(format!("format version {version}, this build reads version {VERSION}")));
+        if !(OLDEST_READABLE..=VERSION).contains(&version) {
+            return Err(bad(format!(
+                "format version {version}, this build reads versions {OLDEST_READABLE} to {VERSION}"
+            )));
         }
         let len = u64::from_le_bytes(file[12..20].try_into().expect("8 bytes")) as usize;
         if file.len() != 20 + len + 8 {
@@ -124,7 +130,11 @@ impl<'a> Reader<'a> {
         if fnv1a(payload) != hash {
             return Err(bad("corrupted: the payload hash does not match"));
         }
-        Ok(Reader { buf: payload, at: 0 })
+        Ok(Reader { buf: payload, at: 0, version })
+    }
+    /// The format version of the file being read.
+    pub fn version(&self) -> u32 {
+        self.version
     }
     fn take(&mut self, n: usize) -> Result<&'a [u8]> {
         if self.at + n > self.buf.len() {
@@ -229,6 +239,6 @@ mod tests {
         assert!(Reader::open(&flipped).unwrap_err().to_string().contains("corrupted"));
         let mut version = file.clone();
         version[8] = 9;
-        assert!(Reader::open(&version).unwrap_err().to_string().contains("version 9"));
+        assert!(Reader::open(&version).unwrap_err().to_string().contains("version 9,"));
     }
 }

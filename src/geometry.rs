@@ -84,9 +84,9 @@ pub trait Geometry: Clone + Send + Sync + std::fmt::Debug + 'static {
     /// filled (free space).
     fn lattice_sites(&self, spacing: f64, r_max: f64, gravity: &Vec3) -> Option<Vec<Vec3>>;
 
-    /// Rotation angle of the shell at time `t`, rad (zero for non-rotating containers).
-    fn phase(&self, t: f64) -> f64 {
-        let _ = t;
+    /// Angular velocity of the container about z, rad/s (zero for non-rotating ones); the
+    /// simulation integrates it into the shell's rotation angle.
+    fn angular_velocity(&self) -> f64 {
         0.0
     }
 }
@@ -342,8 +342,8 @@ impl<E: Ends> Geometry for Drum<E> {
         Some(sites)
     }
 
-    fn phase(&self, t: f64) -> f64 {
-        self.omega * t
+    fn angular_velocity(&self) -> f64 {
+        self.omega
     }
 }
 

@@ -560,6 +560,8 @@ pub struct Simulation<L: ContactLaw = LinearSpringDashpot, G: Geometry = FreeSpa
     integrator: I,
     time: f64,
     step: u64,
+    /// Rotation angle of the shell, rad (integrated, so speed changes keep it continuous).
+    phase: f64,
     pool: std::sync::Arc<rayon::ThreadPool>,
     observers: Vec<Option<(u64, Box<dyn Observer>)>>,
 }
@@ -621,6 +623,7 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
         stepped?;
         self.step += 1;
         self.time = self.step as f64 * dt;
+        self.phase += self.engine.geometry.angular_velocity() * dt;
         self.notify();
         Ok(())
     }
@@ -639,7 +642,7 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
             step: self.step,
             time: self.time,
             dt: self.engine.dt,
-            phase: self.engine.geometry.phase(self.time),
+            phase: self.phase,
             particles: &self.particles,
         };
         for (interval, obs) in self.observers.iter_mut().flatten() {
@@ -657,7 +660,7 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
             step: self.step,
             time: self.time,
             dt: self.engine.dt,
-            phase: self.engine.geometry.phase(self.time),
+            phase: self.phase,
             particles: &self.particles,
         };
         boxed.observe(&frame);
@@ -689,6 +692,10 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
     /// Simulated time, s.
     pub fn time(&self) -> f64 {
         self.time
+    }
+    /// Rotation angle of the drum shell since the start, rad.
+    pub fn phase(&self) -> f64 {
+        self.phase
     }
     /// Steps taken.
     pub fn steps(&self) -> u64 {
@@ -757,6 +764,7 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
         w.bytes(self.fingerprint().as_bytes());
         w.u64(self.step);
         w.f64(self.time);
+        w.f64(self.phase);
         let p = &self.particles;
         w.u32s(&p.ids);
         w.vecs(&p.positions);
@@ -824,6 +832,7 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
         let n = self.particles.len();
         let step = r.u64()?;
         let time = r.f64()?;
+        let phase = if r.version() >= 2 { r.f64()? } else { self.engine.geometry.angular_velocity() * time };
         let mut p = self.particles.clone();
         p.ids = r.u32s(Some(n), "ids")?;
         p.positions = r.vecs(Some(n), "positions")?;
@@ -870,6 +879,7 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
             if hl == 0 { vec![L::History::default(); n] } else { wh.chunks(hl).map(L::History::load).collect() };
         self.step = step;
         self.time = time;
+        self.phase = phase;
         self.engine.prepared = false;
         let pool = std::sync::Arc::clone(&self.pool);
         let n = self.particles.len();
@@ -1234,6 +1244,7 @@ impl<L: ContactLaw, G: Geometry, I: Integrator + Clone> SimulationBuilder<L, G, 
             integrator: self.integrator,
             time: 0.0,
             step: 0,
+            phase: 0.0,
             pool: std::sync::Arc::new(pool),
             observers: Vec::new(),
         })
