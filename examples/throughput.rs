@@ -2,8 +2,11 @@
 //!
 //! ```text
 //! cargo run --release --example throughput -- [--threads N] [--steps N] [--warm N]
-//!       [--state FILE | --lattice] [--ends periodic|capped] [--skin M] [--frictionless]
+//!       [--state FILE | --lattice | --scale F] [--ends periodic|capped] [--skin M] [--frictionless]
 //! ```
+//! `--scale F` builds F × 11 220 particles on the lattice in a drum whose radius and length
+//! are scaled by F^(1/3) (same fill level), for the cost-versus-size check; `--warm` steps
+//! then run untimed from the lattice.
 //! By default the run starts from the settled, rotating state that the LIGGGHTS and LAMMPS
 //! benchmarks start from (`../shared/peers/data/state_spun_pbc.data`: 0.25 s settling and 1 s
 //! at 10 rpm), runs `--warm` untimed steps (2000, as the peers do, to rebuild contact
@@ -27,6 +30,8 @@ struct Args {
     ends: String,
     skin: f64,
     frictionless: bool,
+    /// Particle count relative to the reference scene; the drum is scaled to keep the fill.
+    scale: Option<f64>,
 }
 
 fn parse() -> std::result::Result<Args, String> {
@@ -38,6 +43,7 @@ fn parse() -> std::result::Result<Args, String> {
         ends: "periodic".into(),
         skin: 3e-4,
         frictionless: false,
+        scale: None,
     };
     let mut lattice = false;
     let mut it = std::env::args().skip(1);
@@ -52,6 +58,10 @@ fn parse() -> std::result::Result<Args, String> {
             "--ends" => a.ends = value()?,
             "--skin" => a.skin = value()?.parse().map_err(|e| format!("--skin: {e}"))?,
             "--frictionless" => a.frictionless = true,
+            "--scale" => {
+                a.scale = Some(value()?.parse().map_err(|e| format!("--scale: {e}"))?);
+                lattice = true;
+            }
             other => return Err(format!("unknown argument {other}")),
         }
     }
@@ -78,7 +88,17 @@ fn run<E: Ends, L: ContactLaw>(a: &Args, law: L) -> std::result::Result<(), Box<
 where
     Drum<E>: Geometry,
 {
-    let drum = Drum::<E>::table1();
+    let mut drum = Drum::<E>::table1();
+    let count = match a.scale {
+        Some(f) => {
+            // Same fill level: scale both drum dimensions by f^(1/3).
+            let s = f.cbrt();
+            drum.radius *= s;
+            drum.length *= s;
+            (11_220.0 * f).round() as usize
+        }
+        None => 11_220,
+    };
     let builder = SimulationBuilder::new().law(law).geometry(drum).threads(a.threads).skin(a.skin);
     let (mut sim, origin) = match &a.state {
         Some(path) => {
@@ -87,6 +107,10 @@ where
             // 1 mm wider than the drum.
             let inits = atoms.iter().map(|x| x.init);
             (builder.density(atoms[0].density).add_particles(inits).build()?, path.clone())
+        }
+        None if a.scale.is_some() => {
+            let sim = builder.fill(Fill::lattice(count)).seed(1).build()?;
+            (sim, format!("lattice, drum scaled to R = {:.4} m, L = {:.4} m", drum.radius, drum.length))
         }
         None => {
             let mut sim = builder.fill(Fill::table1()).seed(1).build()?;
