@@ -4,8 +4,10 @@
 //! ```text
 //! cargo run --release --example reproduce_third2010 -- [--warm S] [--measure S] [--full]
 //!       [--seeds 1,2,3] [--threads N] [--dir DIR] [--checkpoint-every S] [--only capped|periodic]
-//!       [--quiet]
+//!       [--quiet] [--report-only]
 //! ```
+//! `--report-only` restores each run's checkpoint and reports what has been measured so far,
+//! without advancing it (for long runs in progress).
 //! On a terminal a progress bar shows the simulated time, the rate and the remaining wall
 //! time; `--quiet` prints only the results.
 //! Defaults (0.2 s + 0.3 s) show the pipeline in a few minutes; `--full` runs the paper's
@@ -57,6 +59,7 @@ struct Opts {
     every: f64,
     only: Option<String>,
     quiet: bool,
+    report_only: bool,
 }
 
 struct Outcome {
@@ -93,7 +96,7 @@ where
     bar.set_prefix(label.clone());
     bar.set_position(steps(sim.time()));
     bar.reset_eta();
-    while sim.time() < total - 0.5 * sim.dt() {
+    while !o.report_only && sim.time() < total - 0.5 * sim.dt() {
         // Advance to the next checkpoint in slices small enough for a live progress bar.
         let target = (sim.time() + o.every).min(total);
         while sim.time() < target - 0.5 * sim.dt() {
@@ -161,6 +164,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         every: 1.0,
         only: None,
         quiet: false,
+        report_only: false,
     };
     let mut it = std::env::args().skip(1);
     while let Some(a) = it.next() {
@@ -178,6 +182,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             "--checkpoint-every" => o.every = v()?.parse()?,
             "--only" => o.only = Some(v()?),
             "--quiet" => o.quiet = true,
+            "--report-only" => o.report_only = true,
             other => return Err(format!("unknown argument {other}").into()),
         }
     }
@@ -197,31 +202,34 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         }
     }
     report.push_str(&format!("warm-up {} s, measurement {} s, dt 1e-5 s, 11 220 particles\n", o.warm, o.measure));
+    let measured = |x: &Outcome| x.series.last().map_or(0.0, |s| s.t);
     if let Some(c) = &capped {
+        let m = measured(c);
         let pts: Vec<(f64, f64)> = c.series.iter().map(|s| (s.t, s.msd)).collect();
         let d_conf = fit_confined(&pts, PULSE.0, PULSE.1, 0.152, 1e-9, 1e-3);
-        let early = c.sampler.diffusion(false, 0.0, o.measure / 3.0);
+        let early = c.sampler.diffusion(false, 0.0, m / 3.0);
         report.push_str(&format!(
             "{}: pulse of {} particles; D_ax (confined-diffusion fit, 0–{:.2} s) = {d_conf:.3e} m²/s; linear MSD fit 0–{:.2} s: {}; wall {:.0} s\n",
             c.label,
             c.sampler.tracked_ids().len(),
-            o.measure,
-            o.measure / 3.0,
+            m,
+            m / 3.0,
             early.map_or("n/a".into(), |d| format!("{:.3e} ± {:.1e} m²/s ({} origins)", d.d, d.se, d.origins)),
             c.wall
         ));
     }
     for p in &periodic {
-        let corr = p.sampler.diffusion(true, 0.0, o.measure / 3.0);
-        let raw = p.sampler.diffusion(false, 0.0, o.measure / 3.0);
+        let m = measured(p);
+        let corr = p.sampler.diffusion(true, 0.0, m / 3.0);
+        let raw = p.sampler.diffusion(false, 0.0, m / 3.0);
         let last = p.series.last().copied().unwrap_or_default();
-        let w = 4.0f64.min(o.measure);
-        let v = p.sampler.mean_velocity(o.measure - w, o.measure);
+        let w = 4.0f64.min(m);
+        let v = p.sampler.mean_velocity(m - w, m);
         report.push_str(&format!(
             "{}: drift <dz>(end) = {:.3e} m; D_ax corrected (0–{:.2} s) = {}; from raw MSD = {}; mean bed velocity over the last {w:.2} s = {}; wall {:.0} s\n",
             p.label,
             last.mean,
-            o.measure / 3.0,
+            m / 3.0,
             corr.map_or("n/a".into(), |d| format!("{:.3e} ± {:.1e} m²/s", d.d, d.se)),
             raw.map_or("n/a".into(), |d| format!("{:.3e} ± {:.1e} m²/s", d.d, d.se)),
             v.map_or("n/a".into(), |v| format!("{v:.2e} m/s")),
