@@ -149,12 +149,7 @@ impl NeighbourList {
     pub(crate) fn second(&self) -> &[u32] {
         &self.second
     }
-    /// Pair indices whose first member is `i`.
-    #[inline(always)]
-    pub(crate) fn row(&self, i: usize) -> std::ops::Range<usize> {
-        self.row_start[i] as usize..self.row_start[i + 1] as usize
-    }
-    /// End of the pair range of rows `..i` (the start of row `i`, or the total for `i = n`).
+    /// First pair index of row `i`: the end of rows `..i` (the total for `i = n`).
     #[inline(always)]
     pub(crate) fn row_end(&self, i: usize) -> usize {
         self.row_start[i] as usize

@@ -240,8 +240,7 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
         self.boundary_start.clear();
         for &(lo, hi) in &self.blocks {
             self.boundary_start.push(self.boundary.len() as u32);
-            let _ = lo;
-            for k in self.neighbours.row(lo as usize).start..self.neighbours.row_end(hi as usize) {
+            for k in self.neighbours.row_end(lo as usize)..self.neighbours.row_end(hi as usize) {
                 debug_assert!(first[k] >= lo && first[k] < hi);
                 if second[k] >= hi {
                     self.boundary.push(k as u32);
@@ -306,7 +305,7 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
             (&p.positions, &p.velocities, &p.angular_velocities, &p.radii, &p.masses);
         let blocks = &self.blocks;
         let (boundary, bstart) = (&self.boundary, &self.boundary_start);
-        let pair_range = |b: usize| nl.row(blocks[b].0 as usize).start..nl.row_end(blocks[b].1 as usize);
+        let pair_range = |b: usize| nl.row_end(blocks[b].0 as usize)..nl.row_end(blocks[b].1 as usize);
         let pair = |k: usize, hist: &mut L::History| {
             let i = first[k] as usize;
             let j = second[k] as usize;
