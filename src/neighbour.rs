@@ -284,60 +284,85 @@ impl NeighbourList {
             })
             .collect();
 
-        // Assemble the CSR arrays, carrying history over by merging old and new rows.
+        // Assemble the CSR arrays in parallel over the chunks (each writes its own slices at
+        // offsets fixed by the chunk sizes), carrying each surviving pair's history over.
         let old_row_start = std::mem::take(&mut self.row_start);
         let old_second = std::mem::take(&mut self.second);
         let old_history = std::mem::take(history);
-        let total: usize = chunks.iter().map(|c| c.1.len()).sum();
-        self.row_start.reserve(n + 1);
-        self.row_start.push(0);
-        self.first.clear();
-        self.second.reserve(total);
-        history.reserve(total);
         let old_n = old_row_start.len().saturating_sub(1);
-        let mut i = 0usize;
-        for (counts, partners) in &chunks {
-            let mut at = 0usize;
-            for &cnt in counts {
-                let row = &partners[at..at + cnt as usize];
-                at += cnt as usize;
-                match previous {
-                    None => {
-                        // Same order as before: merge the sorted old and new rows.
-                        let (olo, ohi) =
-                            if i < old_n { (old_row_start[i] as usize, old_row_start[i + 1] as usize) } else { (0, 0) };
-                        let mut o = olo;
-                        for &j in row {
-                            while o < ohi && old_second[o] < j {
-                                o += 1;
-                            }
-                            history.push(if o < ohi && old_second[o] == j { old_history[o] } else { H::default() });
-                        }
+        let mut offsets = Vec::with_capacity(chunks.len() + 1);
+        offsets.push(0usize);
+        for c in &chunks {
+            offsets.push(offsets[offsets.len() - 1] + c.1.len());
+        }
+        let total = offsets[chunks.len()];
+        self.row_start.resize(n + 1, 0);
+        self.first.clear();
+        self.first.resize(total, 0);
+        self.second.resize(total, 0);
+        history.resize(total, H::default());
+        // History of the pair (i, j) (new indices) from the previous list.
+        let lookup = |i: usize, j: u32, merge_at: &mut usize, row_end: usize| -> H {
+            match previous {
+                None => {
+                    // Same order as before: old and new rows are both sorted, merge them.
+                    while *merge_at < row_end && old_second[*merge_at] < j {
+                        *merge_at += 1;
                     }
-                    Some(prev) => {
-                        // Reordered: look each pair up under its old indices.
-                        for &j in row {
-                            let (a, b) = (prev[i].min(prev[j as usize]), prev[i].max(prev[j as usize]));
-                            let h = if (a as usize) < old_n {
-                                let lo = old_row_start[a as usize] as usize;
-                                let hi = old_row_start[a as usize + 1] as usize;
-                                match old_second[lo..hi].binary_search(&b) {
-                                    Ok(o) => old_history[lo + o],
-                                    Err(_) => H::default(),
-                                }
-                            } else {
-                                H::default()
-                            };
-                            history.push(h);
-                        }
+                    if *merge_at < row_end && old_second[*merge_at] == j {
+                        old_history[*merge_at]
+                    } else {
+                        H::default()
                     }
                 }
-                self.first.extend(std::iter::repeat_n(i as u32, row.len()));
-                self.second.extend_from_slice(row);
-                self.row_start.push(self.second.len() as u32);
-                i += 1;
+                Some(prev) => {
+                    let (a, b) = (prev[i].min(prev[j as usize]), prev[i].max(prev[j as usize]));
+                    if (a as usize) >= old_n {
+                        return H::default();
+                    }
+                    let lo = old_row_start[a as usize] as usize;
+                    let hi = old_row_start[a as usize + 1] as usize;
+                    match old_second[lo..hi].binary_search(&b) {
+                        Ok(o) => old_history[lo + o],
+                        Err(_) => H::default(),
+                    }
+                }
+            }
+        };
+        let mut work = Vec::with_capacity(chunks.len());
+        {
+            let mut rs_rest: &mut [u32] = &mut self.row_start[1..];
+            let mut f_rest: &mut [u32] = &mut self.first;
+            let mut s_rest: &mut [u32] = &mut self.second;
+            let mut h_rest: &mut [H] = history;
+            for (c, (counts, partners)) in chunks.iter().enumerate() {
+                let (rs, t) = std::mem::take(&mut rs_rest).split_at_mut(counts.len());
+                rs_rest = t;
+                let (f, t) = std::mem::take(&mut f_rest).split_at_mut(partners.len());
+                f_rest = t;
+                let (sec, t) = std::mem::take(&mut s_rest).split_at_mut(partners.len());
+                s_rest = t;
+                let (h, t) = std::mem::take(&mut h_rest).split_at_mut(partners.len());
+                h_rest = t;
+                work.push((c, counts, partners, rs, f, sec, h));
             }
         }
+        work.into_par_iter().for_each(|(c, counts, partners, rs, f, sec, h)| {
+            let mut at = 0usize;
+            for (r, &cnt) in counts.iter().enumerate() {
+                let i = c * BUILD_CHUNK + r;
+                let (mut merge_at, row_end) =
+                    if i < old_n { (old_row_start[i] as usize, old_row_start[i + 1] as usize) } else { (0, 0) };
+                for q in at..at + cnt as usize {
+                    let j = partners[q];
+                    h[q] = lookup(i, j, &mut merge_at, row_end);
+                    f[q] = i as u32;
+                    sec[q] = j;
+                }
+                at += cnt as usize;
+                rs[r] = (offsets[c] + at) as u32;
+            }
+        });
 
         self.reference.clear();
         self.reference.extend_from_slice(unwrapped);

@@ -292,10 +292,12 @@ impl Particles {
     }
 }
 
-/// Reorders `v` so that `v_new[k] = v_old[order[k]]`.
-pub fn permute_vec<T: Copy>(v: &mut Vec<T>, order: &[u32]) {
+/// Reorders `v` so that `v_new[k] = v_old[order[k]]` (in parallel; the result does not
+/// depend on the thread count).
+pub fn permute_vec<T: Copy + Send + Sync>(v: &mut Vec<T>, order: &[u32]) {
+    use rayon::prelude::*;
     let old = std::mem::take(v);
-    v.extend(order.iter().map(|&o| old[o as usize]));
+    *v = order.par_iter().with_min_len(2048).map(|&o| old[o as usize]).collect();
 }
 
 /// Generates the paper's initial state: lattice sites in `geometry`, sizes from `sizes`,
