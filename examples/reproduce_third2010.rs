@@ -64,6 +64,7 @@ struct Opts {
 
 struct Outcome {
     label: String,
+    surface_speed: f64,
     series: Vec<Sample>,
     sampler: AxialSampler,
     wall: f64,
@@ -123,7 +124,8 @@ where
     let sampler = sim.observer::<Measure>(id).expect("measure observer").sampler.clone();
     let series = if sampler.origins() > 0 { sampler.origin_series(0).to_vec() } else { Vec::new() };
     write_csv(dir.join("series.csv"), &series)?;
-    Ok(Outcome { label, series, sampler, wall: t0.elapsed().as_secs_f64() })
+    let surface_speed = drumdem::measure::surface_speed(sim.particles(), 0.1);
+    Ok(Outcome { label, surface_speed, series, sampler, wall: t0.elapsed().as_secs_f64() })
 }
 
 /// A named line of (t, y) points in one colour.
@@ -226,13 +228,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let w = 4.0f64.min(m);
         let v = p.sampler.mean_velocity(m - w, m);
         report.push_str(&format!(
-            "{}: drift <dz>(end) = {:.3e} m; D_ax corrected (0–{:.2} s) = {}; from raw MSD = {}; mean bed velocity over the last {w:.2} s = {}; wall {:.0} s\n",
+            "{}: drift <dz>(end) = {:.3e} m; D_ax corrected (0–{:.2} s) = {}; from raw MSD = {}; mean bed velocity over the last {w:.2} s = {}; surface layer speed {:.3} m/s; wall {:.0} s\n",
             p.label,
             last.mean,
             m / 3.0,
             corr.map_or("n/a".into(), |d| format!("{:.3e} ± {:.1e} m²/s", d.d, d.se)),
             raw.map_or("n/a".into(), |d| format!("{:.3e} ± {:.1e} m²/s", d.d, d.se)),
             v.map_or("n/a".into(), |v| format!("{v:.2e} m/s")),
+            p.surface_speed,
             p.wall
         ));
     }

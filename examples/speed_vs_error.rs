@@ -16,7 +16,7 @@ use std::io::Write;
 use std::time::Instant;
 
 use drumdem::contact::cutoff_collision;
-use drumdem::measure::bed_angle_degrees;
+use drumdem::measure::{bed_angle_degrees, surface_speed};
 use drumdem::prelude::*;
 use plotters::prelude::*;
 
@@ -152,16 +152,6 @@ struct Bulk {
     cost: f64,
 }
 
-fn surface_speed(p: &Particles) -> f64 {
-    // Height along the free surface's normal (from the bed centroid towards the axis).
-    let c = p.center_of_mass();
-    let e = vec3(-c.x, -c.y, 0.0).normalize();
-    let mut h: Vec<(f64, f64)> = (0..p.len()).map(|i| (p.positions()[i].dot(&e), p.velocities()[i].norm())).collect();
-    h.sort_by(|a, b| b.0.total_cmp(&a.0));
-    let top = &h[..h.len() / 10];
-    top.iter().map(|x| x.1).sum::<f64>() / top.len() as f64
-}
-
 fn drum<I: Integrator + Clone>(
     b: SimulationBuilder<LinearSpringDashpot, FreeSpace, I>,
     dt: f64,
@@ -187,7 +177,7 @@ fn drum<I: Integrator + Clone>(
     for _ in 0..samples {
         sim.run_for(measure / samples as f64).ok()?;
         out.angle += bed_angle_degrees(sim.particles()) / samples as f64;
-        out.surface_speed += surface_speed(sim.particles()) / samples as f64;
+        out.surface_speed += surface_speed(sim.particles(), 0.1) / samples as f64;
     }
     let p = sim.particles();
     out.msd = z0

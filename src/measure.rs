@@ -29,3 +29,17 @@ pub fn mean_axial_displacement(p: &Particles, z0: &[f64]) -> f64 {
 pub fn max_speed(p: &Particles) -> f64 {
     p.velocities().iter().map(Vec3::norm).fold(0.0, f64::max)
 }
+
+/// Mean speed (m/s) of the free-surface layer: the `fraction` (0–1] of particles highest
+/// along the surface normal, taken as the direction from the bed's cross-sectional centroid
+/// towards the drum axis. With `fraction = 0.1` this is the speed of the flowing layer that
+/// the paper quotes as "of order 0.1 m/s".
+pub fn surface_speed(p: &Particles, fraction: f64) -> f64 {
+    let c = p.center_of_mass();
+    let e = Vec3::new(-c.x, -c.y, 0.0);
+    let e = if e.norm() > 0.0 { e.normalize() } else { Vec3::new(0.0, 1.0, 0.0) };
+    let mut h: Vec<(f64, f64)> = (0..p.len()).map(|i| (p.positions()[i].dot(&e), p.velocities()[i].norm())).collect();
+    h.sort_by(|a, b| b.0.total_cmp(&a.0));
+    let k = ((h.len() as f64 * fraction.clamp(0.0, 1.0)).round() as usize).clamp(1, h.len().max(1));
+    h[..k.min(h.len())].iter().map(|x| x.1).sum::<f64>() / k as f64
+}
