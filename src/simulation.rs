@@ -1187,6 +1187,9 @@ impl<L: ContactLaw, G: Geometry, I: Integrator + Clone> SimulationBuilder<L, G, 
             inits.extend(lattice_fill(&self.geometry, fill, &self.sizes, self.density, &self.gravity, self.seed)?);
             particles = Particles::from_inits(&inits, self.density, self.geometry.period())?;
         }
+        if particles.is_empty() {
+            return Err(Error::NoParticles);
+        }
         for (k, q) in self.explicit.iter().enumerate() {
             if !self.geometry.contains(&q.position) {
                 let x = q.position;

@@ -96,6 +96,7 @@ fn bad_settings_are_refused_with_named_errors() {
             "lies outside the geometry",
         ),
         ("no particles", SimulationBuilder::new().build().map(|_| ()), "no particles"),
+        ("empty fill", drum().fill(Fill::lattice(0)).build().map(|_| ()), "no particles"),
         ("zero skin", drum().skin(0.0).build().map(|_| ()), "skin must be > 0"),
         ("overlap fraction", drum().max_overlap_fraction(1.5).build().map(|_| ()), "max overlap fraction = 1.5"),
         (
