@@ -19,7 +19,10 @@
 //! * [`integrator`]: [`AdamsBashforth3`] (the paper's scheme), [`VelocityVerlet`] and
 //!   [`SymplecticEuler`].
 //! * [`simulation`]: [`SimulationBuilder`] → [`Simulation`], observers.
-//! * [`measure`]: bed angle and other bulk read-outs.
+//! * [`measure`]: bed angle, surface speed and other bulk read-outs.
+//! * [`dispersion`]: axial MSD, drift-corrected variance and D_ax (Eqs. 3–4).
+//! * [`checkpoint`]: versioned checkpoints; a restart is bitwise identical.
+//! * [`vtk`]: ParaView output. [`scene`]: TOML scene files. [`io`]: LAMMPS/LIGGGHTS data files.
 //!
 //! ## Example
 //! ```
