@@ -87,9 +87,13 @@ impl Writer {
     }
     /// The framed file contents: magic, version, length, payload, hash.
     pub fn finish(self) -> Vec<u8> {
+        self.finish_as(VERSION)
+    }
+    /// Frames the payload under another format version (for compatibility tests).
+    pub(crate) fn finish_as(self, version: u32) -> Vec<u8> {
         let mut out = Vec::with_capacity(self.buf.len() + 28);
         out.extend_from_slice(MAGIC);
-        out.extend_from_slice(&VERSION.to_le_bytes());
+        out.extend_from_slice(&version.to_le_bytes());
         out.extend_from_slice(&(self.buf.len() as u64).to_le_bytes());
         out.extend_from_slice(&self.buf);
         out.extend_from_slice(&fnv1a(&self.buf).to_le_bytes());
@@ -99,6 +103,18 @@ impl Writer {
 
 fn bad(reason: impl Into<String>) -> Error {
     Error::Checkpoint { reason: reason.into() }
+}
+
+/// The payload of a framed file (no checks), for compatibility tests.
+#[cfg(test)]
+pub(crate) fn payload(file: &[u8]) -> &[u8] {
+    &file[20..file.len() - 8]
+}
+
+/// Wraps raw payload bytes in a [`Writer`] (for compatibility tests).
+#[cfg(test)]
+pub(crate) fn writer_from(payload: &[u8]) -> Writer {
+    Writer { buf: payload.to_vec() }
 }
 
 /// Little-endian reader of a verified payload.

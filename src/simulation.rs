@@ -1252,3 +1252,39 @@ impl<L: ContactLaw, G: Geometry, I: Integrator + Clone> SimulationBuilder<L, G, 
         })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::{Drum, rpm};
+
+    #[test]
+    fn format_version_1_checkpoints_still_load() {
+        // Version 1 had no shell angle after (step, time): strip it from a version-2 file,
+        // frame it as version 1, and restore: the angle is then taken as Ω t.
+        let b = || {
+            SimulationBuilder::new()
+                .geometry(Drum::periodic(0.02, 0.03, rpm(10.0)))
+                .fill(Fill::lattice(100))
+                .seed(3)
+                .threads(1)
+        };
+        let mut a = b().build().unwrap();
+        a.run_steps(200).unwrap();
+        let v2 = a.checkpoint_bytes();
+        let payload = crate::checkpoint::payload(&v2);
+        let fp_len = u64::from_le_bytes(payload[..8].try_into().unwrap()) as usize;
+        let at = 8 + fp_len + 16;
+        let v1_payload = [&payload[..at], &payload[at + 8..]].concat();
+        let v1 = crate::checkpoint::writer_from(&v1_payload).finish_as(1);
+        let mut c = b().build().unwrap();
+        c.restore_bytes(&v1).unwrap();
+        assert_eq!(c.steps(), 200);
+        assert!((c.phase() - rpm(10.0) * c.time()).abs() < 1e-12);
+        assert_eq!(c.particles().positions(), a.particles().positions());
+        // And the version-2 file restores the integrated angle exactly.
+        let mut d = b().build().unwrap();
+        d.restore_bytes(&v2).unwrap();
+        assert_eq!(d.phase(), a.phase());
+    }
+}
