@@ -103,8 +103,6 @@ where
     let (mut sim, origin) = match &a.state {
         Some(path) => {
             let atoms = read_lammps_data(path)?;
-            // Clamp into the capped drum: the peers' files store walls' states in a box
-            // 1 mm wider than the drum.
             let inits = atoms.iter().map(|x| x.init);
             (builder.density(atoms[0].density).add_particles(inits).build()?, path.clone())
         }
