@@ -103,8 +103,12 @@ where
     let (mut sim, origin) = match &a.state {
         Some(path) => {
             let atoms = read_lammps_data(path)?;
+            let density = atoms.first().ok_or(format!("{path}: no atoms"))?.density;
+            if atoms.iter().any(|x| x.density != density) {
+                return Err(format!("{path}: atoms of different densities are not supported here").into());
+            }
             let inits = atoms.iter().map(|x| x.init);
-            (builder.density(atoms[0].density).add_particles(inits).build()?, path.clone())
+            (builder.density(density).add_particles(inits).build()?, path.clone())
         }
         None if a.scale.is_some() => {
             let sim = builder.fill(Fill::lattice(count)).seed(1).build()?;
