@@ -144,12 +144,22 @@ impl AxialSampler {
     /// Records one sample at time `t` (s) from `p`.
     pub fn record(&mut self, t: f64, p: &Particles) {
         let z: Vec<f64> = (0..p.len()).map(|i| p.unwrapped_z(i)).collect();
-        self.record_values(t, p.ids(), &z);
+        // A simulation always holds every tracked id, so this cannot fail.
+        let _ = self.record_values(t, p.ids(), &z);
     }
 
     /// Records one sample at time `t` (s) from unwrapped axial coordinates `z` (m) of the
     /// particles with ids `ids` (any order; the tracked set is chosen at the first sample).
-    pub fn record_values(&mut self, t: f64, ids: &[u32], z: &[f64]) {
+    /// Fails, recording nothing, when `ids` and `z` differ in length or a tracked id is
+    /// missing.
+    pub fn record_values(&mut self, t: f64, ids: &[u32], z: &[f64]) -> crate::Result<()> {
+        if ids.len() != z.len() {
+            return Err(crate::Error::OutOfRange {
+                name: "axial samples",
+                value: z.len() as f64,
+                range: "one coordinate per id",
+            });
+        }
         let index: HashMap<u32, usize> = ids.iter().enumerate().map(|(i, &id)| (id, i)).collect();
         if self.samples_seen == 0 {
             self.ids = ids
@@ -162,7 +172,16 @@ impl AxialSampler {
                 .map(|(&id, _)| id)
                 .collect();
         }
-        let z: Vec<f64> = self.ids.iter().map(|id| z[index[id]]).collect();
+        let z: Vec<f64> = match self.ids.iter().map(|id| index.get(id).map(|&i| z[i])).collect::<Option<Vec<f64>>>() {
+            Some(z) => z,
+            None => {
+                return Err(crate::Error::OutOfRange {
+                    name: "axial samples",
+                    value: ids.len() as f64,
+                    range: "every tracked particle id present",
+                });
+            }
+        };
         if self.samples_seen.is_multiple_of(self.origin_every) && self.origins.len() < self.max_origins {
             self.origins.push(Origin { t0: t, z0: z.clone(), series: Vec::new() });
         }
@@ -178,6 +197,7 @@ impl AxialSampler {
             o.series.push(Sample { t: t - o.t0, mean, msd, corrected: msd - mean * mean });
         }
         self.samples_seen += 1;
+        Ok(())
     }
 
     /// Number of time origins started.

@@ -30,7 +30,7 @@ fn walk(
     let l = walls.unwrap_or(0.152);
     let mut z: Vec<f64> = (0..n).map(|i| l * (i as f64 + 0.5) / n as f64).collect();
     for k in 0..=steps {
-        sampler.record_values(k as f64 * dt, &ids, &z);
+        sampler.record_values(k as f64 * dt, &ids, &z).unwrap();
         let c = if d_common > 0.0 { common.sample(&mut rng) } else { 0.0 };
         for zi in z.iter_mut() {
             *zi += own.sample(&mut rng) + c;
@@ -110,4 +110,14 @@ fn a_pulse_between_reflecting_walls_is_fitted_by_the_confined_solution() {
     assert!((early - D).abs() < 0.1 * D);
     // The model itself: about 2Dt early, bounded late.
     assert!((confined_msd(D, 1.0, a, b, l) / (2.0 * D) - 1.0).abs() < 0.01);
+}
+
+#[test]
+fn missing_ids_are_an_error_not_a_panic() {
+    let mut s = AxialSampler::new(Tracked::All, 1, 1);
+    s.record_values(0.0, &[1, 2, 3], &[0.0, 0.1, 0.2]).unwrap();
+    assert!(s.record_values(0.1, &[1, 2], &[0.0, 0.1]).is_err());
+    assert!(s.record_values(0.1, &[1, 2, 3], &[0.0]).is_err());
+    s.record_values(0.2, &[3, 2, 1], &[0.2, 0.1, 0.0]).unwrap();
+    assert_eq!(s.origin_series(0).len(), 2);
 }
