@@ -323,8 +323,11 @@ impl Observer for AxialSampler {
 /// (m). Closed form from the Neumann heat kernel
 /// p(z, t | z0) = 1/l + (2/l) Σ cos(k z0) cos(k z) exp(−k² d t), k = nπ/l, integrated term by
 /// term over z ∈ [0, l] and z0 ∈ [a, b]; the series is summed until its terms fall below
-/// 1e-14 of the result.
+/// 1e-14 of the result. Requires 0 ≤ a < b ≤ l and d ≥ 0; returns NaN otherwise.
 pub fn confined_msd(d: f64, t: f64, a: f64, b: f64, l: f64) -> f64 {
+    if !(0.0 <= a && a < b && b <= l && d >= 0.0) {
+        return f64::NAN;
+    }
     if t <= 0.0 {
         return 0.0;
     }
