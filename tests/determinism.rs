@@ -47,3 +47,30 @@ fn different_seeds_differ() {
     let b = SimulationBuilder::new().geometry(g).fill(Fill::lattice(200)).seed(2).build().unwrap();
     assert_ne!(state(&a), state(&b));
 }
+
+#[test]
+fn other_integrators_are_bitwise_identical_across_thread_counts() {
+    let g = Drum::periodic(0.03, 0.04, rpm(10.0));
+    let run = |threads: usize, verlet: bool| {
+        let b = SimulationBuilder::new().geometry(g).fill(Fill::lattice(800)).seed(5).threads(threads);
+        if verlet {
+            let mut sim = b.integrator(VelocityVerlet::new()).build().unwrap();
+            sim.run_steps(2000).unwrap();
+            sim.particles()
+                .positions()
+                .iter()
+                .flat_map(|x| x.iter().map(|c| c.to_bits()).collect::<Vec<_>>())
+                .collect::<Vec<_>>()
+        } else {
+            let mut sim = b.integrator(SymplecticEuler::new()).build().unwrap();
+            sim.run_steps(2000).unwrap();
+            sim.particles()
+                .positions()
+                .iter()
+                .flat_map(|x| x.iter().map(|c| c.to_bits()).collect::<Vec<_>>())
+                .collect::<Vec<_>>()
+        }
+    };
+    assert!(run(1, true) == run(2, true), "velocity Verlet differs between 1 and 2 threads");
+    assert!(run(1, false) == run(2, false), "symplectic Euler differs between 1 and 2 threads");
+}
