@@ -869,13 +869,12 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
         self.integrator = integrator;
         self.particles = p;
         self.engine.neighbours = nl;
-        self.engine.pair_history =
-            ph.chunks(hl.max(1)).take(self.engine.neighbours.len()).map(L::History::load).collect();
-        if hl == 0 {
-            self.engine.pair_history = vec![L::History::default(); self.engine.neighbours.len()];
-        }
-        self.engine.wall_history =
-            if hl == 0 { vec![L::History::default(); n] } else { wh.chunks(hl).map(L::History::load).collect() };
+        // `count` histories of `hl` values each (a law without history stores none).
+        let unpack = |values: &[f64], count: usize| -> Vec<L::History> {
+            if hl == 0 { vec![L::History::default(); count] } else { values.chunks(hl).map(L::History::load).collect() }
+        };
+        self.engine.pair_history = unpack(&ph, self.engine.neighbours.len());
+        self.engine.wall_history = unpack(&wh, n);
         self.step = step;
         self.time = time;
         self.phase = phase;
