@@ -48,29 +48,29 @@ fn different_seeds_differ() {
     assert_ne!(state(&a), state(&b));
 }
 
+/// Positions after 2000 steps with integrator `I` on `threads` threads, as bit patterns.
+fn positions_with<I: Integrator + Clone>(integrator: I, threads: usize) -> Vec<u64> {
+    let g = Drum::periodic(0.03, 0.04, rpm(10.0));
+    let mut sim = SimulationBuilder::new()
+        .geometry(g)
+        .fill(Fill::lattice(800))
+        .seed(5)
+        .threads(threads)
+        .integrator(integrator)
+        .build()
+        .unwrap();
+    sim.run_steps(2000).unwrap();
+    sim.particles().positions().iter().flat_map(|x| x.iter().map(|c| c.to_bits()).collect::<Vec<_>>()).collect()
+}
+
 #[test]
 fn other_integrators_are_bitwise_identical_across_thread_counts() {
-    let g = Drum::periodic(0.03, 0.04, rpm(10.0));
-    let run = |threads: usize, verlet: bool| {
-        let b = SimulationBuilder::new().geometry(g).fill(Fill::lattice(800)).seed(5).threads(threads);
-        if verlet {
-            let mut sim = b.integrator(VelocityVerlet::new()).build().unwrap();
-            sim.run_steps(2000).unwrap();
-            sim.particles()
-                .positions()
-                .iter()
-                .flat_map(|x| x.iter().map(|c| c.to_bits()).collect::<Vec<_>>())
-                .collect::<Vec<_>>()
-        } else {
-            let mut sim = b.integrator(SymplecticEuler::new()).build().unwrap();
-            sim.run_steps(2000).unwrap();
-            sim.particles()
-                .positions()
-                .iter()
-                .flat_map(|x| x.iter().map(|c| c.to_bits()).collect::<Vec<_>>())
-                .collect::<Vec<_>>()
-        }
-    };
-    assert!(run(1, true) == run(2, true), "velocity Verlet differs between 1 and 2 threads");
-    assert!(run(1, false) == run(2, false), "symplectic Euler differs between 1 and 2 threads");
+    assert!(
+        positions_with(VelocityVerlet::new(), 1) == positions_with(VelocityVerlet::new(), 2),
+        "velocity Verlet differs between 1 and 2 threads"
+    );
+    assert!(
+        positions_with(SymplecticEuler::new(), 1) == positions_with(SymplecticEuler::new(), 2),
+        "symplectic Euler differs between 1 and 2 threads"
+    );
 }
