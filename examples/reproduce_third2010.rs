@@ -16,12 +16,13 @@
 //! it, bitwise identically to an uninterrupted run. At the end of each run it writes
 //! `series.csv` (t, ⟨Δz⟩, ⟨Δz²⟩, corrected variance), and at the end of all runs the three
 //! figures of the paper (`fig1_msd.svg`, `fig2_mean_capped_vs_periodic.svg`,
-//! `fig3_mean_seeds.svg`) and `results.txt`.
+//! `fig3_mean_seeds.svg`), the capped pulse's MSD with the confined-diffusion fit
+//! (`fig4_capped_msd.svg`) and `results.txt`.
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use drumdem::dispersion::{AxialSampler, Sample, Tracked, fit_confined, write_csv};
+use drumdem::dispersion::{AxialSampler, Sample, Tracked, confined_msd, fit_confined, write_csv};
 use drumdem::prelude::*;
 use drumdem::{Ends, Geometry, Observer};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -228,9 +229,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let w = 4.0f64.min(m);
         let v = p.sampler.mean_velocity(m - w, m);
         report.push_str(&format!(
-            "{}: drift <dz>(end) = {:.3e} m; D_ax corrected (0–{:.2} s) = {}; from raw MSD = {}; mean bed velocity over the last {w:.2} s = {}; surface layer speed {:.3} m/s; wall {:.0} s\n",
+            "{}: drift <dz>(end) = {:.3e} m; at the end MSD = {:.3e} m², corrected variance = {:.3e} m² (ratio {:.3}); D_ax corrected (0–{:.2} s) = {}; from raw MSD = {}; mean bed velocity over the last {w:.2} s = {}; surface layer speed {:.3} m/s; wall {:.0} s\n",
             p.label,
             last.mean,
+            last.msd,
+            last.corrected,
+            last.msd / last.corrected,
             m / 3.0,
             corr.map_or("n/a".into(), |d| format!("{:.3e} ± {:.1e} m²/s", d.d, d.se)),
             raw.map_or("n/a".into(), |d| format!("{:.3e} ± {:.1e} m²/s", d.d, d.se)),
@@ -272,6 +276,24 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         if !curves.is_empty() {
             chart(&o.dir.join("fig3_mean_seeds.svg"), "Mean axial displacement, other seeds", "<dz> (m)", &curves)?;
         }
+    }
+    if let Some(c) = &capped {
+        let pts: Vec<(f64, f64)> = c.series.iter().map(|s| (s.t, s.msd)).collect();
+        let d = fit_confined(&pts, PULSE.0, PULSE.1, 0.152, 1e-9, 1e-3);
+        chart(
+            &o.dir.join("fig4_capped_msd.svg"),
+            &format!("Capped ends ({}): MSD of the central pulse", c.label),
+            "m²",
+            &[
+                ("<dz²> (pulse)".into(), pts.clone(), BLACK),
+                ("2 D t, D = 1.8e-6 (Eq. 3)".into(), pts.iter().map(|&(t, _)| (t, 2.0 * D_PAPER * t)).collect(), RED),
+                (
+                    format!("confined diffusion, fitted D = {d:.3e}"),
+                    pts.iter().map(|&(t, _)| (t, confined_msd(d, t, PULSE.0, PULSE.1, 0.152))).collect(),
+                    BLUE,
+                ),
+            ],
+        )?;
     }
     println!("wrote {}", o.dir.display());
     Ok(())
