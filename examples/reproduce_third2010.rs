@@ -15,7 +15,8 @@
 //! `--checkpoint-every` simulated seconds (default 1 s) and, when started again, resumes from
 //! it, bitwise identically to an uninterrupted run. At the end of each run it writes
 //! `series.csv` (t, ⟨Δz⟩, ⟨Δz²⟩, corrected variance), and at the end of all runs the three
-//! figures of the paper (`fig1_msd.svg`, `fig2_mean_capped_vs_periodic.svg`,
+//! figures of the paper (`fig1_msd.svg`, and `fig1_msd_<run>.svg` for further periodic seeds,
+//! `fig2_mean_capped_vs_periodic.svg`,
 //! `fig3_mean_seeds.svg`), the capped pulse's MSD with the confined-diffusion fit
 //! (`fig4_capped_msd.svg`) and `results.txt`.
 
@@ -247,10 +248,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     std::fs::write(o.dir.join("results.txt"), &report)?;
 
     // Figures.
-    if let Some(p) = periodic.first() {
+    for (k, p) in periodic.iter().enumerate() {
+        // Fig. 1 for every periodic seed (the first under the paper's name).
+        let name = if k == 0 { "fig1_msd.svg".to_string() } else { format!("fig1_msd_{}.svg", p.label) };
         let eq3: Vec<(f64, f64)> = p.series.iter().map(|s| (s.t, 2.0 * D_PAPER * s.t)).collect();
         chart(
-            &o.dir.join("fig1_msd.svg"),
+            &o.dir.join(name),
             &format!("Periodic ends ({}): MSD and Eq. 4", p.label),
             "m²",
             &[
@@ -260,6 +263,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 ("2 D t, D = 1.8e-6 (Eq. 3)".into(), eq3, RED),
             ],
         )?;
+    }
+    if let Some(p) = periodic.first() {
         let mut curves =
             vec![(format!("periodic {}", p.label), p.series.iter().map(|s| (s.t, s.mean)).collect(), BLUE)];
         if let Some(c) = &capped {
