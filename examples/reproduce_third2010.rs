@@ -64,9 +64,16 @@ struct Opts {
     report_only: bool,
 }
 
+/// Speeds of the top 10 % of the bed (the flowing layer) at the end of a run, m/s.
+struct SurfaceSpeed {
+    mean: f64,
+    p90: f64,
+    max: f64,
+}
+
 struct Outcome {
     label: String,
-    surface_speed: f64,
+    surface_speed: SurfaceSpeed,
     series: Vec<Sample>,
     sampler: AxialSampler,
     wall: f64,
@@ -126,7 +133,10 @@ where
     let sampler = sim.observer::<Measure>(id).expect("measure observer").sampler.clone();
     let series = if sampler.origins() > 0 { sampler.origin_series(0).to_vec() } else { Vec::new() };
     write_csv(dir.join("series.csv"), &series)?;
-    let surface_speed = drumdem::measure::surface_speed(sim.particles(), 0.1);
+    let layer = drumdem::measure::surface_layer_speeds(sim.particles(), 0.1);
+    let pct = |q: f64| layer.get(((layer.len() as f64 - 1.0) * q).round() as usize).copied().unwrap_or(0.0);
+    let surface_speed =
+        SurfaceSpeed { mean: layer.iter().sum::<f64>() / layer.len().max(1) as f64, p90: pct(0.9), max: pct(1.0) };
     Ok(Outcome { label, surface_speed, series, sampler, wall: t0.elapsed().as_secs_f64() })
 }
 
@@ -230,7 +240,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let w = 4.0f64.min(m);
         let v = p.sampler.mean_velocity(m - w, m);
         report.push_str(&format!(
-            "{}: drift <dz>(end) = {:.3e} m; at the end MSD = {:.3e} m², corrected variance = {:.3e} m² (ratio {:.3}); D_ax corrected (0–{:.2} s) = {}; from raw MSD = {}; mean bed velocity over the last {w:.2} s = {}; surface layer speed {:.3} m/s; wall {:.0} s\n",
+            "{}: drift <dz>(end) = {:.3e} m; at the end MSD = {:.3e} m², corrected variance = {:.3e} m² (ratio {:.3}); D_ax corrected (0–{:.2} s) = {}; from raw MSD = {}; mean bed velocity over the last {w:.2} s = {}; surface layer (top 10 %) speed mean {:.3}, 90th percentile {:.3}, max {:.3} m/s; wall {:.0} s\n",
             p.label,
             last.mean,
             last.msd,
@@ -240,7 +250,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             corr.map_or("n/a".into(), |d| format!("{:.3e} ± {:.1e} m²/s", d.d, d.se)),
             raw.map_or("n/a".into(), |d| format!("{:.3e} ± {:.1e} m²/s", d.d, d.se)),
             v.map_or("n/a".into(), |v| format!("{v:.2e} m/s")),
-            p.surface_speed,
+            p.surface_speed.mean,
+            p.surface_speed.p90,
+            p.surface_speed.max,
             p.wall
         ));
     }
