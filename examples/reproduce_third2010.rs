@@ -217,19 +217,26 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     report.push_str(&format!("warm-up {} s, measurement {} s, dt 1e-5 s, 11 220 particles\n", o.warm, o.measure));
     let measured = |x: &Outcome| x.series.last().map_or(0.0, |s| s.t);
+    let wall = |x: &Outcome| {
+        if o.report_only {
+            "report from the checkpoint".to_string()
+        } else {
+            format!("wall {:.0} s this invocation", x.wall)
+        }
+    };
     if let Some(c) = &capped {
         let m = measured(c);
         let pts: Vec<(f64, f64)> = c.series.iter().map(|s| (s.t, s.msd)).collect();
         let d_conf = fit_confined(&pts, PULSE.0, PULSE.1, 0.152, 1e-9, 1e-3);
         let early = c.sampler.diffusion(false, 0.0, m / 3.0);
         report.push_str(&format!(
-            "{}: pulse of {} particles; D_ax (confined-diffusion fit, 0–{:.2} s) = {d_conf:.3e} m²/s; linear MSD fit 0–{:.2} s: {}; wall {:.0} s\n",
+            "{}: pulse of {} particles; D_ax (confined-diffusion fit, 0–{:.2} s) = {d_conf:.3e} m²/s; linear MSD fit 0–{:.2} s: {}; {}\n",
             c.label,
             c.sampler.tracked_ids().len(),
             m,
             m / 3.0,
             early.map_or("n/a".into(), |d| format!("{:.3e} ± {:.1e} m²/s ({} origins)", d.d, d.se, d.origins)),
-            c.wall
+            wall(c),
         ));
     }
     for p in &periodic {
@@ -240,7 +247,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let w = 4.0f64.min(m);
         let v = p.sampler.mean_velocity(m - w, m);
         report.push_str(&format!(
-            "{}: drift <dz>(end) = {:.3e} m; at the end MSD = {:.3e} m², corrected variance = {:.3e} m² (ratio {:.3}); D_ax corrected (0–{:.2} s) = {}; from raw MSD = {}; mean bed velocity over the last {w:.2} s = {}; surface layer (top 10 %) speed mean {:.3}, 90th percentile {:.3}, max {:.3} m/s; wall {:.0} s\n",
+            "{}: drift <dz>(end) = {:.3e} m; at the end MSD = {:.3e} m², corrected variance = {:.3e} m² (ratio {:.3}); D_ax corrected (0–{:.2} s) = {}; from raw MSD = {}; mean bed velocity over the last {w:.2} s = {}; surface layer (top 10 %) speed mean {:.3}, 90th percentile {:.3}, max {:.3} m/s; {}\n",
             p.label,
             last.mean,
             last.msd,
@@ -253,7 +260,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             p.surface_speed.mean,
             p.surface_speed.p90,
             p.surface_speed.max,
-            p.wall
+            wall(p),
         ));
     }
     print!("{report}");
