@@ -224,16 +224,22 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             format!("wall {:.0} s this invocation", x.wall)
         }
     };
-    if let Some(c) = &capped {
-        let m = measured(c);
+    // The capped pulse's MSD and its confined-diffusion fit, for the report and Fig. 4.
+    let length = Drum::<Capped>::table1().length;
+    let capped_fit = capped.as_ref().map(|c| {
         let pts: Vec<(f64, f64)> = c.series.iter().map(|s| (s.t, s.msd)).collect();
-        let d_conf = fit_confined(&pts, PULSE.0, PULSE.1, 0.152, 1e-9, 1e-3);
+        let d = fit_confined(&pts, PULSE.0, PULSE.1, length, 1e-9, 1e-3);
+        (c, pts, d)
+    });
+    if let Some((c, _, d_conf)) = &capped_fit {
+        let m = measured(c);
         let early = c.sampler.diffusion(false, 0.0, m / 3.0);
         report.push_str(&format!(
-            "{}: pulse of {} particles; D_ax (confined-diffusion fit, 0–{:.2} s) = {d_conf:.3e} m²/s; linear MSD fit 0–{:.2} s: {}; {}\n",
+            "{}: pulse of {} particles; D_ax (confined-diffusion fit, 0–{:.2} s) = {:.3e} m²/s; linear MSD fit 0–{:.2} s: {}; {}\n",
             c.label,
             c.sampler.tracked_ids().len(),
             m,
+            d_conf,
             m / 3.0,
             early.map_or("n/a".into(), |d| format!("{:.3e} ± {:.1e} m²/s ({} origins)", d.d, d.se, d.origins)),
             wall(c),
@@ -301,9 +307,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             chart(&o.dir.join("fig3_mean_seeds.svg"), "Mean axial displacement, other seeds", "<dz> (m)", &curves)?;
         }
     }
-    if let Some(c) = &capped {
-        let pts: Vec<(f64, f64)> = c.series.iter().map(|s| (s.t, s.msd)).collect();
-        let d = fit_confined(&pts, PULSE.0, PULSE.1, 0.152, 1e-9, 1e-3);
+    if let Some((c, pts, d)) = &capped_fit {
         chart(
             &o.dir.join("fig4_capped_msd.svg"),
             &format!("Capped ends ({}): MSD of the central pulse", c.label),
@@ -313,7 +317,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 ("2 D t, D = 1.8e-6 (Eq. 3)".into(), pts.iter().map(|&(t, _)| (t, 2.0 * D_PAPER * t)).collect(), RED),
                 (
                     format!("confined diffusion, fitted D = {d:.3e}"),
-                    pts.iter().map(|&(t, _)| (t, confined_msd(d, t, PULSE.0, PULSE.1, 0.152))).collect(),
+                    pts.iter().map(|&(t, _)| (t, confined_msd(*d, t, PULSE.0, PULSE.1, length))).collect(),
                     BLUE,
                 ),
             ],
