@@ -149,7 +149,7 @@ where
         2.0 * contacts as f64 / n as f64
     );
     println!(
-        "stages: forces {:.1} %, rebuild {:.1} %, wrap {:.1} %, integrate+other {:.1} %",
+        "stages: forces (with the fused integrator update and wrap) {:.1} %, rebuild {:.1} %, separate wrap {:.1} %, other {:.1} %",
         pct(st.forces, st0.forces),
         pct(st.rebuild, st0.rebuild),
         pct(st.wrap, st0.wrap),

@@ -15,6 +15,25 @@ use crate::error::Result;
 use crate::math::Vec3;
 use crate::particles::Particles;
 
+/// One particle as an integrator's update sees it, once the particle's forces are final.
+#[derive(Debug)]
+pub struct ParticleUpdate<'a> {
+    /// Centre, m.
+    pub position: &'a mut Vec3,
+    /// Velocity, m/s.
+    pub velocity: &'a mut Vec3,
+    /// Angular velocity, rad/s.
+    pub angular_velocity: &'a mut Vec3,
+    /// Total force, N.
+    pub force: &'a Vec3,
+    /// Torque about the centre, N m.
+    pub torque: &'a Vec3,
+    /// 1 / mass, 1/kg.
+    pub inv_mass: f64,
+    /// 1 / moment of inertia, 1/(kg m²).
+    pub inv_inertia: f64,
+}
+
 /// Something that fills `particles.forces` and `particles.torques` (gravity included) for
 /// the particles' current state.
 pub trait ForceField {
@@ -24,6 +43,59 @@ pub trait ForceField {
     /// at one time level passes 0 for the second evaluation, so that springs stay at a
     /// consistent time level.
     fn compute(&mut self, particles: &mut Particles, history_dt: f64) -> Result<()>;
+
+    /// Evaluates forces as [`ForceField::compute`] does, then calls `update` once for every
+    /// particle `i`, with `extra[i]` (per-particle data of the integrator; `extra.len()`
+    /// must equal the particle count). Returns whether every call returned `true`.
+    ///
+    /// A force field may update a group of particles as soon as their forces are final,
+    /// while it still evaluates other groups (the simulation's engine does: it saves a pass
+    /// over memory and a synchronisation of the threads per step), so `update` must read
+    /// and write only its own particle. The update is applied to every particle even when
+    /// an error is returned: an excessive overlap found during the evaluation is reported
+    /// after the step completes.
+    fn compute_and_update<T, U>(
+        &mut self,
+        particles: &mut Particles,
+        history_dt: f64,
+        extra: &mut [T],
+        update: U,
+    ) -> Result<bool>
+    where
+        T: Send,
+        U: Fn(ParticleUpdate<'_>, &mut T) -> bool + Sync,
+    {
+        let r = self.compute(particles, history_dt);
+        let ok = update_all(particles, extra, &update);
+        r.map(|()| ok)
+    }
+}
+
+/// Applies `update` to every particle in parallel (the default of
+/// [`ForceField::compute_and_update`]).
+pub fn update_all<T, U>(p: &mut Particles, extra: &mut [T], update: &U) -> bool
+where
+    T: Send,
+    U: Fn(ParticleUpdate<'_>, &mut T) -> bool + Sync,
+{
+    assert_eq!(extra.len(), p.len(), "one extra item per particle");
+    (
+        p.positions.par_iter_mut(),
+        p.velocities.par_iter_mut(),
+        p.angular_velocities.par_iter_mut(),
+        p.forces.par_iter(),
+        p.torques.par_iter(),
+        p.inv_masses.par_iter(),
+        p.inv_inertias.par_iter(),
+        extra.par_iter_mut(),
+    )
+        .into_par_iter()
+        .with_min_len(MIN_LEN)
+        .map(|(position, velocity, angular_velocity, force, torque, &inv_mass, &inv_inertia, e)| {
+            update(ParticleUpdate { position, velocity, angular_velocity, force, torque, inv_mass, inv_inertia }, e)
+        })
+        .fold(|| true, |a, b| a & b)
+        .reduce(|| true, |a, b| a & b)
 }
 
 /// A time-stepping scheme for translational and rotational motion of spheres.
@@ -121,41 +193,27 @@ impl Integrator for AdamsBashforth3 {
     }
 
     fn step<F: ForceField>(&mut self, p: &mut Particles, forces: &mut F, dt: f64) -> Result<()> {
-        forces.compute(p, dt)?;
         let n = p.len();
         if self.history.len() != n {
             self.history = vec![[Vec3::zeros(); 6]; n];
             self.level = 0;
         }
         let level = self.level;
-        let finite = (
-            p.positions.par_iter_mut(),
-            p.velocities.par_iter_mut(),
-            p.angular_velocities.par_iter_mut(),
-            p.forces.par_iter(),
-            p.torques.par_iter(),
-            p.inv_masses.par_iter(),
-            p.inv_inertias.par_iter(),
-            self.history.par_iter_mut(),
-        )
-            .into_par_iter()
-            .with_min_len(MIN_LEN)
-            .map(|(x, v, w, f, t, im, ii, h)| {
-                let a = f * *im;
-                let alpha = t * *ii;
-                let dx = ab(level, v, &h[2], &h[3]);
-                let dv = ab(level, &a, &h[0], &h[1]);
-                let dw = ab(level, &alpha, &h[4], &h[5]);
-                *h = [a, h[0], *v, h[2], alpha, h[4]];
-                *x += dx * dt;
-                *v += dv * dt;
-                *w += dw * dt;
-                finite_sum(x, v, w)
-            })
-            .reduce(|| 0.0, |a, b| a + b)
-            .is_finite();
+        let r = forces.compute_and_update(p, dt, &mut self.history, |s, h| {
+            let a = s.force * s.inv_mass;
+            let alpha = s.torque * s.inv_inertia;
+            let dx = ab(level, s.velocity, &h[2], &h[3]);
+            let dv = ab(level, &a, &h[0], &h[1]);
+            let dw = ab(level, &alpha, &h[4], &h[5]);
+            *h = [a, h[0], *s.velocity, h[2], alpha, h[4]];
+            *s.position += dx * dt;
+            *s.velocity += dv * dt;
+            *s.angular_velocity += dw * dt;
+            finite_sum(s.position, s.velocity, s.angular_velocity).is_finite()
+        });
+        // The update ran for every particle even if an error is reported.
         self.level = (level + 1).min(2);
-        if finite { Ok(()) } else { first_non_finite(p) }
+        if r? { Ok(()) } else { first_non_finite(p) }
     }
 
     fn reset(&mut self) {
@@ -238,10 +296,15 @@ impl Integrator for SymplecticEuler {
     }
 
     fn step<F: ForceField>(&mut self, p: &mut Particles, forces: &mut F, dt: f64) -> Result<()> {
-        forces.compute(p, dt)?;
-        // x, v_{n+1} and ω finite implies x + v_{n+1} dt finite: check before the drift.
-        let finite = kick(p, dt);
-        drift(p, dt);
+        let mut none = vec![(); p.len()];
+        let finite = forces.compute_and_update(p, dt, &mut none, |s, _| {
+            *s.velocity += s.force * (s.inv_mass * dt);
+            *s.angular_velocity += s.torque * (s.inv_inertia * dt);
+            // x, v_{n+1} and ω finite implies x + v_{n+1} dt finite: check before the drift.
+            let finite = finite_sum(s.position, s.velocity, s.angular_velocity).is_finite();
+            *s.position += *s.velocity * dt;
+            finite
+        })?;
         if finite { Ok(()) } else { first_non_finite(p) }
     }
 
@@ -263,24 +326,15 @@ fn drift(p: &mut Particles, dt: f64) {
 
 /// v += F/m · h, ω += τ/I · h; returns whether the state is finite afterwards.
 fn kick(p: &mut Particles, half_dt: f64) -> bool {
-    (
-        p.positions.par_iter(),
-        p.velocities.par_iter_mut(),
-        p.angular_velocities.par_iter_mut(),
-        p.forces.par_iter(),
-        p.torques.par_iter(),
-        p.inv_masses.par_iter(),
-        p.inv_inertias.par_iter(),
-    )
-        .into_par_iter()
-        .with_min_len(MIN_LEN)
-        .map(|(x, v, w, f, t, im, ii)| {
-            *v += f * (*im * half_dt);
-            *w += t * (*ii * half_dt);
-            finite_sum(x, v, w)
-        })
-        .reduce(|| 0.0, |a, b| a + b)
-        .is_finite()
+    update_all(p, &mut vec![(); p.len()], &|s: ParticleUpdate<'_>, _: &mut ()| kick_one(s, half_dt))
+}
+
+/// One particle's kick (see [`kick`]).
+#[inline(always)]
+fn kick_one(s: ParticleUpdate<'_>, h: f64) -> bool {
+    *s.velocity += s.force * (s.inv_mass * h);
+    *s.angular_velocity += s.torque * (s.inv_inertia * h);
+    finite_sum(s.position, s.velocity, s.angular_velocity).is_finite()
 }
 
 impl Integrator for VelocityVerlet {
@@ -296,9 +350,10 @@ impl Integrator for VelocityVerlet {
             self.have_forces = true;
         }
         let _ = kick(p, 0.5 * dt);
-        p.positions.par_iter_mut().zip(p.velocities.par_iter()).with_min_len(MIN_LEN).for_each(|(x, v)| *x += v * dt);
-        forces.compute(p, dt)?;
-        if kick(p, 0.5 * dt) { Ok(()) } else { first_non_finite(p) }
+        drift(p, dt);
+        let mut none = vec![(); p.len()];
+        let finite = forces.compute_and_update(p, dt, &mut none, |s, _| kick_one(s, 0.5 * dt))?;
+        if finite { Ok(()) } else { first_non_finite(p) }
     }
 
     fn reset(&mut self) {

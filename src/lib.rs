@@ -55,6 +55,7 @@ pub mod neighbour;
 pub mod particles;
 pub mod scene;
 pub mod simulation;
+mod team;
 pub mod vtk;
 
 pub use contact::{Body, ContactLaw, CoulombCap, Kinematics, LinearSpringDashpot, PairForces};

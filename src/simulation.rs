@@ -14,7 +14,7 @@ use rayon::prelude::*;
 use crate::contact::{ContactLaw, LinearSpringDashpot, contact_kernel, pair_kernel, touching, wall_kernel};
 use crate::error::{Error, Result, check_finite, check_positive};
 use crate::geometry::{FreeSpace, Geometry, WallKind};
-use crate::integrator::{AdamsBashforth3, ForceField, Integrator};
+use crate::integrator::{AdamsBashforth3, ForceField, Integrator, ParticleUpdate};
 use crate::math::{Vec3, vec3};
 use crate::neighbour::NeighbourList;
 use crate::particles::{Fill, ParticleInit, Particles, SizeDistribution, lattice_fill};
@@ -90,6 +90,12 @@ enum Other {
 
 impl Worst {
     const NONE: Worst = Worst { i: usize::MAX, other: Other::None, overlap: 0.0, radius: 1.0 };
+    /// Pair (i, j) at separation `d` (minimum image), or `NONE` when apart.
+    #[inline]
+    fn pair(i: usize, j: usize, ri: f64, rj: f64, d: Vec3) -> Worst {
+        let overlap = ri + rj - d.norm();
+        if overlap > 0.0 { Worst { i, other: Other::Particle(j), overlap, radius: ri.min(rj) } } else { Worst::NONE }
+    }
     /// Deterministic maximum of overlap / radius (compared without dividing): the larger
     /// ratio wins, ties go to the lower index.
     #[inline(always)]
@@ -104,11 +110,13 @@ impl Worst {
 /// Measured with `std::time::Instant` around each stage (a few calls per step, negligible).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct StageTimes {
-    /// Periodic wrap and the displacement check of the rebuild criterion.
+    /// Periodic wrap and the displacement check of the rebuild criterion, when they run as
+    /// a pass of their own (with the crate's integrators they run inside `forces`).
     pub wrap: f64,
     /// Neighbour-list rebuilds, history carried over.
     pub rebuild: f64,
-    /// Pair contact forces, wall contacts and gravity.
+    /// Pair contact forces, wall contacts and gravity, and the integrator update, wrap and
+    /// displacement check fused into the same pass (`ForceField::compute_and_update`).
     pub forces: f64,
     /// Everything else in the step: the integrator's updates, the finite-state check,
     /// observers.
@@ -156,6 +164,13 @@ struct Engine<L: ContactLaw, G: Geometry> {
     spatial_sort: bool,
     /// Set by `prepare`: the next `compute` may skip the displacement check.
     prepared: bool,
+    /// Largest squared displacement since the last build, measured by the last fused
+    /// force-and-update pass (positions not moved since); `prepare` uses it instead of a pass.
+    pending_displacement: Option<f64>,
+    /// The last evaluation reported an excessive overlap after applying the update.
+    completed_on_error: bool,
+    /// Spinning threads for the step's parallel regions, while `run_steps` runs.
+    team: Option<crate::team::Team>,
 }
 
 impl<L: ContactLaw, G: Geometry> Engine<L, G> {
@@ -208,7 +223,10 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
     /// reorder particles (and the integrator's history) by cell.
     fn prepare<I: Integrator>(&mut self, p: &mut Particles, integrator: &mut I) {
         let t0 = Instant::now();
-        let disp2 = self.wrap_and_displacement(p);
+        let disp2 = match self.pending_displacement.take() {
+            Some(d) => d,
+            None => self.wrap_and_displacement(p),
+        };
         let t1 = Instant::now();
         self.times.wrap += (t1 - t0).as_secs_f64();
         if self.neighbours.needs_rebuild(disp2) {
@@ -226,15 +244,39 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
         self.prepared = true;
     }
 
+    /// Re-plans the blocks for the current threading, once a pair list exists.
+    fn replan(&mut self, n: usize) {
+        if self.neighbours.reference().is_some() {
+            self.plan_blocks(n);
+        }
+    }
+
     /// Splits the particles into contiguous blocks for the parallel force loop and indexes
     /// the pairs that cross from one block into a later one.
     fn plan_blocks(&mut self, n: usize) {
         let threads = rayon::current_num_threads();
-        let nb = if threads <= 1 { 1 } else { (4 * threads).min(n / 128).max(1) };
+        // A team runs one block per thread (balanced by weight below, fewest cross-block
+        // pairs); rayon's work stealing gets four per thread to balance.
+        let per_thread = if self.team.is_some() { 1 } else { 4 };
+        let nb = if threads <= 1 { 1 } else { (per_thread * threads).min(n / 128).max(1) };
         self.blocks.clear();
-        for b in 0..nb {
-            self.blocks.push(((b * n / nb) as u32, ((b + 1) * n / nb) as u32));
+        // Equal work per block: a particle weighs as much as about two listed pairs.
+        let built = self.neighbours.reference().is_some();
+        let weight = |i: usize| 2 + if built { self.neighbours.row_end(i + 1) - self.neighbours.row_end(i) } else { 0 };
+        let total: usize = (0..n).map(weight).sum();
+        let mut lo = 0;
+        let mut acc = 0;
+        for i in 0..n {
+            if self.blocks.len() + 1 == nb {
+                break;
+            }
+            acc += weight(i);
+            if acc * nb >= total * (self.blocks.len() + 1) {
+                self.blocks.push((lo as u32, (i + 1) as u32));
+                lo = i + 1;
+            }
         }
+        self.blocks.push((lo as u32, n as u32));
         let (first, second) = (self.neighbours.first(), self.neighbours.second());
         self.boundary.clear();
         self.boundary_start.clear();
@@ -268,66 +310,29 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
         }
     }
 
-    /// The deepest overlap (relative to the smaller radius) among pairs and walls: the slow
-    /// path that names the culprit once a step has failed.
-    fn worst_overlap(&self, p: &Particles) -> Worst {
-        let mut worst = Worst::NONE;
-        for (i, j) in self.neighbours.pairs() {
-            let (i, j) = (i as usize, j as usize);
-            let d = self.geometry.min_image(p.positions[i] - p.positions[j]);
-            let overlap = p.radii[i] + p.radii[j] - d.norm();
-            if overlap > 0.0 {
-                let radius = p.radii[i].min(p.radii[j]);
-                worst = Worst::max(worst, Worst { i, other: Other::Particle(j), overlap, radius });
-            }
-        }
-        for i in 0..p.len() {
-            let r = p.radii[i];
-            self.geometry.wall_contacts(&p.positions[i], r, self.time, |c| {
-                worst = Worst::max(worst, Worst { i, other: Other::Wall(c.kind), overlap: c.overlap, radius: r });
-            });
-        }
-        worst
-    }
-
     /// Contact forces, wall forces and gravity, accumulated per particle in ascending pair
     /// order whatever the blocking, so the result is bitwise independent of thread count.
     ///
     /// Phase 1 evaluates the pairs that cross blocks into a buffer. Phase 2 runs the blocks
     /// in parallel: each particle starts from its incoming cross-block contributions (all of
     /// which precede the block's own pairs in pair order), then the block's pairs are
-    /// evaluated in order and added to both members directly, then walls and gravity.
-    fn contact_forces(&mut self, p: &mut Particles, dt: f64) -> bool {
+    /// evaluated in order and added to both members directly, then walls and gravity. After
+    /// that the block's forces are final and phase 2 reads and writes only the block's own
+    /// particles, so an integrator's `update` runs on the block right away, followed by the
+    /// periodic wrap and the displacement check of the next rebuild test.
+    fn contact_forces<T, U>(&mut self, p: &mut Particles, dt: f64, update: Option<(&mut [T], &U)>) -> Pass
+    where
+        T: Send,
+        U: Fn(ParticleUpdate<'_>, &mut T) -> bool + Sync,
+    {
         let (geometry, law, wall_law, g, t) = (&self.geometry, &self.law, &self.wall_law, self.gravity, self.time);
         let nl = &self.neighbours;
         let (first, second) = (nl.first(), nl.second());
-        let (positions, velocities, omegas, radii, masses) =
-            (&p.positions, &p.velocities, &p.angular_velocities, &p.radii, &p.masses);
+        let (radii, masses) = (&p.radii, &p.masses);
         let blocks = &self.blocks;
         let (boundary, bstart) = (&self.boundary, &self.boundary_start);
         let pair_range = |b: usize| nl.row_end(blocks[b].0 as usize)..nl.row_end(blocks[b].1 as usize);
-        let pair = |k: usize, hist: &mut L::History| {
-            let i = first[k] as usize;
-            let j = second[k] as usize;
-            let d = geometry.min_image(positions[i] - positions[j]);
-            let (mi, mj) = (masses[i], masses[j]);
-            let (ri, rj) = (radii[i], radii[j]);
-            let out = pair_kernel(
-                law,
-                d,
-                ri,
-                rj,
-                &velocities[i],
-                &velocities[j],
-                &omegas[i],
-                &omegas[j],
-                mi * mj / (mi + mj),
-                hist,
-                dt,
-            );
-            (i, j, out)
-        };
-        // Cheap per-contact test; the worst offender is found afterwards, only on failure.
+        // Cheap per-contact test; the worst offender is searched only on failure.
         let frac = self.max_overlap_fraction;
         let too_deep = |overlap: f64, ri: f64, rj: f64| overlap > frac * ri.min(rj);
 
@@ -346,9 +351,10 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
             }
         }
 
-        // Phase 1: cross-block pairs into the buffer.
-        let mut bad = false;
+        // Phase 1: cross-block pairs into the buffer (reads every block's particles).
+        let mut worst = Worst::NONE;
         if !boundary.is_empty() {
+            let (positions, velocities, omegas) = (&p.positions, &p.velocities, &p.angular_velocities);
             let mut res_chunks: Vec<&mut [PairResult]> = Vec::with_capacity(blocks.len());
             let mut rest: &mut [PairResult] = &mut self.boundary_results;
             for b in 0..blocks.len() {
@@ -356,152 +362,245 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
                 res_chunks.push(mine);
                 rest = tail;
             }
-            bad = hist_chunks
-                .par_iter_mut()
-                .zip(res_chunks.into_par_iter())
-                .enumerate()
-                .map(|(b, (hist, res))| {
-                    let k0 = pair_range(b).start;
-                    let mut w = false;
-                    for (slot, &k) in boundary[bstart[b] as usize..bstart[b + 1] as usize].iter().enumerate() {
-                        let k = k as usize;
-                        res[slot] = match pair(k, &mut hist[k - k0]) {
-                            (i, j, Some((force, torque_i, torque_j, overlap))) => {
-                                w |= too_deep(overlap, radii[i], radii[j]);
-                                PairResult { force, torque_i, torque_j }
-                            }
-                            _ => PairResult::default(),
-                        };
-                    }
-                    w
-                })
-                .reduce(|| false, |a, b| a | b);
+            let cross = |(b, hist, res): (usize, &mut &mut [L::History], &mut [PairResult])| {
+                let k0 = pair_range(b).start;
+                let mut w = false;
+                let pairs = &boundary[bstart[b] as usize..bstart[b + 1] as usize];
+                for (slot, &k) in pairs.iter().enumerate() {
+                    let k = k as usize;
+                    let (i, j) = (first[k] as usize, second[k] as usize);
+                    let d = geometry.min_image(positions[i] - positions[j]);
+                    let (mi, mj) = (masses[i], masses[j]);
+                    res[slot] = match pair_kernel(
+                        law,
+                        d,
+                        radii[i],
+                        radii[j],
+                        &velocities[i],
+                        &velocities[j],
+                        &omegas[i],
+                        &omegas[j],
+                        mi * mj / (mi + mj),
+                        &mut hist[k - k0],
+                        dt,
+                    ) {
+                        Some((force, torque_i, torque_j, overlap)) => {
+                            w |= too_deep(overlap, radii[i], radii[j]);
+                            PairResult { force, torque_i, torque_j }
+                        }
+                        None => PairResult::default(),
+                    };
+                }
+                if !w {
+                    return Worst::NONE;
+                }
+                let mut worst = Worst::NONE;
+                for &k in pairs {
+                    let (i, j) = (first[k as usize] as usize, second[k as usize] as usize);
+                    let d = geometry.min_image(positions[i] - positions[j]);
+                    worst = Worst::max(worst, Worst::pair(i, j, radii[i], radii[j], d));
+                }
+                worst
+            };
+            let items: Vec<_> =
+                hist_chunks.iter_mut().zip(res_chunks).enumerate().map(|(b, (h, r))| (b, h, r)).collect();
+            worst = match &self.team {
+                Some(team) => team.map(items, cross).into_iter().fold(Worst::NONE, Worst::max),
+                None => items.into_par_iter().map(cross).reduce(|| Worst::NONE, Worst::max),
+            };
         }
 
-        // Phase 2: blocks in parallel, accumulating directly.
+        // Phase 2: blocks in parallel, accumulating directly, then the update.
         let (bres, incoming, incoming_start) = (&self.boundary_results, &self.incoming, &self.incoming_start);
+        let reference = nl.reference();
+        let period = geometry.period().unwrap_or(0.0);
+        let (inv_masses, inv_inertias) = (&p.inv_masses, &p.inv_inertias);
         let mut lists = std::mem::take(&mut self.pair_lists);
         lists.resize_with(blocks.len(), Vec::new);
+        let (mut extra, update) = match update {
+            Some((e, u)) => {
+                assert_eq!(e.len(), p.positions.len(), "one extra item per particle");
+                (Some(e), Some(u))
+            }
+            None => (None, None),
+        };
         let mut items = Vec::with_capacity(blocks.len());
         {
+            let mut x_rest: &mut [Vec3] = &mut p.positions;
+            let mut v_rest: &mut [Vec3] = &mut p.velocities;
+            let mut o_rest: &mut [Vec3] = &mut p.angular_velocities;
+            let mut im_rest: &mut [i32] = &mut p.images;
             let mut f_rest: &mut [Vec3] = &mut p.forces;
             let mut t_rest: &mut [Vec3] = &mut p.torques;
             let mut w_rest: &mut [L::History] = &mut self.wall_history;
+            let mut e_rest: Option<&mut [T]> = extra.take();
             for ((b, hist), list) in hist_chunks.into_iter().enumerate().zip(lists.iter_mut()) {
                 let len = (blocks[b].1 - blocks[b].0) as usize;
-                let (f, ft) = std::mem::take(&mut f_rest).split_at_mut(len);
-                let (tq, tt) = std::mem::take(&mut t_rest).split_at_mut(len);
-                let (wh, wt) = std::mem::take(&mut w_rest).split_at_mut(len);
-                items.push((b, hist, f, tq, wh, list));
-                f_rest = ft;
-                t_rest = tt;
-                w_rest = wt;
+                let (x, v, o) = (cut(&mut x_rest, len), cut(&mut v_rest, len), cut(&mut o_rest, len));
+                let (f, tq) = (cut(&mut f_rest, len), cut(&mut t_rest, len));
+                let (im, wh) = (cut(&mut im_rest, len), cut(&mut w_rest, len));
+                let e = e_rest.as_mut().map(|rest| cut(rest, len));
+                items.push(BlockData { b, hist, x, v, o, im, f, tq, wh, e, list });
             }
         }
-        let worst2 = items
-            .into_par_iter()
-            .map(|(b, hist, f, tq, wh, list)| {
-                let (lo, hi) = (blocks[b].0 as usize, blocks[b].1 as usize);
-                for j in lo..hi {
-                    let (mut fj, mut tj) = (Vec3::zeros(), Vec3::zeros());
-                    for &s in &incoming[incoming_start[j] as usize..incoming_start[j + 1] as usize] {
-                        let r = &bres[s as usize];
-                        fj -= r.force;
-                        tj += r.torque_j;
-                    }
-                    f[j - lo] = fj;
-                    tq[j - lo] = tj;
+        let block = |BlockData { b, hist, x, v, o, im, f, tq, wh, e, list }: BlockData<'_, L::History, T>| {
+            let (lo, hi) = (blocks[b].0 as usize, blocks[b].1 as usize);
+            for j in lo..hi {
+                let (mut fj, mut tj) = (Vec3::zeros(), Vec3::zeros());
+                for &s in &incoming[incoming_start[j] as usize..incoming_start[j + 1] as usize] {
+                    let r = &bres[s as usize];
+                    fj -= r.force;
+                    tj += r.torque_j;
                 }
-                let range = pair_range(b);
-                let k0 = range.start;
-                // Pass A: which of the block's pairs touch (cross-block pairs always pass,
-                // their forces are in the buffer). Branch-free, so the unpredictable contact
-                // test costs no mispredictions; ended contacts drop their history.
-                list.clear();
-                list.resize(range.len(), 0);
-                let mut kept = 0;
+                f[j - lo] = fj;
+                tq[j - lo] = tj;
+            }
+            let range = pair_range(b);
+            let k0 = range.start;
+            // Pass A: which of the block's pairs touch (cross-block pairs always pass,
+            // their forces are in the buffer). Branch-free, so the unpredictable contact
+            // test costs no mispredictions; ended contacts drop their history.
+            list.clear();
+            list.resize(range.len(), 0);
+            let mut kept = 0;
+            for k in range.clone() {
+                let i = first[k] as usize;
+                let j = second[k] as usize;
+                let cross = j >= hi;
+                let jj = if cross { i } else { j };
+                let d = geometry.min_image(x[i - lo] - x[jj - lo]);
+                let touch = touching(&d, radii[i], radii[jj]);
+                let h = &mut hist[k - k0];
+                if !touch & !cross & (*h != L::History::default()) {
+                    *h = L::History::default();
+                }
+                // Write unconditionally, advance only when kept.
+                list[kept] = k as u32;
+                kept += usize::from(touch | cross);
+            }
+            list.truncate(kept);
+            // Pass B: the touching pairs, in ascending pair order.
+            let mut slot = bstart[b] as usize;
+            let mut w = false;
+            for &k in list.iter() {
+                let k = k as usize;
+                let i = first[k] as usize;
+                let j = second[k] as usize;
+                if j < hi {
+                    let (il, jl) = (i - lo, j - lo);
+                    let d = geometry.min_image(x[il] - x[jl]);
+                    let (mi, mj) = (masses[i], masses[j]);
+                    let (force, torque_i, torque_j, overlap) = contact_kernel(
+                        law,
+                        d,
+                        radii[i],
+                        radii[j],
+                        &v[il],
+                        &v[jl],
+                        &o[il],
+                        &o[jl],
+                        mi * mj / (mi + mj),
+                        &mut hist[k - k0],
+                        dt,
+                    );
+                    f[il] += force;
+                    tq[il] += torque_i;
+                    f[jl] -= force;
+                    tq[jl] += torque_j;
+                    w |= too_deep(overlap, radii[i], radii[j]);
+                } else {
+                    // Cross-block pairs are in `boundary` in the same ascending order.
+                    while boundary[slot] as usize != k {
+                        slot += 1;
+                    }
+                    let r = &bres[slot];
+                    f[i - lo] += r.force;
+                    tq[i - lo] += r.torque_i;
+                }
+            }
+            for i in lo..hi {
+                let il = i - lo;
+                let (r, m) = (radii[i], masses[i]);
+                let (fi, ti, whi) = (&mut f[il], &mut tq[il], &mut wh[il]);
+                let mut touched_shell = false;
+                geometry.wall_contacts(&x[il], r, t, |c| {
+                    if c.frictional {
+                        touched_shell = true;
+                    }
+                    let (wf, wt) = wall_kernel(wall_law, &c, r, &v[il], &o[il], m, whi, dt);
+                    *fi += wf;
+                    *ti += wt;
+                    w |= c.overlap > frac * r;
+                });
+                if !touched_shell && *whi != L::History::default() {
+                    *whi = L::History::default();
+                }
+                *fi += g * m;
+            }
+            // The culprit is named from the state the forces saw, before any update.
+            let mut worst = Worst::NONE;
+            if w {
                 for k in range.clone() {
-                    let i = first[k] as usize;
-                    let j = second[k] as usize;
-                    let cross = j >= hi;
-                    let jj = if cross { i } else { j };
-                    let d = geometry.min_image(positions[i] - positions[jj]);
-                    let touch = touching(&d, radii[i], radii[jj]);
-                    let h = &mut hist[k - k0];
-                    if !touch & !cross & (*h != L::History::default()) {
-                        *h = L::History::default();
-                    }
-                    // Write unconditionally, advance only when kept.
-                    list[kept] = k as u32;
-                    kept += usize::from(touch | cross);
-                }
-                list.truncate(kept);
-                // Pass B: the touching pairs, in ascending pair order.
-                let mut slot = bstart[b] as usize;
-                let mut w = false;
-                for &k in list.iter() {
-                    let k = k as usize;
-                    let i = first[k] as usize;
-                    let j = second[k] as usize;
+                    let (i, j) = (first[k] as usize, second[k] as usize);
                     if j < hi {
-                        let d = geometry.min_image(positions[i] - positions[j]);
-                        let (mi, mj) = (masses[i], masses[j]);
-                        let (force, torque_i, torque_j, overlap) = contact_kernel(
-                            law,
-                            d,
-                            radii[i],
-                            radii[j],
-                            &velocities[i],
-                            &velocities[j],
-                            &omegas[i],
-                            &omegas[j],
-                            mi * mj / (mi + mj),
-                            &mut hist[k - k0],
-                            dt,
-                        );
-                        f[i - lo] += force;
-                        tq[i - lo] += torque_i;
-                        f[j - lo] -= force;
-                        tq[j - lo] += torque_j;
-                        w |= too_deep(overlap, radii[i], radii[j]);
-                    } else {
-                        // Cross-block pairs are in `boundary` in the same ascending order.
-                        while boundary[slot] as usize != k {
-                            slot += 1;
-                        }
-                        let r = &bres[slot];
-                        f[i - lo] += r.force;
-                        tq[i - lo] += r.torque_i;
+                        let d = geometry.min_image(x[i - lo] - x[j - lo]);
+                        worst = Worst::max(worst, Worst::pair(i, j, radii[i], radii[j], d));
                     }
                 }
                 for i in lo..hi {
-                    let (x, r, m) = (&positions[i], radii[i], masses[i]);
-                    let (fi, ti, whi) = (&mut f[i - lo], &mut tq[i - lo], &mut wh[i - lo]);
-                    let mut touched_shell = false;
-                    geometry.wall_contacts(x, r, t, |c| {
-                        if c.frictional {
-                            touched_shell = true;
-                        }
-                        let (wf, wt) = wall_kernel(wall_law, &c, r, &velocities[i], &omegas[i], m, whi, dt);
-                        *fi += wf;
-                        *ti += wt;
-                        w |= c.overlap > frac * r;
+                    let r = radii[i];
+                    geometry.wall_contacts(&x[i - lo], r, t, |c| {
+                        worst =
+                            Worst::max(worst, Worst { i, other: Other::Wall(c.kind), overlap: c.overlap, radius: r });
                     });
-                    if !touched_shell && *whi != L::History::default() {
-                        *whi = L::History::default();
-                    }
-                    *fi += g * m;
                 }
-                w
-            })
-            .reduce(|| false, |a, b| a | b);
+            }
+            let (Some(update), Some(e)) = (update, e) else {
+                return Pass { worst, finite: true, displacement2: f64::INFINITY };
+            };
+            let mut finite = true;
+            let mut disp2 = 0.0f64;
+            for il in 0..hi - lo {
+                let i = lo + il;
+                finite &= update(
+                    ParticleUpdate {
+                        position: &mut x[il],
+                        velocity: &mut v[il],
+                        angular_velocity: &mut o[il],
+                        force: &f[il],
+                        torque: &tq[il],
+                        inv_mass: inv_masses[i],
+                        inv_inertia: inv_inertias[i],
+                    },
+                    &mut e[il],
+                );
+                let xi = &mut x[il];
+                xi.z = geometry.wrap(xi.z, &mut im[il]);
+                if let Some(reference) = reference {
+                    let u = vec3(xi.x, xi.y, xi.z + im[il] as f64 * period);
+                    disp2 = disp2.max((u - reference[i]).norm_squared());
+                }
+            }
+            if reference.is_none() {
+                disp2 = f64::INFINITY;
+            }
+            Pass { worst, finite, displacement2: disp2 }
+        };
+        let none = Pass { worst: Worst::NONE, finite: true, displacement2: 0.0 };
+        let pass = match &self.team {
+            Some(team) => team.map(items, block).into_iter().fold(none, Pass::combine),
+            None => items.into_par_iter().map(block).reduce(|| none, Pass::combine),
+        };
         self.pair_lists = lists;
-        bad | worst2
+        Pass { worst: Worst::max(worst, pass.worst), ..pass }
     }
-}
 
-impl<L: ContactLaw, G: Geometry> ForceField for Engine<L, G> {
-    fn compute(&mut self, p: &mut Particles, history_dt: f64) -> Result<()> {
+    /// Forces (and, when given, the integrator's update), as [`ForceField`] promises.
+    fn evaluate<T, U>(&mut self, p: &mut Particles, history_dt: f64, update: Option<(&mut [T], &U)>) -> Result<bool>
+    where
+        T: Send,
+        U: Fn(ParticleUpdate<'_>, &mut T) -> bool + Sync,
+    {
         if !std::mem::take(&mut self.prepared) {
             // Positions moved inside the integrator's step (e.g. a Verlet drift).
             let t0 = Instant::now();
@@ -513,11 +612,17 @@ impl<L: ContactLaw, G: Geometry> ForceField for Engine<L, G> {
             }
             self.times.rebuild += t1.elapsed().as_secs_f64();
         }
+        let fused = update.is_some();
         let t2 = Instant::now();
-        let bad = self.contact_forces(p, history_dt);
+        let pass = self.contact_forces(p, history_dt, update);
         self.times.forces += t2.elapsed().as_secs_f64();
-        if bad {
-            let worst = self.worst_overlap(p);
+        // After the fused update, positions are wrapped and the next step's rebuild test
+        // needs no pass of its own.
+        self.pending_displacement = if fused { Some(pass.displacement2) } else { None };
+        self.completed_on_error = false;
+        if pass.worst.i != usize::MAX {
+            self.completed_on_error = fused;
+            let worst = pass.worst;
             let other = match worst.other {
                 Other::Particle(j) => format!("particle {}", p.ids[j]),
                 Other::Wall(WallKind::Shell) => "the shell".into(),
@@ -533,7 +638,71 @@ impl<L: ContactLaw, G: Geometry> ForceField for Engine<L, G> {
                 step: self.step,
             });
         }
-        Ok(())
+        Ok(pass.finite)
+    }
+}
+
+impl Pass {
+    fn combine(a: Pass, b: Pass) -> Pass {
+        Pass {
+            worst: Worst::max(a.worst, b.worst),
+            finite: a.finite & b.finite,
+            displacement2: a.displacement2.max(b.displacement2),
+        }
+    }
+}
+
+/// Outcome of one force pass.
+#[derive(Debug, Clone, Copy)]
+struct Pass {
+    /// Deepest overlap, when one exceeded the guard (`Worst::NONE` otherwise).
+    worst: Worst,
+    /// Whether every update call returned true.
+    finite: bool,
+    /// Largest squared displacement since the last build, after the update (infinite
+    /// without an update or without a list).
+    displacement2: f64,
+}
+
+/// Splits the first `len` items off `rest`.
+fn cut<'a, X>(rest: &mut &'a mut [X], len: usize) -> &'a mut [X] {
+    let (mine, tail) = std::mem::take(rest).split_at_mut(len);
+    *rest = tail;
+    mine
+}
+
+/// One block's share of the per-particle and per-pair arrays in phase 2.
+struct BlockData<'a, H, T> {
+    b: usize,
+    hist: &'a mut [H],
+    x: &'a mut [Vec3],
+    v: &'a mut [Vec3],
+    o: &'a mut [Vec3],
+    im: &'a mut [i32],
+    f: &'a mut [Vec3],
+    tq: &'a mut [Vec3],
+    wh: &'a mut [H],
+    e: Option<&'a mut [T]>,
+    list: &'a mut Vec<u32>,
+}
+
+impl<L: ContactLaw, G: Geometry> ForceField for Engine<L, G> {
+    fn compute(&mut self, p: &mut Particles, history_dt: f64) -> Result<()> {
+        self.evaluate::<(), fn(ParticleUpdate<'_>, &mut ()) -> bool>(p, history_dt, None).map(|_| ())
+    }
+
+    fn compute_and_update<T, U>(
+        &mut self,
+        p: &mut Particles,
+        history_dt: f64,
+        extra: &mut [T],
+        update: U,
+    ) -> Result<bool>
+    where
+        T: Send,
+        U: Fn(ParticleUpdate<'_>, &mut T) -> bool + Sync,
+    {
+        self.evaluate(p, history_dt, Some((extra, &update)))
     }
 }
 
@@ -581,8 +750,11 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> std::fmt::Debug for Simulation<L
 impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
     /// Advances the simulation by one time step.
     ///
-    /// On error (non-finite state, excessive overlap) the state is left as it was when the
-    /// problem was detected and the error names the particle and the step.
+    /// On error the error names the particle and the step. A non-finite state stops the step
+    /// where it was detected. An excessive overlap is found while the forces are evaluated;
+    /// with the integrators of this crate (which update each particle as soon as its forces
+    /// are final) the step is then completed before the error is returned, so the state and
+    /// [`Self::steps`] are those after the step named in the error.
     pub fn step(&mut self) -> Result<()> {
         self.run_steps(1)
     }
@@ -592,10 +764,15 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
     pub fn run_steps(&mut self, n: u64) -> Result<()> {
         let pool = std::sync::Arc::clone(&self.pool);
         pool.install(|| {
-            for _ in 0..n {
-                self.step_in_pool()?;
+            if n > 1 && crate::team::Team::worthwhile() {
+                self.engine.team = Some(crate::team::Team::start());
+                self.engine.replan(self.particles.len());
             }
-            Ok(())
+            let r = (0..n).try_for_each(|_| self.step_in_pool());
+            if self.engine.team.take().is_some() {
+                self.engine.replan(self.particles.len());
+            }
+            r
         })
     }
 
@@ -619,10 +796,14 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
         if let Err(Error::NonFiniteState { id, what, .. }) = stepped {
             return Err(Error::NonFiniteState { id, what, step: self.step + 1 });
         }
-        stepped?;
+        if stepped.is_err() && !std::mem::take(&mut self.engine.completed_on_error) {
+            return stepped;
+        }
+        // Also after an overlap found by a fused force-and-update pass: the step is complete.
         self.step += 1;
         self.time = self.step as f64 * dt;
         self.phase += self.engine.geometry.angular_velocity() * dt;
+        stepped?;
         self.notify();
         Ok(())
     }
@@ -879,6 +1060,7 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
         self.time = time;
         self.phase = phase;
         self.engine.prepared = false;
+        self.engine.pending_displacement = None;
         let pool = std::sync::Arc::clone(&self.pool);
         let n = self.particles.len();
         pool.install(|| self.engine.plan_blocks(n));
@@ -1240,6 +1422,9 @@ impl<L: ContactLaw, G: Geometry, I: Integrator + Clone> SimulationBuilder<L, G, 
                 times: StageTimes::default(),
                 spatial_sort: self.spatial_sort,
                 prepared: false,
+                pending_displacement: None,
+                completed_on_error: false,
+                team: None,
             },
             particles,
             integrator: self.integrator,

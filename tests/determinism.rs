@@ -74,3 +74,21 @@ fn other_integrators_are_bitwise_identical_across_thread_counts() {
         "symplectic Euler differs between 1 and 2 threads"
     );
 }
+
+#[test]
+fn stepping_one_at_a_time_matches_run_steps_on_2_threads() {
+    // `step()` runs the step's parallel regions on rayon; `run_steps(n)` on a team of
+    // spinning threads. Both, and any mix of the two, give the same bits.
+    let g = Drum::periodic(0.03, 0.04, rpm(10.0));
+    let build = || SimulationBuilder::new().geometry(g).fill(Fill::lattice(800)).seed(3).threads(2).build().unwrap();
+    let mut a = build();
+    a.run_steps(1500).unwrap();
+    let mut b = build();
+    for _ in 0..700 {
+        b.step().unwrap();
+    }
+    b.run_steps(800).unwrap();
+    assert!(a.neighbours().builds() > 1, "the test must cover neighbour rebuilds");
+    assert_eq!(a.steps(), b.steps());
+    assert!(state(&a) == state(&b), "step() and run_steps() differ");
+}

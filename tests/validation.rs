@@ -148,6 +148,10 @@ fn run_time_errors_name_particle_and_step() {
         }
         e => panic!("unexpected {e:?}"),
     }
+    // The overlap was found in step 0's forces; AB3 updates each particle as soon as its
+    // forces are final, so the step completed before the error was returned.
+    assert_eq!(sim.steps(), 1);
+    assert!(sim.particles().positions()[0].iter().all(|c| c.is_finite()));
 }
 
 #[test]

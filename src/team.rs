@@ -1,0 +1,186 @@
+//! A team of spinning threads for the parallel regions of one time step.
+//!
+//! A step has two short parallel regions (cross-block pairs, then the blocks with their
+//! integrator update), each a fraction of a millisecond. Between regions rayon lets idle
+//! threads fall asleep after a few dozen yields, and on a virtual machine waking a sleeping
+//! thread costs tens of microseconds, several per cent of a step. While
+//! [`crate::Simulation::run_steps`] runs, the other threads of the simulation's pool stay in
+//! [`Team::work`] instead: they spin on an epoch counter, run each region's job for their
+//! index as soon as it is posted, and between regions keep executing rayon's pending work
+//! (`rayon::yield_now`), so the rayon-parallel stages (the neighbour rebuild) still use
+//! every thread. After about a millisecond without a region they back off to
+//! `std::thread::yield_now`, so a long serial stretch (an observer writing a file) does not
+//! starve other processes.
+//!
+//! The assignment of jobs to threads does not affect results: each region's job writes
+//! disjoint data and the reductions are combined in a fixed order by the caller.
+
+use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+/// A job for one region: called once with each member index `0..size`.
+type Job<'a> = &'a (dyn Fn(usize) + Sync + 'a);
+
+/// The shared state of one team.
+#[derive(Debug, Default)]
+struct Shared {
+    /// Bumped when a region's job is posted.
+    epoch: AtomicU64,
+    /// Members (other than the driver) that finished the current region.
+    done: AtomicUsize,
+    /// The current job, lifetime erased; valid from the epoch bump until `done` reaches
+    /// the member count, and only read in that window.
+    job: Mutex<Option<JobPtr>>,
+    stop: AtomicBool,
+}
+
+#[derive(Clone, Copy)]
+struct JobPtr(*const (dyn Fn(usize) + Sync + 'static));
+
+impl std::fmt::Debug for JobPtr {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("JobPtr")
+    }
+}
+
+// SAFETY: the pointee is `Sync` and only called while `Team::fork` keeps it alive.
+unsafe impl Send for JobPtr {}
+
+/// A handle to a running team, held by the driving thread.
+#[derive(Debug)]
+pub(crate) struct Team {
+    shared: Arc<Shared>,
+    size: usize,
+}
+
+impl Team {
+    /// Whether a team pays on the current pool: more than one thread, and no more threads
+    /// than the machine runs at once (spinning threads must not wait for a core).
+    pub(crate) fn worthwhile() -> bool {
+        let threads = rayon::current_num_threads();
+        threads > 1 && std::thread::available_parallelism().is_ok_and(|c| threads <= c.get())
+    }
+
+    /// Starts a team on the current rayon pool: the calling thread (which must be one of
+    /// the pool's threads) drives it, every other thread of the pool joins as a member.
+    pub(crate) fn start() -> Team {
+        let size = rayon::current_num_threads();
+        let driver = rayon::current_thread_index().expect("Team::start inside the pool");
+        let shared = Arc::new(Shared::default());
+        let s = Arc::clone(&shared);
+        rayon::spawn_broadcast(move |ctx| {
+            let i = ctx.index();
+            if i != driver {
+                // Members are numbered 1.. in pool order, skipping the driver.
+                Team::work(&s, if i < driver { i + 1 } else { i });
+            }
+        });
+        Team { shared, size }
+    }
+
+    /// Runs `job(0)` on the driver and `job(m)` on member `m`, for every member, and
+    /// returns when all have finished.
+    pub(crate) fn fork(&self, job: Job<'_>) {
+        let s = &*self.shared;
+        // SAFETY: the erased pointer is only dereferenced by members between the epoch
+        // bump below and their `done` increment, and this function does not return (and so
+        // `job` stays borrowed) until every member has incremented `done`.
+        let erased: *const (dyn Fn(usize) + Sync + 'static) = unsafe { std::mem::transmute(job as *const _) };
+        *s.job.lock().unwrap_or_else(|e| e.into_inner()) = Some(JobPtr(erased));
+        s.done.store(0, Ordering::Relaxed);
+        s.epoch.fetch_add(1, Ordering::Release);
+        // Waits for the members even if `job(0)` unwinds, so none outlives the borrow.
+        let _wait = WaitForMembers { s, members: self.size - 1 };
+        job(0);
+    }
+
+    /// Runs `f` on every item, item `b` on member `b % size`, and returns the results in
+    /// item order.
+    pub(crate) fn map<I: Send, R: Send>(&self, items: Vec<I>, f: impl Fn(I) -> R + Sync) -> Vec<R> {
+        let slots: Vec<Mutex<(Option<I>, Option<R>)>> =
+            items.into_iter().map(|i| Mutex::new((Some(i), None))).collect();
+        self.fork(&|m| {
+            for slot in slots.iter().skip(m).step_by(self.size) {
+                let item = slot.lock().unwrap_or_else(|e| e.into_inner()).0.take();
+                if let Some(item) = item {
+                    let r = f(item);
+                    slot.lock().unwrap_or_else(|e| e.into_inner()).1 = Some(r);
+                }
+            }
+        });
+        slots
+            .into_iter()
+            .map(|s| s.into_inner().unwrap_or_else(|e| e.into_inner()).1.expect("every item ran"))
+            .collect()
+    }
+
+    /// A member's loop: wait for a region, run its job, repeat until stopped.
+    fn work(s: &Shared, member: usize) {
+        // Epoch 0 is the team's start: a member that joins late still sees the first region.
+        let mut seen = 0;
+        loop {
+            let idle_since = Instant::now();
+            let mut spins = 0u32;
+            loop {
+                let e = s.epoch.load(Ordering::Acquire);
+                if e != seen {
+                    seen = e;
+                    break;
+                }
+                if s.stop.load(Ordering::Relaxed) {
+                    return;
+                }
+                spins = spins.wrapping_add(1);
+                if spins.is_multiple_of(64) {
+                    // Help with rayon work (the rebuild) while no region is posted.
+                    if matches!(rayon::yield_now(), Some(rayon::Yield::Idle))
+                        && idle_since.elapsed() > Duration::from_millis(1)
+                    {
+                        std::thread::yield_now();
+                    }
+                } else {
+                    std::hint::spin_loop();
+                }
+            }
+            let job = *s.job.lock().unwrap_or_else(|e| e.into_inner());
+            if let Some(JobPtr(p)) = job {
+                // SAFETY: see `fork`: the job is alive until `done` is incremented.
+                unsafe { (*p)(member) };
+            }
+            s.done.fetch_add(1, Ordering::Release);
+        }
+    }
+}
+
+/// Waits until every member has finished the current region, then withdraws the job.
+struct WaitForMembers<'a> {
+    s: &'a Shared,
+    members: usize,
+}
+
+impl Drop for WaitForMembers<'_> {
+    fn drop(&mut self) {
+        let since = Instant::now();
+        let mut spins = 0u32;
+        while self.s.done.load(Ordering::Acquire) < self.members {
+            spins = spins.wrapping_add(1);
+            if spins.is_multiple_of(64) {
+                if matches!(rayon::yield_now(), Some(rayon::Yield::Idle)) && since.elapsed() > Duration::from_millis(1)
+                {
+                    std::thread::yield_now();
+                }
+            } else {
+                std::hint::spin_loop();
+            }
+        }
+        *self.s.job.lock().unwrap_or_else(|e| e.into_inner()) = None;
+    }
+}
+
+impl Drop for Team {
+    fn drop(&mut self) {
+        // Members return at their next check; nothing of theirs borrows the caller.
+        self.shared.stop.store(true, Ordering::Relaxed);
+    }
+}
