@@ -334,7 +334,8 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
         let pair_range = |b: usize| nl.row_end(blocks[b].0 as usize)..nl.row_end(blocks[b].1 as usize);
         // Cheap per-contact test; the worst offender is searched only on failure.
         let frac = self.max_overlap_fraction;
-        let too_deep = |overlap: f64, ri: f64, rj: f64| overlap > frac * ri.min(rj);
+        // overlap > frac · min(r_i, r_j), without `min`'s NaN handling.
+        let too_deep = |overlap: f64, ri: f64, rj: f64| (overlap > frac * ri) | (overlap > frac * rj);
 
         // Split the per-pair history by block.
         let mut hist_chunks: Vec<&mut [L::History]> = Vec::with_capacity(blocks.len());
@@ -463,14 +464,14 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
             list.clear();
             list.resize(range.len(), 0);
             let mut kept = 0;
-            for k in range.clone() {
-                let i = first[k] as usize;
-                let j = second[k] as usize;
-                let cross = j >= hi;
-                let jj = if cross { i } else { j };
-                let d = geometry.min_image(x[i - lo] - x[jj - lo]);
-                let touch = touching(&d, radii[i], radii[jj]);
-                let h = &mut hist[k - k0];
+            let (rb, n_b) = (&radii[lo..hi], hi - lo);
+            let rows = first[range.clone()].iter().zip(&second[range.clone()]).zip(hist.iter_mut());
+            for (k, ((&i, &j), h)) in range.clone().zip(rows) {
+                let (il, jl) = (i as usize - lo, j as usize - lo);
+                let cross = jl >= n_b;
+                let jj = if cross { il } else { jl };
+                let d = geometry.min_image(x[il] - x[jj]);
+                let touch = touching(&d, rb[il], rb[jj]);
                 if !touch & !cross & (*h != L::History::default()) {
                     *h = L::History::default();
                 }
