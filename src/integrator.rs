@@ -159,10 +159,14 @@ const MIN_LEN: usize = 512;
 /// bootstraps honestly: forward Euler on the first step, AB2 on the second, AB3 from then on.
 #[derive(Debug, Clone, Default)]
 pub struct AdamsBashforth3 {
-    /// Per particle: [a_{n−1}, a_{n−2}, v_{n−1}, v_{n−2}, α_{n−1}, α_{n−2}].
+    /// Per particle: pairs [a, a, v, v, α, α]; slot `newer` of each pair holds the value
+    /// at step n−1, the other slot the value at n−2 (a ring of two, so a step writes three
+    /// vectors instead of shifting six).
     history: Vec<[Vec3; 6]>,
     /// Steps taken since the last reset (saturates at 2).
     level: u8,
+    /// Which slot (0 or 1) of each pair holds step n−1.
+    newer: u8,
 }
 
 impl AdamsBashforth3 {
@@ -185,6 +189,23 @@ fn ab(level: u8, f0: &Vec3, f1: &Vec3, f2: &Vec3) -> Vec3 {
     }
 }
 
+/// One particle's AB3 update with n−1 in slot `P1` and n−2 in slot `P2` of each pair.
+#[inline(always)]
+fn ab3_update<const P1: usize, const P2: usize>(level: u8, dt: f64, s: ParticleUpdate<'_>, h: &mut [Vec3; 6]) -> bool {
+    let a = s.force * s.inv_mass;
+    let alpha = s.torque * s.inv_inertia;
+    let dx = ab(level, s.velocity, &h[2 + P1], &h[2 + P2]);
+    let dv = ab(level, &a, &h[P1], &h[P2]);
+    let dw = ab(level, &alpha, &h[4 + P1], &h[4 + P2]);
+    h[P2] = a;
+    h[2 + P2] = *s.velocity;
+    h[4 + P2] = alpha;
+    *s.position += dx * dt;
+    *s.velocity += dv * dt;
+    *s.angular_velocity += dw * dt;
+    finite_sum(s.position, s.velocity, s.angular_velocity).is_finite()
+}
+
 impl Integrator for AdamsBashforth3 {
     const CHECKS_FINITE: bool = true;
 
@@ -197,28 +218,27 @@ impl Integrator for AdamsBashforth3 {
         if self.history.len() != n {
             self.history = vec![[Vec3::zeros(); 6]; n];
             self.level = 0;
+            self.newer = 0;
         }
         let level = self.level;
+        // n−1 in slot `newer`, n−2 in the other; this step's values overwrite n−2. The slot
+        // is a constant in each of the two inlined updates (a branch that never changes
+        // within a step).
+        let newer = self.newer;
         let r = forces.compute_and_update(p, dt, &mut self.history, |s, h| {
-            let a = s.force * s.inv_mass;
-            let alpha = s.torque * s.inv_inertia;
-            let dx = ab(level, s.velocity, &h[2], &h[3]);
-            let dv = ab(level, &a, &h[0], &h[1]);
-            let dw = ab(level, &alpha, &h[4], &h[5]);
-            *h = [a, h[0], *s.velocity, h[2], alpha, h[4]];
-            *s.position += dx * dt;
-            *s.velocity += dv * dt;
-            *s.angular_velocity += dw * dt;
-            finite_sum(s.position, s.velocity, s.angular_velocity).is_finite()
+            if newer == 0 { ab3_update::<0, 1>(level, dt, s, h) } else { ab3_update::<1, 0>(level, dt, s, h) }
         });
+        let p2 = 1 - self.newer as usize;
         // The update ran for every particle even if an error is reported.
         self.level = (level + 1).min(2);
+        self.newer = p2 as u8;
         if r? { Ok(()) } else { first_non_finite(p) }
     }
 
     fn reset(&mut self) {
         self.history.clear();
         self.level = 0;
+        self.newer = 0;
     }
 
     fn permute(&mut self, order: &[u32]) {
@@ -233,7 +253,10 @@ impl Integrator for AdamsBashforth3 {
 
     fn save(&self, w: &mut Writer) {
         w.u64(self.level as u64);
-        let flat: Vec<Vec3> = self.history.iter().flatten().copied().collect();
+        // Canonical order [a_{n−1}, a_{n−2}, v_{n−1}, v_{n−2}, α_{n−1}, α_{n−2}].
+        let (p1, p2) = (self.newer as usize, 1 - self.newer as usize);
+        let flat: Vec<Vec3> =
+            self.history.iter().flat_map(|h| [h[p1], h[p2], h[2 + p1], h[2 + p2], h[4 + p1], h[4 + p2]]).collect();
         w.vecs(&flat);
     }
 
@@ -251,6 +274,7 @@ impl Integrator for AdamsBashforth3 {
         }
         self.level = level as u8;
         self.history = flat.chunks(6).map(|c| [c[0], c[1], c[2], c[3], c[4], c[5]]).collect();
+        self.newer = 0;
         Ok(())
     }
 }

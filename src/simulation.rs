@@ -446,6 +446,11 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
         }
         let block = |BlockData { b, hist, x, v, o, im, f, tq, wh, e, list }: BlockData<'_, L::History, T>| {
             let (lo, hi) = (blocks[b].0 as usize, blocks[b].1 as usize);
+            // Every per-particle slice of the block has length n_b, so one bounds check per
+            // local index covers them all.
+            let n_b = hi - lo;
+            let (x, v, o, f, tq) = (&mut x[..n_b], &mut v[..n_b], &mut o[..n_b], &mut f[..n_b], &mut tq[..n_b]);
+            let (rb, mb) = (&radii[lo..hi], &masses[lo..hi]);
             for j in lo..hi {
                 let (mut fj, mut tj) = (Vec3::zeros(), Vec3::zeros());
                 for &s in &incoming[incoming_start[j] as usize..incoming_start[j + 1] as usize] {
@@ -463,10 +468,13 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
             // test costs no mispredictions; ended contacts drop their history.
             list.clear();
             list.resize(range.len(), 0);
+            let ls = list.as_mut_slice();
             let mut kept = 0;
-            let (rb, n_b) = (&radii[lo..hi], hi - lo);
-            let rows = first[range.clone()].iter().zip(&second[range.clone()]).zip(hist.iter_mut());
-            for (k, ((&i, &j), h)) in range.clone().zip(rows) {
+            let (fs, ss) = (&first[range.clone()], &second[range.clone()]);
+            let m_b = fs.len();
+            let hist = &mut hist[..m_b];
+            let rows = fs.iter().zip(ss).zip(hist.iter_mut());
+            for (q, ((&i, &j), h)) in rows.enumerate() {
                 let (il, jl) = (i as usize - lo, j as usize - lo);
                 let cross = jl >= n_b;
                 let jj = if cross { il } else { jl };
@@ -476,52 +484,51 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
                     *h = L::History::default();
                 }
                 // Write unconditionally, advance only when kept.
-                list[kept] = k as u32;
+                ls[kept] = q as u32;
                 kept += usize::from(touch | cross);
             }
             list.truncate(kept);
             // Pass B: the touching pairs, in ascending pair order.
             let mut slot = bstart[b] as usize;
             let mut w = false;
-            for &k in list.iter() {
-                let k = k as usize;
-                let i = first[k] as usize;
-                let j = second[k] as usize;
-                if j < hi {
-                    let (il, jl) = (i - lo, j - lo);
+            for &q in list.iter() {
+                let q = q as usize;
+                let (il, jl) = (fs[q] as usize - lo, ss[q] as usize - lo);
+                if jl < n_b {
                     let d = geometry.min_image(x[il] - x[jl]);
-                    let (mi, mj) = (masses[i], masses[j]);
+                    let (mi, mj) = (mb[il], mb[jl]);
+                    let (ri, rj) = (rb[il], rb[jl]);
                     let (force, torque_i, torque_j, overlap) = contact_kernel(
                         law,
                         d,
-                        radii[i],
-                        radii[j],
+                        ri,
+                        rj,
                         &v[il],
                         &v[jl],
                         &o[il],
                         &o[jl],
                         mi * mj / (mi + mj),
-                        &mut hist[k - k0],
+                        &mut hist[q],
                         dt,
                     );
                     f[il] += force;
                     tq[il] += torque_i;
                     f[jl] -= force;
                     tq[jl] += torque_j;
-                    w |= too_deep(overlap, radii[i], radii[j]);
+                    w |= too_deep(overlap, ri, rj);
                 } else {
                     // Cross-block pairs are in `boundary` in the same ascending order.
-                    while boundary[slot] as usize != k {
+                    while boundary[slot] as usize != k0 + q {
                         slot += 1;
                     }
                     let r = &bres[slot];
-                    f[i - lo] += r.force;
-                    tq[i - lo] += r.torque_i;
+                    f[il] += r.force;
+                    tq[il] += r.torque_i;
                 }
             }
-            for i in lo..hi {
-                let il = i - lo;
-                let (r, m) = (radii[i], masses[i]);
+            let wh = &mut wh[..n_b];
+            for il in 0..n_b {
+                let (r, m) = (rb[il], mb[il]);
                 let (fi, ti, whi) = (&mut f[il], &mut tq[il], &mut wh[il]);
                 let mut touched_shell = false;
                 geometry.wall_contacts(&x[il], r, t, |c| {
@@ -561,8 +568,10 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
             };
             let mut finite = true;
             let mut disp2 = 0.0f64;
-            for il in 0..hi - lo {
-                let i = lo + il;
+            let (e, im) = (&mut e[..n_b], &mut im[..n_b]);
+            let (imb, iib) = (&inv_masses[lo..hi], &inv_inertias[lo..hi]);
+            let refb = reference.map(|r| &r[lo..hi]);
+            for il in 0..n_b {
                 finite &= update(
                     ParticleUpdate {
                         position: &mut x[il],
@@ -570,16 +579,16 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
                         angular_velocity: &mut o[il],
                         force: &f[il],
                         torque: &tq[il],
-                        inv_mass: inv_masses[i],
-                        inv_inertia: inv_inertias[i],
+                        inv_mass: imb[il],
+                        inv_inertia: iib[il],
                     },
                     &mut e[il],
                 );
                 let xi = &mut x[il];
                 xi.z = geometry.wrap(xi.z, &mut im[il]);
-                if let Some(reference) = reference {
+                if let Some(reference) = refb {
                     let u = vec3(xi.x, xi.y, xi.z + im[il] as f64 * period);
-                    disp2 = disp2.max((u - reference[i]).norm_squared());
+                    disp2 = disp2.max((u - reference[il]).norm_squared());
                 }
             }
             if reference.is_none() {

@@ -55,17 +55,18 @@ impl Observer for Tally {
 fn restart_is_bitwise_identical_to_an_uninterrupted_run() {
     let mut a = builder(1).build().unwrap();
     let ta = a.attach(100, Tally::default());
-    a.run_steps(1500).unwrap();
+    // An odd step count: the AB3 history ring is then in its second orientation.
+    a.run_steps(1501).unwrap();
     let path = std::env::temp_dir().join(format!("drumdem-ck-{}.bin", std::process::id()));
     a.save_checkpoint(&path).unwrap();
-    a.run_steps(1500).unwrap();
+    a.run_steps(1499).unwrap();
 
     for threads in [1, 2] {
         let mut b = builder(threads).build().unwrap();
         let tb = b.attach(100, Tally::default());
         b.restore_checkpoint(&path).unwrap();
-        assert_eq!(b.steps(), 1500);
-        b.run_steps(1500).unwrap();
+        assert_eq!(b.steps(), 1501);
+        b.run_steps(1499).unwrap();
         assert!(state(&a) == state(&b), "restart with {threads} threads differs from the uninterrupted run");
         let (x, y) = (a.observer::<Tally>(ta).unwrap(), b.observer::<Tally>(tb).unwrap());
         assert_eq!((x.calls, x.energy.to_bits()), (y.calls, y.energy.to_bits()), "observer state");
