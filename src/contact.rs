@@ -300,8 +300,9 @@ pub fn contact_kernel<L: ContactLaw>(
     let dist = d.norm_squared().sqrt();
     let overlap = (ri + rj) - dist;
     // Coincident centres have no normal; pick +x so the result stays finite (the overlap
-    // check of the engine reports such a state).
-    let n = if dist > 0.0 { d * (1.0 / dist) } else { Vec3::x() };
+    // check of the engine reports such a state). A cold call, so the common case is a
+    // predicted branch rather than a select of both vectors.
+    let n = if dist > 0.0 { d * (1.0 / dist) } else { coincident_normal() };
     let ai = ri - 0.5 * overlap;
     let aj = rj - 0.5 * overlap;
     let v = (vi - vj) - (wi * ai + wj * aj).cross(&n);
@@ -309,6 +310,13 @@ pub fn contact_kernel<L: ContactLaw>(
     let f = law.force(&k, history, dt);
     let nxf = n.cross(&f);
     (f, nxf * -ai, nxf * -aj, overlap)
+}
+
+/// The normal used for coincident centres.
+#[cold]
+#[inline(never)]
+fn coincident_normal() -> Vec3 {
+    Vec3::x()
 }
 
 /// Evaluates one particle–particle contact: two bodies' states in, forces and torques out.

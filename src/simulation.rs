@@ -364,6 +364,8 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
                 rest = tail;
             }
             let cross = |(b, hist, res): (usize, &mut &mut [L::History], &mut [PairResult])| {
+                // Local copies, as in phase 2.
+                let (law, geometry, dt) = (&law.clone(), &geometry.clone(), dt);
                 let k0 = pair_range(b).start;
                 let mut w = false;
                 let pairs = &boundary[bstart[b] as usize..bstart[b + 1] as usize];
@@ -445,6 +447,11 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
             }
         }
         let block = |BlockData { b, hist, x, v, o, im, f, tq, wh, e, list }: BlockData<'_, L::History, T>| {
+            // Local copies: the compiler can then keep the law's constants (and the drum's
+            // length) in registers across the stores to forces, which might otherwise alias.
+            let (law, wall_law, geometry) = (&law.clone(), &wall_law.clone(), &geometry.clone());
+            let (dt, frac, g, t, period) = (dt, frac, g, t, period);
+            let too_deep = |overlap: f64, ri: f64, rj: f64| (overlap > frac * ri) | (overlap > frac * rj);
             let (lo, hi) = (blocks[b].0 as usize, blocks[b].1 as usize);
             // Every per-particle slice of the block has length n_b, so one bounds check per
             // local index covers them all.
