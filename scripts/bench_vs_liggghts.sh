@@ -7,7 +7,9 @@
 #
 # Both codes start from the same spun-up state (shared/peers/data/state_spun_pbc.data), run
 # 2000 untimed steps, then time STEPS steps (default 10000). LIGGGHTS's figure is its own
-# "Loop time" of the timed run; drumdem's is printed by examples/throughput.rs.
+# "Loop time" of the timed run; drumdem's is printed by examples/throughput.rs, built twice:
+# as the repository builds it (.cargo/config.toml: target-cpu=native) and portable
+# (target-cpu=x86-64, in target/portable), which gives the same bits.
 # Needs liggghts and mpirun (apt-get install -y --no-install-recommends liggghts).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -24,6 +26,7 @@ cp -r "$PEERS"/. "$work/"
 chmod -R u+w "$work"
 state="$work/data/state_spun_pbc.data"
 cargo build --release --example throughput >/dev/null 2>&1
+RUSTFLAGS="-C target-cpu=x86-64" CARGO_TARGET_DIR=target/portable cargo build --release --example throughput >/dev/null 2>&1
 
 liggghts_rate() { # $1 = ranks
   local launch=(liggghts)
@@ -35,8 +38,8 @@ liggghts_rate() { # $1 = ranks
   loop=$(grep "Loop time" "$work/lg_$1.log" | tail -1 | awk '{print $4}')
   python3 -c "print(f'{$N*$STEPS/$loop:.4e}')"
 }
-drumdem_rate() { # $1 = threads
-  ./target/release/examples/throughput --threads "$1" --steps "$STEPS" --warm 2000 --state "$state" \
+drumdem_rate() { # $1 = threads, $2 = target dir
+  "./$2/release/examples/throughput" --threads "$1" --steps "$STEPS" --warm 2000 --state "$state" \
     | awk '/particle-steps\/s/ {print $1}'
 }
 median() { python3 -c "import sys,statistics; print(f'{statistics.median(float(x) for x in sys.argv[1:]):.4e}')" "$@"; }
@@ -45,16 +48,18 @@ declare -A R
 for rep in $(seq "$REPS"); do
   for p in 1 2; do
     R[lg_$p]="${R[lg_$p]:-} $(liggghts_rate $p)"
-    R[dd_$p]="${R[dd_$p]:-} $(drumdem_rate $p)"
+    R[dd_$p]="${R[dd_$p]:-} $(drumdem_rate $p target)"
+    R[dp_$p]="${R[dp_$p]:-} $(drumdem_rate $p target/portable)"
   done
 done
 echo "machine: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | xargs)"
 echo "| code | processes/threads | particle-steps/s (runs) | median | drumdem / LIGGGHTS |"
 echo "|---|---|---|---|---|"
 for p in 1 2; do
-  lg=$(median ${R[lg_$p]}); dd=$(median ${R[dd_$p]})
+  lg=$(median ${R[lg_$p]}); dd=$(median ${R[dd_$p]}); dp=$(median ${R[dp_$p]})
   echo "| LIGGGHTS 3.8.0 primitive, pbc | $p | ${R[lg_$p]} | $lg | |"
-  echo "| drumdem | $p | ${R[dd_$p]} | $dd | $(python3 -c "print(f'{$dd/$lg:.2f}')") |"
+  echo "| drumdem (target-cpu=native) | $p | ${R[dd_$p]} | $dd | $(python3 -c "print(f'{$dd/$lg:.2f}')") |"
+  echo "| drumdem (portable x86-64) | $p | ${R[dp_$p]} | $dp | $(python3 -c "print(f'{$dp/$lg:.2f}')") |"
 done
 lg1=$(median ${R[lg_1]}); dd1=$(median ${R[dd_1]}); dd2=$(median ${R[dd_2]})
 echo "drumdem 2 threads / 1 thread: $(python3 -c "print(f'{$dd2/$dd1:.2f}')")"
