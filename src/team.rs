@@ -8,9 +8,10 @@
 //! [`Team::work`] instead: they spin on an epoch counter, run each region's job for their
 //! index as soon as it is posted, and between regions keep executing rayon's pending work
 //! (`rayon::yield_now`), so the rayon-parallel stages (the neighbour rebuild) still use
-//! every thread. After about a millisecond without a region they back off to
-//! `std::thread::yield_now`, so a long serial stretch (an observer writing a file) does not
-//! starve other processes.
+//! every thread. After 20 µs without a region they also yield the core to the OS on every
+//! round (`std::thread::yield_now`), so that with more runnable threads than cores (several
+//! simulations at once) the thread with work runs, and a long serial stretch (an observer
+//! writing a file) does not starve other processes.
 //!
 //! The assignment of jobs to threads does not affect results: each region's job writes
 //! disjoint data and the reductions are combined in a fixed order by the caller.
@@ -120,8 +121,7 @@ impl Team {
         // Epoch 0 is the team's start: a member that joins late still sees the first region.
         let mut seen = 0;
         loop {
-            let idle_since = Instant::now();
-            let mut spins = 0u32;
+            let mut wait = Backoff::new();
             loop {
                 let e = s.epoch.load(Ordering::Acquire);
                 if e != seen {
@@ -131,17 +131,7 @@ impl Team {
                 if s.stop.load(Ordering::Relaxed) {
                     return;
                 }
-                spins = spins.wrapping_add(1);
-                if spins.is_multiple_of(64) {
-                    // Help with rayon work (the rebuild) while no region is posted.
-                    if matches!(rayon::yield_now(), Some(rayon::Yield::Idle))
-                        && idle_since.elapsed() > Duration::from_millis(1)
-                    {
-                        std::thread::yield_now();
-                    }
-                } else {
-                    std::hint::spin_loop();
-                }
+                wait.round();
             }
             let job = *s.job.lock().unwrap_or_else(|e| e.into_inner());
             if let Some(JobPtr(p)) = job {
@@ -149,6 +139,41 @@ impl Team {
                 unsafe { (*p)(member) };
             }
             s.done.fetch_add(1, Ordering::Release);
+        }
+    }
+}
+
+/// How long a waiting thread spins before it starts giving its core away.
+const SPIN: Duration = Duration::from_micros(20);
+
+/// Waiting without sleeping: spin for [`SPIN`] (the gap between a step's regions is a few
+/// microseconds), then on every round run a piece of pending rayon work or, if there is
+/// none, yield the core to the OS (so that with more runnable threads than cores the thread
+/// that has work gets to run).
+struct Backoff {
+    since: Instant,
+    spins: u32,
+    patient: bool,
+}
+
+impl Backoff {
+    fn new() -> Backoff {
+        Backoff { since: Instant::now(), spins: 0, patient: false }
+    }
+
+    #[inline]
+    fn round(&mut self) {
+        if !self.patient {
+            self.spins = self.spins.wrapping_add(1);
+            if !self.spins.is_multiple_of(64) {
+                std::hint::spin_loop();
+                return;
+            }
+            self.patient = self.since.elapsed() > SPIN;
+        }
+        // Help with rayon work (the rebuild) while waiting.
+        if matches!(rayon::yield_now(), Some(rayon::Yield::Idle)) && self.patient {
+            std::thread::yield_now();
         }
     }
 }
@@ -161,18 +186,9 @@ struct WaitForMembers<'a> {
 
 impl Drop for WaitForMembers<'_> {
     fn drop(&mut self) {
-        let since = Instant::now();
-        let mut spins = 0u32;
+        let mut wait = Backoff::new();
         while self.s.done.load(Ordering::Acquire) < self.members {
-            spins = spins.wrapping_add(1);
-            if spins.is_multiple_of(64) {
-                if matches!(rayon::yield_now(), Some(rayon::Yield::Idle)) && since.elapsed() > Duration::from_millis(1)
-                {
-                    std::thread::yield_now();
-                }
-            } else {
-                std::hint::spin_loop();
-            }
+            wait.round();
         }
         *self.s.job.lock().unwrap_or_else(|e| e.into_inner()) = None;
     }

@@ -92,3 +92,34 @@ fn stepping_one_at_a_time_matches_run_steps_on_2_threads() {
     assert_eq!(a.steps(), b.steps());
     assert!(state(&a) == state(&b), "step() and run_steps() differ");
 }
+
+#[test]
+fn simulations_running_side_by_side_give_the_same_bits() {
+    // Two 2-thread simulations at once on one machine (more threads than cores on a 2-core
+    // machine): the spinning team must neither deadlock nor change a bit.
+    let g = Drum::periodic(0.03, 0.04, rpm(10.0));
+    let build =
+        |seed| SimulationBuilder::new().geometry(g).fill(Fill::lattice(600)).seed(seed).threads(2).build().unwrap();
+    let alone: Vec<_> = [7, 8]
+        .iter()
+        .map(|&seed| {
+            let mut s = build(seed);
+            s.run_steps(600).unwrap();
+            state(&s)
+        })
+        .collect();
+    let together: Vec<_> = std::thread::scope(|scope| {
+        let handles: Vec<_> = [7, 8]
+            .iter()
+            .map(|&seed| {
+                scope.spawn(move || {
+                    let mut s = build(seed);
+                    s.run_steps(600).unwrap();
+                    state(&s)
+                })
+            })
+            .collect();
+        handles.into_iter().map(|h| h.join().unwrap()).collect()
+    });
+    assert!(alone == together, "concurrent runs differ from runs alone");
+}
