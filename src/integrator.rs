@@ -103,6 +103,16 @@ pub trait Integrator: Clone + Send + Sync + std::fmt::Debug + 'static {
     /// True when [`Integrator::step`] itself reports non-finite state
     /// ([`crate::Error::NonFiniteState`]); otherwise the simulation checks after each step.
     const CHECKS_FINITE: bool = false;
+    /// True when nothing moves the particles after the step's
+    /// [`ForceField::compute_and_update`] returns: the simulation then takes the next step's
+    /// rebuild test from the displacement measured in that pass instead of a pass of its own.
+    /// Leave it `false` unless that holds, or the neighbour list may go stale.
+    const UPDATE_ENDS_STEP: bool = false;
+    /// True when the step's first force evaluation sees the positions the step started
+    /// from (nothing moves before it): the simulation's rebuild test at the start of the
+    /// step then also covers that evaluation. `false` (velocity Verlet, whose drift comes
+    /// first) makes the evaluation test the moved positions itself.
+    const FORCES_BEFORE_MOVING: bool = false;
     /// Short name, for output.
     fn name(&self) -> &'static str;
     /// Advances `particles` by `dt` (s), calling `forces` as the scheme requires.
@@ -208,6 +218,8 @@ fn ab3_update<const P1: usize, const P2: usize>(level: u8, dt: f64, s: ParticleU
 
 impl Integrator for AdamsBashforth3 {
     const CHECKS_FINITE: bool = true;
+    const UPDATE_ENDS_STEP: bool = true;
+    const FORCES_BEFORE_MOVING: bool = true;
 
     fn name(&self) -> &'static str {
         "adams-bashforth-3"
@@ -314,6 +326,8 @@ impl SymplecticEuler {
 
 impl Integrator for SymplecticEuler {
     const CHECKS_FINITE: bool = true;
+    const UPDATE_ENDS_STEP: bool = true;
+    const FORCES_BEFORE_MOVING: bool = true;
 
     fn name(&self) -> &'static str {
         "symplectic-euler"
@@ -363,6 +377,7 @@ fn kick_one(s: ParticleUpdate<'_>, h: f64) -> bool {
 
 impl Integrator for VelocityVerlet {
     const CHECKS_FINITE: bool = true;
+    const UPDATE_ENDS_STEP: bool = true;
 
     fn name(&self) -> &'static str {
         "velocity-verlet"

@@ -162,7 +162,8 @@ struct Engine<L: ContactLaw, G: Geometry> {
     times: StageTimes,
     /// Reorder particles by cell at each rebuild.
     spatial_sort: bool,
-    /// Set by `prepare`: the next `compute` may skip the displacement check.
+    /// Set by `prepare` for integrators that evaluate forces before moving particles: the
+    /// next evaluation may skip the displacement check.
     prepared: bool,
     /// Largest squared displacement since the last build, measured by the last fused
     /// force-and-update pass (positions not moved since); `prepare` uses it instead of a pass.
@@ -223,7 +224,7 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
     /// reorder particles (and the integrator's history) by cell.
     fn prepare<I: Integrator>(&mut self, p: &mut Particles, integrator: &mut I) {
         let t0 = Instant::now();
-        let disp2 = match self.pending_displacement.take() {
+        let disp2 = match self.pending_displacement.take().filter(|_| I::UPDATE_ENDS_STEP) {
             Some(d) => d,
             None => self.wrap_and_displacement(p),
         };
@@ -241,7 +242,9 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
             }
         }
         self.times.rebuild += t1.elapsed().as_secs_f64();
-        self.prepared = true;
+        // Only an integrator that evaluates forces before moving anything may skip the
+        // test in its evaluation.
+        self.prepared = I::FORCES_BEFORE_MOVING;
     }
 
     /// Re-plans the blocks for the current threading, once a pair list exists.
@@ -771,7 +774,8 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
     /// where it was detected. An excessive overlap is found while the forces are evaluated;
     /// with the integrators of this crate (which update each particle as soon as its forces
     /// are final) the step is then completed before the error is returned, so the state and
-    /// [`Self::steps`] are those after the step named in the error.
+    /// [`Self::steps`] are those after the step named in the error. Observers are not called
+    /// for a step that ends with an error.
     pub fn step(&mut self) -> Result<()> {
         self.run_steps(1)
     }
@@ -785,11 +789,14 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
                 self.engine.team = Some(crate::team::Team::start());
                 self.engine.replan(self.particles.len());
             }
-            let r = (0..n).try_for_each(|_| self.step_in_pool());
+            // The team ends (its threads return to the pool) however the steps end, a panic
+            // (in an observer, a user's law or integrator) included.
+            let r =
+                std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| (0..n).try_for_each(|_| self.step_in_pool())));
             if self.engine.team.take().is_some() {
                 self.engine.replan(self.particles.len());
             }
-            r
+            r.unwrap_or_else(|payload| std::panic::resume_unwind(payload))
         })
     }
 
@@ -803,6 +810,7 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
     }
 
     fn step_unmeasured(&mut self) -> Result<()> {
+        self.engine.completed_on_error = false;
         self.engine.step = self.step;
         self.engine.time = self.time;
         let dt = self.engine.dt;

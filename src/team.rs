@@ -34,6 +34,8 @@ struct Shared {
     /// the member count, and only read in that window.
     job: Mutex<Option<JobPtr>>,
     stop: AtomicBool,
+    /// The first panic of a member in the current region, re-raised on the driver.
+    panic: Mutex<Option<Box<dyn std::any::Any + Send>>>,
 }
 
 #[derive(Clone, Copy)]
@@ -53,6 +55,8 @@ unsafe impl Send for JobPtr {}
 pub(crate) struct Team {
     shared: Arc<Shared>,
     size: usize,
+    /// Pool index of the driving thread: only it may post regions.
+    driver: usize,
 }
 
 impl Team {
@@ -77,12 +81,14 @@ impl Team {
                 Team::work(&s, if i < driver { i + 1 } else { i });
             }
         });
-        Team { shared, size }
+        Team { shared, size, driver }
     }
 
     /// Runs `job(0)` on the driver and `job(m)` on member `m`, for every member, and
     /// returns when all have finished.
     pub(crate) fn fork(&self, job: Job<'_>) {
+        // Regions from any other thread would mix up the epoch and `done` counts.
+        assert_eq!(rayon::current_thread_index(), Some(self.driver), "a team's regions come from its driver");
         let s = &*self.shared;
         // SAFETY: the erased pointer is only dereferenced by members between the epoch
         // bump below and their `done` increment, and this function does not return (and so
@@ -92,8 +98,13 @@ impl Team {
         s.done.store(0, Ordering::Relaxed);
         s.epoch.fetch_add(1, Ordering::Release);
         // Waits for the members even if `job(0)` unwinds, so none outlives the borrow.
-        let _wait = WaitForMembers { s, members: self.size - 1 };
+        let wait = WaitForMembers { s, members: self.size - 1 };
         job(0);
+        drop(wait);
+        // A member's panic surfaces here, as it would from a rayon join.
+        if let Some(payload) = s.panic.lock().unwrap_or_else(|e| e.into_inner()).take() {
+            std::panic::resume_unwind(payload);
+        }
     }
 
     /// Runs `f` on every item, item `b` on member `b % size`, and returns the results in
@@ -136,7 +147,12 @@ impl Team {
             let job = *s.job.lock().unwrap_or_else(|e| e.into_inner());
             if let Some(JobPtr(p)) = job {
                 // SAFETY: see `fork`: the job is alive until `done` is incremented.
-                unsafe { (*p)(member) };
+                let run = std::panic::AssertUnwindSafe(|| unsafe { (*p)(member) });
+                // A panic must neither abort the process (rayon's default for a panic in a
+                // spawned job) nor leave `done` short: keep it for the driver.
+                if let Err(payload) = std::panic::catch_unwind(run) {
+                    s.panic.lock().unwrap_or_else(|e| e.into_inner()).get_or_insert(payload);
+                }
             }
             s.done.fetch_add(1, Ordering::Release);
         }
