@@ -193,7 +193,7 @@ where
     let st = sim.stage_times();
     let pct = |x: f64| 100.0 * x / st.total();
     println!(
-        "time per stage: contact forces {:.1} %, rebuild {:.1} %, wrap {:.1} %, integrate+other {:.1} %",
+        "time per stage: contact forces with the fused integrator update {:.1} %, rebuild {:.1} %, separate wrap {:.1} %, other {:.1} %",
         pct(st.forces),
         pct(st.rebuild),
         pct(st.wrap),
