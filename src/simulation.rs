@@ -255,7 +255,8 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
     }
 
     /// Splits the particles into contiguous blocks for the parallel force loop and indexes
-    /// the pairs that cross from one block into a later one.
+    /// the pairs that cross from one block into a later one. Needs a built pair list (see
+    /// [`Self::replan`]).
     fn plan_blocks(&mut self, n: usize) {
         let threads = rayon::current_num_threads();
         // A team runs one block per thread (balanced by weight below, fewest cross-block
@@ -264,8 +265,7 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
         let nb = if threads <= 1 { 1 } else { (per_thread * threads).min(n / 128).max(1) };
         self.blocks.clear();
         // Equal work per block: a particle weighs as much as about two listed pairs.
-        let built = self.neighbours.reference().is_some();
-        let weight = |i: usize| 2 + if built { self.neighbours.row_end(i + 1) - self.neighbours.row_end(i) } else { 0 };
+        let weight = |i: usize| 2 + self.neighbours.row_end(i + 1) - self.neighbours.row_end(i);
         let total: usize = (0..n).map(weight).sum();
         let mut lo = 0;
         let mut acc = 0;
@@ -1088,7 +1088,7 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
         self.engine.pending_displacement = None;
         let pool = std::sync::Arc::clone(&self.pool);
         let n = self.particles.len();
-        pool.install(|| self.engine.plan_blocks(n));
+        pool.install(|| self.engine.replan(n));
         Ok(())
     }
 

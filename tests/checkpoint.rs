@@ -136,3 +136,15 @@ fn dispersion_sampling_resumes_bitwise() {
     }
     assert!(sa.origin_series(0).len() > 30);
 }
+
+#[test]
+fn a_checkpoint_taken_before_the_first_step_restores() {
+    // No pair list exists yet: restoring must not plan force blocks over it.
+    let mut a = builder(2).build().unwrap();
+    let bytes = a.checkpoint_bytes();
+    let mut b = builder(2).build().unwrap();
+    b.restore_bytes(&bytes).unwrap();
+    a.run_steps(200).unwrap();
+    b.run_steps(200).unwrap();
+    assert!(state(&a) == state(&b), "restart from step 0 differs from the uninterrupted run");
+}
