@@ -240,10 +240,9 @@ impl Integrator for AdamsBashforth3 {
         let r = forces.compute_and_update(p, dt, &mut self.history, |s, h| {
             if newer == 0 { ab3_update::<0, 1>(level, dt, s, h) } else { ab3_update::<1, 0>(level, dt, s, h) }
         });
-        let p2 = 1 - self.newer as usize;
         // The update ran for every particle even if an error is reported.
         self.level = (level + 1).min(2);
-        self.newer = p2 as u8;
+        self.newer = 1 - newer;
         if r? { Ok(()) } else { first_non_finite(p) }
     }
 
@@ -335,11 +334,9 @@ impl Integrator for SymplecticEuler {
 
     fn step<F: ForceField>(&mut self, p: &mut Particles, forces: &mut F, dt: f64) -> Result<()> {
         let mut none = vec![(); p.len()];
-        let finite = forces.compute_and_update(p, dt, &mut none, |s, _| {
-            *s.velocity += s.force * (s.inv_mass * dt);
-            *s.angular_velocity += s.torque * (s.inv_inertia * dt);
+        let finite = forces.compute_and_update(p, dt, &mut none, |mut s, _| {
             // x, v_{n+1} and ω finite implies x + v_{n+1} dt finite: check before the drift.
-            let finite = finite_sum(s.position, s.velocity, s.angular_velocity).is_finite();
+            let finite = kick_one(&mut s, dt);
             *s.position += *s.velocity * dt;
             finite
         })?;
@@ -364,12 +361,12 @@ fn drift(p: &mut Particles, dt: f64) {
 
 /// v += F/m · h, ω += τ/I · h; returns whether the state is finite afterwards.
 fn kick(p: &mut Particles, half_dt: f64) -> bool {
-    update_all(p, &mut vec![(); p.len()], &|s: ParticleUpdate<'_>, _: &mut ()| kick_one(s, half_dt))
+    update_all(p, &mut vec![(); p.len()], &|mut s: ParticleUpdate<'_>, _: &mut ()| kick_one(&mut s, half_dt))
 }
 
 /// One particle's kick (see [`kick`]).
 #[inline(always)]
-fn kick_one(s: ParticleUpdate<'_>, h: f64) -> bool {
+fn kick_one(s: &mut ParticleUpdate<'_>, h: f64) -> bool {
     *s.velocity += s.force * (s.inv_mass * h);
     *s.angular_velocity += s.torque * (s.inv_inertia * h);
     finite_sum(s.position, s.velocity, s.angular_velocity).is_finite()
@@ -391,7 +388,7 @@ impl Integrator for VelocityVerlet {
         let _ = kick(p, 0.5 * dt);
         drift(p, dt);
         let mut none = vec![(); p.len()];
-        let finite = forces.compute_and_update(p, dt, &mut none, |s, _| kick_one(s, 0.5 * dt))?;
+        let finite = forces.compute_and_update(p, dt, &mut none, |mut s, _| kick_one(&mut s, 0.5 * dt))?;
         if finite { Ok(()) } else { first_non_finite(p) }
     }
 

@@ -168,7 +168,8 @@ struct Engine<L: ContactLaw, G: Geometry> {
     /// Largest squared displacement since the last build, measured by the last fused
     /// force-and-update pass (positions not moved since); `prepare` uses it instead of a pass.
     pending_displacement: Option<f64>,
-    /// The last evaluation reported an excessive overlap after applying the update.
+    /// An evaluation of the current step reported an excessive overlap after applying the
+    /// update (cleared at the start of every step).
     completed_on_error: bool,
     /// Spinning threads for the step's parallel regions, while `run_steps` runs.
     team: Option<crate::team::Team>,
@@ -423,7 +424,7 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
         let (inv_masses, inv_inertias) = (&p.inv_masses, &p.inv_inertias);
         let mut lists = std::mem::take(&mut self.pair_lists);
         lists.resize_with(blocks.len(), Vec::new);
-        let (mut extra, update) = match update {
+        let (mut e_rest, update) = match update {
             Some((e, u)) => {
                 assert_eq!(e.len(), p.positions.len(), "one extra item per particle");
                 (Some(e), Some(u))
@@ -439,7 +440,6 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
             let mut f_rest: &mut [Vec3] = &mut p.forces;
             let mut t_rest: &mut [Vec3] = &mut p.torques;
             let mut w_rest: &mut [L::History] = &mut self.wall_history;
-            let mut e_rest: Option<&mut [T]> = extra.take();
             for ((b, hist), list) in hist_chunks.into_iter().enumerate().zip(lists.iter_mut()) {
                 let len = (blocks[b].1 - blocks[b].0) as usize;
                 let (x, v, o) = (cut(&mut x_rest, len), cut(&mut v_rest, len), cut(&mut o_rest, len));
@@ -639,7 +639,6 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
         // After the fused update, positions are wrapped and the next step's rebuild test
         // needs no pass of its own.
         self.pending_displacement = if fused { Some(pass.displacement2) } else { None };
-        self.completed_on_error = false;
         if pass.worst.i != usize::MAX {
             self.completed_on_error = fused;
             let worst = pass.worst;
