@@ -312,6 +312,99 @@ pub fn contact_kernel<L: ContactLaw>(
     (f, nxf * -ai, nxf * -aj, overlap)
 }
 
+/// Contacts the engine's contact loop evaluates together ([`contact_batch`]).
+pub const LANES: usize = 8;
+
+/// One value per lane of a contact batch.
+pub type Lanes = [f64; LANES];
+
+/// A batch of [`LANES`] pair contacts, one array per component (structure of arrays), as
+/// [`contact_batch`] reads them. Lanes the caller does not use keep whatever they held;
+/// their results are ignored.
+#[derive(Debug, Clone, Copy)]
+pub struct ContactBatch {
+    /// Separation x_i − x_j (minimum image), m.
+    pub d: [Lanes; 3],
+    /// v_i − v_j, m/s.
+    pub dv: [Lanes; 3],
+    /// ω_i, rad/s.
+    pub wi: [Lanes; 3],
+    /// ω_j, rad/s.
+    pub wj: [Lanes; 3],
+    /// r_i, r_j, m.
+    pub r: [Lanes; 2],
+    /// m_i, m_j, kg.
+    pub m: [Lanes; 2],
+}
+
+impl Default for ContactBatch {
+    /// Two unit spheres, apart (finite results in unused lanes).
+    fn default() -> Self {
+        let zero = [0.0; LANES];
+        let one = [1.0; LANES];
+        ContactBatch {
+            d: [[3.0; LANES], zero, zero],
+            dv: [zero; 3],
+            wi: [zero; 3],
+            wj: [zero; 3],
+            r: [one; 2],
+            m: [one; 2],
+        }
+    }
+}
+
+/// Results of [`contact_batch`], one array per component.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct BatchForces {
+    /// Force on i, N.
+    pub force: [Lanes; 3],
+    /// Torque on i, N m.
+    pub torque_i: [Lanes; 3],
+    /// Torque on j, N m.
+    pub torque_j: [Lanes; 3],
+    /// Overlap δ_n, m.
+    pub overlap: Lanes,
+}
+
+/// [`contact_kernel`] for [`LANES`] contacts known to overlap, lane by lane with the same
+/// arithmetic (so bitwise the same results), written so that the compiler can evaluate the
+/// lanes side by side in vector registers.
+#[inline(always)]
+pub fn contact_batch<L: ContactLaw>(
+    law: &L,
+    c: &ContactBatch,
+    history: &mut [L::History; LANES],
+    dt: f64,
+    out: &mut BatchForces,
+) {
+    // Lane-indexed arrays throughout: the loop is the vector loop.
+    #[allow(clippy::needless_range_loop)]
+    for l in 0..LANES {
+        let d = Vec3::new(c.d[0][l], c.d[1][l], c.d[2][l]);
+        let (ri, rj) = (c.r[0][l], c.r[1][l]);
+        let (mi, mj) = (c.m[0][l], c.m[1][l]);
+        let dist = d.norm_squared().sqrt();
+        let overlap = (ri + rj) - dist;
+        let n = if dist > 0.0 { d * (1.0 / dist) } else { Vec3::x() };
+        let ai = ri - 0.5 * overlap;
+        let aj = rj - 0.5 * overlap;
+        let wi = Vec3::new(c.wi[0][l], c.wi[1][l], c.wi[2][l]);
+        let wj = Vec3::new(c.wj[0][l], c.wj[1][l], c.wj[2][l]);
+        let dv = Vec3::new(c.dv[0][l], c.dv[1][l], c.dv[2][l]);
+        let v = dv - (wi * ai + wj * aj).cross(&n);
+        let k = Kinematics { normal: n, overlap, velocity: v, effective_mass: mi * mj / (mi + mj) };
+        let f = law.force(&k, &mut history[l], dt);
+        let nxf = n.cross(&f);
+        let (ti, tj) = (nxf * -ai, nxf * -aj);
+        for a in 0..3 {
+            out.force[a][l] = f[a];
+            out.torque_i[a][l] = ti[a];
+            out.torque_j[a][l] = tj[a];
+        }
+        out.overlap[l] = overlap;
+    }
+}
+
 /// The normal used for coincident centres.
 #[cold]
 #[inline(never)]

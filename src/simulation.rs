@@ -11,7 +11,10 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 
-use crate::contact::{ContactLaw, LinearSpringDashpot, contact_kernel, pair_kernel, touching, wall_kernel};
+use crate::contact::{
+    BatchForces, ContactBatch, ContactLaw, LANES, LinearSpringDashpot, contact_batch, pair_kernel, touching,
+    wall_kernel,
+};
 use crate::error::{Error, Result, check_finite, check_positive};
 use crate::geometry::{FreeSpace, Geometry, WallKind};
 use crate::integrator::{AdamsBashforth3, ForceField, Integrator, ParticleUpdate};
@@ -498,42 +501,57 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
                 kept += usize::from(touch | cross);
             }
             list.truncate(kept);
-            // Pass B: the touching pairs, in ascending pair order.
+            // Pass B: the touching pairs, in batches of LANES evaluated side by side, then
+            // accumulated in ascending pair order.
             let mut slot = bstart[b] as usize;
             let mut w = false;
-            for &q in list.iter() {
-                let q = q as usize;
-                let (il, jl) = (fs[q] as usize - lo, ss[q] as usize - lo);
-                if jl < n_b {
-                    let d = geometry.min_image(x[il] - x[jl]);
-                    let (mi, mj) = (mb[il], mb[jl]);
-                    let (ri, rj) = (rb[il], rb[jl]);
-                    let (force, torque_i, torque_j, overlap) = contact_kernel(
-                        law,
-                        d,
-                        ri,
-                        rj,
-                        &v[il],
-                        &v[jl],
-                        &o[il],
-                        &o[jl],
-                        mi * mj / (mi + mj),
-                        &mut hist[q],
-                        dt,
-                    );
-                    f[il] += force;
-                    tq[il] += torque_i;
-                    f[jl] -= force;
-                    tq[jl] += torque_j;
-                    w |= too_deep(overlap, ri, rj);
-                } else {
-                    // Cross-block pairs are in `boundary` in the same ascending order.
-                    while boundary[slot] as usize != k0 + q {
-                        slot += 1;
+            let mut batch = ContactBatch::default();
+            let mut out = BatchForces::default();
+            let mut hl = [L::History::default(); LANES];
+            for chunk in list.chunks(LANES) {
+                for (l, &q) in chunk.iter().enumerate() {
+                    let q = q as usize;
+                    let (il, jl) = (fs[q] as usize - lo, ss[q] as usize - lo);
+                    // A cross-block pair's forces are in the buffer; its lane is ignored.
+                    let jj = if jl < n_b { jl } else { il };
+                    let d = geometry.min_image(x[il] - x[jj]);
+                    let dv = v[il] - v[jj];
+                    let (wi, wj) = (&o[il], &o[jj]);
+                    for a in 0..3 {
+                        batch.d[a][l] = d[a];
+                        batch.dv[a][l] = dv[a];
+                        batch.wi[a][l] = wi[a];
+                        batch.wj[a][l] = wj[a];
                     }
-                    let r = &bres[slot];
-                    f[il] += r.force;
-                    tq[il] += r.torque_i;
+                    batch.r[0][l] = rb[il];
+                    batch.r[1][l] = rb[jj];
+                    batch.m[0][l] = mb[il];
+                    batch.m[1][l] = mb[jj];
+                    hl[l] = hist[q];
+                }
+                contact_batch(law, &batch, &mut hl, dt, &mut out);
+                for (l, &q) in chunk.iter().enumerate() {
+                    let q = q as usize;
+                    let (il, jl) = (fs[q] as usize - lo, ss[q] as usize - lo);
+                    if jl < n_b {
+                        hist[q] = hl[l];
+                        let force = vec3(out.force[0][l], out.force[1][l], out.force[2][l]);
+                        let ti = vec3(out.torque_i[0][l], out.torque_i[1][l], out.torque_i[2][l]);
+                        let tj = vec3(out.torque_j[0][l], out.torque_j[1][l], out.torque_j[2][l]);
+                        f[il] += force;
+                        tq[il] += ti;
+                        f[jl] -= force;
+                        tq[jl] += tj;
+                        w |= too_deep(out.overlap[l], rb[il], rb[jl]);
+                    } else {
+                        // Cross-block pairs are in `boundary` in the same ascending order.
+                        while boundary[slot] as usize != k0 + q {
+                            slot += 1;
+                        }
+                        let r = &bres[slot];
+                        f[il] += r.force;
+                        tq[il] += r.torque_i;
+                    }
                 }
             }
             let wh = &mut wh[..n_b];
