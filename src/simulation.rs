@@ -493,12 +493,13 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
                 let jj = if cross { il } else { jl };
                 let d = geometry.min_image(x[il] - x[jj]);
                 let touch = touching(&d, rb[il], rb[jj]);
-                if !touch & !cross & (*h != L::History::default()) {
-                    *h = L::History::default();
-                }
+                let keep = touch | cross;
+                // Branch-free: a touching pair's spring is nonzero and an apart one's is
+                // zero, so a test of the history would mispredict as often as `touch`.
+                *h = std::hint::select_unpredictable(keep, *h, L::History::default());
                 // Write unconditionally, advance only when kept.
                 ls[kept] = q as u32;
-                kept += usize::from(touch | cross);
+                kept += usize::from(keep);
             }
             list.truncate(kept);
             // Pass B: the touching pairs, in batches of LANES evaluated side by side, then
