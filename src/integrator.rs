@@ -237,9 +237,15 @@ impl Integrator for AdamsBashforth3 {
         // is a constant in each of the two inlined updates (a branch that never changes
         // within a step).
         let newer = self.newer;
-        let r = forces.compute_and_update(p, dt, &mut self.history, |s, h| {
-            if newer == 0 { ab3_update::<0, 1>(level, dt, s, h) } else { ab3_update::<1, 0>(level, dt, s, h) }
-        });
+        let h = &mut self.history;
+        // Full order (every step but the first two) with the slot as a constant.
+        let r = match (level, newer) {
+            (2, 0) => forces.compute_and_update(p, dt, h, |s, h| ab3_update::<0, 1>(2, dt, s, h)),
+            (2, _) => forces.compute_and_update(p, dt, h, |s, h| ab3_update::<1, 0>(2, dt, s, h)),
+            _ => forces.compute_and_update(p, dt, h, |s, h| {
+                if newer == 0 { ab3_update::<0, 1>(level, dt, s, h) } else { ab3_update::<1, 0>(level, dt, s, h) }
+            }),
+        };
         // The update ran for every particle even if an error is reported.
         self.level = (level + 1).min(2);
         self.newer = 1 - newer;
