@@ -12,8 +12,7 @@ use std::time::Instant;
 use rayon::prelude::*;
 
 use crate::contact::{
-    BatchForces, ContactBatch, ContactLaw, LANES, LinearSpringDashpot, contact_batch, pair_kernel, touching,
-    wall_kernel,
+    BatchForces, ContactBatch, ContactLaw, LANES, LinearSpringDashpot, contact_batch, touching, wall_kernel,
 };
 use crate::error::{Error, Result, check_finite, check_positive};
 use crate::geometry::{FreeSpace, Geometry, WallKind};
@@ -359,47 +358,85 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
             }
         }
 
-        // Phase 1: cross-block pairs into the buffer (reads every block's particles).
+        // Phase 1: cross-block pairs into the buffer (reads every block's particles), in
+        // pieces of about equal length so that every thread takes a share.
         let mut worst = Worst::NONE;
         if !boundary.is_empty() {
             let (positions, velocities, omegas) = (&p.positions, &p.velocities, &p.angular_velocities);
-            let mut res_chunks: Vec<&mut [PairResult]> = Vec::with_capacity(blocks.len());
-            let mut rest: &mut [PairResult] = &mut self.boundary_results;
-            for b in 0..blocks.len() {
-                let (mine, tail) = std::mem::take(&mut rest).split_at_mut((bstart[b + 1] - bstart[b]) as usize);
-                res_chunks.push(mine);
-                rest = tail;
+            let piece = boundary.len().div_ceil(rayon::current_num_threads().max(1)).max(64);
+            let mut items = Vec::new();
+            let mut res_rest: &mut [PairResult] = &mut self.boundary_results;
+            for (b, h) in hist_chunks.iter_mut().enumerate() {
+                let (s1, range) = (bstart[b + 1] as usize, pair_range(b));
+                let mut h_rest: &mut [L::History] = h;
+                let (mut base, mut s) = (range.start, bstart[b] as usize);
+                while s < s1 {
+                    let e = (s + piece).min(s1);
+                    // The piece's history runs up to the next piece's first pair.
+                    let end = if e < s1 { boundary[e] as usize } else { range.end };
+                    items.push((base, &boundary[s..e], cut(&mut h_rest, end - base), cut(&mut res_rest, e - s)));
+                    (base, s) = (end, e);
+                }
             }
-            let cross = |(b, hist, res): (usize, &mut &mut [L::History], &mut [PairResult])| {
+            let cross = |(base, pairs, hist, res): (usize, &[u32], &mut [L::History], &mut [PairResult])| {
                 // Local copies, as in phase 2.
                 let (law, geometry, dt) = (&law.clone(), &geometry.clone(), dt);
-                let k0 = pair_range(b).start;
                 let mut w = false;
-                let pairs = &boundary[bstart[b] as usize..bstart[b + 1] as usize];
+                // Touching pairs are collected into a batch of LANES and evaluated together.
+                let mut batch = ContactBatch::default();
+                let mut out = BatchForces::default();
+                let mut hl = [L::History::default(); LANES];
+                let mut slots = [0usize; LANES];
+                let mut filled = 0;
+                let mut flush = |filled: usize,
+                                 batch: &ContactBatch,
+                                 hl: &mut [L::History; LANES],
+                                 slots: &[usize; LANES],
+                                 hist: &mut [L::History],
+                                 res: &mut [PairResult]| {
+                    contact_batch(law, batch, hl, dt, &mut out);
+                    for l in 0..filled {
+                        let k = pairs[slots[l]] as usize;
+                        hist[k - base] = hl[l];
+                        res[slots[l]] = PairResult {
+                            force: vec3(out.force[0][l], out.force[1][l], out.force[2][l]),
+                            torque_i: vec3(out.torque_i[0][l], out.torque_i[1][l], out.torque_i[2][l]),
+                            torque_j: vec3(out.torque_j[0][l], out.torque_j[1][l], out.torque_j[2][l]),
+                        };
+                        w |= too_deep(out.overlap[l], batch.r[0][l], batch.r[1][l]);
+                    }
+                };
                 for (slot, &k) in pairs.iter().enumerate() {
                     let k = k as usize;
                     let (i, j) = (first[k] as usize, second[k] as usize);
                     let d = geometry.min_image(positions[i] - positions[j]);
-                    let (mi, mj) = (masses[i], masses[j]);
-                    res[slot] = match pair_kernel(
-                        law,
-                        d,
-                        radii[i],
-                        radii[j],
-                        &velocities[i],
-                        &velocities[j],
-                        &omegas[i],
-                        &omegas[j],
-                        mi * mj / (mi + mj),
-                        &mut hist[k - k0],
-                        dt,
-                    ) {
-                        Some((force, torque_i, torque_j, overlap)) => {
-                            w |= too_deep(overlap, radii[i], radii[j]);
-                            PairResult { force, torque_i, torque_j }
-                        }
-                        None => PairResult::default(),
-                    };
+                    let h = &mut hist[k - base];
+                    if !touching(&d, radii[i], radii[j]) {
+                        *h = L::History::default();
+                        res[slot] = PairResult::default();
+                        continue;
+                    }
+                    let dv = velocities[i] - velocities[j];
+                    for a in 0..3 {
+                        batch.d[a][filled] = d[a];
+                        batch.dv[a][filled] = dv[a];
+                        batch.wi[a][filled] = omegas[i][a];
+                        batch.wj[a][filled] = omegas[j][a];
+                    }
+                    batch.r[0][filled] = radii[i];
+                    batch.r[1][filled] = radii[j];
+                    batch.m[0][filled] = masses[i];
+                    batch.m[1][filled] = masses[j];
+                    hl[filled] = *h;
+                    slots[filled] = slot;
+                    filled += 1;
+                    if filled == LANES {
+                        flush(filled, &batch, &mut hl, &slots, hist, res);
+                        filled = 0;
+                    }
+                }
+                if filled > 0 {
+                    flush(filled, &batch, &mut hl, &slots, hist, res);
                 }
                 if !w {
                     return Worst::NONE;
@@ -412,8 +449,6 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
                 }
                 worst
             };
-            let items: Vec<_> =
-                hist_chunks.iter_mut().zip(res_chunks).enumerate().map(|(b, (h, r))| (b, h, r)).collect();
             worst = match &self.team {
                 Some(team) => team.map(items, cross).into_iter().fold(Worst::NONE, Worst::max),
                 None => items.into_par_iter().map(cross).reduce(|| Worst::NONE, Worst::max),
