@@ -241,6 +241,11 @@ impl NeighbourList {
         // Rows in parallel over fixed chunks of particles.
         let skin = self.skin;
         let (cell_of, cell_start, sorted) = (&self.cell_of, &self.cell_start, &self.sorted);
+        // Particles already in cell order (the spatially sorted case): cell k holds the
+        // indices cell_start[k]..cell_start[k + 1], so a row needs only the cells at or
+        // after its own (a half stencil) and comes out sorted, with no test of j > i.
+        let ordered = cell_of.windows(2).all(|w| w[0] <= w[1]);
+        let max_occupancy = cell_start.windows(2).map(|w| (w[1] - w[0]) as usize).max().unwrap_or(0);
         let chunks: Vec<(Vec<u32>, Vec<u32>)> = (0..n.div_ceil(BUILD_CHUNK))
             .into_par_iter()
             .map(|chunk| {
@@ -248,9 +253,8 @@ impl NeighbourList {
                 let hi = (lo + BUILD_CHUNK).min(n);
                 let mut counts = Vec::with_capacity(hi - lo);
                 let mut partners = Vec::with_capacity(4 * (hi - lo));
-                let mut cand: Vec<u32> = Vec::with_capacity(16);
+                let mut cand: Vec<u32> = vec![0; 27 * max_occupancy];
                 for i in lo..hi {
-                    cand.clear();
                     let xi = positions[i];
                     let ri = radii[i];
                     let c = cell_of[i] as usize;
@@ -259,26 +263,47 @@ impl NeighbourList {
                     let nx = grid.around(0, cc[0], &mut ax);
                     let ny = grid.around(1, cc[1], &mut ay);
                     let nz = grid.around(2, cc[2], &mut az);
+                    // Ascending cell index (z wraps on periodic drums).
+                    az[..nz].sort_unstable();
+                    let mut len = 0;
                     for &z in &az[..nz] {
                         for &y in &ay[..ny] {
                             for &x in &ax[..nx] {
                                 let cell = grid.index([x, y, z]);
-                                for &j in &sorted[cell_start[cell] as usize..cell_start[cell + 1] as usize] {
-                                    if (j as usize) <= i {
+                                let (start, end) = (cell_start[cell] as usize, cell_start[cell + 1] as usize);
+                                if ordered {
+                                    if cell < c {
                                         continue;
                                     }
-                                    let d = geometry.min_image(xi - positions[j as usize]);
-                                    let reach = ri + radii[j as usize] + skin;
-                                    if d.norm_squared() < reach * reach {
-                                        cand.push(j);
+                                    let from = if cell == c { i + 1 } else { start };
+                                    for j in from..end {
+                                        let d = geometry.min_image(xi - positions[j]);
+                                        let reach = ri + radii[j] + skin;
+                                        // Write always, keep when within reach (no branch).
+                                        cand[len] = j as u32;
+                                        len += usize::from(d.norm_squared() < reach * reach);
+                                    }
+                                } else {
+                                    for &j in &sorted[start..end] {
+                                        if (j as usize) <= i {
+                                            continue;
+                                        }
+                                        let d = geometry.min_image(xi - positions[j as usize]);
+                                        let reach = ri + radii[j as usize] + skin;
+                                        cand[len] = j;
+                                        len += usize::from(d.norm_squared() < reach * reach);
                                     }
                                 }
                             }
                         }
                     }
-                    cand.sort_unstable();
-                    counts.push(cand.len() as u32);
-                    partners.extend_from_slice(&cand);
+                    let row = &mut cand[..len];
+                    if !ordered {
+                        row.sort_unstable();
+                    }
+                    debug_assert!(row.windows(2).all(|w| w[0] < w[1]), "row {i} not ascending");
+                    counts.push(len as u32);
+                    partners.extend_from_slice(row);
                 }
                 (counts, partners)
             })

@@ -32,6 +32,21 @@ fn check<G: Geometry>(g: &G, x: &[Vec3], r: &[f64], skin: f64) {
     let want = brute_force_pairs(g, x, r, skin);
     assert_eq!(got, want, "cell list and brute force disagree");
     assert_eq!(hist.len(), nl.len());
+    check_cell_ordered(g, x, r, skin);
+}
+
+/// The same cloud after reordering by cell, as the simulation does at each rebuild: the list
+/// takes its half-stencil path, and must still match brute force, rows in ascending order.
+fn check_cell_ordered<G: Geometry>(g: &G, x: &[Vec3], r: &[f64], skin: f64) {
+    let mut nl = NeighbourList::new(skin);
+    let order = nl.cell_order(g, x, r);
+    let xs: Vec<Vec3> = order.iter().map(|&k| x[k as usize]).collect();
+    let rs: Vec<f64> = order.iter().map(|&k| r[k as usize]).collect();
+    let mut hist: Vec<()> = Vec::new();
+    nl.rebuild(g, &xs, &xs, &rs, &mut hist);
+    // Storage order, unsorted: brute force lists (i, j) row by row with j ascending.
+    let got: Vec<(u32, u32)> = nl.pairs().collect();
+    assert_eq!(got, brute_force_pairs(g, &xs, &rs, skin), "cell-ordered list and brute force disagree");
 }
 
 proptest! {
