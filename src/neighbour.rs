@@ -244,6 +244,7 @@ impl NeighbourList {
         // Particles already in cell order (the spatially sorted case): cell k holds the
         // indices cell_start[k]..cell_start[k + 1], so a row needs only the cells at or
         // after its own (a half stencil) and comes out sorted, with no test of j > i.
+        // The x neighbours (consecutive, never wrapped) must stay in ascending order.
         let ordered = cell_of.windows(2).all(|w| w[0] <= w[1]);
         let max_occupancy = cell_start.windows(2).map(|w| (w[1] - w[0]) as usize).max().unwrap_or(0);
         let chunks: Vec<(Vec<u32>, Vec<u32>)> = (0..n.div_ceil(BUILD_CHUNK))
@@ -266,24 +267,34 @@ impl NeighbourList {
                     // Ascending cell index (z wraps on periodic drums).
                     az[..nz].sort_unstable();
                     let mut len = 0;
-                    for &z in &az[..nz] {
-                        for &y in &ay[..ny] {
-                            for &x in &ax[..nx] {
-                                let cell = grid.index([x, y, z]);
-                                let (start, end) = (cell_start[cell] as usize, cell_start[cell + 1] as usize);
-                                if ordered {
-                                    if cell < c {
-                                        continue;
-                                    }
-                                    let from = if cell == c { i + 1 } else { start };
-                                    for j in from..end {
-                                        let d = geometry.min_image(xi - positions[j]);
-                                        let reach = ri + radii[j] + skin;
-                                        // Write always, keep when within reach (no branch).
-                                        cand[len] = j as u32;
-                                        len += usize::from(d.norm_squared() < reach * reach);
-                                    }
-                                } else {
+                    if ordered {
+                        // The x neighbours of a (y, z) row of cells are consecutive cells, and
+                        // so one run of particles; rows before the particle's own are skipped.
+                        let own_row = cc[2] * grid.dims[1] + cc[1];
+                        for &z in &az[..nz] {
+                            for &y in &ay[..ny] {
+                                let row = z * grid.dims[1] + y;
+                                if row < own_row {
+                                    continue;
+                                }
+                                let start = cell_start[grid.index([ax[0], y, z])] as usize;
+                                let end = cell_start[grid.index([ax[nx - 1], y, z]) + 1] as usize;
+                                let from = if row == own_row { i + 1 } else { start };
+                                for j in from..end {
+                                    let d = geometry.min_image(xi - positions[j]);
+                                    let reach = ri + radii[j] + skin;
+                                    // Write always, keep when within reach (no branch).
+                                    cand[len] = j as u32;
+                                    len += usize::from(d.norm_squared() < reach * reach);
+                                }
+                            }
+                        }
+                    } else {
+                        for &z in &az[..nz] {
+                            for &y in &ay[..ny] {
+                                for &x in &ax[..nx] {
+                                    let cell = grid.index([x, y, z]);
+                                    let (start, end) = (cell_start[cell] as usize, cell_start[cell + 1] as usize);
                                     for &j in &sorted[start..end] {
                                         if (j as usize) <= i {
                                             continue;

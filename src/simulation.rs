@@ -158,6 +158,11 @@ struct Engine<L: ContactLaw, G: Geometry> {
     incoming: Vec<u32>,
     /// Per-block scratch: the touching pairs of the current evaluation.
     pair_lists: Vec<Vec<u32>>,
+    /// The touching pairs of the evaluation before, per block (swapped with `pair_lists`).
+    previous_lists: Vec<Vec<u32>>,
+    /// Whether `pair_lists` hold the touching pairs of the last evaluation under the current
+    /// pair list and blocks: only those pairs can hold a history that needs clearing.
+    lists_valid: bool,
     unwrapped: Vec<Vec3>,
     step: u64,
     time: f64,
@@ -261,6 +266,7 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
     /// the pairs that cross from one block into a later one. Needs a built pair list (see
     /// [`Self::replan`]).
     fn plan_blocks(&mut self, n: usize) {
+        self.lists_valid = false;
         let threads = rayon::current_num_threads();
         // A team runs one block per thread (balanced by weight below, fewest cross-block
         // pairs); rayon's work stealing gets four per thread to balance.
@@ -462,6 +468,10 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
         let (inv_masses, inv_inertias) = (&p.inv_masses, &p.inv_inertias);
         let mut lists = std::mem::take(&mut self.pair_lists);
         lists.resize_with(blocks.len(), Vec::new);
+        let mut previous = std::mem::take(&mut self.previous_lists);
+        previous.resize_with(blocks.len(), Vec::new);
+        // Stays false if the pass panics half way.
+        let lists_valid = std::mem::take(&mut self.lists_valid);
         let (mut e_rest, update) = match update {
             Some((e, u)) => {
                 assert_eq!(e.len(), p.positions.len(), "one extra item per particle");
@@ -478,16 +488,17 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
             let mut f_rest: &mut [Vec3] = &mut p.forces;
             let mut t_rest: &mut [Vec3] = &mut p.torques;
             let mut w_rest: &mut [L::History] = &mut self.wall_history;
-            for ((b, hist), list) in hist_chunks.into_iter().enumerate().zip(lists.iter_mut()) {
+            let lists = lists.iter_mut().zip(previous.iter_mut());
+            for ((b, hist), (list, prev)) in hist_chunks.into_iter().enumerate().zip(lists) {
                 let len = (blocks[b].1 - blocks[b].0) as usize;
                 let (x, v, o) = (cut(&mut x_rest, len), cut(&mut v_rest, len), cut(&mut o_rest, len));
                 let (f, tq) = (cut(&mut f_rest, len), cut(&mut t_rest, len));
                 let (im, wh) = (cut(&mut im_rest, len), cut(&mut w_rest, len));
                 let e = e_rest.as_mut().map(|rest| cut(rest, len));
-                items.push(BlockData { b, hist, x, v, o, im, f, tq, wh, e, list });
+                items.push(BlockData { b, hist, x, v, o, im, f, tq, wh, e, list, prev });
             }
         }
-        let block = |BlockData { b, hist, x, v, o, im, f, tq, wh, e, list }: BlockData<'_, L::History, T>| {
+        let block = |BlockData { b, hist, x, v, o, im, f, tq, wh, e, list, prev }: BlockData<'_, L::History, T>| {
             // Local copies: the compiler can then keep the law's constants (and the drum's
             // length) in registers across the stores to forces, which might otherwise alias.
             let (law, wall_law, geometry) = (&law.clone(), &wall_law.clone(), &geometry.clone());
@@ -513,7 +524,8 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
             let k0 = range.start;
             // Pass A: which of the block's pairs touch (cross-block pairs always pass,
             // their forces are in the buffer). Branch-free, so the unpredictable contact
-            // test costs no mispredictions; ended contacts drop their history.
+            // test costs no mispredictions.
+            std::mem::swap(list, prev);
             list.clear();
             list.resize(range.len(), 0);
             let ls = list.as_mut_slice();
@@ -521,22 +533,41 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
             let (fs, ss) = (&first[range.clone()], &second[range.clone()]);
             let m_b = fs.len();
             let hist = &mut hist[..m_b];
-            let rows = fs.iter().zip(ss).zip(hist.iter_mut());
-            for (q, ((&i, &j), h)) in rows.enumerate() {
+            for (q, (&i, &j)) in fs.iter().zip(ss).enumerate() {
                 let (il, jl) = (i as usize - lo, j as usize - lo);
                 let cross = jl >= n_b;
                 let jj = if cross { il } else { jl };
                 let d = geometry.min_image(x[il] - x[jj]);
-                let touch = touching(&d, rb[il], rb[jj]);
-                let keep = touch | cross;
-                // Branch-free: a touching pair's spring is nonzero and an apart one's is
-                // zero, so a test of the history would mispredict as often as `touch`.
-                *h = std::hint::select_unpredictable(keep, *h, L::History::default());
+                let keep = touching(&d, rb[il], rb[jj]) | cross;
                 // Write unconditionally, advance only when kept.
                 ls[kept] = q as u32;
                 kept += usize::from(keep);
             }
             list.truncate(kept);
+            // Ended contacts drop their history. Only the pairs that touched in the last
+            // evaluation can hold one: those of `prev` missing from `list` (both ascending;
+            // nearly all match, so the branches predict well). Without a valid `prev` (after
+            // a rebuild or a re-plan), every pair that is not kept is cleared.
+            if lists_valid {
+                let mut at = 0;
+                for &q in prev.iter() {
+                    while at < kept && list[at] < q {
+                        at += 1;
+                    }
+                    if at == kept || list[at] != q {
+                        hist[q as usize] = L::History::default();
+                    }
+                }
+            } else {
+                let mut at = 0;
+                for (q, h) in hist.iter_mut().enumerate() {
+                    if at < kept && list[at] as usize == q {
+                        at += 1;
+                    } else {
+                        *h = L::History::default();
+                    }
+                }
+            }
             // Pass B: the touching pairs, in batches of LANES evaluated side by side, then
             // accumulated in ascending pair order.
             let mut slot = bstart[b] as usize;
@@ -666,6 +697,8 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
             None => items.into_par_iter().map(block).reduce(|| none, Pass::combine),
         };
         self.pair_lists = lists;
+        self.previous_lists = previous;
+        self.lists_valid = true;
         Pass { worst: Worst::max(worst, pass.worst), ..pass }
     }
 
@@ -757,6 +790,7 @@ struct BlockData<'a, H, T> {
     wh: &'a mut [H],
     e: Option<&'a mut [T]>,
     list: &'a mut Vec<u32>,
+    prev: &'a mut Vec<u32>,
 }
 
 impl<L: ContactLaw, G: Geometry> ForceField for Engine<L, G> {
@@ -1494,6 +1528,8 @@ impl<L: ContactLaw, G: Geometry, I: Integrator + Clone> SimulationBuilder<L, G, 
                 incoming_start: Vec::new(),
                 incoming: Vec::new(),
                 pair_lists: Vec::new(),
+                previous_lists: Vec::new(),
+                lists_valid: false,
                 unwrapped: Vec::with_capacity(n),
                 step: 0,
                 time: 0.0,
