@@ -1,8 +1,9 @@
-//! Criterion benches of the step's kernels: one contact evaluation, a neighbour rebuild of
-//! the reference scene, and one integrator update of 11 220 particles.
+//! Criterion benches of the step's kernels: one contact evaluation, a batch of eight (the
+//! form the force loop uses), a neighbour rebuild of the reference scene, and one integrator
+//! update of 11 220 particles.
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use drumdem::contact::evaluate_pair;
+use drumdem::contact::{BatchForces, ContactBatch, LANES, contact_batch, evaluate_pair};
 use drumdem::integrator::ForceField;
 use drumdem::neighbour::NeighbourList;
 use drumdem::prelude::*;
@@ -21,6 +22,24 @@ fn contact(c: &mut Criterion) {
     let mut h = vec3(1e-6, 0.0, 0.0);
     c.bench_function("contact/evaluate_pair", |bch| {
         bch.iter(|| evaluate_pair(black_box(&law), black_box(&a), black_box(&b), &mut h, 1e-5))
+    });
+    // Eight sliding contacts of slightly different overlap, as the force loop batches them.
+    let mut batch = ContactBatch::default();
+    for l in 0..LANES {
+        batch.d[2][l] = 2.99e-3 - 1e-6 * l as f64;
+        batch.dv[0][l] = 0.01;
+        batch.dv[1][l] = 0.02;
+        batch.dv[2][l] = -0.1;
+        batch.wi[0][l] = 3.0;
+        batch.wi[1][l] = -2.0;
+        batch.wi[2][l] = 1.0;
+        batch.r = [[1.5e-3; LANES]; 2];
+        batch.m = [[3.5e-5; LANES]; 2];
+    }
+    let mut hl = [vec3(1e-6, 0.0, 0.0); LANES];
+    let mut out = BatchForces::default();
+    c.bench_function("contact/contact_batch_8", |bch| {
+        bch.iter(|| contact_batch(black_box(&law), black_box(&batch), &mut hl, 1e-5, &mut out))
     });
 }
 
