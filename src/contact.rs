@@ -405,6 +405,72 @@ pub fn contact_batch<L: ContactLaw>(
     }
 }
 
+/// A batch of [`LANES`] frictional wall contacts (one per particle), one array per
+/// component, as [`wall_batch`] reads them. Unused lanes keep whatever they held.
+#[derive(Debug, Clone, Copy)]
+pub struct WallBatch {
+    /// Unit normal from the wall into the particle.
+    pub normal: [Lanes; 3],
+    /// Overlap δ > 0, m.
+    pub overlap: Lanes,
+    /// Velocity of the wall material at the contact point, m/s.
+    pub wall_velocity: [Lanes; 3],
+    /// Particle velocity, m/s.
+    pub v: [Lanes; 3],
+    /// Particle angular velocity, rad/s.
+    pub w: [Lanes; 3],
+    /// Particle radius, m.
+    pub r: Lanes,
+    /// Particle mass, kg.
+    pub m: Lanes,
+}
+
+impl Default for WallBatch {
+    /// A unit sphere barely touching a still wall (finite results in unused lanes).
+    fn default() -> Self {
+        let zero = [0.0; LANES];
+        WallBatch {
+            normal: [[1.0; LANES], zero, zero],
+            overlap: [1e-3; LANES],
+            wall_velocity: [zero; 3],
+            v: [zero; 3],
+            w: [zero; 3],
+            r: [1.0; LANES],
+            m: [1.0; LANES],
+        }
+    }
+}
+
+/// [`wall_kernel`] for [`LANES`] frictional contacts, lane by lane with the same arithmetic
+/// (bitwise the same results): force and torque on each particle.
+#[inline(always)]
+pub fn wall_batch<L: ContactLaw>(
+    law: &L,
+    c: &WallBatch,
+    history: &mut [L::History; LANES],
+    dt: f64,
+    force: &mut [Lanes; 3],
+    torque: &mut [Lanes; 3],
+) {
+    // Lane-indexed arrays throughout: the loop is the vector loop.
+    #[allow(clippy::needless_range_loop)]
+    for l in 0..LANES {
+        let n = Vec3::new(c.normal[0][l], c.normal[1][l], c.normal[2][l]);
+        let v = Vec3::new(c.v[0][l], c.v[1][l], c.v[2][l]);
+        let w = Vec3::new(c.w[0][l], c.w[1][l], c.w[2][l]);
+        let wv = Vec3::new(c.wall_velocity[0][l], c.wall_velocity[1][l], c.wall_velocity[2][l]);
+        let a = c.r[l] - 0.5 * c.overlap[l];
+        let vrel = (v - wv) - (w * a).cross(&n);
+        let k = Kinematics { normal: n, overlap: c.overlap[l], velocity: vrel, effective_mass: c.m[l] };
+        let f = law.force(&k, &mut history[l], dt);
+        let t = n.cross(&f) * -a;
+        for d in 0..3 {
+            force[d][l] = f[d];
+            torque[d][l] = t[d];
+        }
+    }
+}
+
 /// The normal used for coincident centres.
 #[cold]
 #[inline(never)]

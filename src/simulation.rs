@@ -12,10 +12,11 @@ use std::time::Instant;
 use rayon::prelude::*;
 
 use crate::contact::{
-    BatchForces, ContactBatch, ContactLaw, LANES, LinearSpringDashpot, contact_batch, touching, wall_kernel,
+    BatchForces, ContactBatch, ContactLaw, LANES, LinearSpringDashpot, WallBatch, contact_batch, touching, wall_batch,
+    wall_kernel,
 };
 use crate::error::{Error, Result, check_finite, check_positive};
-use crate::geometry::{FreeSpace, Geometry, WallKind};
+use crate::geometry::{FreeSpace, Geometry, WallContact, WallKind};
 use crate::integrator::{AdamsBashforth3, ForceField, Integrator, ParticleUpdate};
 use crate::math::{Vec3, vec3};
 use crate::neighbour::NeighbourList;
@@ -622,23 +623,86 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
                 }
             }
             let wh = &mut wh[..n_b];
+            // Walls. A particle whose only wall contact is frictional (the shell) joins a
+            // batch of LANES evaluated together; its wall force and gravity are added when
+            // the batch is, so each particle's sum keeps its order (pairs, walls, gravity).
+            let mut wb = WallBatch::default();
+            let (mut wf, mut wt) = ([[0.0; LANES]; 3], [[0.0; LANES]; 3]);
+            let mut whl = [L::History::default(); LANES];
+            let mut wl = [0usize; LANES];
+            let mut pending = 0;
+            let mut flush = |pending: usize,
+                             wb: &WallBatch,
+                             whl: &mut [L::History; LANES],
+                             wl: &[usize; LANES],
+                             f: &mut [Vec3],
+                             tq: &mut [Vec3],
+                             wh: &mut [L::History]| {
+                wall_batch(wall_law, wb, whl, dt, &mut wf, &mut wt);
+                for l in 0..pending {
+                    let il = wl[l];
+                    f[il] += vec3(wf[0][l], wf[1][l], wf[2][l]);
+                    tq[il] += vec3(wt[0][l], wt[1][l], wt[2][l]);
+                    wh[il] = whl[l];
+                    f[il] += g * mb[il];
+                }
+            };
             for il in 0..n_b {
                 let (r, m) = (rb[il], mb[il]);
-                let (fi, ti, whi) = (&mut f[il], &mut tq[il], &mut wh[il]);
-                let mut touched_shell = false;
+                let mut only: Option<WallContact> = None;
+                let mut count = 0;
                 geometry.wall_contacts(&x[il], r, t, |c| {
-                    if c.frictional {
-                        touched_shell = true;
-                    }
-                    let (wf, wt) = wall_kernel(wall_law, &c, r, &v[il], &o[il], m, whi, dt);
-                    *fi += wf;
-                    *ti += wt;
-                    w |= c.overlap > frac * r;
+                    only = Some(c);
+                    count += 1;
                 });
-                if !touched_shell && *whi != L::History::default() {
-                    *whi = L::History::default();
+                match only {
+                    None => {
+                        if wh[il] != L::History::default() {
+                            wh[il] = L::History::default();
+                        }
+                        f[il] += g * m;
+                    }
+                    Some(c) if count == 1 && c.frictional => {
+                        w |= c.overlap > frac * r;
+                        for a in 0..3 {
+                            wb.normal[a][pending] = c.normal[a];
+                            wb.wall_velocity[a][pending] = c.wall_velocity[a];
+                            wb.v[a][pending] = v[il][a];
+                            wb.w[a][pending] = o[il][a];
+                        }
+                        wb.overlap[pending] = c.overlap;
+                        wb.r[pending] = r;
+                        wb.m[pending] = m;
+                        whl[pending] = wh[il];
+                        wl[pending] = il;
+                        pending += 1;
+                        if pending == LANES {
+                            flush(pending, &wb, &mut whl, &wl, f, tq, wh);
+                            pending = 0;
+                        }
+                    }
+                    Some(_) => {
+                        // Several contacts, or an end plate: one by one, in order.
+                        let (fi, ti, whi) = (&mut f[il], &mut tq[il], &mut wh[il]);
+                        let mut touched_shell = false;
+                        geometry.wall_contacts(&x[il], r, t, |c| {
+                            if c.frictional {
+                                touched_shell = true;
+                            }
+                            let (wf, wt) = wall_kernel(wall_law, &c, r, &v[il], &o[il], m, whi, dt);
+                            *fi += wf;
+                            *ti += wt;
+                            w |= c.overlap > frac * r;
+                        });
+                        if !touched_shell && *whi != L::History::default() {
+                            *whi = L::History::default();
+                        }
+                        *fi += g * m;
+                    }
                 }
-                *fi += g * m;
+            }
+            if pending > 0 {
+                flush(pending, &wb, &mut whl, &wl, f, tq, wh);
             }
             // The culprit is named from the state the forces saw, before any update.
             let mut worst = Worst::NONE;
