@@ -534,15 +534,25 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
             let (fs, ss) = (&first[range.clone()], &second[range.clone()]);
             let m_b = fs.len();
             let hist = &mut hist[..m_b];
-            for (q, (&i, &j)) in fs.iter().zip(ss).enumerate() {
-                let (il, jl) = (i as usize - lo, j as usize - lo);
-                let cross = jl >= n_b;
-                let jj = if cross { il } else { jl };
-                let d = geometry.min_image(x[il] - x[jj]);
-                let keep = touching(&d, rb[il], rb[jj]) | cross;
-                // Write unconditionally, advance only when kept.
-                ls[kept] = q as u32;
-                kept += usize::from(keep);
+            if bstart[b + 1] > bstart[b] {
+                for (q, (&i, &j)) in fs.iter().zip(ss).enumerate() {
+                    let (il, jl) = (i as usize - lo, j as usize - lo);
+                    let cross = jl >= n_b;
+                    let jj = if cross { il } else { jl };
+                    let d = geometry.min_image(x[il] - x[jj]);
+                    let keep = touching(&d, rb[il], rb[jj]) | cross;
+                    // Write unconditionally, advance only when kept.
+                    ls[kept] = q as u32;
+                    kept += usize::from(keep);
+                }
+            } else {
+                // No cross-block pairs in this block (every block on one thread).
+                for (q, (&i, &j)) in fs.iter().zip(ss).enumerate() {
+                    let (il, jl) = (i as usize - lo, j as usize - lo);
+                    let d = geometry.min_image(x[il] - x[jl]);
+                    ls[kept] = q as u32;
+                    kept += usize::from(touching(&d, rb[il], rb[jl]));
+                }
             }
             list.truncate(kept);
             // Ended contacts drop their history. Only the pairs that touched in the last
