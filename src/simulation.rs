@@ -164,6 +164,10 @@ struct Engine<L: ContactLaw, G: Geometry> {
     /// Whether `pair_lists` hold the touching pairs of the last evaluation under the current
     /// pair list and blocks: only those pairs can hold a history that needs clearing.
     lists_valid: bool,
+    /// Per block of the current plan: seconds spent in phase 2 since the plan (team only),
+    /// and the block's weight at planning.
+    block_busy: Vec<f64>,
+    block_weight: Vec<f64>,
     unwrapped: Vec<Vec3>,
     step: u64,
     time: f64,
@@ -273,23 +277,50 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
         // pairs); rayon's work stealing gets four per thread to balance.
         let per_thread = if self.team.is_some() { 1 } else { 4 };
         let nb = if threads <= 1 { 1 } else { (per_thread * threads).min(n / 128).max(1) };
+        // Equal work per block: a particle weighs as much as about two listed pairs. On the
+        // team, each block's measured time per unit of weight since the last plan scales the
+        // weight of the particles now in its index range (the block holding the cross-block
+        // pairs is slower per weight). The blocking never changes a result, only the balance.
+        let mut scale: Vec<(usize, f64)> = Vec::new();
+        let (busy, weights) = (&self.block_busy, &self.block_weight);
+        let total_busy: f64 = busy.iter().sum();
+        if self.team.is_some() && busy.len() == nb && busy.len() == self.blocks.len() && total_busy > 0.0 {
+            let total_weight: f64 = weights.iter().sum();
+            for (b, &(_, hi)) in self.blocks.iter().enumerate() {
+                let k = (busy[b] / total_busy) / (weights[b] / total_weight).max(f64::MIN_POSITIVE);
+                scale.push((hi as usize, k.clamp(0.5, 2.0)));
+            }
+        }
+        let pairs = |i: usize| 2 + self.neighbours.row_end(i + 1) - self.neighbours.row_end(i);
+        let weight: Vec<f64> = {
+            let mut at = 0;
+            (0..n)
+                .map(|i| {
+                    while at + 1 < scale.len() && i >= scale[at].0 {
+                        at += 1;
+                    }
+                    pairs(i) as f64 * scale.get(at).map_or(1.0, |s| s.1)
+                })
+                .collect()
+        };
+        let total: f64 = weight.iter().sum();
         self.blocks.clear();
-        // Equal work per block: a particle weighs as much as about two listed pairs.
-        let weight = |i: usize| 2 + self.neighbours.row_end(i + 1) - self.neighbours.row_end(i);
-        let total: usize = (0..n).map(weight).sum();
         let mut lo = 0;
-        let mut acc = 0;
-        for i in 0..n {
+        let mut acc = 0.0;
+        for (i, &wi) in weight.iter().enumerate() {
             if self.blocks.len() + 1 == nb {
                 break;
             }
-            acc += weight(i);
-            if acc * nb >= total * (self.blocks.len() + 1) {
+            acc += wi;
+            if acc * nb as f64 >= total * (self.blocks.len() + 1) as f64 {
                 self.blocks.push((lo as u32, (i + 1) as u32));
                 lo = i + 1;
             }
         }
         self.blocks.push((lo as u32, n as u32));
+        self.block_busy = vec![0.0; self.blocks.len()];
+        self.block_weight =
+            self.blocks.iter().map(|&(lo, hi)| (lo as usize..hi as usize).map(pairs).sum::<usize>() as f64).collect();
         let (first, second) = (self.neighbours.first(), self.neighbours.second());
         self.boundary.clear();
         self.boundary_start.clear();
@@ -767,7 +798,20 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
         };
         let none = Pass { worst: Worst::NONE, finite: true, displacement2: 0.0 };
         let pass = match &self.team {
-            Some(team) => team.map(items, block).into_iter().fold(none, Pass::combine),
+            Some(team) => {
+                let timed = |item: BlockData<'_, L::History, T>| {
+                    let t0 = Instant::now();
+                    let pass = block(item);
+                    (pass, t0.elapsed().as_secs_f64())
+                };
+                let out = team.map(items, timed);
+                if self.block_busy.len() == out.len() {
+                    for (acc, (_, secs)) in self.block_busy.iter_mut().zip(&out) {
+                        *acc += secs;
+                    }
+                }
+                out.into_iter().map(|(p, _)| p).fold(none, Pass::combine)
+            }
             None => items.into_par_iter().map(block).reduce(|| none, Pass::combine),
         };
         self.pair_lists = lists;
@@ -1604,6 +1648,8 @@ impl<L: ContactLaw, G: Geometry, I: Integrator + Clone> SimulationBuilder<L, G, 
                 pair_lists: Vec::new(),
                 previous_lists: Vec::new(),
                 lists_valid: false,
+                block_busy: Vec::new(),
+                block_weight: Vec::new(),
                 unwrapped: Vec::with_capacity(n),
                 step: 0,
                 time: 0.0,
