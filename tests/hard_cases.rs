@@ -247,3 +247,76 @@ fn cataracting_drum_keeps_every_particle_inside() {
     }
     assert!(speed < 5.0 * omega * r, "unphysical speeds");
 }
+
+/// After every step, a pair that did not touch when the step's forces were evaluated holds no
+/// tangential spring, and neither does a particle that did not touch the shell: the engine
+/// clears only the contacts that ended since the evaluation before, so a missed one would
+/// carry a stale spring into a later contact.
+fn check_ended_contacts_hold_no_history(sim: &Simulation<LinearSpringDashpot, Drum<Periodic>>, before: &[Vec3]) {
+    use drumdem::geometry::Geometry;
+    let p = sim.particles();
+    let g = sim.geometry();
+    for ((i, j), h) in sim.neighbours().pairs().zip(sim.pair_history()) {
+        let (i, j) = (i as usize, j as usize);
+        let d = g.min_image(before[i] - before[j]);
+        let reach = p.radii()[i] + p.radii()[j];
+        if d.norm_squared() >= reach * reach {
+            assert_eq!(*h, Vec3::zeros(), "pair ({i}, {j}) apart but holds a spring");
+        }
+    }
+    for (i, h) in sim.wall_history().iter().enumerate() {
+        let mut shell = false;
+        g.wall_contacts(&before[i], p.radii()[i], sim.time(), |c| shell |= c.frictional);
+        if !shell {
+            assert_eq!(*h, Vec3::zeros(), "particle {i} off the shell but holds a spring");
+        }
+    }
+}
+
+#[test]
+fn ended_contacts_hold_no_history_step_by_step_and_in_runs() {
+    use std::sync::{Arc, Mutex};
+    // A fast drum (Froude 0.3) stirs the bed, so contacts start and end every step.
+    let r: f64 = 0.02;
+    let mut sim = SimulationBuilder::new()
+        .geometry(Drum::periodic(r, 0.02, (0.3 * 9.81 / r).sqrt()))
+        .fill(Fill::lattice(500))
+        .seed(8)
+        .threads(2)
+        .build()
+        .unwrap();
+    sim.run_steps(3000).unwrap();
+    let mut checked = 0;
+    // One step at a time (rayon's blocks): the touching lists stay valid between rebuilds.
+    for _ in 0..100 {
+        let before = sim.particles().positions().to_vec();
+        let builds = sim.neighbours().builds();
+        sim.step().unwrap();
+        if sim.neighbours().builds() == builds {
+            check_ended_contacts_hold_no_history(&sim, &before);
+            checked += 1;
+        }
+    }
+    // Runs of five steps (the thread team; its plan at the start of a run clears the lists,
+    // so from the second step on they are valid). The observer keeps the positions after
+    // the fourth step, which the fifth step's forces saw.
+    let frames: Arc<Mutex<Vec<Vec<Vec3>>>> = Arc::default();
+    let store = Arc::clone(&frames);
+    sim.attach(1, move |f: &Frame<'_>| {
+        let mut s = store.lock().unwrap();
+        s.push(f.particles.positions().to_vec());
+        if s.len() > 2 {
+            s.remove(0);
+        }
+    });
+    for _ in 0..60 {
+        let builds = sim.neighbours().builds();
+        sim.run_steps(5).unwrap();
+        if sim.neighbours().builds() == builds {
+            let before = frames.lock().unwrap()[0].clone();
+            check_ended_contacts_hold_no_history(&sim, &before);
+            checked += 1;
+        }
+    }
+    assert!(checked > 100, "only {checked} steps without a rebuild were checked");
+}
