@@ -183,7 +183,7 @@ impl NeighbourList {
         let grid = Grid::new(bounds, cutoff, geometry.period().is_some(), 4 * n + 64);
         let ncell = grid.dims.iter().product::<usize>();
         self.cell_of.clear();
-        self.cell_of.extend(positions.iter().map(|x| grid.index(grid.coords(x)) as u32));
+        self.cell_of.par_extend(positions.par_iter().with_min_len(1024).map(|x| grid.index(grid.coords(x)) as u32));
         self.cell_start.clear();
         self.cell_start.resize(ncell + 1, 0);
         for &c in &self.cell_of {
