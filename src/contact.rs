@@ -369,8 +369,42 @@ pub struct BatchForces {
 /// [`contact_kernel`] for [`LANES`] contacts known to overlap, lane by lane with the same
 /// arithmetic (so bitwise the same results), written so that the compiler can evaluate the
 /// lanes side by side in vector registers.
+///
+/// A build for a CPU without AVX2 (the default x86-64 target, as crates that depend on
+/// drumdem build it) runs an AVX2 copy of the batch when the CPU has AVX2, chosen at run
+/// time; the results are bitwise the same (no fused multiply-add either way).
 #[inline(always)]
 pub fn contact_batch<L: ContactLaw>(
+    law: &L,
+    c: &ContactBatch,
+    history: &mut [L::History; LANES],
+    dt: f64,
+    out: &mut BatchForces,
+) {
+    #[cfg(all(target_arch = "x86_64", not(target_feature = "avx2")))]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU supports AVX2, checked just above.
+        unsafe { contact_batch_avx2(law, c, history, dt, out) };
+        return;
+    }
+    contact_batch_lanes(law, c, history, dt, out)
+}
+
+/// [`contact_batch_lanes`] compiled for AVX2.
+#[cfg(all(target_arch = "x86_64", not(target_feature = "avx2")))]
+#[target_feature(enable = "avx2")]
+fn contact_batch_avx2<L: ContactLaw>(
+    law: &L,
+    c: &ContactBatch,
+    history: &mut [L::History; LANES],
+    dt: f64,
+    out: &mut BatchForces,
+) {
+    contact_batch_lanes(law, c, history, dt, out)
+}
+
+#[inline(always)]
+fn contact_batch_lanes<L: ContactLaw>(
     law: &L,
     c: &ContactBatch,
     history: &mut [L::History; LANES],
@@ -443,8 +477,41 @@ impl Default for WallBatch {
 
 /// [`wall_kernel`] for [`LANES`] frictional contacts, lane by lane with the same arithmetic
 /// (bitwise the same results): force and torque on each particle.
+/// Chosen at run time like [`contact_batch`].
 #[inline(always)]
 pub fn wall_batch<L: ContactLaw>(
+    law: &L,
+    c: &WallBatch,
+    history: &mut [L::History; LANES],
+    dt: f64,
+    force: &mut [Lanes; 3],
+    torque: &mut [Lanes; 3],
+) {
+    #[cfg(all(target_arch = "x86_64", not(target_feature = "avx2")))]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU supports AVX2, checked just above.
+        unsafe { wall_batch_avx2(law, c, history, dt, force, torque) };
+        return;
+    }
+    wall_batch_lanes(law, c, history, dt, force, torque)
+}
+
+/// [`wall_batch_lanes`] compiled for AVX2.
+#[cfg(all(target_arch = "x86_64", not(target_feature = "avx2")))]
+#[target_feature(enable = "avx2")]
+fn wall_batch_avx2<L: ContactLaw>(
+    law: &L,
+    c: &WallBatch,
+    history: &mut [L::History; LANES],
+    dt: f64,
+    force: &mut [Lanes; 3],
+    torque: &mut [Lanes; 3],
+) {
+    wall_batch_lanes(law, c, history, dt, force, torque)
+}
+
+#[inline(always)]
+fn wall_batch_lanes<L: ContactLaw>(
     law: &L,
     c: &WallBatch,
     history: &mut [L::History; LANES],
