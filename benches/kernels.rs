@@ -39,7 +39,7 @@ fn contact(c: &mut Criterion) {
     let mut hl = [vec3(1e-6, 0.0, 0.0); LANES];
     let mut out = BatchForces::default();
     c.bench_function("contact/contact_batch_8", |bch| {
-        bch.iter(|| contact_batch(black_box(&law), black_box(&batch), &mut hl, 1e-5, &mut out))
+        bch.iter(|| contact_batch(black_box(&law), black_box(&batch), &mut hl, 1e-5, &mut out, LANES))
     });
 }
 

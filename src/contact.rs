@@ -319,8 +319,8 @@ pub const LANES: usize = 8;
 pub type Lanes = [f64; LANES];
 
 /// A batch of [`LANES`] pair contacts, one array per component (structure of arrays), as
-/// [`contact_batch`] reads them. Lanes the caller does not use keep whatever they held;
-/// their results are ignored.
+/// [`contact_batch`] reads them. Lanes past the used ones keep whatever they held and are
+/// never passed to the law.
 #[derive(Debug, Clone, Copy)]
 pub struct ContactBatch {
     /// Separation x_i − x_j (minimum image), m.
@@ -366,9 +366,10 @@ pub struct BatchForces {
     pub overlap: Lanes,
 }
 
-/// [`contact_kernel`] for [`LANES`] contacts known to overlap, lane by lane with the same
-/// arithmetic (so bitwise the same results), written so that the compiler can evaluate the
-/// lanes side by side in vector registers.
+/// [`contact_kernel`] for the contacts in lanes `0..used` (all known to overlap), lane by
+/// lane with the same arithmetic (so bitwise the same results). A full batch
+/// (`used == LANES`) is written so that the compiler evaluates the lanes side by side in
+/// vector registers; a partial one runs lane by lane. The law sees only the used lanes.
 ///
 /// A build for a CPU without AVX2 (the default x86-64 target, as crates that depend on
 /// drumdem build it) runs an AVX2 copy of the batch when the CPU has AVX2, chosen at run
@@ -380,7 +381,14 @@ pub fn contact_batch<L: ContactLaw>(
     history: &mut [L::History; LANES],
     dt: f64,
     out: &mut BatchForces,
+    used: usize,
 ) {
+    if used < LANES {
+        for (l, h) in history.iter_mut().enumerate().take(used) {
+            contact_lane(law, c, l, h, dt, out);
+        }
+        return;
+    }
     #[cfg(all(target_arch = "x86_64", not(target_feature = "avx2")))]
     if std::arch::is_x86_feature_detected!("avx2") {
         // SAFETY: the CPU supports AVX2, checked just above.
@@ -411,36 +419,48 @@ fn contact_batch_lanes<L: ContactLaw>(
     dt: f64,
     out: &mut BatchForces,
 ) {
-    // Lane-indexed arrays throughout: the loop is the vector loop.
-    #[allow(clippy::needless_range_loop)]
-    for l in 0..LANES {
-        let d = Vec3::new(c.d[0][l], c.d[1][l], c.d[2][l]);
-        let (ri, rj) = (c.r[0][l], c.r[1][l]);
-        let (mi, mj) = (c.m[0][l], c.m[1][l]);
-        let dist = d.norm_squared().sqrt();
-        let overlap = (ri + rj) - dist;
-        let n = if dist > 0.0 { d * (1.0 / dist) } else { Vec3::x() };
-        let ai = ri - 0.5 * overlap;
-        let aj = rj - 0.5 * overlap;
-        let wi = Vec3::new(c.wi[0][l], c.wi[1][l], c.wi[2][l]);
-        let wj = Vec3::new(c.wj[0][l], c.wj[1][l], c.wj[2][l]);
-        let dv = Vec3::new(c.dv[0][l], c.dv[1][l], c.dv[2][l]);
-        let v = dv - (wi * ai + wj * aj).cross(&n);
-        let k = Kinematics { normal: n, overlap, velocity: v, effective_mass: mi * mj / (mi + mj) };
-        let f = law.force(&k, &mut history[l], dt);
-        let nxf = n.cross(&f);
-        let (ti, tj) = (nxf * -ai, nxf * -aj);
-        for a in 0..3 {
-            out.force[a][l] = f[a];
-            out.torque_i[a][l] = ti[a];
-            out.torque_j[a][l] = tj[a];
-        }
-        out.overlap[l] = overlap;
+    for (l, h) in history.iter_mut().enumerate() {
+        contact_lane(law, c, l, h, dt, out);
     }
 }
 
+/// One lane of [`contact_batch`].
+#[inline(always)]
+fn contact_lane<L: ContactLaw>(
+    law: &L,
+    c: &ContactBatch,
+    l: usize,
+    history: &mut L::History,
+    dt: f64,
+    out: &mut BatchForces,
+) {
+    let d = Vec3::new(c.d[0][l], c.d[1][l], c.d[2][l]);
+    let (ri, rj) = (c.r[0][l], c.r[1][l]);
+    let (mi, mj) = (c.m[0][l], c.m[1][l]);
+    let dist = d.norm_squared().sqrt();
+    let overlap = (ri + rj) - dist;
+    let n = if dist > 0.0 { d * (1.0 / dist) } else { Vec3::x() };
+    let ai = ri - 0.5 * overlap;
+    let aj = rj - 0.5 * overlap;
+    let wi = Vec3::new(c.wi[0][l], c.wi[1][l], c.wi[2][l]);
+    let wj = Vec3::new(c.wj[0][l], c.wj[1][l], c.wj[2][l]);
+    let dv = Vec3::new(c.dv[0][l], c.dv[1][l], c.dv[2][l]);
+    let v = dv - (wi * ai + wj * aj).cross(&n);
+    let k = Kinematics { normal: n, overlap, velocity: v, effective_mass: mi * mj / (mi + mj) };
+    let f = law.force(&k, history, dt);
+    let nxf = n.cross(&f);
+    let (ti, tj) = (nxf * -ai, nxf * -aj);
+    for a in 0..3 {
+        out.force[a][l] = f[a];
+        out.torque_i[a][l] = ti[a];
+        out.torque_j[a][l] = tj[a];
+    }
+    out.overlap[l] = overlap;
+}
+
 /// A batch of [`LANES`] frictional wall contacts (one per particle), one array per
-/// component, as [`wall_batch`] reads them. Unused lanes keep whatever they held.
+/// component, as [`wall_batch`] reads them. Lanes past the used ones keep whatever they held
+/// and are never passed to the law.
 #[derive(Debug, Clone, Copy)]
 pub struct WallBatch {
     /// Unit normal from the wall into the particle.
@@ -475,8 +495,9 @@ impl Default for WallBatch {
     }
 }
 
-/// [`wall_kernel`] for [`LANES`] frictional contacts, lane by lane with the same arithmetic
-/// (bitwise the same results): force and torque on each particle.
+/// [`wall_kernel`] for the frictional contacts in lanes `0..used`, lane by lane with the same
+/// arithmetic (bitwise the same results): force and torque on each particle. As in
+/// [`contact_batch`], only a full batch is vectorised and the law sees only the used lanes.
 /// Chosen at run time like [`contact_batch`].
 #[inline(always)]
 pub fn wall_batch<L: ContactLaw>(
@@ -486,7 +507,14 @@ pub fn wall_batch<L: ContactLaw>(
     dt: f64,
     force: &mut [Lanes; 3],
     torque: &mut [Lanes; 3],
+    used: usize,
 ) {
+    if used < LANES {
+        for (l, h) in history.iter_mut().enumerate().take(used) {
+            wall_lane(law, c, l, h, dt, force, torque);
+        }
+        return;
+    }
     #[cfg(all(target_arch = "x86_64", not(target_feature = "avx2")))]
     if std::arch::is_x86_feature_detected!("avx2") {
         // SAFETY: the CPU supports AVX2, checked just above.
@@ -519,22 +547,34 @@ fn wall_batch_lanes<L: ContactLaw>(
     force: &mut [Lanes; 3],
     torque: &mut [Lanes; 3],
 ) {
-    // Lane-indexed arrays throughout: the loop is the vector loop.
-    #[allow(clippy::needless_range_loop)]
-    for l in 0..LANES {
-        let n = Vec3::new(c.normal[0][l], c.normal[1][l], c.normal[2][l]);
-        let v = Vec3::new(c.v[0][l], c.v[1][l], c.v[2][l]);
-        let w = Vec3::new(c.w[0][l], c.w[1][l], c.w[2][l]);
-        let wv = Vec3::new(c.wall_velocity[0][l], c.wall_velocity[1][l], c.wall_velocity[2][l]);
-        let a = c.r[l] - 0.5 * c.overlap[l];
-        let vrel = (v - wv) - (w * a).cross(&n);
-        let k = Kinematics { normal: n, overlap: c.overlap[l], velocity: vrel, effective_mass: c.m[l] };
-        let f = law.force(&k, &mut history[l], dt);
-        let t = n.cross(&f) * -a;
-        for d in 0..3 {
-            force[d][l] = f[d];
-            torque[d][l] = t[d];
-        }
+    for (l, h) in history.iter_mut().enumerate() {
+        wall_lane(law, c, l, h, dt, force, torque);
+    }
+}
+
+/// One lane of [`wall_batch`].
+#[inline(always)]
+fn wall_lane<L: ContactLaw>(
+    law: &L,
+    c: &WallBatch,
+    l: usize,
+    history: &mut L::History,
+    dt: f64,
+    force: &mut [Lanes; 3],
+    torque: &mut [Lanes; 3],
+) {
+    let n = Vec3::new(c.normal[0][l], c.normal[1][l], c.normal[2][l]);
+    let v = Vec3::new(c.v[0][l], c.v[1][l], c.v[2][l]);
+    let w = Vec3::new(c.w[0][l], c.w[1][l], c.w[2][l]);
+    let wv = Vec3::new(c.wall_velocity[0][l], c.wall_velocity[1][l], c.wall_velocity[2][l]);
+    let a = c.r[l] - 0.5 * c.overlap[l];
+    let vrel = (v - wv) - (w * a).cross(&n);
+    let k = Kinematics { normal: n, overlap: c.overlap[l], velocity: vrel, effective_mass: c.m[l] };
+    let f = law.force(&k, history, dt);
+    let t = n.cross(&f) * -a;
+    for d in 0..3 {
+        force[d][l] = f[d];
+        torque[d][l] = t[d];
     }
 }
 

@@ -67,6 +67,8 @@ pub trait Geometry: Clone + Send + Sync + std::fmt::Debug + 'static {
     }
 
     /// Calls `f` for every wall touched by a sphere of radius `r` at `x`, at time `t` (s).
+    /// Must be a pure function of its arguments: the engine may call it more than once for
+    /// the same particle in one evaluation (a first call to count the contacts).
     fn wall_contacts(&self, x: &Vec3, r: f64, t: f64, f: impl FnMut(WallContact));
 
     /// Fixed bounds for the neighbour-search grid, or `None` to use the particles' extent.

@@ -401,7 +401,8 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
         let mut worst = Worst::NONE;
         if !boundary.is_empty() {
             let (positions, velocities, omegas) = (&p.positions, &p.velocities, &p.angular_velocities);
-            let piece = boundary.len().div_ceil(rayon::current_num_threads().max(1)).max(64);
+            // Four pieces per thread, dealt round-robin, balance well on any thread count.
+            let piece = boundary.len().div_ceil(4 * rayon::current_num_threads().max(1)).max(64);
             let mut items = Vec::new();
             let mut res_rest: &mut [PairResult] = &mut self.boundary_results;
             for (b, h) in hist_chunks.iter_mut().enumerate() {
@@ -432,7 +433,7 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
                                  slots: &[usize; LANES],
                                  hist: &mut [L::History],
                                  res: &mut [PairResult]| {
-                    contact_batch(law, batch, hl, dt, &mut out);
+                    contact_batch(law, batch, hl, dt, &mut out, filled);
                     for l in 0..filled {
                         let k = pairs[slots[l]] as usize;
                         hist[k - base] = hl[l];
@@ -617,29 +618,36 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
             let mut batch = ContactBatch::default();
             let mut out = BatchForces::default();
             let mut hl = [L::History::default(); LANES];
-            for chunk in list.chunks(LANES) {
-                for (l, &q) in chunk.iter().enumerate() {
-                    let q = q as usize;
-                    let (il, jl) = (fs[q] as usize - lo, ss[q] as usize - lo);
-                    // A cross-block pair's forces are in the buffer; its lane is ignored.
-                    let jj = if jl < n_b { jl } else { il };
-                    let d = geometry.min_image(x[il] - x[jj]);
-                    let dv = v[il] - v[jj];
-                    let (wi, wj) = (&o[il], &o[jj]);
+            // Own pairs fill the batch; cross-block pairs get no lane. Each run of the list
+            // up to a full batch (or the end) is accumulated in order once evaluated.
+            let (mut start, mut filled) = (0, 0);
+            let n_list = list.len();
+            for pos in 0..n_list {
+                let q = list[pos] as usize;
+                let (il, jl) = (fs[q] as usize - lo, ss[q] as usize - lo);
+                if jl < n_b {
+                    let d = geometry.min_image(x[il] - x[jl]);
+                    let dv = v[il] - v[jl];
+                    let (wi, wj) = (&o[il], &o[jl]);
                     for a in 0..3 {
-                        batch.d[a][l] = d[a];
-                        batch.dv[a][l] = dv[a];
-                        batch.wi[a][l] = wi[a];
-                        batch.wj[a][l] = wj[a];
+                        batch.d[a][filled] = d[a];
+                        batch.dv[a][filled] = dv[a];
+                        batch.wi[a][filled] = wi[a];
+                        batch.wj[a][filled] = wj[a];
                     }
-                    batch.r[0][l] = rb[il];
-                    batch.r[1][l] = rb[jj];
-                    batch.m[0][l] = mb[il];
-                    batch.m[1][l] = mb[jj];
-                    hl[l] = hist[q];
+                    batch.r[0][filled] = rb[il];
+                    batch.r[1][filled] = rb[jl];
+                    batch.m[0][filled] = mb[il];
+                    batch.m[1][filled] = mb[jl];
+                    hl[filled] = hist[q];
+                    filled += 1;
                 }
-                contact_batch(law, &batch, &mut hl, dt, &mut out);
-                for (l, &q) in chunk.iter().enumerate() {
+                if filled < LANES && pos + 1 < n_list {
+                    continue;
+                }
+                contact_batch(law, &batch, &mut hl, dt, &mut out, filled);
+                let mut l = 0;
+                for &q in &list[start..=pos] {
                     let q = q as usize;
                     let (il, jl) = (fs[q] as usize - lo, ss[q] as usize - lo);
                     if jl < n_b {
@@ -652,6 +660,7 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
                         f[jl] -= force;
                         tq[jl] += tj;
                         w |= too_deep(out.overlap[l], rb[il], rb[jl]);
+                        l += 1;
                     } else {
                         // Cross-block pairs are in `boundary` in the same ascending order.
                         while boundary[slot] as usize != k0 + q {
@@ -662,6 +671,7 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
                         tq[il] += r.torque_i;
                     }
                 }
+                (start, filled) = (pos + 1, 0);
             }
             let wh = &mut wh[..n_b];
             // Walls. A particle whose only wall contact is frictional (the shell) joins a
@@ -679,7 +689,7 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
                              f: &mut [Vec3],
                              tq: &mut [Vec3],
                              wh: &mut [L::History]| {
-                wall_batch(wall_law, wb, whl, dt, &mut wf, &mut wt);
+                wall_batch(wall_law, wb, whl, dt, &mut wf, &mut wt, pending);
                 for l in 0..pending {
                     let il = wl[l];
                     f[il] += vec3(wf[0][l], wf[1][l], wf[2][l]);
@@ -1328,6 +1338,8 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
             + 4 * (self.engine.boundary.capacity()
                 + self.engine.incoming.capacity()
                 + self.engine.incoming_start.capacity())
+            + 4 * (self.engine.pair_lists.iter().chain(&self.engine.previous_lists)).map(Vec::capacity).sum::<usize>()
+            + 8 * (self.engine.block_busy.capacity() + self.engine.block_weight.capacity())
             + self.integrator.memory_bytes()
     }
 }

@@ -320,3 +320,59 @@ fn ended_contacts_hold_no_history_step_by_step_and_in_runs() {
     }
     assert!(checked > 100, "only {checked} steps without a rebuild were checked");
 }
+
+/// A law that refuses anything but a real contact: positive, finite overlap and finite
+/// kinematics (the engine's batches must never hand it an unused lane).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct RealContactsOnly(LinearSpringDashpot);
+
+impl ContactLaw for RealContactsOnly {
+    type History = Vec3;
+    fn force(&self, k: &drumdem::contact::Kinematics, h: &mut Vec3, dt: f64) -> Vec3 {
+        assert!(k.overlap > 0.0 && k.overlap < 1e-3, "law called with overlap {}", k.overlap);
+        assert!(k.effective_mass > 0.0 && drumdem::math::is_finite(&k.velocity));
+        self.0.force(k, h, dt)
+    }
+    fn normal_force(&self, k: &drumdem::contact::Kinematics) -> f64 {
+        assert!(k.overlap > 0.0 && k.overlap < 1e-3, "law called with overlap {}", k.overlap);
+        self.0.normal_force(k)
+    }
+    fn collision_time(&self, m_eff: f64) -> f64 {
+        self.0.collision_time(m_eff)
+    }
+    fn validate(&self) -> drumdem::Result<()> {
+        self.0.validate()
+    }
+}
+
+#[test]
+fn the_law_sees_only_real_contacts() {
+    // Periodic (pair batches, cross-block pairs on 2 threads, shell batches) and capped (end
+    // plates one by one), one step at a time and in runs.
+    for threads in [1, 2] {
+        let law = RealContactsOnly(LinearSpringDashpot::table1());
+        let mut sim = SimulationBuilder::new()
+            .geometry(Drum::periodic(0.02, 0.02, rpm(10.0)))
+            .law(law)
+            .wall_law(law)
+            .fill(Fill::lattice(400))
+            .seed(9)
+            .threads(threads)
+            .build()
+            .unwrap();
+        sim.run_steps(500).unwrap();
+        for _ in 0..20 {
+            sim.step().unwrap();
+        }
+        let mut sim = SimulationBuilder::new()
+            .geometry(Drum::capped(0.02, 0.02, rpm(10.0)))
+            .law(law)
+            .wall_law(law)
+            .fill(Fill::lattice(400))
+            .seed(9)
+            .threads(threads)
+            .build()
+            .unwrap();
+        sim.run_steps(500).unwrap();
+    }
+}
