@@ -345,34 +345,29 @@ impl ContactLaw for RealContactsOnly {
     }
 }
 
+fn checked_drum<E: drumdem::geometry::Ends>(drum: Drum<E>, threads: usize) -> Simulation<RealContactsOnly, Drum<E>> {
+    let law = RealContactsOnly(LinearSpringDashpot::table1());
+    SimulationBuilder::new()
+        .geometry(drum)
+        .law(law)
+        .wall_law(law)
+        .fill(Fill::lattice(400))
+        .seed(9)
+        .threads(threads)
+        .build()
+        .unwrap()
+}
+
 #[test]
 fn the_law_sees_only_real_contacts() {
     // Periodic (pair batches, cross-block pairs on 2 threads, shell batches) and capped (end
     // plates one by one), one step at a time and in runs.
     for threads in [1, 2] {
-        let law = RealContactsOnly(LinearSpringDashpot::table1());
-        let mut sim = SimulationBuilder::new()
-            .geometry(Drum::periodic(0.02, 0.02, rpm(10.0)))
-            .law(law)
-            .wall_law(law)
-            .fill(Fill::lattice(400))
-            .seed(9)
-            .threads(threads)
-            .build()
-            .unwrap();
+        let mut sim = checked_drum(Drum::periodic(0.02, 0.02, rpm(10.0)), threads);
         sim.run_steps(500).unwrap();
         for _ in 0..20 {
             sim.step().unwrap();
         }
-        let mut sim = SimulationBuilder::new()
-            .geometry(Drum::capped(0.02, 0.02, rpm(10.0)))
-            .law(law)
-            .wall_law(law)
-            .fill(Fill::lattice(400))
-            .seed(9)
-            .threads(threads)
-            .build()
-            .unwrap();
-        sim.run_steps(500).unwrap();
+        checked_drum(Drum::capped(0.02, 0.02, rpm(10.0)), threads).run_steps(500).unwrap();
     }
 }
