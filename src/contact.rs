@@ -20,6 +20,7 @@
 //! The paper's law is [`LinearSpringDashpot`] (Eqs. 1–2 of Third et al. 2010).
 
 use crate::error::{Error, Result, check_finite, check_positive};
+use crate::geometry::MinImage;
 use crate::math::Vec3;
 
 /// What a contact law needs to know about one contact.
@@ -647,6 +648,208 @@ pub fn evaluate_wall<L: ContactLaw>(
     dt: f64,
 ) -> (Vec3, Vec3) {
     wall_kernel(law, wall, body.radius, &body.velocity, &body.angular_velocity, body.mass, history, dt)
+}
+
+/// The touching test over a run of listed pairs (the engine's first pass over a block).
+///
+/// Pair `q` of the run is (`first[q]`, `second[q]`), global particle indices; `x` and `r`
+/// hold the positions (m) and radii (m) of the block's particles, global indices
+/// `lo..lo + x.len()`. A pair whose second particle lies past the block (a cross-block
+/// pair, its force computed elsewhere) always passes. Writes `q0 + q` for every pair that
+/// passes to `out[kept..]`, in ascending order, and returns the new `kept`. Positions past
+/// the returned count may be overwritten (`out` must hold `kept + first.len()` values).
+///
+/// Two spheres touch when |min_image(x_i − x_j)|² < (r_i + r_j)², as [`touching`] tests.
+/// With an [`MinImage::Identity`] or [`MinImage::AxialPeriod`] geometry on a CPU with
+/// AVX-512, the test runs 16 pairs at a time with gathers and a compress (chosen at run time,
+/// bitwise the same decisions); otherwise pair by pair, without branches.
+///
+/// Panics if a first particle lies outside `lo..lo + x.len()`, or if the slices are too
+/// short.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+pub fn touching_pairs<G: crate::geometry::Geometry>(
+    geometry: &G,
+    first: &[u32],
+    second: &[u32],
+    lo: usize,
+    x: &[Vec3],
+    r: &[f64],
+    q0: usize,
+    out: &mut [u32],
+    kept: usize,
+) -> usize {
+    let n_b = x.len();
+    assert!(r.len() == n_b && first.len() == second.len(), "one radius per particle, one second per first");
+    assert!(out.len() >= kept + first.len(), "room for every pair");
+    #[cfg(target_arch = "x86_64")]
+    {
+        let image = geometry.min_image_kind();
+        let known = matches!(image, MinImage::Identity | MinImage::AxialPeriod(_));
+        let avx512 = cfg!(target_feature = "avx512f") || std::arch::is_x86_feature_detected!("avx512f");
+        if known && avx512 && lo + n_b <= i32::MAX as usize && q0 + first.len() <= u32::MAX as usize {
+            // SAFETY: the CPU supports AVX-512F (checked above); the lengths are checked
+            // above, and the kernel checks every index before it gathers.
+            return unsafe { touching_pairs_avx512(image, first, second, lo, x, r, q0, out, kept) };
+        }
+    }
+    if second.iter().all(|&j| (j as usize) < lo + n_b) {
+        // No cross-block pairs (every block on one thread): the scalar loop without the
+        // cross test.
+        touching_pairs_scalar::<G, false>(geometry, first, second, lo, x, r, q0, out, kept)
+    } else {
+        touching_pairs_scalar::<G, true>(geometry, first, second, lo, x, r, q0, out, kept)
+    }
+}
+
+/// [`touching_pairs`], pair by pair.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn touching_pairs_scalar<G: crate::geometry::Geometry, const CROSS: bool>(
+    geometry: &G,
+    first: &[u32],
+    second: &[u32],
+    lo: usize,
+    x: &[Vec3],
+    r: &[f64],
+    q0: usize,
+    out: &mut [u32],
+    mut kept: usize,
+) -> usize {
+    let n_b = x.len();
+    let out = &mut out[..kept + first.len()];
+    for (q, (&i, &j)) in first.iter().zip(second).enumerate() {
+        let (il, jl) = (i as usize - lo, j as usize - lo);
+        let cross = CROSS && jl >= n_b;
+        let jj = if cross { il } else { jl };
+        let d = geometry.min_image(x[il] - x[jj]);
+        let keep = touching(&d, r[il], r[jj]) | cross;
+        // Write unconditionally, advance only when kept.
+        out[kept] = (q0 + q) as u32;
+        kept += usize::from(keep);
+    }
+    kept
+}
+
+/// [`touching_pairs`] for AVX-512F: 16 pairs per iteration, the rest pair by pair.
+///
+/// # Safety
+/// The CPU must support AVX-512F; `r.len() == x.len()`, `first.len() == second.len()`,
+/// `out.len() >= kept + first.len()`, `lo + x.len() <= i32::MAX` and
+/// `q0 + first.len() <= u32::MAX`.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+#[allow(clippy::too_many_arguments)]
+unsafe fn touching_pairs_avx512(
+    image: MinImage,
+    first: &[u32],
+    second: &[u32],
+    lo: usize,
+    x: &[Vec3],
+    r: &[f64],
+    q0: usize,
+    out: &mut [u32],
+    mut kept: usize,
+) -> usize {
+    use std::arch::x86_64::*;
+    let n_b = x.len();
+    let m = first.len();
+    let (period, periodic) = match image {
+        MinImage::AxialPeriod(l) => (l, true),
+        _ => (0.0, false),
+    };
+    let xp = x.as_ptr() as *const f64;
+    let rp = r.as_ptr();
+    let lo_v = _mm512_set1_epi32(lo as i32);
+    let nb_v = _mm512_set1_epi32(n_b as i32);
+    let iota = _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
+    let (l_v, half_v, neg_half_v) =
+        (_mm512_set1_pd(period), _mm512_set1_pd(0.5 * period), _mm512_set1_pd(-0.5 * period));
+    let mut q = 0;
+    while q + 16 <= m {
+        // SAFETY: q + 16 <= m = first.len() = second.len().
+        let (fi, se) = unsafe {
+            (
+                _mm512_loadu_si512(first.as_ptr().add(q) as *const __m512i),
+                _mm512_loadu_si512(second.as_ptr().add(q) as *const __m512i),
+            )
+        };
+        let il = _mm512_sub_epi32(fi, lo_v);
+        let jl = _mm512_sub_epi32(se, lo_v);
+        // Unsigned: an index below `lo` wraps to a large value.
+        let cross = _mm512_cmpge_epu32_mask(jl, nb_v);
+        assert!(_mm512_cmpge_epu32_mask(il, nb_v) == 0, "first particle of a pair outside the block");
+        let jj = _mm512_mask_blend_epi32(cross, jl, il);
+        let i3 = _mm512_add_epi32(il, _mm512_add_epi32(il, il));
+        let j3 = _mm512_add_epi32(jj, _mm512_add_epi32(jj, jj));
+        let mut touch: u16 = 0;
+        for h in 0..2 {
+            let (ii, ij, ri, rj) = if h == 0 {
+                (
+                    _mm512_castsi512_si256(i3),
+                    _mm512_castsi512_si256(j3),
+                    _mm512_castsi512_si256(il),
+                    _mm512_castsi512_si256(jj),
+                )
+            } else {
+                (
+                    _mm512_extracti64x4_epi64::<1>(i3),
+                    _mm512_extracti64x4_epi64::<1>(j3),
+                    _mm512_extracti64x4_epi64::<1>(il),
+                    _mm512_extracti64x4_epi64::<1>(jj),
+                )
+            };
+            // SAFETY: every index is below n_b (checked above; cross pairs use i twice),
+            // so 3 i + 2 < 3 n_b = the f64s of `x`, and i < n_b = `r.len()`.
+            let (dx, dy, mut dz, sum) = unsafe {
+                let dx = _mm512_sub_pd(_mm512_i32gather_pd::<8>(ii, xp), _mm512_i32gather_pd::<8>(ij, xp));
+                let dy =
+                    _mm512_sub_pd(_mm512_i32gather_pd::<8>(ii, xp.add(1)), _mm512_i32gather_pd::<8>(ij, xp.add(1)));
+                let dz =
+                    _mm512_sub_pd(_mm512_i32gather_pd::<8>(ii, xp.add(2)), _mm512_i32gather_pd::<8>(ij, xp.add(2)));
+                let sum = _mm512_add_pd(_mm512_i32gather_pd::<8>(ri, rp), _mm512_i32gather_pd::<8>(rj, rp));
+                (dx, dy, dz, sum)
+            };
+            if periodic {
+                // As `Drum::min_image`: d.z − L above L/2, else d.z + L below −L/2.
+                let above = _mm512_cmp_pd_mask::<_CMP_GT_OQ>(dz, half_v);
+                let below = _mm512_cmp_pd_mask::<_CMP_LT_OQ>(dz, neg_half_v);
+                dz = _mm512_mask_sub_pd(dz, above, dz, l_v);
+                dz = _mm512_mask_add_pd(dz, below, dz, l_v);
+            }
+            // |d|² as nalgebra sums it: (x² + y²) + z².
+            let d2 = _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy)), _mm512_mul_pd(dz, dz));
+            let t = _mm512_cmp_pd_mask::<_CMP_LT_OQ>(d2, _mm512_mul_pd(sum, sum));
+            touch |= (t as u16) << (8 * h);
+        }
+        let keep = touch | cross;
+        let qv = _mm512_add_epi32(iota, _mm512_set1_epi32((q0 + q) as i32));
+        // SAFETY: kept <= q0-relative q (at most one kept per pair so far), so the 16
+        // values land in out[kept..kept + 16], inside out[..kept_at_entry + m].
+        unsafe {
+            _mm512_storeu_si512(out.as_mut_ptr().add(kept) as *mut __m512i, _mm512_maskz_compress_epi32(keep, qv))
+        };
+        kept += keep.count_ones() as usize;
+        q += 16;
+    }
+    // The rest, pair by pair (as the scalar version, for this geometry).
+    for q in q..m {
+        let (il, jl) = (first[q] as usize - lo, second[q] as usize - lo);
+        let cross = jl >= n_b;
+        let jj = if cross { il } else { jl };
+        let mut d = x[il] - x[jj];
+        if periodic {
+            if d.z > 0.5 * period {
+                d.z -= period;
+            } else if d.z < -0.5 * period {
+                d.z += period;
+            }
+        }
+        let keep = touching(&d, r[il], r[jj]) | cross;
+        out[kept] = (q0 + q) as u32;
+        kept += usize::from(keep);
+    }
+    kept
 }
 
 #[cfg(test)]

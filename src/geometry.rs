@@ -35,6 +35,18 @@ pub struct WallContact {
     pub frictional: bool,
 }
 
+/// The form of a geometry's minimum-image convention ([`Geometry::min_image_kind`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum MinImage {
+    /// `min_image` returns its argument.
+    Identity,
+    /// Period `L` (m) along z: `min_image` subtracts `L` from d.z when d.z > L/2 and adds
+    /// it when d.z < −L/2, and leaves x, y alone.
+    AxialPeriod(f64),
+    /// Anything else.
+    Custom,
+}
+
 /// Axis-aligned box, m.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Aabb {
@@ -56,6 +68,14 @@ pub trait Geometry: Clone + Send + Sync + std::fmt::Debug + 'static {
     #[inline(always)]
     fn min_image(&self, d: Vec3) -> Vec3 {
         d
+    }
+
+    /// What [`Geometry::min_image`] does, when it is one of the two forms the engine's
+    /// vectorised pair test knows ([`MinImage::Identity`] or [`MinImage::AxialPeriod`]).
+    /// The default, [`MinImage::Custom`], keeps the engine on `min_image` itself, so a
+    /// geometry that overrides `min_image` stays correct without overriding this.
+    fn min_image_kind(&self) -> MinImage {
+        MinImage::Custom
     }
 
     /// Wraps an axial coordinate into the periodic cell `[0, L)`, counting crossings in
@@ -100,6 +120,9 @@ pub struct FreeSpace;
 impl Geometry for FreeSpace {
     fn period(&self) -> Option<f64> {
         None
+    }
+    fn min_image_kind(&self) -> MinImage {
+        MinImage::Identity
     }
     #[inline(always)]
     fn wall_contacts(&self, _: &Vec3, _: f64, _: f64, _: impl FnMut(WallContact)) {}
@@ -198,6 +221,10 @@ impl<E: Ends> Drum<E> {
 impl<E: Ends> Geometry for Drum<E> {
     fn period(&self) -> Option<f64> {
         if E::PERIODIC { Some(self.length) } else { None }
+    }
+
+    fn min_image_kind(&self) -> MinImage {
+        if E::PERIODIC { MinImage::AxialPeriod(self.length) } else { MinImage::Identity }
     }
 
     #[inline(always)]

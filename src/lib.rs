@@ -60,7 +60,7 @@ pub mod vtk;
 
 pub use contact::{Body, ContactLaw, CoulombCap, Kinematics, LinearSpringDashpot, PairForces};
 pub use error::{Error, Result};
-pub use geometry::{Capped, Drum, Ends, FreeSpace, Geometry, Periodic, WallContact, WallKind, rpm};
+pub use geometry::{Capped, Drum, Ends, FreeSpace, Geometry, MinImage, Periodic, WallContact, WallKind, rpm};
 pub use integrator::{AdamsBashforth3, ForceField, Integrator, SymplecticEuler, VelocityVerlet};
 pub use math::{Vec3, vec3};
 pub use particles::{Fill, ParticleInit, Particles, SizeDistribution};

@@ -143,15 +143,19 @@ impl NeighbourList {
         self.first.iter().copied().zip(self.second.iter().copied())
     }
 
-    pub(crate) fn first(&self) -> &[u32] {
+    /// The first particle of every pair, in storage order (ascending: the list is in rows,
+    /// compressed-sparse-row form).
+    pub fn first(&self) -> &[u32] {
         &self.first
     }
-    pub(crate) fn second(&self) -> &[u32] {
+    /// The second particle of every pair, in storage order (ascending within a row).
+    pub fn second(&self) -> &[u32] {
         &self.second
     }
-    /// First pair index of row `i`: the end of rows `..i` (the total for `i = n`).
+    /// First pair index of row `i`: the end of rows `..i` (the total for `i = n`). Row `i`
+    /// holds the pairs `row_end(i)..row_end(i + 1)`, those whose first particle is `i`.
     #[inline(always)]
-    pub(crate) fn row_end(&self, i: usize) -> usize {
+    pub fn row_end(&self, i: usize) -> usize {
         self.row_start[i] as usize
     }
     /// Unwrapped positions at the last build (m), or `None` before the first build.

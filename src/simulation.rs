@@ -12,8 +12,8 @@ use std::time::Instant;
 use rayon::prelude::*;
 
 use crate::contact::{
-    BatchForces, ContactBatch, ContactLaw, LANES, LinearSpringDashpot, WallBatch, contact_batch, touching, wall_batch,
-    wall_kernel,
+    BatchForces, ContactBatch, ContactLaw, LANES, LinearSpringDashpot, WallBatch, contact_batch, touching,
+    touching_pairs, wall_batch, wall_kernel,
 };
 use crate::error::{Error, Result, check_finite, check_positive};
 use crate::geometry::{FreeSpace, Geometry, WallContact, WallKind};
@@ -556,36 +556,16 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
             let range = pair_range(b);
             let k0 = range.start;
             // Pass A: which of the block's pairs touch (cross-block pairs always pass,
-            // their forces are in the buffer). Branch-free, so the unpredictable contact
-            // test costs no mispredictions.
+            // their forces are in the buffer). Branch-free (vectorised where the CPU
+            // allows), so the unpredictable contact test costs no mispredictions.
             std::mem::swap(list, prev);
             list.clear();
             list.resize(range.len(), 0);
             let ls = list.as_mut_slice();
-            let mut kept = 0;
             let (fs, ss) = (&first[range.clone()], &second[range.clone()]);
             let m_b = fs.len();
             let hist = &mut hist[..m_b];
-            if bstart[b + 1] > bstart[b] {
-                for (q, (&i, &j)) in fs.iter().zip(ss).enumerate() {
-                    let (il, jl) = (i as usize - lo, j as usize - lo);
-                    let cross = jl >= n_b;
-                    let jj = if cross { il } else { jl };
-                    let d = geometry.min_image(x[il] - x[jj]);
-                    let keep = touching(&d, rb[il], rb[jj]) | cross;
-                    // Write unconditionally, advance only when kept.
-                    ls[kept] = q as u32;
-                    kept += usize::from(keep);
-                }
-            } else {
-                // No cross-block pairs in this block (every block on one thread).
-                for (q, (&i, &j)) in fs.iter().zip(ss).enumerate() {
-                    let (il, jl) = (i as usize - lo, j as usize - lo);
-                    let d = geometry.min_image(x[il] - x[jl]);
-                    ls[kept] = q as u32;
-                    kept += usize::from(touching(&d, rb[il], rb[jl]));
-                }
-            }
+            let kept = touching_pairs(geometry, fs, ss, lo, x, rb, 0, ls, 0);
             list.truncate(kept);
             // Ended contacts drop their history. Only the pairs that touched in the last
             // evaluation can hold one: those of `prev` missing from `list` (both ascending;

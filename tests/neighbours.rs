@@ -124,3 +124,84 @@ fn history_survives_rebuild() {
     }
     assert!(kept > 0);
 }
+
+/// The drum, with its minimum image reported as `Custom`: the engine then tests pairs with
+/// `min_image` itself, pair by pair.
+#[derive(Debug, Clone)]
+struct Opaque(Drum<Periodic>);
+
+impl Geometry for Opaque {
+    fn period(&self) -> Option<f64> {
+        self.0.period()
+    }
+    fn min_image(&self, d: Vec3) -> Vec3 {
+        self.0.min_image(d)
+    }
+    fn wrap(&self, z: f64, image: &mut i32) -> f64 {
+        self.0.wrap(z, image)
+    }
+    fn wall_contacts(&self, x: &Vec3, r: f64, t: f64, f: impl FnMut(drumdem::WallContact)) {
+        self.0.wall_contacts(x, r, t, f)
+    }
+    fn bounds(&self) -> Option<drumdem::geometry::Aabb> {
+        self.0.bounds()
+    }
+    fn validate(&self, r_max: f64, cutoff: f64) -> drumdem::Result<()> {
+        self.0.validate(r_max, cutoff)
+    }
+    fn contains(&self, x: &Vec3) -> bool {
+        self.0.contains(x)
+    }
+    fn lattice_sites(&self, spacing: f64, r_max: f64, gravity: &Vec3) -> Option<Vec<Vec3>> {
+        self.0.lattice_sites(spacing, r_max, gravity)
+    }
+}
+
+/// `touching_pairs` over the block `lo..hi` of a listed cloud against the definition:
+/// every pair whose first member is in the block, kept when it touches or when its second
+/// member lies past the block.
+fn check_touching_pairs<G: Geometry>(g: &G, x: &[Vec3], r: &[f64], lo: usize, hi: usize) -> usize {
+    use drumdem::contact::{touching, touching_pairs};
+    let mut nl = NeighbourList::new(6e-4);
+    let mut hist: Vec<()> = Vec::new();
+    nl.rebuild(g, x, x, r, &mut hist);
+    let range = nl.row_end(lo)..nl.row_end(hi);
+    let (first, second) = (&nl.first()[range.clone()], &nl.second()[range.clone()]);
+    let want: Vec<u32> = (0..first.len())
+        .filter(|&q| {
+            let (i, j) = (first[q] as usize, second[q] as usize);
+            j >= hi || touching(&g.min_image(x[i] - x[j]), r[i], r[j])
+        })
+        .map(|q| (q + 7) as u32)
+        .collect();
+    // Three values already in the output, which must survive.
+    let mut out = vec![u32::MAX; 3 + first.len()];
+    out[..3].copy_from_slice(&[1, 2, 3]);
+    let kept = touching_pairs(g, first, second, lo, &x[lo..hi], &r[lo..hi], 7, &mut out, 3);
+    assert_eq!(&out[..3], &[1, 2, 3]);
+    assert_eq!(&out[3..kept], &want[..], "touching pairs of block {lo}..{hi}");
+    want.len()
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(24))]
+
+    #[test]
+    fn touching_pairs_match_the_definition(seed in 0u64..10_000, n in 20usize..900, cut in 0.0f64..1.0) {
+        // A dense cloud (many touching pairs, many across the seam) in a short periodic
+        // drum, a capped one, and the periodic one behind an opaque minimum image (the
+        // scalar path); blocks from the whole cloud down to a slice with cross pairs.
+        let p = Drum::periodic(0.012, 0.02, 0.0);
+        let (x, r) = random_cloud(&p, n, seed, 0.012, 0.02);
+        let lo = ((n as f64 * cut * 0.5) as usize).min(n - 1);
+        let hi = (lo + 1 + (n as f64 * (1.0 - cut)) as usize).min(n);
+        let touching = check_touching_pairs(&p, &x, &r, 0, n);
+        prop_assert!(n < 200 || touching > 0);
+        check_touching_pairs(&p, &x, &r, lo, hi);
+        check_touching_pairs(&Opaque(p), &x, &r, 0, n);
+        check_touching_pairs(&Opaque(p), &x, &r, lo, hi);
+        let c = Drum::capped(0.012, 0.02, 0.0);
+        check_touching_pairs(&c, &x, &r, 0, n);
+        check_touching_pairs(&c, &x, &r, lo, hi);
+    }
+}
