@@ -20,7 +20,6 @@
 //! The paper's law is [`LinearSpringDashpot`] (Eqs. 1–2 of Third et al. 2010).
 
 use crate::error::{Error, Result, check_finite, check_positive};
-use crate::geometry::MinImage;
 use crate::math::Vec3;
 
 /// What a contact law needs to know about one contact.
@@ -654,18 +653,22 @@ pub fn evaluate_wall<L: ContactLaw>(
 ///
 /// Pair `q` of the run is (`first[q]`, `second[q]`), global particle indices; `x` and `r`
 /// hold the positions (m) and radii (m) of the block's particles, global indices
-/// `lo..lo + x.len()`. A pair whose second particle lies past the block (a cross-block
-/// pair, its force computed elsewhere) always passes. Writes `q0 + q` for every pair that
-/// passes to `out[kept..]`, in ascending order, and returns the new `kept`. Positions past
-/// the returned count may be overwritten (`out` must hold `kept + first.len()` values).
+/// `lo..lo + x.len()`. Every first particle lies in the block and every second one at or
+/// after its start (in a neighbour list, first < second). A pair whose second particle lies
+/// past the block (a cross-block pair, its force computed elsewhere) always passes;
+/// `may_cross = false` promises there are none (a cheaper loop where the test runs pair by
+/// pair). Writes `q0 + q` for every pair that passes to `out[kept..]`, in ascending order,
+/// and returns the new `kept`. Positions past the returned count may be overwritten.
 ///
 /// Two spheres touch when |min_image(x_i − x_j)|² < (r_i + r_j)², as [`touching`] tests.
-/// With an [`MinImage::Identity`] or [`MinImage::AxialPeriod`] geometry on a CPU with
-/// AVX-512, the test runs 16 pairs at a time with gathers and a compress (chosen at run time,
-/// bitwise the same decisions); otherwise pair by pair, without branches.
+/// With a geometry whose [`Geometry::min_image_kind`](crate::geometry::Geometry::min_image_kind)
+/// is the identity or a finite positive axial period, on a CPU with AVX-512F, the test runs
+/// 16 pairs at a time with gathers and a compress (chosen at run time, bitwise the same
+/// decisions); otherwise pair by pair, without branches.
 ///
-/// Panics if a first particle lies outside `lo..lo + x.len()`, or if the slices are too
-/// short.
+/// Panics if a first particle lies outside the block, a second one before it (or, with
+/// `may_cross = false`, after it), if `r` and `x` or `first` and `second` differ in length,
+/// or if `out` has fewer than `kept + first.len()` values.
 #[allow(clippy::too_many_arguments)]
 #[inline]
 pub fn touching_pairs<G: crate::geometry::Geometry>(
@@ -675,34 +678,43 @@ pub fn touching_pairs<G: crate::geometry::Geometry>(
     lo: usize,
     x: &[Vec3],
     r: &[f64],
+    may_cross: bool,
     q0: usize,
     out: &mut [u32],
     kept: usize,
 ) -> usize {
     let n_b = x.len();
     assert!(r.len() == n_b && first.len() == second.len(), "one radius per particle, one second per first");
-    assert!(out.len() >= kept + first.len(), "room for every pair");
+    assert!(kept <= out.len() && first.len() <= out.len() - kept, "room for every pair");
     #[cfg(target_arch = "x86_64")]
     {
+        use crate::geometry::MinImage;
         let image = geometry.min_image_kind();
-        let known = matches!(image, MinImage::Identity | MinImage::AxialPeriod(_));
+        let known = match image {
+            MinImage::Identity => true,
+            MinImage::AxialPeriod(l) => l > 0.0 && l.is_finite(),
+            MinImage::Custom => false,
+        };
+        // Indices, and three times the block length, fit the 32-bit lanes.
+        let fits = lo.checked_add(n_b).is_some_and(|e| e <= i32::MAX as usize)
+            && n_b <= (i32::MAX as usize - 2) / 3
+            && q0.checked_add(first.len()).is_some_and(|e| e <= u32::MAX as usize);
         let avx512 = cfg!(target_feature = "avx512f") || std::arch::is_x86_feature_detected!("avx512f");
-        if known && avx512 && lo + n_b <= i32::MAX as usize && q0 + first.len() <= u32::MAX as usize {
-            // SAFETY: the CPU supports AVX-512F (checked above); the lengths are checked
-            // above, and the kernel checks every index before it gathers.
+        if known && fits && avx512 {
+            // SAFETY: the CPU supports AVX-512F, and the lengths and index ranges are as the
+            // kernel requires (all checked above); the kernel checks every index before it
+            // gathers.
             return unsafe { touching_pairs_avx512(image, first, second, lo, x, r, q0, out, kept) };
         }
     }
-    if second.iter().all(|&j| (j as usize) < lo + n_b) {
-        // No cross-block pairs (every block on one thread): the scalar loop without the
-        // cross test.
-        touching_pairs_scalar::<G, false>(geometry, first, second, lo, x, r, q0, out, kept)
-    } else {
+    if may_cross {
         touching_pairs_scalar::<G, true>(geometry, first, second, lo, x, r, q0, out, kept)
+    } else {
+        touching_pairs_scalar::<G, false>(geometry, first, second, lo, x, r, q0, out, kept)
     }
 }
 
-/// [`touching_pairs`], pair by pair.
+/// [`touching_pairs`], pair by pair; `CROSS` allows cross-block pairs.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 fn touching_pairs_scalar<G: crate::geometry::Geometry, const CROSS: bool>(
@@ -719,8 +731,14 @@ fn touching_pairs_scalar<G: crate::geometry::Geometry, const CROSS: bool>(
     let n_b = x.len();
     let out = &mut out[..kept + first.len()];
     for (q, (&i, &j)) in first.iter().zip(second).enumerate() {
-        let (il, jl) = (i as usize - lo, j as usize - lo);
+        // A first particle outside the block fails the bounds check of x[il]; a second one
+        // before the block wraps to a large index, which fails it too (without cross pairs)
+        // or is caught here.
+        let (il, jl) = ((i as usize).wrapping_sub(lo), (j as usize).wrapping_sub(lo));
         let cross = CROSS && jl >= n_b;
+        if cross {
+            assert!(j as usize >= lo, "second particle of a pair before the block");
+        }
         let jj = if cross { il } else { jl };
         let d = geometry.min_image(x[il] - x[jj]);
         let keep = touching(&d, r[il], r[jj]) | cross;
@@ -735,13 +753,14 @@ fn touching_pairs_scalar<G: crate::geometry::Geometry, const CROSS: bool>(
 ///
 /// # Safety
 /// The CPU must support AVX-512F; `r.len() == x.len()`, `first.len() == second.len()`,
-/// `out.len() >= kept + first.len()`, `lo + x.len() <= i32::MAX` and
-/// `q0 + first.len() <= u32::MAX`.
+/// `kept + first.len() <= out.len()`, `lo + x.len() <= i32::MAX`,
+/// `3 x.len() + 2 <= i32::MAX` and `q0 + first.len() <= u32::MAX`; an axial period must be
+/// finite and positive.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
 #[allow(clippy::too_many_arguments)]
 unsafe fn touching_pairs_avx512(
-    image: MinImage,
+    image: crate::geometry::MinImage,
     first: &[u32],
     second: &[u32],
     lo: usize,
@@ -754,8 +773,9 @@ unsafe fn touching_pairs_avx512(
     use std::arch::x86_64::*;
     let n_b = x.len();
     let m = first.len();
+    let kept_at_entry = kept;
     let (period, periodic) = match image {
-        MinImage::AxialPeriod(l) => (l, true),
+        crate::geometry::MinImage::AxialPeriod(l) => (l, true),
         _ => (0.0, false),
     };
     let xp = x.as_ptr() as *const f64;
@@ -774,12 +794,14 @@ unsafe fn touching_pairs_avx512(
                 _mm512_loadu_si512(second.as_ptr().add(q) as *const __m512i),
             )
         };
+        // Unsigned: an index below `lo` wraps to a large value.
         let il = _mm512_sub_epi32(fi, lo_v);
         let jl = _mm512_sub_epi32(se, lo_v);
-        // Unsigned: an index below `lo` wraps to a large value.
-        let cross = _mm512_cmpge_epu32_mask(jl, nb_v);
         assert!(_mm512_cmpge_epu32_mask(il, nb_v) == 0, "first particle of a pair outside the block");
+        assert!(_mm512_cmplt_epu32_mask(se, lo_v) == 0, "second particle of a pair before the block");
+        let cross = _mm512_cmpge_epu32_mask(jl, nb_v);
         let jj = _mm512_mask_blend_epi32(cross, jl, il);
+        // 3 i fits an i32 lane: i < n_b <= (i32::MAX - 2) / 3.
         let i3 = _mm512_add_epi32(il, _mm512_add_epi32(il, il));
         let j3 = _mm512_add_epi32(jj, _mm512_add_epi32(jj, jj));
         let mut touch: u16 = 0;
@@ -811,21 +833,24 @@ unsafe fn touching_pairs_avx512(
                 (dx, dy, dz, sum)
             };
             if periodic {
-                // As `Drum::min_image`: d.z − L above L/2, else d.z + L below −L/2.
+                // As `Drum::min_image`: d.z − L above L/2, else d.z + L below −L/2 (for
+                // L > 0 at most one of the two holds).
                 let above = _mm512_cmp_pd_mask::<_CMP_GT_OQ>(dz, half_v);
                 let below = _mm512_cmp_pd_mask::<_CMP_LT_OQ>(dz, neg_half_v);
                 dz = _mm512_mask_sub_pd(dz, above, dz, l_v);
                 dz = _mm512_mask_add_pd(dz, below, dz, l_v);
             }
-            // |d|² as nalgebra sums it: (x² + y²) + z².
+            // |d|² as nalgebra sums it: (x² + y²) + z²; `<` is false for NaN, as in Rust.
             let d2 = _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy)), _mm512_mul_pd(dz, dz));
             let t = _mm512_cmp_pd_mask::<_CMP_LT_OQ>(d2, _mm512_mul_pd(sum, sum));
             touch |= (t as u16) << (8 * h);
         }
         let keep = touch | cross;
+        // q0 + q + 15 <= u32::MAX: the 32-bit lanes wrap to the same bits.
         let qv = _mm512_add_epi32(iota, _mm512_set1_epi32((q0 + q) as i32));
-        // SAFETY: kept <= q0-relative q (at most one kept per pair so far), so the 16
-        // values land in out[kept..kept + 16], inside out[..kept_at_entry + m].
+        // SAFETY: at most one value is kept per pair, so kept <= kept_at_entry + q, and the
+        // 16 values land in out[kept..kept + 16], inside out[..kept_at_entry + m].
+        debug_assert!(kept + 16 <= kept_at_entry + m);
         unsafe {
             _mm512_storeu_si512(out.as_mut_ptr().add(kept) as *mut __m512i, _mm512_maskz_compress_epi32(keep, qv))
         };
@@ -834,7 +859,9 @@ unsafe fn touching_pairs_avx512(
     }
     // The rest, pair by pair (as the scalar version, for this geometry).
     for q in q..m {
-        let (il, jl) = (first[q] as usize - lo, second[q] as usize - lo);
+        let (i, j) = (first[q] as usize, second[q] as usize);
+        assert!(j >= lo, "second particle of a pair before the block");
+        let (il, jl) = (i.wrapping_sub(lo), j - lo);
         let cross = jl >= n_b;
         let jj = if cross { il } else { jl };
         let mut d = x[il] - x[jj];

@@ -40,8 +40,8 @@ pub struct WallContact {
 pub enum MinImage {
     /// `min_image` returns its argument.
     Identity,
-    /// Period `L` (m) along z: `min_image` subtracts `L` from d.z when d.z > L/2 and adds
-    /// it when d.z < −L/2, and leaves x, y alone.
+    /// Period `L` (m, finite and positive) along z: `min_image` subtracts `L` from d.z when
+    /// d.z > L/2, adds it when d.z < −L/2, and leaves x, y alone.
     AxialPeriod(f64),
     /// Anything else.
     Custom,

@@ -152,10 +152,11 @@ impl NeighbourList {
     pub fn second(&self) -> &[u32] {
         &self.second
     }
-    /// First pair index of row `i`: the end of rows `..i` (the total for `i = n`). Row `i`
-    /// holds the pairs `row_end(i)..row_end(i + 1)`, those whose first particle is `i`.
+    /// Index of the first pair of row `i` (the number of pairs in rows `..i`; the total for
+    /// `i = n`): row `i` holds the pairs `row_start(i)..row_start(i + 1)`, those whose first
+    /// particle is `i`. Panics if `i` exceeds the particle count of the last build, or before the first.
     #[inline(always)]
-    pub fn row_end(&self, i: usize) -> usize {
+    pub fn row_start(&self, i: usize) -> usize {
         self.row_start[i] as usize
     }
     /// Unwrapped positions at the last build (m), or `None` before the first build.

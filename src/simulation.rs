@@ -291,7 +291,7 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
                 scale.push((hi as usize, k.clamp(0.5, 2.0)));
             }
         }
-        let pairs = |i: usize| 2 + self.neighbours.row_end(i + 1) - self.neighbours.row_end(i);
+        let pairs = |i: usize| 2 + self.neighbours.row_start(i + 1) - self.neighbours.row_start(i);
         let weight: Vec<f64> = {
             let mut at = 0;
             (0..n)
@@ -326,7 +326,7 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
         self.boundary_start.clear();
         for &(lo, hi) in &self.blocks {
             self.boundary_start.push(self.boundary.len() as u32);
-            for k in self.neighbours.row_end(lo as usize)..self.neighbours.row_end(hi as usize) {
+            for k in self.neighbours.row_start(lo as usize)..self.neighbours.row_start(hi as usize) {
                 debug_assert!(first[k] >= lo && first[k] < hi);
                 if second[k] >= hi {
                     self.boundary.push(k as u32);
@@ -375,7 +375,7 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
         let (radii, masses) = (&p.radii, &p.masses);
         let blocks = &self.blocks;
         let (boundary, bstart) = (&self.boundary, &self.boundary_start);
-        let pair_range = |b: usize| nl.row_end(blocks[b].0 as usize)..nl.row_end(blocks[b].1 as usize);
+        let pair_range = |b: usize| nl.row_start(blocks[b].0 as usize)..nl.row_start(blocks[b].1 as usize);
         // Cheap per-contact test; the worst offender is searched only on failure.
         let frac = self.max_overlap_fraction;
         // overlap > frac · min(r_i, r_j), without `min`'s NaN handling.
@@ -565,7 +565,7 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
             let (fs, ss) = (&first[range.clone()], &second[range.clone()]);
             let m_b = fs.len();
             let hist = &mut hist[..m_b];
-            let kept = touching_pairs(geometry, fs, ss, lo, x, rb, 0, ls, 0);
+            let kept = touching_pairs(geometry, fs, ss, lo, x, rb, bstart[b + 1] > bstart[b], 0, ls, 0);
             list.truncate(kept);
             // Ended contacts drop their history. Only the pairs that touched in the last
             // evaluation can hold one: those of `prev` missing from `list` (both ascending;

@@ -165,7 +165,7 @@ fn check_touching_pairs<G: Geometry>(g: &G, x: &[Vec3], r: &[f64], lo: usize, hi
     let mut nl = NeighbourList::new(6e-4);
     let mut hist: Vec<()> = Vec::new();
     nl.rebuild(g, x, x, r, &mut hist);
-    let range = nl.row_end(lo)..nl.row_end(hi);
+    let range = nl.row_start(lo)..nl.row_start(hi);
     let (first, second) = (&nl.first()[range.clone()], &nl.second()[range.clone()]);
     let want: Vec<u32> = (0..first.len())
         .filter(|&q| {
@@ -177,7 +177,8 @@ fn check_touching_pairs<G: Geometry>(g: &G, x: &[Vec3], r: &[f64], lo: usize, hi
     // Three values already in the output, which must survive.
     let mut out = vec![u32::MAX; 3 + first.len()];
     out[..3].copy_from_slice(&[1, 2, 3]);
-    let kept = touching_pairs(g, first, second, lo, &x[lo..hi], &r[lo..hi], 7, &mut out, 3);
+    let may_cross = second.iter().any(|&j| j as usize >= hi);
+    let kept = touching_pairs(g, first, second, lo, &x[lo..hi], &r[lo..hi], may_cross, 7, &mut out, 3);
     assert_eq!(&out[..3], &[1, 2, 3]);
     assert_eq!(&out[3..kept], &want[..], "touching pairs of block {lo}..{hi}");
     want.len()
@@ -204,4 +205,142 @@ proptest! {
         check_touching_pairs(&c, &x, &r, 0, n);
         check_touching_pairs(&c, &x, &r, lo, hi);
     }
+}
+
+/// The pairs of `first`/`second` that `touching_pairs` keeps for the block `lo..lo + x.len()`.
+fn kept_pairs<G: Geometry>(g: &G, first: &[u32], second: &[u32], lo: usize, x: &[Vec3], r: &[f64]) -> Vec<u32> {
+    let mut out = vec![0; first.len()];
+    let kept = drumdem::contact::touching_pairs(g, first, second, lo, x, r, true, 0, &mut out, 0);
+    out.truncate(kept);
+    out
+}
+
+/// Hand-built hard cases, through the vectorised path (on a CPU with AVX-512F) and the
+/// scalar one (the same drum behind an opaque minimum image), against the definition:
+/// exact contact (|d| = r_i + r_j, not touching), NaN positions, separations of exactly
+/// ±L/2 along the axis, a separation whose squared length rounds across (r_i + r_j)² in one
+/// summation order and not in the other, cross-block pairs, and a run that is not a whole
+/// number of 16-pair groups.
+#[test]
+fn touching_pairs_hard_cases_agree_across_paths() {
+    use drumdem::contact::touching;
+    let l = 0.02;
+    let drum = Drum::periodic(0.01, l, 0.0);
+    let mut x = vec![vec3(0.0, 0.0, 0.0)];
+    let mut r = vec![1.0e-3];
+    let mut pairs: Vec<(u32, u32)> = Vec::new();
+    let mut add = |x: &mut Vec<Vec3>, r: &mut Vec<f64>, a: Vec3, b: Vec3, ra: f64, rb: f64| {
+        x.push(a);
+        r.push(ra);
+        x.push(b);
+        r.push(rb);
+        let n = x.len() as u32;
+        pairs.push((n - 2, n - 1));
+    };
+    // |d| = r_i + r_j exactly: d = (3, 4, 0) / 1024, radii 2.5 / 1024.
+    let u = 1.0 / 1024.0;
+    add(&mut x, &mut r, vec3(3.0 * u, 4.0 * u, 0.005), vec3(0.0, 0.0, 0.005), 2.5 * u, 2.5 * u);
+    // The same, one ulp closer: touching.
+    add(
+        &mut x,
+        &mut r,
+        vec3(3.0 * u, 4.0 * u, 0.005),
+        vec3(0.0, 0.0, 0.005),
+        2.5 * u,
+        f64::from_bits((2.5 * u).to_bits() + 1),
+    );
+    // NaN positions.
+    add(&mut x, &mut r, vec3(f64::NAN, 0.0, 0.005), vec3(0.0, 0.0, 0.005), 1e-3, 1e-3);
+    add(&mut x, &mut r, vec3(0.0, 0.0, f64::NAN), vec3(0.0, 0.0, 0.005), 1e-3, 1e-3);
+    // Axial separations of exactly +L/2 and -L/2 (no shift; the shifted image would have
+    // the same length, so this only checks that nothing else changes), and just past them
+    // (shifted).
+    for (za, zb) in [(0.5 * l, 0.0), (0.0, 0.5 * l), (0.5 * l + 1e-9, 0.0), (0.0, 0.5 * l + 1e-9)] {
+        add(&mut x, &mut r, vec3(0.0, 0.0, za), vec3(0.0, 0.0, zb), 0.25 * l, 0.25 * l);
+        add(&mut x, &mut r, vec3(0.0, 0.0, za), vec3(1e-4, 0.0, zb), 0.25 * l, 0.25 * l);
+    }
+    // A separation for which (x² + y²) + z² and x² + (y² + z²) differ, with (r_i + r_j)²
+    // equal to the larger of the two: only the right order decides it.
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    let mut found = 0;
+    while found < 4 {
+        let d = vec3(rng.random_range(1e-4..2e-3), rng.random_range(1e-4..2e-3), rng.random_range(1e-4..2e-3));
+        let (a, b) = ((d.x * d.x + d.y * d.y) + d.z * d.z, d.x * d.x + (d.y * d.y + d.z * d.z));
+        let s = a.max(b).sqrt();
+        if a != b && s * s == a.max(b) {
+            add(&mut x, &mut r, d, vec3(0.0, 0.0, 0.0), 0.5 * s, 0.5 * s);
+            found += 1;
+        }
+    }
+    // Random pairs among all of the above and a few more, to fill whole and partial groups.
+    for _ in 0..40 {
+        x.push(vec3(rng.random_range(-2e-3..2e-3), rng.random_range(-2e-3..2e-3), rng.random_range(0.0..l)));
+        r.push(rng.random_range(5e-4..2e-3));
+    }
+    let n = x.len() as u32;
+    for _ in 0..45 {
+        let i = rng.random_range(0..n - 1);
+        pairs.push((i, rng.random_range(i + 1..n)));
+    }
+    pairs.sort();
+    let (first, second): (Vec<u32>, Vec<u32>) = pairs.iter().copied().unzip();
+    assert!(first.len() % 16 != 0 && first.len() > 48, "whole groups and a tail");
+    if std::arch::is_x86_feature_detected!("avx512f") {
+        eprintln!("AVX-512F present: the vectorised path is compared with the scalar one");
+    } else {
+        eprintln!("no AVX-512F: only the scalar path runs here");
+    }
+    // The whole set as one block, then a block that leaves the last particles out (their
+    // pairs become cross-block pairs and always pass).
+    for hi in [x.len(), x.len() - 20] {
+        let lo = 0;
+        let rows: Vec<usize> = (0..first.len()).filter(|&q| (first[q] as usize) < hi).collect();
+        let (f, s2): (Vec<u32>, Vec<u32>) = rows.iter().map(|&q| (first[q], second[q])).unzip();
+        let want: Vec<u32> = (0..f.len() as u32)
+            .filter(|&q| {
+                let (i, j) = (f[q as usize] as usize, s2[q as usize] as usize);
+                j >= hi || touching(&drum.min_image(x[i] - x[j]), r[i], r[j])
+            })
+            .collect();
+        let vector = kept_pairs(&drum, &f, &s2, lo, &x[..hi], &r[..hi]);
+        let scalar = kept_pairs(&Opaque(drum), &f, &s2, lo, &x[..hi], &r[..hi]);
+        assert_eq!(scalar, want, "scalar path, block 0..{hi}");
+        assert_eq!(vector, want, "vectorised path, block 0..{hi}");
+        let capped = Drum::capped(0.01, l, 0.0);
+        let want_capped: Vec<u32> = (0..f.len() as u32)
+            .filter(|&q| {
+                let (i, j) = (f[q as usize] as usize, s2[q as usize] as usize);
+                j >= hi || touching(&capped.min_image(x[i] - x[j]), r[i], r[j])
+            })
+            .collect();
+        assert_eq!(kept_pairs(&capped, &f, &s2, lo, &x[..hi], &r[..hi]), want_capped, "capped drum, block 0..{hi}");
+    }
+}
+
+/// A second particle before the block is a broken list: both paths refuse it.
+#[test]
+#[should_panic(expected = "before the block")]
+fn touching_pairs_refuse_a_second_particle_before_the_block_vectorised() {
+    let drum = Drum::periodic(0.01, 0.02, 0.0);
+    let x = vec![vec3(0.0, 0.0, 0.01); 40];
+    let r = vec![1e-3; 40];
+    // Block 10..50 (x holds its 40 particles); pair 5 names particle 3.
+    let first: Vec<u32> = (10..42).collect();
+    let mut second: Vec<u32> = (11..43).collect();
+    second[5] = 3;
+    kept_pairs(&drum, &first, &second, 10, &x, &r);
+}
+
+/// As above, through the scalar path.
+#[test]
+#[should_panic(expected = "before the block")]
+fn touching_pairs_refuse_a_second_particle_before_the_block_scalar() {
+    let drum = Opaque(Drum::periodic(0.01, 0.02, 0.0));
+    let x = vec![vec3(0.0, 0.0, 0.01); 40];
+    let r = vec![1e-3; 40];
+    let first: Vec<u32> = (10..42).collect();
+    let mut second: Vec<u32> = (11..43).collect();
+    second[5] = 3;
+    second[6] = 60;
+    kept_pairs(&drum, &first, &second, 10, &x, &r);
 }
