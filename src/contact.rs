@@ -704,7 +704,7 @@ pub fn touching_pairs<G: crate::geometry::Geometry>(
             // SAFETY: the CPU supports AVX-512F, and the lengths and index ranges are as the
             // kernel requires (all checked above); the kernel checks every index before it
             // gathers.
-            return unsafe { touching_pairs_avx512(image, first, second, lo, x, r, q0, out, kept) };
+            return unsafe { touching_pairs_avx512(geometry, image, first, second, lo, x, r, q0, out, kept) };
         }
     }
     if may_cross {
@@ -754,12 +754,14 @@ fn touching_pairs_scalar<G: crate::geometry::Geometry, const CROSS: bool>(
 /// # Safety
 /// The CPU must support AVX-512F; `r.len() == x.len()`, `first.len() == second.len()`,
 /// `kept + first.len() <= out.len()`, `lo + x.len() <= i32::MAX`,
-/// `3 x.len() + 2 <= i32::MAX` and `q0 + first.len() <= u32::MAX`; an axial period must be
-/// finite and positive.
+/// `3 x.len() + 2 <= i32::MAX` and `q0 + first.len() <= u32::MAX`; `image` must be
+/// `geometry`'s [`crate::geometry::Geometry::min_image_kind`], an axial period finite and
+/// positive.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
 #[allow(clippy::too_many_arguments)]
-unsafe fn touching_pairs_avx512(
+unsafe fn touching_pairs_avx512<G: crate::geometry::Geometry>(
+    geometry: &G,
     image: crate::geometry::MinImage,
     first: &[u32],
     second: &[u32],
@@ -857,26 +859,8 @@ unsafe fn touching_pairs_avx512(
         kept += keep.count_ones() as usize;
         q += 16;
     }
-    // The rest, pair by pair (as the scalar version, for this geometry).
-    for q in q..m {
-        let (i, j) = (first[q] as usize, second[q] as usize);
-        assert!(j >= lo, "second particle of a pair before the block");
-        let (il, jl) = (i.wrapping_sub(lo), j - lo);
-        let cross = jl >= n_b;
-        let jj = if cross { il } else { jl };
-        let mut d = x[il] - x[jj];
-        if periodic {
-            if d.z > 0.5 * period {
-                d.z -= period;
-            } else if d.z < -0.5 * period {
-                d.z += period;
-            }
-        }
-        let keep = touching(&d, r[il], r[jj]) | cross;
-        out[kept] = (q0 + q) as u32;
-        kept += usize::from(keep);
-    }
-    kept
+    // The rest, pair by pair (kept <= kept_at_entry + q, so out has room for them).
+    touching_pairs_scalar::<G, true>(geometry, &first[q..], &second[q..], lo, x, r, q0 + q, out, kept)
 }
 
 #[cfg(test)]
