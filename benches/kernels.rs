@@ -24,20 +24,20 @@ fn contact(c: &mut Criterion) {
         bch.iter(|| evaluate_pair(black_box(&law), black_box(&a), black_box(&b), &mut h, 1e-5))
     });
     // Eight sliding contacts of slightly different overlap, as the force loop batches them.
-    let mut batch = ContactBatch::default();
-    for l in 0..LANES {
-        batch.d[2][l] = 2.99e-3 - 1e-6 * l as f64;
-        batch.dv[0][l] = 0.01;
-        batch.dv[1][l] = 0.02;
-        batch.dv[2][l] = -0.1;
-        batch.wi[0][l] = 3.0;
-        batch.wi[1][l] = -2.0;
-        batch.wi[2][l] = 1.0;
-        batch.r = [[1.5e-3; LANES]; 2];
-        batch.m = [[3.5e-5; LANES]; 2];
-    }
+    // Separation (0, 0, 2.99 mm − l µm): every lane overlaps.
+    let batch = ContactBatch {
+        d: [[0.0; LANES], [0.0; LANES], std::array::from_fn(|l| 2.99e-3 - 1e-6 * l as f64)],
+        dv: [[0.01; LANES], [0.02; LANES], [-0.1; LANES]],
+        wi: [[3.0; LANES], [-2.0; LANES], [1.0; LANES]],
+        r: [[1.5e-3; LANES]; 2],
+        m: [[3.5e-5; LANES]; 2],
+        ..Default::default()
+    };
     let mut hl = [vec3(1e-6, 0.0, 0.0); LANES];
     let mut out = BatchForces::default();
+    // Every lane is a real contact (overlap > 0), as the force loop guarantees.
+    contact_batch(&law, &batch, &mut hl.clone(), 1e-5, &mut out, LANES);
+    assert!(out.overlap.iter().all(|&o| o > 0.0), "the bench's lanes overlap");
     c.bench_function("contact/contact_batch_8", |bch| {
         bch.iter(|| contact_batch(black_box(&law), black_box(&batch), &mut hl, 1e-5, &mut out, LANES))
     });

@@ -424,7 +424,8 @@ fn contact_batch_lanes<L: ContactLaw>(
     }
 }
 
-/// One lane of [`contact_batch`].
+/// One lane of [`contact_batch`]: [`contact_kernel`]'s arithmetic, repeated (calling it
+/// measured 1.5–2.5 % slower on the native build); a test holds the two equal bit for bit.
 #[inline(always)]
 fn contact_lane<L: ContactLaw>(
     law: &L,
@@ -552,7 +553,8 @@ fn wall_batch_lanes<L: ContactLaw>(
     }
 }
 
-/// One lane of [`wall_batch`].
+/// One lane of [`wall_batch`]: [`wall_kernel`]'s frictional case, repeated like
+/// [`contact_lane`]; the same test holds the two equal bit for bit.
 #[inline(always)]
 fn wall_lane<L: ContactLaw>(
     law: &L,
