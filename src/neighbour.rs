@@ -154,7 +154,8 @@ impl NeighbourList {
     }
     /// Index of the first pair of row `i` (the number of pairs in rows `..i`; the total for
     /// `i = n`): row `i` holds the pairs `row_start(i)..row_start(i + 1)`, those whose first
-    /// particle is `i`. Panics if `i` exceeds the particle count of the last build, or before the first.
+    /// particle is `i`. Panics if `i` exceeds the particle count of the last build, or
+    /// before the first build.
     #[inline(always)]
     pub fn row_start(&self, i: usize) -> usize {
         self.row_start[i] as usize
