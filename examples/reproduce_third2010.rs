@@ -110,7 +110,8 @@ where
         // Advance to the next checkpoint in slices small enough for a live progress bar.
         let target = (sim.time() + o.every).min(total);
         while sim.time() < target - 0.5 * sim.dt() {
-            sim.run_for((target - sim.time()).min(0.01))?;
+            // At least one step per slice, so that rounding can never stall the loop.
+            sim.run_steps((((target - sim.time()).min(0.01) / sim.dt()).round() as u64).max(1))?;
             bar.set_position(steps(sim.time()));
             bar.set_message(format!("t = {:.2} / {total:.2} s", sim.time()));
         }
@@ -131,7 +132,7 @@ where
     }
     bar.finish_and_clear();
     let sampler = sim.observer::<Measure>(id).expect("measure observer").sampler.clone();
-    let series = if sampler.origins() > 0 { sampler.origin_series(0).to_vec() } else { Vec::new() };
+    let series = sampler.origin_series(0).map(<[Sample]>::to_vec).unwrap_or_default();
     write_csv(dir.join("series.csv"), &series)?;
     let layer = drumdem::measure::surface_layer_speeds(sim.particles(), 0.1);
     let pct = |q: f64| layer.get(((layer.len() as f64 - 1.0) * q).round() as usize).copied().unwrap_or(0.0);
@@ -200,8 +201,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             other => return Err(format!("unknown argument {other}").into()),
         }
     }
-    if !(o.warm >= 0.0 && o.measure > 0.0 && o.every > 0.0) {
-        return Err("--warm must be >= 0, --measure and --checkpoint-every > 0".into());
+    if !(o.warm >= 0.0 && o.measure > 0.0 && o.warm.is_finite() && o.measure.is_finite()) {
+        return Err("--warm must be finite and >= 0, --measure finite and > 0 (seconds)".into());
+    }
+    // Table 1's time step: a checkpoint interval below it would never advance the run.
+    if !(o.every >= 1e-5 && o.every.is_finite()) {
+        return Err("--checkpoint-every must be finite and at least the time step, 1e-5 s".into());
     }
     std::fs::create_dir_all(&o.dir)?;
     let mut report = String::new();
@@ -235,11 +240,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let m = measured(c);
         let early = c.sampler.diffusion(false, 0.0, m / 3.0);
         report.push_str(&format!(
-            "{}: pulse of {} particles; D_ax (confined-diffusion fit, 0–{:.2} s) = {:.3e} m²/s; linear MSD fit 0–{:.2} s: {}; {}\n",
+            "{}: pulse of {} particles; D_ax (confined-diffusion fit, 0–{:.2} s) = {}; linear MSD fit 0–{:.2} s: {}; {}\n",
             c.label,
             c.sampler.tracked_ids().len(),
             m,
-            d_conf,
+            d_conf.map_or("n/a (no fit inside 1e-9 to 1e-3 m²/s)".into(), |d| format!("{d:.3e} m²/s")),
             m / 3.0,
             early.map_or("n/a".into(), |d| format!("{:.3e} ± {:.1e} m²/s ({} origins)", d.d, d.se, d.origins)),
             wall(c),
@@ -307,7 +312,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             chart(&o.dir.join("fig3_mean_seeds.svg"), "Mean axial displacement, other seeds", "<dz> (m)", &curves)?;
         }
     }
-    if let Some((c, pts, d)) = &capped_fit {
+    if let Some((c, pts, Some(d))) = &capped_fit {
         chart(
             &o.dir.join("fig4_capped_msd.svg"),
             &format!("Capped ends ({}): MSD of the central pulse", c.label),

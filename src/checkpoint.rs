@@ -138,7 +138,7 @@ impl<'a> Reader<'a> {
             )));
         }
         let len = u64::from_le_bytes(file[12..20].try_into().expect("8 bytes")) as usize;
-        if file.len() != 20 + len + 8 {
+        if len.checked_add(28) != Some(file.len()) {
             return Err(bad(format!("truncated or padded: payload of {len} bytes in a file of {} bytes", file.len())));
         }
         let payload = &file[20..20 + len];

@@ -128,12 +128,16 @@ impl LinearSpringDashpot {
 }
 
 /// Closed form of a damped linear collision with the no-attraction cutoff: returns the time
-/// until F_n = 0 and the restitution coefficient, for ζ < 1/√2.
+/// until F_n = 0 and the restitution coefficient, for damping ratio 0 ≤ ζ < 1.
+///
+/// t_c = [π − atan2(2βω_d, ω_d² − β²)] / ω_d, e = exp(−β t_c), with β = ζω₀ and
+/// ω_d = ω₀√(1 − ζ²). For ζ < 1/√2 this is `SCENE.md`'s form with `atan`; the two-argument
+/// arctangent keeps it right above 1/√2, where ω_d² − β² turns negative.
 pub fn cutoff_collision(kn: f64, zeta: f64, m_eff: f64) -> (f64, f64) {
     let w0 = (kn / m_eff).sqrt();
     let wd = w0 * (1.0 - zeta * zeta).sqrt();
     let beta = zeta * w0;
-    let tc = (std::f64::consts::PI - (2.0 * beta * wd / (wd * wd - beta * beta)).atan()) / wd;
+    let tc = (std::f64::consts::PI - (2.0 * beta * wd).atan2(wd * wd - beta * beta)) / wd;
     (tc, (-beta * tc).exp())
 }
 

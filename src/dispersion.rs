@@ -205,9 +205,10 @@ impl AxialSampler {
         self.origins.len()
     }
 
-    /// The series of origin `k` (0 = the first, the paper's single series).
-    pub fn origin_series(&self, k: usize) -> &[Sample] {
-        &self.origins[k].series
+    /// The series of origin `k` (0 = the first, the paper's single series), or `None` when
+    /// fewer than `k + 1` origins have started.
+    pub fn origin_series(&self, k: usize) -> Option<&[Sample]> {
+        self.origins.get(k).map(|o| o.series.as_slice())
     }
 
     /// The series averaged over all origins that reached each lag.
@@ -230,7 +231,13 @@ impl AxialSampler {
     /// D_ax = slope / 2 of the drift-corrected variance (`corrected = true`, Eq. 4) or of the
     /// MSD (Eq. 3) over lags in `[lo, hi]` (s), averaged over the origins that cover the
     /// window; the error is the standard error of the per-origin values.
+    ///
+    /// `None` when no particle is tracked (a pulse band that held none at the first
+    /// sample) or no origin's series covers the window.
     pub fn diffusion(&self, corrected: bool, lo: f64, hi: f64) -> Option<Diffusion> {
+        if self.ids.is_empty() {
+            return None;
+        }
         let pick = |s: &Sample| if corrected { s.corrected } else { s.msd };
         let per: Vec<f64> = self
             .origins
@@ -270,7 +277,11 @@ impl AxialSampler {
 
     /// Mean axial velocity of the tracked set between `lo` and `hi` (s after the first
     /// origin), m/s: the least-squares slope of ⟨Δz⟩.
+    /// `None` when no particle is tracked or the window holds fewer than two samples.
     pub fn mean_velocity(&self, lo: f64, hi: f64) -> Option<f64> {
+        if self.ids.is_empty() {
+            return None;
+        }
         let o = self.origins.first()?;
         fit_line(o.series.iter().map(|s| (s.t, s.mean)), lo, hi).map(|f| f.slope)
     }
@@ -356,11 +367,24 @@ pub fn confined_msd(d: f64, t: f64, a: f64, b: f64, l: f64) -> f64 {
 }
 
 /// Fits `d` (m²/s) of [`confined_msd`] to measured (t, MSD) points by least squares
-/// (golden-section search between `d_lo` and `d_hi`).
-pub fn fit_confined(points: &[(f64, f64)], a: f64, b: f64, l: f64, d_lo: f64, d_hi: f64) -> f64 {
+/// (golden-section search in log d between `d_lo` and `d_hi`).
+///
+/// `None` when there is nothing to fit or the fit is not trustworthy: no points, a pulse
+/// that is not `0 ≤ a < b ≤ l`, a bracket that is not `0 < d_lo < d_hi < ∞`, a non-finite
+/// cost (a non-finite point), or a best fit at an end of the bracket (the minimum lies
+/// outside it: widen the bracket).
+pub fn fit_confined(points: &[(f64, f64)], a: f64, b: f64, l: f64, d_lo: f64, d_hi: f64) -> Option<f64> {
+    let pulse_ok = 0.0 <= a && a < b && b <= l && l.is_finite();
+    if points.is_empty() || !pulse_ok || !(0.0 < d_lo && d_lo < d_hi && d_hi.is_finite()) {
+        return None;
+    }
     let cost = |d: f64| points.iter().map(|&(t, m)| (confined_msd(d, t, a, b, l) - m).powi(2)).sum::<f64>();
+    if !cost(d_lo).is_finite() || !cost(d_hi).is_finite() {
+        return None;
+    }
     let g = 0.5 * (5f64.sqrt() - 1.0);
-    let (mut lo, mut hi) = (d_lo.ln(), d_hi.ln());
+    let (lo0, hi0) = (d_lo.ln(), d_hi.ln());
+    let (mut lo, mut hi) = (lo0, hi0);
     let mut x1 = hi - g * (hi - lo);
     let mut x2 = lo + g * (hi - lo);
     let (mut f1, mut f2) = (cost(x1.exp()), cost(x2.exp()));
@@ -379,7 +403,11 @@ pub fn fit_confined(points: &[(f64, f64)], a: f64, b: f64, l: f64, d_lo: f64, d_
             f2 = cost(x2.exp());
         }
     }
-    (0.5 * (lo + hi)).exp()
+    let best = 0.5 * (lo + hi);
+    // 40 golden-section steps shrink the bracket to 0.618^40 ≈ 4e-9 of its width: a best fit
+    // within 1e-6 of an end means the minimum was not inside.
+    let edge = 1e-6 * (hi0 - lo0);
+    (best - lo0 > edge && hi0 - best > edge && f1.is_finite() && f2.is_finite()).then(|| best.exp())
 }
 
 /// Writes a series as CSV: `t_s,mean_dz_m,msd_m2,corrected_var_m2`.

@@ -81,7 +81,9 @@ pub enum Error {
         /// Why (which region or spacing).
         reason: String,
     },
-    /// A particle given explicitly lies (partly) outside the geometry.
+    /// The centre of a particle given explicitly lies outside the geometry. (A sphere whose
+    /// centre is inside but which cuts a wall is accepted; if it cuts deeper than the
+    /// overlap guard allows, the first step reports [`Error::ExcessiveOverlap`].)
     #[error("particle {id} at ({x}, {y}, {z}) m lies outside the geometry")]
     ParticleOutside {
         /// Particle id.

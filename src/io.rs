@@ -71,6 +71,11 @@ pub fn parse_lammps_data(text: &str) -> Result<Vec<DataAtom>, DataError> {
         let v: f64 = t.parse().map_err(|_| DataError::Parse { line, what: format!("bad {what} {t:?}") })?;
         if v.is_finite() { Ok(v) } else { Err(DataError::Parse { line, what: format!("non-finite {what}") }) }
     };
+    // Ids, types and counts are non-negative integers (no sign, no fraction).
+    let int = |tok: Option<&str>, line: usize, what: &str| -> Result<u64, DataError> {
+        let t = tok.ok_or_else(|| DataError::Parse { line, what: format!("missing {what}") })?;
+        t.parse().map_err(|_| DataError::Parse { line, what: format!("bad {what} {t:?} (a non-negative integer)") })
+    };
     for (k, raw) in text.lines().enumerate() {
         let line = k + 1;
         if k == 0 {
@@ -93,22 +98,25 @@ pub fn parse_lammps_data(text: &str) -> Result<Vec<DataAtom>, DataError> {
         match section {
             Section::Header => {
                 if content.ends_with(" atoms") {
-                    expected = Some(num(it.next(), line, "atom count")? as usize);
+                    expected = Some(int(it.next(), line, "atom count")? as usize);
                 }
             }
             Section::Atoms => {
-                let id = num(it.next(), line, "atom id")? as u64;
-                let kind = num(it.next(), line, "atom type")? as u32;
+                let id = int(it.next(), line, "atom id")?;
+                let kind = u32::try_from(int(it.next(), line, "atom type")?)
+                    .map_err(|_| DataError::Parse { line, what: "atom type too large".into() })?;
                 let diameter = num(it.next(), line, "diameter")?;
                 let density = num(it.next(), line, "density")?;
                 let x = num(it.next(), line, "x")?;
                 let y = num(it.next(), line, "y")?;
                 let z = num(it.next(), line, "z")?;
                 let init = ParticleInit::at_rest(vec3(x, y, z), 0.5 * diameter);
-                atoms.insert(id, DataAtom { id, kind, density, init });
+                if atoms.insert(id, DataAtom { id, kind, density, init }).is_some() {
+                    return Err(DataError::Parse { line, what: format!("atom id {id} appears twice") });
+                }
             }
             Section::Velocities => {
-                let id = num(it.next(), line, "atom id")? as u64;
+                let id = int(it.next(), line, "atom id")?;
                 let mut v = [0.0; 6];
                 for (c, name) in v.iter_mut().zip(["vx", "vy", "vz", "wx", "wy", "wz"]) {
                     *c = num(it.next(), line, name)?;
@@ -145,5 +153,21 @@ mod tests {
         assert_eq!(a[1].init.position, vec3(0.1, 0.2, 0.3));
         assert!(parse_lammps_data("t\n\nAtoms\n\n1 1 x 2500 0 0 0\n").is_err());
         assert!(parse_lammps_data("t\n3 atoms\nAtoms\n\n1 1 1 2500 0 0 0\n").is_err());
+    }
+
+    #[test]
+    fn refuses_bad_ids_and_types() {
+        let atoms = |body: &str| parse_lammps_data(&format!("t\n\nAtoms\n\n{body}"));
+        for (what, body, expect) in [
+            ("duplicate id", "1 1 2e-3 2500 0 0 0\n1 1 2e-3 2500 0.1 0 0\n", "appears twice"),
+            ("fractional id", "2.7 1 2e-3 2500 0 0 0\n", "bad atom id \"2.7\""),
+            ("negative id", "-5 1 2e-3 2500 0 0 0\n", "bad atom id \"-5\""),
+            ("negative type", "1 -1 2e-3 2500 0 0 0\n", "bad atom type \"-1\""),
+            ("huge type", "1 99999999999 2e-3 2500 0 0 0\n", "atom type too large"),
+        ] {
+            let err = atoms(body).expect_err(what).to_string();
+            assert!(err.contains(expect), "{what}: {err}");
+        }
+        assert!(parse_lammps_data("t\n2.5 atoms\nAtoms\n\n1 1 1 2500 0 0 0\n").is_err(), "fractional count");
     }
 }

@@ -154,6 +154,18 @@ impl Particles {
         };
         for (k, q) in inits.iter().enumerate() {
             check_positive("particle radius", q.radius)?;
+            // Radius and density must give a finite, positive mass and moment of inertia.
+            let m = sphere_mass(density, q.radius);
+            let inertia = 0.4 * m * q.radius * q.radius;
+            for (name, v) in [("particle mass", m), ("particle moment of inertia", inertia)] {
+                if !(v.is_finite() && v > 0.0 && (1.0 / v).is_finite()) {
+                    return Err(Error::OutOfRange {
+                        name,
+                        value: v,
+                        range: "(0, inf) with a finite inverse: change the radius or the density",
+                    });
+                }
+            }
             for (name, v) in [
                 ("particle position", &q.position),
                 ("particle velocity", &q.velocity),
@@ -164,7 +176,16 @@ impl Particles {
                     check_finite(name, bad)?;
                 }
             }
-            let m = sphere_mass(density, q.radius);
+            // The periodic image count is an i32: a centre a billion periods out is refused.
+            if let Some(l) = period
+                && (q.position.z / l).abs() >= 1e9
+            {
+                return Err(Error::OutOfRange {
+                    name: "particle axial position / period",
+                    value: q.position.z / l,
+                    range: "(-1e9, 1e9)",
+                });
+            }
             p.ids.push(k as u32);
             p.positions.push(q.position);
             p.velocities.push(q.velocity);
@@ -172,7 +193,7 @@ impl Particles {
             p.radii.push(q.radius);
             p.masses.push(m);
             p.inv_masses.push(1.0 / m);
-            p.inv_inertias.push(1.0 / (0.4 * m * q.radius * q.radius));
+            p.inv_inertias.push(1.0 / inertia);
         }
         Ok(p)
     }
@@ -300,6 +321,9 @@ pub fn permute_vec<T: Copy + Send + Sync>(v: &mut Vec<T>, order: &[u32]) {
     *v = order.par_iter().with_min_len(2048).map(|&o| old[o as usize]).collect();
 }
 
+/// Most lattice sites a fill may list (about 0.5 GB of positions).
+const MAX_LATTICE_SITES: usize = 20_000_000;
+
 /// Generates the paper's initial state: lattice sites in `geometry`, sizes from `sizes`,
 /// velocities uniform per component with zero net momentum. Deterministic in `seed`.
 pub(crate) fn lattice_fill<G: Geometry>(
@@ -314,11 +338,26 @@ pub(crate) fn lattice_fill<G: Geometry>(
     let spacing = fill.spacing.unwrap_or(1.05 * sizes.max_diameter);
     check_positive("fill spacing", spacing)?;
     check_finite("fill speed", fill.speed)?;
-    if fill.speed < 0.0 {
-        return Err(Error::OutOfRange { name: "fill speed", value: fill.speed, range: "[0, inf)" });
+    // Above a quarter of f64::MAX the width of the sampling range (2 × speed) overflows.
+    if !(0.0..=f64::MAX / 4.0).contains(&fill.speed) {
+        return Err(Error::OutOfRange { name: "fill speed", value: fill.speed, range: "[0, f64::MAX / 4]" });
     }
     if spacing < sizes.max_diameter {
         return Err(Error::OutOfRange { name: "fill spacing", value: spacing, range: "[largest diameter, inf)" });
+    }
+    // The geometry lists every site before the lowest are taken: refuse a lattice that would
+    // not fit in memory (tiny particles in a large container) instead of aborting on the
+    // allocation.
+    if let Some(b) = geometry.bounds() {
+        let extent = b.max - b.min;
+        let sites: f64 = (0..3).map(|a| (extent[a] / spacing).floor() + 1.0).product();
+        if sites > MAX_LATTICE_SITES as f64 {
+            return Err(Error::OutOfRange {
+                name: "lattice sites of the fill (container extent / fill spacing, per axis, multiplied)",
+                value: sites,
+                range: "[0, 2e7]: choose a larger fill spacing or diameter, or place the particles yourself",
+            });
+        }
     }
     let sites = geometry.lattice_sites(spacing, r_max, gravity).ok_or_else(|| Error::FillImpossible {
         requested: fill.count,

@@ -22,6 +22,10 @@ use crate::math::{Vec3, vec3};
 use crate::neighbour::NeighbourList;
 use crate::particles::{Fill, ParticleInit, Particles, SizeDistribution, lattice_fill};
 
+/// Most threads a simulation may ask for (far past any core count; a pool of tens of
+/// thousands of threads takes minutes to start).
+const MAX_THREADS: usize = 1024;
+
 /// Gravity of Table 1: 9.81 m/s² along −y, perpendicular to the drum axis.
 pub const TABLE1_GRAVITY: Vec3 = Vec3::new(0.0, -9.81, 0.0);
 
@@ -1210,7 +1214,8 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
 
     /// Restores a checkpoint written by [`Self::save_checkpoint`] into this simulation,
     /// which must have been built from the same scene. Nothing is changed unless the whole
-    /// checkpoint is valid.
+    /// checkpoint is valid (an observer that refuses its saved state is given back the state
+    /// it had, through its own [`Observer::save`] and [`Observer::load`]).
     pub fn restore_checkpoint(&mut self, path: impl AsRef<std::path::Path>) -> Result<()> {
         let path = path.as_ref();
         let bytes = std::fs::read(path).map_err(|e| Error::checkpoint(format!("{}: {e}", path.display())))?;
@@ -1261,10 +1266,21 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
             obs_states.push(if r.u64()? == 1 { Some(r.bytes()?) } else { None });
         }
         r.done()?;
-        // Everything read and checked: commit.
-        for (o, st) in self.observers.iter_mut().zip(obs_states) {
-            if let (Some((_, o)), Some(b)) = (o.as_mut(), st) {
-                o.load(&b)?;
+        // Everything read and checked. The observers check their own states as they load
+        // them: if one refuses, those already loaded (and the one that refused) get back the
+        // state they saved just before, and nothing else has been changed.
+        let mut before: Vec<(usize, Option<Vec<u8>>)> = Vec::new();
+        for (k, st) in obs_states.into_iter().enumerate() {
+            let (Some((_, o)), Some(b)) = (self.observers[k].as_mut(), st) else { continue };
+            before.push((k, o.save()));
+            if let Err(e) = o.load(&b) {
+                for (k, old) in before {
+                    if let (Some((_, o)), Some(old)) = (self.observers[k].as_mut(), old) {
+                        // The state came from the observer itself a moment ago.
+                        let _ = o.load(&old);
+                    }
+                }
+                return Err(e);
             }
         }
         self.integrator = integrator;
@@ -1518,7 +1534,7 @@ impl<L: ContactLaw, G: Geometry, I: Integrator + Clone> SimulationBuilder<L, G, 
         self.seed = seed;
         self
     }
-    /// Number of rayon threads (0 = all available). Results do not depend on it.
+    /// Number of rayon threads (0 = all available, at most 1024). Results do not depend on it.
     pub fn threads(mut self, threads: usize) -> Self {
         self.threads = threads;
         self
@@ -1573,6 +1589,9 @@ impl<L: ContactLaw, G: Geometry, I: Integrator + Clone> SimulationBuilder<L, G, 
         }
         if self.steps_per_collision == 0 {
             return Err(Error::NotPositive { name: "steps per collision", value: 0.0 });
+        }
+        if self.threads > MAX_THREADS {
+            return Err(Error::OutOfRange { name: "threads", value: self.threads as f64, range: "[0, 1024]" });
         }
         if self.explicit.is_empty() && self.fill.is_none() {
             return Err(Error::NoParticles);

@@ -134,7 +134,7 @@ fn dispersion_sampling_resumes_bitwise() {
     for k in 0..4 {
         assert_eq!(sa.origin_series(k), sb.origin_series(k), "origin {k}");
     }
-    assert!(sa.origin_series(0).len() > 30);
+    assert!(sa.origin_series(0).unwrap().len() > 30);
 }
 
 #[test]
@@ -147,4 +147,35 @@ fn a_checkpoint_taken_before_the_first_step_restores() {
     a.run_steps(200).unwrap();
     b.run_steps(200).unwrap();
     assert!(state(&a) == state(&b), "restart from step 0 differs from the uninterrupted run");
+}
+
+/// Saves a state and refuses every state it is given.
+struct Picky;
+impl Observer for Picky {
+    fn observe(&mut self, _: &Frame<'_>) {}
+    fn save(&self) -> Option<Vec<u8>> {
+        Some(vec![1])
+    }
+    fn load(&mut self, _: &[u8]) -> drumdem::Result<()> {
+        Err(Error::checkpoint("picky"))
+    }
+}
+
+#[test]
+fn an_observer_that_refuses_its_state_leaves_the_others_unchanged() {
+    let mut a = builder(1).build().unwrap();
+    a.attach(10, Tally::default());
+    a.attach(10, Picky);
+    a.run_steps(200).unwrap();
+    let bytes = a.checkpoint_bytes();
+    let mut b = builder(1).build().unwrap();
+    let tb = b.attach(10, Tally::default());
+    b.attach(10, Picky);
+    b.run_steps(30).unwrap();
+    let (before, tally) = (state(&b), b.observer::<Tally>(tb).map(|t| (t.calls, t.energy.to_bits())).unwrap());
+    let err = b.restore_bytes(&bytes).unwrap_err();
+    assert!(err.to_string().contains("picky"), "{err}");
+    assert!(state(&b) == before, "the simulation changed");
+    let after = b.observer::<Tally>(tb).map(|t| (t.calls, t.energy.to_bits())).unwrap();
+    assert_eq!(after, tally, "the first observer kept the refused checkpoint's state");
 }

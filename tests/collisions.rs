@@ -101,6 +101,46 @@ fn closed_form_constants() {
     approx::assert_relative_eq!(law.force_duration(m), 5.200e-4, max_relative = 3e-4);
 }
 
+/// The closed form against a direct integration of m ẍ = −max(0, k x + c ẋ) (RK4, 2·10⁵
+/// steps per collision), for damping ratios on both sides of 1/√2, where ω_d² − β² changes
+/// sign (a one-argument arctangent gets the wrong branch there).
+#[test]
+fn closed_form_matches_direct_integration_for_any_damping_ratio() {
+    for eta in [0.0, 0.22, 0.5, 0.7, 0.72, 0.9, 0.99] {
+        let law = LinearSpringDashpot { eta_n: eta, ..LinearSpringDashpot::table1() };
+        let (kn, m) = (law.kn, 1.0e-5);
+        let c = 2.0 * eta * (kn * m).sqrt();
+        let accel = |x: f64, v: f64| -((kn * x + c * v).max(0.0)) / m;
+        let t_ref = std::f64::consts::PI * (m / kn).sqrt();
+        let h = t_ref / 2.0e5;
+        let (mut x, mut v, mut t) = (0.0f64, 1.0f64, 0.0f64);
+        // Integrate until the normal force returns to zero (after the first step).
+        loop {
+            let (k1x, k1v) = (v, accel(x, v));
+            let (k2x, k2v) = (v + 0.5 * h * k1v, accel(x + 0.5 * h * k1x, v + 0.5 * h * k1v));
+            let (k3x, k3v) = (v + 0.5 * h * k2v, accel(x + 0.5 * h * k2x, v + 0.5 * h * k2v));
+            let (k4x, k4v) = (v + h * k3v, accel(x + h * k3x, v + h * k3v));
+            let (xn, vn) =
+                (x + h / 6.0 * (k1x + 2.0 * k2x + 2.0 * k3x + k4x), v + h / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v));
+            if kn * xn + c * vn <= 0.0 {
+                // Linear interpolation of the force's zero within the step.
+                let (f0, f1) = (kn * x + c * v, kn * xn + c * vn);
+                let s = f0 / (f0 - f1);
+                t += s * h;
+                v += s * (vn - v);
+                break;
+            }
+            (x, v, t) = (xn, vn, t + h);
+            assert!(t < 10.0 * t_ref, "eta {eta}: the force never returned to zero");
+        }
+        let (tc, e) = drumdem::contact::cutoff_collision(kn, eta, m);
+        approx::assert_relative_eq!(tc, t, max_relative = 1e-4);
+        approx::assert_relative_eq!(e, -v, max_relative = 1e-4);
+        approx::assert_relative_eq!(law.restitution(), e, max_relative = 1e-12);
+        approx::assert_relative_eq!(law.force_duration(m), tc);
+    }
+}
+
 /// Where contact starts within a step changes the discrete result at first order in dt;
 /// every phase must meet the tolerance.
 const PHASES: [f64; 5] = [0.01, 0.25, 0.5, 0.75, 0.99];

@@ -99,9 +99,9 @@ fn a_pulse_between_reflecting_walls_is_fitted_by_the_confined_solution() {
     walk(&mut s, 3000, 600, 0.5, D, 0.0, Some(l), 5);
     let n_tracked = s.tracked_ids().len();
     assert!(n_tracked > 1900 && n_tracked < 2050, "pulse holds {n_tracked}");
-    let series = s.origin_series(0).to_vec();
+    let series = s.origin_series(0).unwrap().to_vec();
     let points: Vec<(f64, f64)> = series.iter().map(|x| (x.t, x.msd)).collect();
-    let d_conf = fit_confined(&points, a, b, l, 1e-7, 1e-4);
+    let d_conf = fit_confined(&points, a, b, l, 1e-7, 1e-4).expect("a fit inside the bracket");
     let linear = fit_line(points.iter().copied(), 0.0, 300.0).unwrap().slope / 2.0;
     let early = fit_line(points.iter().copied(), 0.0, 50.0).unwrap().slope / 2.0;
     println!("confined fit D = {d_conf:.4e}; linear over 0–300 s {linear:.4e}; linear over 0–50 s {early:.4e}");
@@ -119,5 +119,31 @@ fn missing_ids_are_an_error_not_a_panic() {
     assert!(s.record_values(0.1, &[1, 2], &[0.0, 0.1]).is_err());
     assert!(s.record_values(0.1, &[1, 2, 3], &[0.0]).is_err());
     s.record_values(0.2, &[3, 2, 1], &[0.2, 0.1, 0.0]).unwrap();
-    assert_eq!(s.origin_series(0).len(), 2);
+    assert_eq!(s.origin_series(0).unwrap().len(), 2);
+    assert!(s.origin_series(1).is_none());
+}
+
+#[test]
+fn nothing_tracked_or_nothing_to_fit_gives_none() {
+    // A pulse band that holds no particle at the first sample.
+    let mut s = AxialSampler::new(Tracked::Pulse { lo: 1.0, hi: 2.0 }, 1, 3);
+    for k in 0..20 {
+        s.record_values(k as f64, &[0, 1], &[0.1 * k as f64, -0.1 * k as f64]).unwrap();
+    }
+    assert!(s.tracked_ids().is_empty());
+    assert!(s.diffusion(false, 0.0, 10.0).is_none());
+    assert!(s.diffusion(true, 0.0, 10.0).is_none());
+    assert!(s.mean_velocity(0.0, 10.0).is_none());
+    assert!(AxialSampler::new(Tracked::All, 1, 1).origin_series(0).is_none());
+    // The confined fit refuses what it cannot fit.
+    let (l, a, b) = (0.152, 0.026, 0.126);
+    let pts: Vec<(f64, f64)> = (1..50).map(|k| (k as f64, confined_msd(D, k as f64, a, b, l))).collect();
+    let d = fit_confined(&pts, a, b, l, 1e-9, 1e-3).unwrap();
+    assert!((d - D).abs() < 1e-3 * D, "{d}");
+    assert!(fit_confined(&[], a, b, l, 1e-9, 1e-3).is_none(), "no points");
+    assert!(fit_confined(&pts, b, a, l, 1e-9, 1e-3).is_none(), "a > b");
+    assert!(fit_confined(&pts, a, b, l, 0.0, 1e-3).is_none(), "d_lo = 0");
+    assert!(fit_confined(&pts, a, b, l, 1e-3, 1e-9).is_none(), "d_lo > d_hi");
+    assert!(fit_confined(&pts, a, b, l, 1e-4, 1e-3).is_none(), "the minimum below the bracket");
+    assert!(fit_confined(&[(1.0, f64::NAN)], a, b, l, 1e-9, 1e-3).is_none(), "a NaN point");
 }

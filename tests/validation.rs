@@ -104,6 +104,39 @@ fn bad_settings_are_refused_with_named_errors() {
             drum().sizes(SizeDistribution { min_diameter: 3e-3, max_diameter: 2e-3 }).build().map(|_| ()),
             "maximum diameter",
         ),
+        // Before the check, the lattice of 0.1 mm spheres in the Table 1 drum asked for 24 GB
+        // and aborted the process.
+        (
+            "lattice too large",
+            SimulationBuilder::table1(Drum::<Periodic>::table1())
+                .sizes(SizeDistribution::monodisperse(1e-4))
+                .fill(Fill::lattice(10))
+                .build()
+                .map(|_| ()),
+            "lattice sites of the fill",
+        ),
+        (
+            "huge fill speed",
+            drum().fill(Fill { speed: 1e308, ..Fill::lattice(50) }).build().map(|_| ()),
+            "is outside the allowed range [0, f64::MAX / 4]",
+        ),
+        (
+            "infinite mass",
+            SimulationBuilder::new().add_particle(ParticleInit::at_rest(Vec3::zeros(), 1e103)).build().map(|_| ()),
+            "particle mass = inf is outside",
+        ),
+        ("overflowing density", drum().density(1e308).build().map(|_| ()), "particle mass = inf is outside"),
+        (
+            "vanishing mass",
+            SimulationBuilder::new().add_particle(ParticleInit::at_rest(Vec3::zeros(), 1e-120)).build().map(|_| ()),
+            "particle mass = 0 is outside",
+        ),
+        (
+            "a billion periods out",
+            drum().add_particle(ParticleInit::at_rest(vec3(0.0, 0.0, 1e9), 1.5e-3)).build().map(|_| ()),
+            "particle axial position / period",
+        ),
+        ("too many threads", drum().threads(30_000).build().map(|_| ()), "threads = 30000 is outside"),
     ];
     for (what, result, expect) in cases {
         let err = result.expect_err(what);
