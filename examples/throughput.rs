@@ -68,9 +68,6 @@ fn parse() -> std::result::Result<Args, String> {
     if a.steps == 0 {
         return Err("--steps must be at least 1".into());
     }
-    if a.threads == 0 {
-        return Err("--threads must be at least 1".into());
-    }
     if a.state.is_none() && !lattice {
         let file = if a.ends == "capped" { "state_spun_walls.data" } else { "state_spun_pbc.data" };
         let p = format!("../shared/peers/data/{file}");

@@ -74,8 +74,13 @@ pub fn parse_lammps_data(text: &str) -> Result<Vec<DataAtom>, DataError> {
     // Ids, types and counts are non-negative integers (no sign, no fraction).
     let int = |tok: Option<&str>, line: usize, what: &str| -> Result<u64, DataError> {
         let t = tok.ok_or_else(|| DataError::Parse { line, what: format!("missing {what}") })?;
-        t.parse().map_err(|_| DataError::Parse { line, what: format!("bad {what} {t:?} (a non-negative integer)") })
+        let bad = || DataError::Parse { line, what: format!("bad {what} {t:?} (a non-negative integer)") };
+        if !t.bytes().all(|b| b.is_ascii_digit()) {
+            return Err(bad());
+        }
+        t.parse().map_err(|_| bad())
     };
+    let mut with_velocity = std::collections::BTreeSet::new();
     for (k, raw) in text.lines().enumerate() {
         let line = k + 1;
         if k == 0 {
@@ -105,6 +110,9 @@ pub fn parse_lammps_data(text: &str) -> Result<Vec<DataAtom>, DataError> {
                 let id = int(it.next(), line, "atom id")?;
                 let kind = u32::try_from(int(it.next(), line, "atom type")?)
                     .map_err(|_| DataError::Parse { line, what: "atom type too large".into() })?;
+                if kind == 0 {
+                    return Err(DataError::Parse { line, what: "atom type 0 (types start at 1)".into() });
+                }
                 let diameter = num(it.next(), line, "diameter")?;
                 let density = num(it.next(), line, "density")?;
                 let x = num(it.next(), line, "x")?;
@@ -117,6 +125,9 @@ pub fn parse_lammps_data(text: &str) -> Result<Vec<DataAtom>, DataError> {
             }
             Section::Velocities => {
                 let id = int(it.next(), line, "atom id")?;
+                if !with_velocity.insert(id) {
+                    return Err(DataError::Parse { line, what: format!("velocity of atom {id} given twice") });
+                }
                 let mut v = [0.0; 6];
                 for (c, name) in v.iter_mut().zip(["vx", "vy", "vz", "wx", "wy", "wz"]) {
                     *c = num(it.next(), line, name)?;
@@ -164,6 +175,9 @@ mod tests {
             ("negative id", "-5 1 2e-3 2500 0 0 0\n", "bad atom id \"-5\""),
             ("negative type", "1 -1 2e-3 2500 0 0 0\n", "bad atom type \"-1\""),
             ("huge type", "1 99999999999 2e-3 2500 0 0 0\n", "atom type too large"),
+            ("type 0", "1 0 2e-3 2500 0 0 0\n", "atom type 0"),
+            ("signed id", "+5 1 2e-3 2500 0 0 0\n", "bad atom id \"+5\""),
+            ("velocity twice", "1 1 2e-3 2500 0 0 0\n\nVelocities\n\n1 0 0 0 0 0 0\n1 1 0 0 0 0 0\n", "given twice"),
         ] {
             let err = atoms(body).expect_err(what).to_string();
             assert!(err.contains(expect), "{what}: {err}");

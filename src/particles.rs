@@ -321,8 +321,11 @@ pub fn permute_vec<T: Copy + Send + Sync>(v: &mut Vec<T>, order: &[u32]) {
     *v = order.par_iter().with_min_len(2048).map(|&o| old[o as usize]).collect();
 }
 
-/// Most lattice sites a fill may list (about 0.5 GB of positions).
+/// Lattice sites a fill may always list (about 0.5 GB of positions) ...
 const MAX_LATTICE_SITES: usize = 20_000_000;
+/// ... and, for larger fills, per particle placed (the simulation holds about 50 times
+/// more per particle than a site takes).
+const SITES_PER_PARTICLE: f64 = 8.0;
 
 /// Generates the paper's initial state: lattice sites in `geometry`, sizes from `sizes`,
 /// velocities uniform per component with zero net momentum. Deterministic in `seed`.
@@ -345,17 +348,17 @@ pub(crate) fn lattice_fill<G: Geometry>(
     if spacing < sizes.max_diameter {
         return Err(Error::OutOfRange { name: "fill spacing", value: spacing, range: "[largest diameter, inf)" });
     }
-    // The geometry lists every site before the lowest are taken: refuse a lattice that would
-    // not fit in memory (tiny particles in a large container) instead of aborting on the
-    // allocation.
+    // The geometry lists every site before the lowest are taken: refuse a lattice far larger
+    // than the fill (tiny particles in a large container) instead of aborting on the
+    // allocation. The count is of the bounding box's sites, about 1.3× a drum's.
     if let Some(b) = geometry.bounds() {
         let extent = b.max - b.min;
         let sites: f64 = (0..3).map(|a| (extent[a] / spacing).floor() + 1.0).product();
-        if sites > MAX_LATTICE_SITES as f64 {
+        if sites > (MAX_LATTICE_SITES as f64).max(SITES_PER_PARTICLE * fill.count as f64) {
             return Err(Error::OutOfRange {
                 name: "lattice sites of the fill (container extent / fill spacing, per axis, multiplied)",
                 value: sites,
-                range: "[0, 2e7]: choose a larger fill spacing or diameter, or place the particles yourself",
+                range: "[0, max(2e7, 8 × count)]: choose a larger fill spacing or diameter, or place the particles yourself",
             });
         }
     }

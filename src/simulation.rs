@@ -1215,7 +1215,9 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
     /// Restores a checkpoint written by [`Self::save_checkpoint`] into this simulation,
     /// which must have been built from the same scene. Nothing is changed unless the whole
     /// checkpoint is valid (an observer that refuses its saved state is given back the state
-    /// it had, through its own [`Observer::save`] and [`Observer::load`]).
+    /// it had, through its own [`Observer::save`] and [`Observer::load`]; an observer whose
+    /// `save` returns `None` cannot be given back its state, and keeps the checkpoint's if it
+    /// loaded one).
     pub fn restore_checkpoint(&mut self, path: impl AsRef<std::path::Path>) -> Result<()> {
         let path = path.as_ref();
         let bytes = std::fs::read(path).map_err(|e| Error::checkpoint(format!("{}: {e}", path.display())))?;
