@@ -111,7 +111,7 @@ where
         let target = (sim.time() + o.every).min(total);
         while sim.time() < target - 0.5 * sim.dt() {
             // At least one step per slice, so that rounding can never stall the loop.
-            sim.run_steps((((target - sim.time()).min(0.01) / sim.dt()).round() as u64).max(1))?;
+            sim.run_for((target - sim.time()).min(0.01).max(sim.dt()))?;
             bar.set_position(steps(sim.time()));
             bar.set_message(format!("t = {:.2} / {total:.2} s", sim.time()));
         }

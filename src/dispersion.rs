@@ -374,11 +374,11 @@ pub fn confined_msd(d: f64, t: f64, a: f64, b: f64, l: f64) -> f64 {
 /// cost (a non-finite point), or a best fit at an end of the bracket (the minimum lies
 /// outside it: widen the bracket).
 pub fn fit_confined(points: &[(f64, f64)], a: f64, b: f64, l: f64, d_lo: f64, d_hi: f64) -> Option<f64> {
-    let pulse_ok = 0.0 <= a && a < b && b <= l && l.is_finite();
-    if points.is_empty() || !pulse_ok || !(0.0 < d_lo && d_lo < d_hi && d_hi.is_finite()) {
+    if points.is_empty() || !(0.0 < d_lo && d_lo < d_hi && d_hi.is_finite()) {
         return None;
     }
     let cost = |d: f64| points.iter().map(|&(t, m)| (confined_msd(d, t, a, b, l) - m).powi(2)).sum::<f64>();
+    // `confined_msd` is NaN for an invalid pulse, so this also refuses one.
     if !cost(d_lo).is_finite() || !cost(d_hi).is_finite() {
         return None;
     }
