@@ -4,8 +4,11 @@
 //! ```text
 //! cargo run --release --example reproduce_third2010 -- [--warm S] [--measure S] [--full]
 //!       [--seeds 1,2,3] [--threads N] [--dir DIR] [--checkpoint-every S] [--only capped|periodic]
-//!       [--quiet] [--report-only]
+//!       [--quiet] [--report-only] [--origin-every S]
 //! ```
+//! `--origin-every S` spaces the 10 time origins of the dispersion statistics S seconds apart
+//! (default: a tenth of the measurement); the campaign of `scripts/campaign.sh` uses 3 s for
+//! every run, the spacing the first 30 s runs began with.
 //! `--report-only` restores each run's checkpoint and reports what has been measured so far,
 //! without advancing it (for long runs in progress).
 //! On a terminal a progress bar shows the simulated time, the rate and the remaining wall
@@ -62,6 +65,8 @@ struct Opts {
     only: Option<String>,
     quiet: bool,
     report_only: bool,
+    /// Spacing of the time origins (s); `None`: a tenth of the measurement.
+    origin_every: Option<f64>,
 }
 
 /// Speeds of the top 10 % of the bed (the flowing layer) at the end of a run, m/s.
@@ -90,7 +95,8 @@ where
     let mut sim = SimulationBuilder::table1(Drum::<E>::table1()).seed(seed).threads(o.threads).build()?;
     let tracked = if E::PERIODIC { Tracked::All } else { Tracked::Pulse { lo: PULSE.0, hi: PULSE.1 } };
     let sample_every = (0.01 / sim.dt()).round() as u64; // 0.01 s
-    let origin_every = ((o.measure / 10.0).max(0.01) / 0.01).round() as usize; // 10 origins
+    // 10 origins, a tenth of the measurement apart unless --origin-every says otherwise.
+    let origin_every = (o.origin_every.unwrap_or(o.measure / 10.0).max(0.01) / 0.01).round() as usize;
     let id = sim.attach(sample_every, Measure { start: o.warm, sampler: AxialSampler::new(tracked, origin_every, 10) });
     if ckpt.exists() {
         sim.restore_checkpoint(&ckpt)?;
@@ -180,6 +186,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         only: None,
         quiet: false,
         report_only: false,
+        origin_every: None,
     };
     let mut it = std::env::args().skip(1);
     while let Some(a) = it.next() {
@@ -198,6 +205,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             "--only" => o.only = Some(v()?),
             "--quiet" => o.quiet = true,
             "--report-only" => o.report_only = true,
+            "--origin-every" => {
+                let s: f64 = v()?.parse()?;
+                if !(s >= 0.01 && s.is_finite()) {
+                    return Err("--origin-every must be finite and at least the sampling interval, 0.01 s".into());
+                }
+                o.origin_every = Some(s);
+            }
             other => return Err(format!("unknown argument {other}").into()),
         }
     }

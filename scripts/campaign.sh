@@ -1,0 +1,94 @@
+#!/usr/bin/env bash
+# The reproduction campaign of Third et al. (2010) at the paper's length: the capped run and
+# periodic seeds 1, 2 and 3, each 10 s of warm-up + 300 s of measurement, one thread each,
+# niced, in the background, resuming from runs/third2010/<ends>/<ends>_seed<k>/run.ckpt.
+#
+#   scripts/campaign.sh start     build the binary, start (or resume) every run not running
+#   scripts/campaign.sh status    simulated time of each run, from its checkpoint and log
+#   scripts/campaign.sh report    restore each checkpoint, write series.csv, results.txt and
+#                                 the figures, advancing nothing
+#   scripts/campaign.sh pause     SIGSTOP the runs (while measuring throughput)
+#   scripts/campaign.sh cont      SIGCONT them
+#   scripts/campaign.sh stop      end the runs (their last checkpoint stays; start resumes)
+#
+# Only the processes this script started (their pids are in runs/third2010/<label>.pid) are
+# signalled. The binary is copied to target/campaign/ so that rebuilding the crate while the
+# runs go on does not touch it; `start` records the commit it was built from in the run's log.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+ROOT=runs/third2010
+WARM=10
+MEASURE=300
+ORIGINS=3 # s between time origins (the spacing the 30 s runs began with)
+BIN=target/campaign/reproduce_third2010
+RUNS="capped:1 periodic:1 periodic:2 periodic:3"
+
+label() { echo "${1}_seed${2}"; }
+pidfile() { echo "$ROOT/$(label "$1" "$2").pid"; }
+alive() { [[ -f $1 ]] && kill -0 "$(cat "$1")" 2>/dev/null; }
+
+build() {
+    cargo build --release --example reproduce_third2010
+    mkdir -p target/campaign
+    cp -f target/release/examples/reproduce_third2010 "$BIN.new"
+    mv -f "$BIN.new" "$BIN"
+}
+
+args() { # ends seed
+    echo --warm $WARM --measure $MEASURE --origin-every $ORIGINS --only "$1" --seeds "$2" \
+        --threads 1 --quiet --dir "$ROOT/$1"
+}
+
+case "${1:-status}" in
+start)
+    build
+    for r in $RUNS; do
+        e=${r%:*} s=${r#*:} pf=$(pidfile "$e" "$s")
+        if alive "$pf"; then echo "$(label "$e" "$s"): running (pid $(cat "$pf"))"; continue; fi
+        log="$ROOT/$(label "$e" "$s").log"
+        echo "# $(date -u +%FT%TZ) start at commit $(git rev-parse --short HEAD): $BIN $(args "$e" "$s")" >>"$log"
+        # shellcheck disable=SC2046
+        nohup nice -n 19 "$BIN" $(args "$e" "$s") >>"$log" 2>&1 </dev/null &
+        echo $! >"$pf"
+        echo "$(label "$e" "$s"): started (pid $!), log $log"
+    done
+    ;;
+status)
+    for r in $RUNS; do
+        e=${r%:*} s=${r#*:} pf=$(pidfile "$e" "$s") l=$(label "$e" "$s")
+        state=stopped
+        alive "$pf" && state="running (pid $(cat "$pf"))"
+        last=$(grep -h "checkpoint saved" "$ROOT/$l.log" 2>/dev/null | tail -1 || true)
+        echo "$l: $state; ${last:-no checkpoint written by the campaign yet}"
+    done
+    ;;
+report)
+    [[ -x $BIN ]] || build
+    out=out/campaign-report
+    rm -rf "$out"
+    mkdir -p "$out"
+    for r in $RUNS; do
+        e=${r%:*} s=${r#*:}
+        ln -sfn "$PWD/$ROOT/$e/$(label "$e" "$s")" "$out/"
+    done
+    "$BIN" --warm $WARM --measure $MEASURE --origin-every $ORIGINS --seeds 1,2,3 --quiet --dir "$out" \
+        --report-only
+    ;;
+pause | cont | stop)
+    sig=STOP
+    [[ $1 == cont ]] && sig=CONT
+    [[ $1 == stop ]] && sig=TERM
+    for r in $RUNS; do
+        e=${r%:*} s=${r#*:} pf=$(pidfile "$e" "$s")
+        if alive "$pf"; then
+            kill -s "$sig" "$(cat "$pf")"
+            [[ $sig == TERM ]] && kill -s CONT "$(cat "$pf")" 2>/dev/null || true
+            echo "$(label "$e" "$s"): SIG$sig sent to $(cat "$pf")"
+        fi
+    done
+    ;;
+*)
+    echo "usage: $0 start|status|report|pause|cont|stop" >&2
+    exit 2
+    ;;
+esac
