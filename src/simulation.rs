@@ -1202,6 +1202,69 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
         w.finish()
     }
 
+    /// A 64-bit FNV-1a hash of the dynamic state, bit for bit: the step count and time, then
+    /// for each particle in storage order its id, position, velocity, angular velocity,
+    /// force, torque and periodic image count, then every non-zero contact history (pair
+    /// histories with both ids, wall histories with the particle's id).
+    ///
+    /// Two runs with equal hashes hold the same bits; the crate's golden tests compare it
+    /// with recorded values, and the same seed gives the same hash for any thread count.
+    ///
+    /// ```
+    /// use drumdem::prelude::*;
+    /// let build = |threads| {
+    ///     SimulationBuilder::new()
+    ///         .geometry(Drum::periodic(0.02, 0.02, rpm(10.0)))
+    ///         .fill(Fill::lattice(200))
+    ///         .seed(7)
+    ///         .threads(threads)
+    ///         .build()
+    /// };
+    /// let (mut a, mut b) = (build(1)?, build(2)?);
+    /// a.run_steps(200)?;
+    /// b.run_steps(200)?;
+    /// assert_eq!(a.state_hash(), b.state_hash());
+    /// # Ok::<(), drumdem::Error>(())
+    /// ```
+    pub fn state_hash(&self) -> u64 {
+        use crate::checkpoint::HistoryData;
+        let mut h = 0xcbf2_9ce4_8422_2325u64;
+        let mut eat = |v: u64| {
+            for b in v.to_le_bytes() {
+                h ^= b as u64;
+                h = h.wrapping_mul(0x0000_0100_0000_01b3);
+            }
+        };
+        eat(self.step);
+        eat(self.time.to_bits());
+        let p = &self.particles;
+        for i in 0..p.len() {
+            eat(p.ids[i] as u64);
+            for v in [p.positions[i], p.velocities[i], p.angular_velocities[i], p.forces[i], p.torques[i]] {
+                v.iter().for_each(|c| eat(c.to_bits()));
+            }
+            eat(p.images[i] as u32 as u64);
+        }
+        let mut values = Vec::new();
+        let history = |values: &mut Vec<f64>, ids: &[u32], eat: &mut dyn FnMut(u64)| {
+            if values.iter().any(|&v| v != 0.0) {
+                ids.iter().for_each(|&id| eat(id as u64));
+                values.iter().for_each(|v| eat(v.to_bits()));
+            }
+            values.clear();
+        };
+        let (first, second) = (self.engine.neighbours.first(), self.engine.neighbours.second());
+        for (k, x) in self.engine.pair_history.iter().enumerate() {
+            x.store(&mut values);
+            history(&mut values, &[p.ids[first[k] as usize], p.ids[second[k] as usize]], &mut eat);
+        }
+        for (i, x) in self.engine.wall_history.iter().enumerate() {
+            x.store(&mut values);
+            history(&mut values, &[p.ids[i]], &mut eat);
+        }
+        h
+    }
+
     /// Writes a checkpoint to `path` (through a temporary file and a rename, so an
     /// interrupted write never replaces a good checkpoint with a broken one).
     pub fn save_checkpoint(&self, path: impl AsRef<std::path::Path>) -> Result<()> {

@@ -1,0 +1,99 @@
+//! Golden state hashes: the same scenes, run for a few thousand steps, must keep exactly the
+//! bits recorded when this test was written (before the restructure of the engine). Any
+//! change of a single bit in the positions, velocities, spins, forces, torques, image counts
+//! or contact histories fails here. A change that alters the bits on purpose says so and why,
+//! and re-records these values in the same commit (`GOLDEN_PRINT=1 cargo test --release
+//! --test golden -- --nocapture` prints the current ones).
+//!
+//! The values hold for the native and the portable (x86-64) build alike: Rust never fuses a
+//! multiply and an add on its own, and every vector path has a scalar twin with the same bits.
+
+use drumdem::prelude::*;
+
+/// Hash, neighbour builds and touching contacts after `steps` steps.
+fn run<G: Geometry, I: Integrator + Clone>(g: G, integrator: I, threads: usize, steps: u64) -> (u64, u64, usize) {
+    let mut sim = SimulationBuilder::new()
+        .geometry(g)
+        .fill(Fill::lattice(1500))
+        .seed(11)
+        .threads(threads)
+        .integrator(integrator)
+        .build()
+        .unwrap();
+    sim.run_steps(steps).unwrap();
+    (sim.state_hash(), sim.neighbours().builds(), sim.contacts().len())
+}
+
+fn check(name: &str, got: (u64, u64, usize), want: u64) {
+    if std::env::var_os("GOLDEN_PRINT").is_some() {
+        println!("{name}: 0x{:016x} (builds {}, contacts {})", got.0, got.1, got.2);
+    }
+    assert!(got.1 > 3, "{name}: the run must cover neighbour rebuilds (builds {})", got.1);
+    assert!(got.2 > 500, "{name}: the run must cover many contacts (contacts {})", got.2);
+    assert_eq!(got.0, want, "{name}: state hash 0x{:016x}, recorded 0x{want:016x}", got.0);
+}
+
+const STEPS: u64 = 6000;
+
+fn periodic() -> Drum<Periodic> {
+    Drum::periodic(0.03, 0.04, rpm(10.0))
+}
+
+fn capped() -> Drum<Capped> {
+    Drum::capped(0.03, 0.04, rpm(10.0))
+}
+
+#[test]
+fn adams_bashforth3_periodic() {
+    check("ab3 periodic", run(periodic(), AdamsBashforth3::new(), 1, STEPS), 0xab5159bcc9c63659);
+}
+
+#[test]
+fn adams_bashforth3_capped() {
+    check("ab3 capped", run(capped(), AdamsBashforth3::new(), 1, STEPS), 0x1d3eb8d550d6e14c);
+}
+
+#[test]
+fn adams_bashforth3_periodic_on_a_two_thread_team() {
+    check("ab3 periodic, 2 threads", run(periodic(), AdamsBashforth3::new(), 2, STEPS), 0xab5159bcc9c63659);
+}
+
+#[test]
+fn velocity_verlet_periodic() {
+    check("velocity Verlet periodic", run(periodic(), VelocityVerlet::new(), 1, STEPS), 0x04f6cf2c331dd081);
+}
+
+#[test]
+fn velocity_verlet_capped() {
+    check("velocity Verlet capped", run(capped(), VelocityVerlet::new(), 1, STEPS), 0xb7cbfb81ef08b381);
+}
+
+#[test]
+fn symplectic_euler_periodic() {
+    check("symplectic Euler periodic", run(periodic(), SymplecticEuler::new(), 1, STEPS), 0x051d3ef4ce0c1816);
+}
+
+#[test]
+fn symplectic_euler_capped() {
+    check("symplectic Euler capped", run(capped(), SymplecticEuler::new(), 1, STEPS), 0x47f38253c9326eb1);
+}
+
+/// The paper's scene itself: Table 1 (11 220 particles, AB3, dt = 1e-5 s), both ends.
+fn table1<E: drumdem::Ends>() -> (u64, u64, usize)
+where
+    Drum<E>: Geometry,
+{
+    let mut sim = SimulationBuilder::table1(Drum::<E>::table1()).seed(1).threads(2).build().unwrap();
+    sim.run_steps(3000).unwrap();
+    (sim.state_hash(), sim.neighbours().builds(), sim.contacts().len())
+}
+
+#[test]
+fn table1_periodic() {
+    check("table 1 periodic", table1::<Periodic>(), 0xfac4572d1159eddd);
+}
+
+#[test]
+fn table1_capped() {
+    check("table 1 capped", table1::<Capped>(), 0xf7180cfb32d35536);
+}
