@@ -3,8 +3,9 @@
 //! update of 11 220 particles.
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use drumdem::contact::{BatchForces, ContactBatch, LANES, contact_batch, evaluate_pair};
+use drumdem::contact::evaluate_pair;
 use drumdem::integrator::ForceField;
+use drumdem::internals::{BatchForces, ContactBatch, LANES, contact_batch};
 use drumdem::neighbour::NeighbourList;
 use drumdem::prelude::*;
 use std::hint::black_box;

@@ -4,6 +4,7 @@
 #
 #   scripts/bench_vs_liggghts.sh            # 1 and 2 processes/threads, REPS=3 repetitions each
 #   REPS=1 STEPS=5000 scripts/bench_vs_liggghts.sh
+#   BASELINE=path/to/throughput scripts/bench_vs_liggghts.sh   # also an older build, same run
 #
 # Both codes start from the same spun-up state (shared/peers/data/state_spun_pbc.data), run
 # 2000 untimed steps, then time STEPS steps (default 10000). LIGGGHTS's figure is its own
@@ -50,6 +51,10 @@ for rep in $(seq "$REPS"); do
     R[lg_$p]="${R[lg_$p]:-} $(liggghts_rate $p)"
     R[dd_$p]="${R[dd_$p]:-} $(drumdem_rate $p target)"
     R[dp_$p]="${R[dp_$p]:-} $(drumdem_rate $p target/portable)"
+    if [ -n "${BASELINE:-}" ]; then
+      R[db_$p]="${R[db_$p]:-} $("$BASELINE" --threads "$p" --steps "$STEPS" --warm 2000 --state "$state" \
+        | awk '/particle-steps\/s/ {print $1}')"
+    fi
   done
 done
 echo "machine: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | xargs)"
@@ -60,6 +65,11 @@ for p in 1 2; do
   echo "| LIGGGHTS 3.8.0 primitive, pbc | $p | ${R[lg_$p]} | $lg | |"
   echo "| drumdem (target-cpu=native) | $p | ${R[dd_$p]} | $dd | $(python3 -c "print(f'{$dd/$lg:.2f}')") |"
   echo "| drumdem (portable x86-64) | $p | ${R[dp_$p]} | $dp | $(python3 -c "print(f'{$dp/$lg:.2f}')") |"
+  if [ -n "${BASELINE:-}" ]; then
+    db=$(median ${R[db_$p]})
+    echo "| baseline $BASELINE | $p | ${R[db_$p]} | $db | $(python3 -c "print(f'{$db/$lg:.2f}')") |"
+    echo "drumdem native / baseline, $p: $(python3 -c "print(f'{$dd/$db:.3f}')")"
+  fi
 done
 lg1=$(median ${R[lg_1]}); dd1=$(median ${R[dd_1]}); dd2=$(median ${R[dd_2]})
 echo "drumdem 2 threads / 1 thread: $(python3 -c "print(f'{$dd2/$dd1:.2f}')")"

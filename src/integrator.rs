@@ -73,7 +73,7 @@ pub trait ForceField {
 
 /// Applies `update` to every particle in parallel (the default of
 /// [`ForceField::compute_and_update`]).
-pub fn update_all<T, U>(p: &mut Particles, extra: &mut [T], update: &U) -> bool
+pub(crate) fn update_all<T, U>(p: &mut Particles, extra: &mut [T], update: &U) -> bool
 where
     T: Send,
     U: Fn(ParticleUpdate<'_>, &mut T) -> bool + Sync,
@@ -143,7 +143,7 @@ fn finite_sum(x: &Vec3, v: &Vec3, w: &Vec3) -> f64 {
 
 /// Reports the first particle (by index) with a non-finite position, velocity or angular
 /// velocity as [`crate::Error::NonFiniteState`] (step 0: the simulation fills in the step).
-pub fn first_non_finite(p: &Particles) -> Result<()> {
+pub(crate) fn first_non_finite(p: &Particles) -> Result<()> {
     for i in 0..p.len() {
         for (what, v) in [
             ("position", &p.positions[i]),

@@ -41,10 +41,12 @@
 //! # Ok::<(), drumdem::Error>(())
 //! ```
 #![warn(missing_docs)]
+#![deny(unsafe_code)]
 
 pub mod checkpoint;
 pub mod contact;
 pub mod dispersion;
+mod engine;
 pub mod error;
 pub mod geometry;
 pub mod integrator;
@@ -55,7 +57,6 @@ pub mod neighbour;
 pub mod particles;
 pub mod scene;
 pub mod simulation;
-mod team;
 pub mod vtk;
 
 pub use contact::{Body, ContactLaw, CoulombCap, Kinematics, LinearSpringDashpot, PairForces};
@@ -65,6 +66,14 @@ pub use integrator::{AdamsBashforth3, ForceField, Integrator, SymplecticEuler, V
 pub use math::{Vec3, vec3};
 pub use particles::{Fill, ParticleInit, Particles, SizeDistribution};
 pub use simulation::{Frame, Observer, ObserverId, Simulation, SimulationBuilder, StageTimes};
+
+/// The engine's batched kernels, for the crate's own benchmarks (cargo feature `internals`).
+/// Not a stable API: anything here may change in any release.
+#[cfg(feature = "internals")]
+#[doc(hidden)]
+pub mod internals {
+    pub use crate::engine::{BatchForces, ContactBatch, LANES, Lanes, WallBatch, contact_batch, touching, wall_batch};
+}
 
 /// The README's code, compiled as a doctest.
 #[doc = include_str!("../README.md")]

@@ -292,7 +292,7 @@ impl Particles {
     }
     /// Reorders every per-particle array: the particle at index `order[k]` moves to index `k`.
     /// `order` must be a permutation of `0..len()`.
-    pub fn permute(&mut self, order: &[u32]) {
+    pub(crate) fn permute(&mut self, order: &[u32]) {
         debug_assert_eq!(order.len(), self.len());
         permute_vec(&mut self.ids, order);
         permute_vec(&mut self.positions, order);
@@ -315,7 +315,7 @@ impl Particles {
 
 /// Reorders `v` so that `v_new[k] = v_old[order[k]]` (in parallel; the result does not
 /// depend on the thread count).
-pub fn permute_vec<T: Copy + Send + Sync>(v: &mut Vec<T>, order: &[u32]) {
+pub(crate) fn permute_vec<T: Copy + Send + Sync>(v: &mut Vec<T>, order: &[u32]) {
     use rayon::prelude::*;
     let old = std::mem::take(v);
     *v = order.par_iter().with_min_len(2048).map(|&o| old[o as usize]).collect();

@@ -211,7 +211,7 @@ impl NeighbourList {
     /// The particles' order by cell (z slab, then y, then x; ties in index order): entry `k`
     /// is the current index of the particle that should move to index `k`. Reordering the
     /// particles by it puts neighbours close in memory.
-    pub fn cell_order<G: Geometry>(&mut self, geometry: &G, positions: &[Vec3], radii: &[f64]) -> Vec<u32> {
+    pub(crate) fn cell_order<G: Geometry>(&mut self, geometry: &G, positions: &[Vec3], radii: &[f64]) -> Vec<u32> {
         self.sort_into_cells(geometry, positions, radii);
         self.sorted.clone()
     }
@@ -232,7 +232,7 @@ impl NeighbourList {
 
     /// As [`Self::rebuild`], after the particles were reordered: `previous[i]` is the index
     /// that particle `i` had when the list was last built.
-    pub fn rebuild_reordered<G: Geometry, H: Copy + Default + Send + Sync>(
+    pub(crate) fn rebuild_reordered<G: Geometry, H: Copy + Default + Send + Sync>(
         &mut self,
         geometry: &G,
         positions: &[Vec3],
@@ -412,7 +412,7 @@ impl NeighbourList {
     }
 
     /// Writes the list (skin, pairs, reference positions, build count) to a checkpoint.
-    pub fn save(&self, w: &mut crate::checkpoint::Writer) {
+    pub(crate) fn save(&self, w: &mut crate::checkpoint::Writer) {
         w.f64(self.skin);
         w.u64(self.builds);
         w.u32s(&self.row_start);
@@ -422,7 +422,7 @@ impl NeighbourList {
     }
 
     /// Reads a list written by [`Self::save`] for `n` particles.
-    pub fn load(&mut self, r: &mut crate::checkpoint::Reader<'_>, n: usize) -> crate::Result<()> {
+    pub(crate) fn load(&mut self, r: &mut crate::checkpoint::Reader<'_>, n: usize) -> crate::Result<()> {
         let skin = r.f64()?;
         if skin != self.skin {
             return Err(crate::Error::checkpoint(format!("skin {skin} m, the simulation has {} m", self.skin)));
@@ -469,3 +469,6 @@ pub fn brute_force_pairs<G: Geometry>(geometry: &G, positions: &[Vec3], radii: &
     }
     out
 }
+
+#[cfg(test)]
+mod tests;

@@ -1,9 +1,10 @@
-//! The cell list with Verlet skin finds exactly the pairs an O(N²) search finds, with and
-//! without periodic wrap, and keeps contact history across rebuilds.
+// The cell list with Verlet skin finds exactly the pairs an O(N²) search finds, with and
+// without periodic wrap, and keeps contact history across rebuilds; the engine's touching
+// test (`touching_pairs`, scalar and AVX-512 paths) agrees with the definition.
 
-use drumdem::geometry::{Capped, Drum, FreeSpace, Geometry, Periodic};
-use drumdem::math::{Vec3, vec3};
-use drumdem::neighbour::{NeighbourList, brute_force_pairs};
+use super::{NeighbourList, brute_force_pairs};
+use crate::geometry::{Capped, Drum, FreeSpace, Geometry, Periodic};
+use crate::math::{Vec3, vec3};
 use proptest::prelude::*;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -140,13 +141,13 @@ impl Geometry for Opaque {
     fn wrap(&self, z: f64, image: &mut i32) -> f64 {
         self.0.wrap(z, image)
     }
-    fn wall_contacts(&self, x: &Vec3, r: f64, t: f64, f: impl FnMut(drumdem::WallContact)) {
+    fn wall_contacts(&self, x: &Vec3, r: f64, t: f64, f: impl FnMut(crate::WallContact)) {
         self.0.wall_contacts(x, r, t, f)
     }
-    fn bounds(&self) -> Option<drumdem::geometry::Aabb> {
+    fn bounds(&self) -> Option<crate::geometry::Aabb> {
         self.0.bounds()
     }
-    fn validate(&self, r_max: f64, cutoff: f64) -> drumdem::Result<()> {
+    fn validate(&self, r_max: f64, cutoff: f64) -> crate::Result<()> {
         self.0.validate(r_max, cutoff)
     }
     fn contains(&self, x: &Vec3) -> bool {
@@ -161,7 +162,7 @@ impl Geometry for Opaque {
 /// every pair whose first member is in the block, kept when it touches or when its second
 /// member lies past the block.
 fn check_touching_pairs<G: Geometry>(g: &G, x: &[Vec3], r: &[f64], lo: usize, hi: usize) -> usize {
-    use drumdem::contact::{touching, touching_pairs};
+    use crate::engine::{touching, touching_pairs};
     let mut nl = NeighbourList::new(6e-4);
     let mut hist: Vec<()> = Vec::new();
     nl.rebuild(g, x, x, r, &mut hist);
@@ -210,7 +211,7 @@ proptest! {
 /// The pairs of `first`/`second` that `touching_pairs` keeps for the block `lo..lo + x.len()`.
 fn kept_pairs<G: Geometry>(g: &G, first: &[u32], second: &[u32], lo: usize, x: &[Vec3], r: &[f64]) -> Vec<u32> {
     let mut out = vec![0; first.len()];
-    let kept = drumdem::contact::touching_pairs(g, first, second, lo, x, r, true, 0, &mut out, 0);
+    let kept = crate::engine::touching_pairs(g, first, second, lo, x, r, true, 0, &mut out, 0);
     out.truncate(kept);
     out
 }
@@ -223,7 +224,7 @@ fn kept_pairs<G: Geometry>(g: &G, first: &[u32], second: &[u32], lo: usize, x: &
 /// number of 16-pair groups.
 #[test]
 fn touching_pairs_hard_cases_agree_across_paths() {
-    use drumdem::contact::touching;
+    use crate::engine::touching;
     let l = 0.02;
     let drum = Drum::periodic(0.01, l, 0.0);
     let mut x = vec![vec3(0.0, 0.0, 0.0)];

@@ -1,0 +1,183 @@
+//! The paper's linear spring–dashpot law with tangential history (Eqs. 1–2 of Third et al.
+//! 2010), its closed-form collision, and the rotation of the tangential spring.
+
+use super::{ContactLaw, Kinematics};
+use crate::error::{Error, Result, check_finite, check_positive};
+use crate::math::Vec3;
+
+/// Which normal force bounds the tangential force in [`LinearSpringDashpot`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum CoulombCap {
+    /// The paper's Eq. 2: |F_t| ≤ μ k_n δ_n (the elastic part of the normal force).
+    #[default]
+    Elastic,
+    /// |F_t| ≤ μ F_n with the damped normal force (what LAMMPS and LIGGGHTS do).
+    TotalNormal,
+}
+
+/// The paper's linear spring–dashpot with tangential history (Third et al. 2010, Eqs. 1–2).
+///
+/// Normal (Eq. 1, damping-ratio form, no attraction):
+///
+/// F_n = max(0, k_n δ_n − c_n v_n),  c_n = 2 η_n √(m_ij k_n)
+///
+/// Tangential (Eq. 2): a spring **δ**_t = ∫ **v**_t dt kept per contact,
+///
+/// **F**_t = −(k_t **δ**_t + c_t **v**_t),  c_t = 2 η_t √(m_ij k_t),  |**F**_t| ≤ μ k_n δ_n
+///
+/// Each step the stored spring is first rotated into the current tangent plane (its
+/// magnitude kept), then incremented by **v**_t dt. When the trial force exceeds the Coulomb
+/// limit the force is scaled to the limit along the trial direction and the spring is
+/// truncated to **δ**_t = −**F**_t / k_t, so that the spring alone gives the capped force
+/// (Cundall–Strack). While sliding the dashpot therefore only steers the direction; it adds
+/// no magnitude beyond the cap.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LinearSpringDashpot {
+    /// Normal stiffness k_n, N/m.
+    pub kn: f64,
+    /// Tangential stiffness k_t, N/m.
+    pub kt: f64,
+    /// Normal damping ratio η_n, in [0, 1).
+    pub eta_n: f64,
+    /// Tangential damping ratio η_t, in [0, 1).
+    pub eta_t: f64,
+    /// Coulomb friction coefficient μ ≥ 0.
+    pub mu: f64,
+    /// Which normal force bounds the friction.
+    pub cap: CoulombCap,
+}
+
+impl Default for LinearSpringDashpot {
+    fn default() -> Self {
+        Self::table1()
+    }
+}
+
+impl LinearSpringDashpot {
+    /// Table 1 of the paper: k_n = 1000 N/m, k_t = 500 N/m, η_n = 0.22, η_t = 0.2, μ = 0.7,
+    /// with the paper's elastic Coulomb cap.
+    pub fn table1() -> Self {
+        LinearSpringDashpot { kn: 1000.0, kt: 500.0, eta_n: 0.22, eta_t: 0.2, mu: 0.7, cap: CoulombCap::Elastic }
+    }
+
+    /// Restitution coefficient of a head-on collision with the max(0, ·) cutoff
+    /// (independent of mass), from the closed form in `SCENE.md`.
+    pub fn restitution(&self) -> f64 {
+        let (_, e) = cutoff_collision(self.kn, self.eta_n, 1.0);
+        e
+    }
+
+    /// Time from first touch until the normal force returns to zero, with the cutoff, for
+    /// effective mass `m_eff` (kg), s.
+    pub fn force_duration(&self, m_eff: f64) -> f64 {
+        cutoff_collision(self.kn, self.eta_n, m_eff).0
+    }
+}
+
+/// Closed form of a damped linear collision with the no-attraction cutoff: returns the time
+/// until F_n = 0 and the restitution coefficient, for damping ratio 0 ≤ ζ < 1.
+///
+/// t_c = [π − atan2(2βω_d, ω_d² − β²)] / ω_d, e = exp(−β t_c), with β = ζω₀ and
+/// ω_d = ω₀√(1 − ζ²). For ζ < 1/√2 this is `SCENE.md`'s form with `atan`; the two-argument
+/// arctangent keeps it right above 1/√2, where ω_d² − β² turns negative.
+pub fn cutoff_collision(kn: f64, zeta: f64, m_eff: f64) -> (f64, f64) {
+    let w0 = (kn / m_eff).sqrt();
+    let wd = w0 * (1.0 - zeta * zeta).sqrt();
+    let beta = zeta * w0;
+    let tc = (std::f64::consts::PI - (2.0 * beta * wd).atan2(wd * wd - beta * beta)) / wd;
+    (tc, (-beta * tc).exp())
+}
+
+fn check_ratio(name: &'static str, v: f64) -> Result<()> {
+    check_finite(name, v)?;
+    if !(0.0..1.0).contains(&v) {
+        return Err(Error::OutOfRange { name, value: v, range: "[0, 1)" });
+    }
+    Ok(())
+}
+
+/// Tangential spring: rotate into the tangent plane, keep its magnitude.
+#[inline(always)]
+pub fn project_spring(spring: Vec3, n: &Vec3) -> Vec3 {
+    let p = spring - n * spring.dot(n);
+    let p2 = p.norm_squared();
+    // p2 = 0 for a fresh contact (zero spring) or a spring exactly along n: nothing is left
+    // in the tangent plane.
+    if p2 > 0.0 { p * (spring.norm_squared() / p2).sqrt() } else { Vec3::zeros() }
+}
+
+impl ContactLaw for LinearSpringDashpot {
+    type History = Vec3;
+
+    #[inline(always)]
+    fn force(&self, k: &Kinematics, spring: &mut Vec3, dt: f64) -> Vec3 {
+        let n = &k.normal;
+        let sqrt_m = k.effective_mass.sqrt();
+        let vn = k.velocity.dot(n);
+        let vt = k.velocity - n * vn;
+        let elastic = self.kn * k.overlap;
+        let cn = 2.0 * self.eta_n * (self.kn).sqrt() * sqrt_m;
+        let fn_mag = (elastic - cn * vn).max(0.0);
+
+        // Tangential spring with history.
+        let ct = 2.0 * self.eta_t * (self.kt).sqrt() * sqrt_m;
+        let s = project_spring(*spring, n) + vt * dt;
+        let trial = -(s * self.kt + vt * ct);
+        let limit = self.mu
+            * match self.cap {
+                CoulombCap::Elastic => elastic,
+                CoulombCap::TotalNormal => fn_mag,
+            };
+        // Coulomb cap without a data-dependent branch: scale = min(1, limit / |trial|)
+        // (1 when |trial| = 0, where the quotient is infinite or NaN and `min` keeps 1).
+        let t2 = trial.norm_squared();
+        let sliding = t2 > limit * limit;
+        let scale = (limit / t2.sqrt()).min(1.0);
+        let ft = trial * scale;
+        // While sliding, truncate the spring so that it alone gives the capped force.
+        let truncated = ft * (-1.0 / self.kt);
+        *spring = if sliding { truncated } else { s };
+        n * fn_mag + ft
+    }
+
+    #[inline(always)]
+    fn normal_force(&self, k: &Kinematics) -> f64 {
+        let vn = k.velocity.dot(&k.normal);
+        let cn = 2.0 * self.eta_n * (self.kn * k.effective_mass).sqrt();
+        (self.kn * k.overlap - cn * vn).max(0.0)
+    }
+
+    fn collision_time(&self, m_eff: f64) -> f64 {
+        // The classic duration π/ω_d (the longer of the two definitions, as in the paper).
+        let w0 = (self.kn / m_eff).sqrt();
+        std::f64::consts::PI / (w0 * (1.0 - self.eta_n * self.eta_n).sqrt())
+    }
+
+    fn validate(&self) -> Result<()> {
+        check_positive("normal stiffness k_n", self.kn)?;
+        check_positive("tangential stiffness k_t", self.kt)?;
+        check_ratio("normal damping ratio eta_n", self.eta_n)?;
+        check_ratio("tangential damping ratio eta_t", self.eta_t)?;
+        check_finite("friction coefficient mu", self.mu)?;
+        if self.mu < 0.0 {
+            return Err(Error::OutOfRange { name: "friction coefficient mu", value: self.mu, range: "[0, inf)" });
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn closed_form_matches_scene_numbers() {
+        let law = LinearSpringDashpot::table1();
+        let m = 2500.0 * 4.0 / 3.0 * std::f64::consts::PI * 0.0015f64.powi(3);
+        assert!((m - 3.5343e-5).abs() < 1e-9);
+        assert!((law.restitution() - 0.54419).abs() < 2e-5);
+        assert!((law.force_duration(m / 2.0) - 3.677e-4).abs() < 1e-7);
+        assert!((law.force_duration(m) - 5.200e-4).abs() < 1e-7);
+        assert!((law.collision_time(m / 2.0) - 4.281e-4).abs() < 1e-7);
+    }
+}

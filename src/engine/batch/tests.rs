@@ -1,0 +1,127 @@
+// The batched kernels and their vector copies give the single-contact kernels' results
+// bit for bit (`contact_batch` against `evaluate_pair`, `wall_batch` against
+// `evaluate_wall`), for full and partial batches.
+
+use super::{BatchForces, ContactBatch, LANES, WallBatch, contact_batch, wall_batch};
+use crate::contact::{Body, LinearSpringDashpot, evaluate_pair, evaluate_wall};
+use crate::geometry::{WallContact, WallKind};
+use crate::math::{Vec3, vec3};
+use proptest::prelude::*;
+
+fn v3(r: f64) -> impl Strategy<Value = Vec3> {
+    (-r..r, -r..r, -r..r).prop_map(|(x, y, z)| vec3(x, y, z))
+}
+
+/// Two touching (or nearly touching) spheres with random kinematics and history.
+fn pair_state() -> impl Strategy<Value = (Body, Body, Vec3)> {
+    (
+        1.4e-3..1.6e-3f64,
+        1.4e-3..1.6e-3f64,
+        v3(1.0).prop_filter("direction", |d| d.norm() > 1e-3),
+        -0.2e-3..0.1e-3f64,
+        v3(0.5),
+        v3(0.5),
+        v3(300.0),
+        v3(300.0),
+        v3(2e-4),
+        1.0e-5..6.0e-5f64,
+        1.0e-5..6.0e-5f64,
+    )
+        .prop_map(|(ri, rj, dir, gap, vi, vj, wi, wj, hist, mi, mj)| {
+            let n = dir.normalize();
+            let xj = vec3(0.01, -0.02, 0.03);
+            let xi = xj + n * (ri + rj + gap);
+            (
+                Body { position: xi, velocity: vi, angular_velocity: wi, radius: ri, mass: mi },
+                Body { position: xj, velocity: vj, angular_velocity: wj, radius: rj, mass: mj },
+                hist,
+            )
+        })
+}
+
+fn law() -> LinearSpringDashpot {
+    LinearSpringDashpot::table1()
+}
+
+/// The batched kernels repeat the scalar kernels' arithmetic lane by lane (sharing the code
+/// cost the native build 1.5–2.5 %); this pins the twins together: a full batch of eight
+/// contacts, and a partial one, give bit for bit what `evaluate_pair` and `evaluate_wall`
+/// give for each contact, springs included.
+#[test]
+fn batched_kernels_match_the_scalar_kernels_bit_for_bit() {
+    use proptest::strategy::ValueTree;
+    use proptest::test_runner::TestRunner;
+    let mut runner = TestRunner::deterministic();
+    let set = |a: &mut [[f64; LANES]; 3], l: usize, v: &Vec3| {
+        for c in 0..3 {
+            a[c][l] = v[c];
+        }
+    };
+    let get = |a: &[[f64; LANES]; 3], l: usize| vec3(a[0][l], a[1][l], a[2][l]);
+    let mut checked = 0;
+    while checked < 64 {
+        // Eight overlapping pairs (a batch holds only real contacts).
+        let mut states = Vec::new();
+        while states.len() < LANES {
+            let (a, b, h) = pair_state().new_tree(&mut runner).unwrap().current();
+            if (a.position - b.position).norm() < a.radius + b.radius {
+                states.push((a, b, h));
+            }
+        }
+        for used in [LANES, 5] {
+            let mut batch = ContactBatch::default();
+            let mut hl = [Vec3::zeros(); LANES];
+            for (l, (a, b, h)) in states.iter().enumerate() {
+                set(&mut batch.d, l, &(a.position - b.position));
+                set(&mut batch.dv, l, &(a.velocity - b.velocity));
+                set(&mut batch.wi, l, &a.angular_velocity);
+                set(&mut batch.wj, l, &b.angular_velocity);
+                (batch.r[0][l], batch.r[1][l]) = (a.radius, b.radius);
+                (batch.m[0][l], batch.m[1][l]) = (a.mass, b.mass);
+                hl[l] = *h;
+            }
+            let mut out = BatchForces::default();
+            contact_batch(&law(), &batch, &mut hl, 1e-5, &mut out, used);
+            let mut wb = WallBatch::default();
+            let mut whl = [Vec3::zeros(); LANES];
+            let walls: Vec<WallContact> = states
+                .iter()
+                .map(|(a, b, _)| {
+                    let n = (a.position - b.position).normalize();
+                    let overlap = a.radius + b.radius - (a.position - b.position).norm();
+                    WallContact {
+                        kind: WallKind::Shell,
+                        normal: n,
+                        overlap,
+                        wall_velocity: b.velocity,
+                        frictional: true,
+                    }
+                })
+                .collect();
+            for (l, ((a, _, h), c)) in states.iter().zip(&walls).enumerate() {
+                set(&mut wb.normal, l, &c.normal);
+                set(&mut wb.wall_velocity, l, &c.wall_velocity);
+                set(&mut wb.v, l, &a.velocity);
+                set(&mut wb.w, l, &a.angular_velocity);
+                (wb.overlap[l], wb.r[l], wb.m[l]) = (c.overlap, a.radius, a.mass);
+                whl[l] = *h;
+            }
+            let (mut wf, mut wt) = ([[0.0; LANES]; 3], [[0.0; LANES]; 3]);
+            wall_batch(&law(), &wb, &mut whl, 1e-5, &mut wf, &mut wt, used);
+            for (l, ((a, b, h), c)) in states.iter().zip(&walls).enumerate().take(used) {
+                let mut spring = *h;
+                let f = evaluate_pair(&law(), a, b, &mut spring, 1e-5);
+                assert_eq!(get(&out.force, l), f.force_i, "pair force, lane {l} of {used}");
+                assert_eq!(get(&out.torque_i, l), f.torque_i, "torque on i, lane {l} of {used}");
+                assert_eq!(get(&out.torque_j, l), f.torque_j, "torque on j, lane {l} of {used}");
+                assert_eq!(out.overlap[l], f.overlap, "overlap, lane {l} of {used}");
+                assert_eq!(hl[l], spring, "pair spring, lane {l} of {used}");
+                let mut wspring = *h;
+                let (ff, tt) = evaluate_wall(&law(), a, c, &mut wspring, 1e-5);
+                assert_eq!((get(&wf, l), get(&wt, l)), (ff, tt), "wall force and torque, lane {l} of {used}");
+                assert_eq!(whl[l], wspring, "wall spring, lane {l} of {used}");
+            }
+        }
+        checked += 1;
+    }
+}

@@ -1,0 +1,326 @@
+//! The builder: composes a geometry, a contact law and an integrator, validates every
+//! setting, and builds a [`Simulation`].
+
+use super::{MAX_THREADS, Simulation, TABLE1_GRAVITY};
+use crate::contact::{ContactLaw, LinearSpringDashpot};
+use crate::engine::{Engine, EngineSettings};
+use crate::error::{Error, Result, check_finite, check_positive};
+use crate::geometry::{FreeSpace, Geometry};
+use crate::integrator::{AdamsBashforth3, Integrator};
+use crate::math::Vec3;
+use crate::particles::{Fill, ParticleInit, Particles, SizeDistribution, lattice_fill};
+
+/// Composes and validates a [`Simulation`].
+///
+/// Defaults: free space, Table 1 contact law for pairs and walls, Adams–Bashforth 3,
+/// density 2500 kg/m³, Table 1 sizes, gravity 9.81 m/s² along −y, dt = 1e-5 s, seed 0,
+/// skin 0.3 mm, all available threads, dt ≤ t_col/30 enforced, overlaps above 0.5 r
+/// reported as errors.
+#[derive(Debug, Clone)]
+pub struct SimulationBuilder<
+    L: ContactLaw = LinearSpringDashpot,
+    G: Geometry = FreeSpace,
+    I: Integrator + Clone = AdamsBashforth3,
+> {
+    geometry: G,
+    law: L,
+    wall_law: Option<L>,
+    integrator: I,
+    density: f64,
+    sizes: SizeDistribution,
+    fill: Option<Fill>,
+    explicit: Vec<ParticleInit>,
+    gravity: Vec3,
+    dt: f64,
+    seed: u64,
+    threads: usize,
+    skin: f64,
+    steps_per_collision: u32,
+    allow_large_dt: bool,
+    max_overlap_fraction: f64,
+    spatial_sort: bool,
+}
+
+impl Default for SimulationBuilder {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl SimulationBuilder {
+    /// A builder with the defaults listed on [`SimulationBuilder`].
+    pub fn new() -> Self {
+        SimulationBuilder {
+            geometry: FreeSpace,
+            law: LinearSpringDashpot::table1(),
+            wall_law: None,
+            integrator: AdamsBashforth3::new(),
+            density: 2500.0,
+            sizes: SizeDistribution::table1(),
+            fill: None,
+            explicit: Vec::new(),
+            gravity: TABLE1_GRAVITY,
+            dt: 1e-5,
+            seed: 0,
+            threads: 0,
+            skin: 0.3e-3,
+            steps_per_collision: 30,
+            allow_large_dt: false,
+            max_overlap_fraction: 0.5,
+            spatial_sort: true,
+        }
+    }
+
+    /// The paper's scene (Table 1) in `drum`: 11 220 particles on a lattice, 2500 kg/m³,
+    /// ±5 % sizes, Table 1 law, gravity, dt = 1e-5 s.
+    pub fn table1<G: Geometry>(drum: G) -> SimulationBuilder<LinearSpringDashpot, G, AdamsBashforth3> {
+        Self::new().geometry(drum).fill(Fill::table1())
+    }
+}
+
+impl<L: ContactLaw, G: Geometry, I: Integrator + Clone> SimulationBuilder<L, G, I> {
+    /// Sets the container.
+    pub fn geometry<G2: Geometry>(self, geometry: G2) -> SimulationBuilder<L, G2, I> {
+        SimulationBuilder {
+            geometry,
+            law: self.law,
+            wall_law: self.wall_law,
+            integrator: self.integrator,
+            density: self.density,
+            sizes: self.sizes,
+            fill: self.fill,
+            explicit: self.explicit,
+            gravity: self.gravity,
+            dt: self.dt,
+            seed: self.seed,
+            threads: self.threads,
+            skin: self.skin,
+            steps_per_collision: self.steps_per_collision,
+            allow_large_dt: self.allow_large_dt,
+            max_overlap_fraction: self.max_overlap_fraction,
+            spatial_sort: self.spatial_sort,
+        }
+    }
+
+    /// Sets the contact law, for particle pairs and (unless [`Self::wall_law`] is called)
+    /// for particle–wall contacts.
+    pub fn law<L2: ContactLaw>(self, law: L2) -> SimulationBuilder<L2, G, I> {
+        SimulationBuilder {
+            geometry: self.geometry,
+            law,
+            wall_law: None,
+            integrator: self.integrator,
+            density: self.density,
+            sizes: self.sizes,
+            fill: self.fill,
+            explicit: self.explicit,
+            gravity: self.gravity,
+            dt: self.dt,
+            seed: self.seed,
+            threads: self.threads,
+            skin: self.skin,
+            steps_per_collision: self.steps_per_collision,
+            allow_large_dt: self.allow_large_dt,
+            max_overlap_fraction: self.max_overlap_fraction,
+            spatial_sort: self.spatial_sort,
+        }
+    }
+
+    /// Sets the integrator.
+    pub fn integrator<I2: Integrator + Clone>(self, integrator: I2) -> SimulationBuilder<L, G, I2> {
+        SimulationBuilder {
+            geometry: self.geometry,
+            law: self.law,
+            wall_law: self.wall_law,
+            integrator,
+            density: self.density,
+            sizes: self.sizes,
+            fill: self.fill,
+            explicit: self.explicit,
+            gravity: self.gravity,
+            dt: self.dt,
+            seed: self.seed,
+            threads: self.threads,
+            skin: self.skin,
+            steps_per_collision: self.steps_per_collision,
+            allow_large_dt: self.allow_large_dt,
+            max_overlap_fraction: self.max_overlap_fraction,
+            spatial_sort: self.spatial_sort,
+        }
+    }
+
+    /// Sets a separate law for particle–wall contacts.
+    pub fn wall_law(mut self, law: L) -> Self {
+        self.wall_law = Some(law);
+        self
+    }
+    /// Particle density, kg/m³ (> 0).
+    pub fn density(mut self, rho: f64) -> Self {
+        self.density = rho;
+        self
+    }
+    /// Size distribution used by [`Self::fill`].
+    pub fn sizes(mut self, sizes: SizeDistribution) -> Self {
+        self.sizes = sizes;
+        self
+    }
+    /// Fills the container with a lattice of particles (after any explicit particles).
+    pub fn fill(mut self, fill: Fill) -> Self {
+        self.fill = Some(fill);
+        self
+    }
+    /// Adds one particle; explicit particles get ids 0, 1, … in the order added.
+    pub fn add_particle(mut self, p: ParticleInit) -> Self {
+        self.explicit.push(p);
+        self
+    }
+    /// Adds particles; ids continue from the particles added so far.
+    pub fn add_particles(mut self, ps: impl IntoIterator<Item = ParticleInit>) -> Self {
+        self.explicit.extend(ps);
+        self
+    }
+    /// Gravity, m/s².
+    pub fn gravity(mut self, g: Vec3) -> Self {
+        self.gravity = g;
+        self
+    }
+    /// Time step, s.
+    pub fn dt(mut self, dt: f64) -> Self {
+        self.dt = dt;
+        self
+    }
+    /// Seed of the initial state.
+    pub fn seed(mut self, seed: u64) -> Self {
+        self.seed = seed;
+        self
+    }
+    /// Number of rayon threads (0 = all available, at most 1024). Results do not depend on it.
+    pub fn threads(mut self, threads: usize) -> Self {
+        self.threads = threads;
+        self
+    }
+    /// Verlet skin, m (> 0): the list is rebuilt when a particle has moved half of it.
+    pub fn skin(mut self, skin: f64) -> Self {
+        self.skin = skin;
+        self
+    }
+    /// Required steps per collision for the time-step check (default 30).
+    pub fn steps_per_collision(mut self, n: u32) -> Self {
+        self.steps_per_collision = n;
+        self
+    }
+    /// Opts out of the time-step check, for studies of large time steps.
+    pub fn allow_large_dt(mut self) -> Self {
+        self.allow_large_dt = true;
+        self
+    }
+    /// Largest overlap, as a fraction of the smaller radius, before a step fails
+    /// (default 0.5, allowed (0, 1]).
+    pub fn max_overlap_fraction(mut self, f: f64) -> Self {
+        self.max_overlap_fraction = f;
+        self
+    }
+
+    /// Whether to reorder particles by cell at each neighbour rebuild (default `true`).
+    /// Sorting improves memory locality; indices then change at rebuilds while ids stay.
+    pub fn spatial_sort(mut self, on: bool) -> Self {
+        self.spatial_sort = on;
+        self
+    }
+
+    /// Validates everything and returns the simulation.
+    pub fn build(self) -> Result<Simulation<L, G, I>> {
+        self.law.validate()?;
+        let wall_law = self.wall_law.clone().unwrap_or_else(|| self.law.clone());
+        wall_law.validate()?;
+        check_positive("density", self.density)?;
+        check_positive("time step dt", self.dt)?;
+        check_positive("skin", self.skin)?;
+        for c in self.gravity.iter() {
+            check_finite("gravity", *c)?;
+        }
+        check_finite("max overlap fraction", self.max_overlap_fraction)?;
+        if !(self.max_overlap_fraction > 0.0 && self.max_overlap_fraction <= 1.0) {
+            return Err(Error::OutOfRange {
+                name: "max overlap fraction",
+                value: self.max_overlap_fraction,
+                range: "(0, 1]",
+            });
+        }
+        if self.steps_per_collision == 0 {
+            return Err(Error::NotPositive { name: "steps per collision", value: 0.0 });
+        }
+        if self.threads > MAX_THREADS {
+            return Err(Error::OutOfRange { name: "threads", value: self.threads as f64, range: "[0, 1024]" });
+        }
+        if self.explicit.is_empty() && self.fill.is_none() {
+            return Err(Error::NoParticles);
+        }
+        // Explicit particles are checked first, then the geometry for the largest size.
+        let mut particles = Particles::from_inits(&self.explicit, self.density, self.geometry.period())?;
+        let mut r_max = particles.radii.iter().copied().fold(0.0, f64::max);
+        if self.fill.is_some() {
+            self.sizes.validate()?;
+            r_max = r_max.max(0.5 * self.sizes.max_diameter);
+        }
+        self.geometry.validate(r_max, 2.0 * r_max + self.skin)?;
+        if let Some(fill) = &self.fill {
+            let mut inits = self.explicit.clone();
+            inits.extend(lattice_fill(&self.geometry, fill, &self.sizes, self.density, &self.gravity, self.seed)?);
+            particles = Particles::from_inits(&inits, self.density, self.geometry.period())?;
+        }
+        if particles.is_empty() {
+            return Err(Error::NoParticles);
+        }
+        for (k, q) in self.explicit.iter().enumerate() {
+            if !self.geometry.contains(&q.position) {
+                let x = q.position;
+                return Err(Error::ParticleOutside { id: k as u32, x: x.x, y: x.y, z: x.z });
+            }
+        }
+        // Time step against the shortest collision (the lightest pair).
+        let m_min = particles.masses.iter().copied().fold(f64::INFINITY, f64::min);
+        let t_col = self.law.collision_time(0.5 * m_min).min(wall_law.collision_time(m_min));
+        let limit = t_col / self.steps_per_collision as f64;
+        if !self.allow_large_dt && self.dt > limit {
+            return Err(Error::TimeStepTooLarge {
+                dt: self.dt,
+                limit,
+                t_col,
+                steps_per_collision: self.steps_per_collision,
+            });
+        }
+        for i in 0..particles.len() {
+            let (z, im) = (particles.positions[i].z, &mut particles.images[i]);
+            particles.positions[i].z = self.geometry.wrap(z, im);
+        }
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(self.threads)
+            .build()
+            .map_err(|e| Error::ThreadPool { threads: self.threads, reason: e.to_string() })?;
+        let n = particles.len();
+        let engine = Engine::new(
+            EngineSettings {
+                geometry: self.geometry,
+                law: self.law,
+                wall_law,
+                gravity: self.gravity,
+                dt: self.dt,
+                max_overlap_fraction: self.max_overlap_fraction,
+                skin: self.skin,
+                spatial_sort: self.spatial_sort,
+            },
+            n,
+        );
+        Ok(Simulation {
+            engine,
+            particles,
+            integrator: self.integrator,
+            time: 0.0,
+            step: 0,
+            phase: 0.0,
+            pool: std::sync::Arc::new(pool),
+            observers: Vec::new(),
+        })
+    }
+}

@@ -1,0 +1,322 @@
+//! The simulation loop, its builder, observers and restart.
+//!
+//! [`SimulationBuilder`] composes a geometry, a contact law and an integrator, validates
+//! every setting, and returns a [`Simulation`] that other crates drive step by step.
+//! Composition is generic: `Simulation<L, G, I>` is monomorphised for the law, geometry
+//! and integrator it holds, so the hot loop contains only what the scene needs. Observers
+//! are the one coarse-grained `dyn` hook.
+//!
+//! | file | contents |
+//! |---|---|
+//! | `simulation/mod.rs` | [`Simulation`]: the step loop, accessors |
+//! | `simulation/builder.rs` | [`SimulationBuilder`]: settings and their validation |
+//! | `simulation/observer.rs` | [`Observer`], [`Frame`], [`ObserverId`] |
+//! | `simulation/restart.rs` | checkpoints, restore, [`Simulation::state_hash`] |
+//!
+//! The forces and the fused integrator update are the crate-internal `engine` module.
+
+mod builder;
+mod observer;
+mod restart;
+
+use std::any::Any;
+use std::time::Instant;
+
+pub use builder::SimulationBuilder;
+pub use observer::{Frame, Observer, ObserverId};
+
+use crate::contact::{ContactLaw, LinearSpringDashpot};
+use crate::engine::Engine;
+use crate::error::{Error, Result, check_finite};
+use crate::geometry::{FreeSpace, Geometry};
+use crate::integrator::{AdamsBashforth3, Integrator};
+use crate::math::Vec3;
+use crate::neighbour::NeighbourList;
+use crate::particles::Particles;
+
+/// Most threads a simulation may ask for (far past any core count; a pool of tens of
+/// thousands of threads takes minutes to start).
+const MAX_THREADS: usize = 1024;
+
+/// Gravity of Table 1: 9.81 m/s² along −y, perpendicular to the drum axis.
+pub const TABLE1_GRAVITY: Vec3 = Vec3::new(0.0, -9.81, 0.0);
+
+/// Wall-clock time spent in each stage of the step since the simulation was built, s.
+///
+/// Measured with `std::time::Instant` around each stage (a few calls per step, negligible).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct StageTimes {
+    /// Periodic wrap and the displacement check of the rebuild criterion, when they run as
+    /// a pass of their own (with the crate's integrators they run inside `forces`).
+    pub wrap: f64,
+    /// Neighbour-list rebuilds, history carried over.
+    pub rebuild: f64,
+    /// Pair contact forces, wall contacts and gravity, and the integrator update, wrap and
+    /// displacement check fused into the same pass (`ForceField::compute_and_update`).
+    pub forces: f64,
+    /// Everything else in the step: the integrator's updates, the finite-state check,
+    /// observers.
+    pub other: f64,
+}
+
+impl StageTimes {
+    /// Sum of all stages, s.
+    pub fn total(&self) -> f64 {
+        self.wrap + self.rebuild + self.forces + self.other
+    }
+}
+
+/// One active contact, as reported by [`Simulation::contacts`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ContactInfo {
+    /// Stable id of the first particle.
+    pub id_i: u32,
+    /// Stable id of the second particle.
+    pub id_j: u32,
+    /// Overlap, m.
+    pub overlap: f64,
+}
+
+/// A running simulation: particles, forces, integrator, clock and observers.
+///
+/// Build one with [`SimulationBuilder`]. Other crates drive it with [`Simulation::step`],
+/// [`Simulation::run_steps`] or [`Simulation::run_for`], and read the state through
+/// [`Simulation::particles`].
+pub struct Simulation<L: ContactLaw = LinearSpringDashpot, G: Geometry = FreeSpace, I: Integrator = AdamsBashforth3> {
+    particles: Particles,
+    engine: Engine<L, G>,
+    integrator: I,
+    time: f64,
+    step: u64,
+    /// Rotation angle of the shell, rad (integrated, so speed changes keep it continuous).
+    phase: f64,
+    pool: std::sync::Arc<rayon::ThreadPool>,
+    observers: Vec<Option<(u64, Box<dyn Observer>)>>,
+}
+
+impl<L: ContactLaw, G: Geometry, I: Integrator> std::fmt::Debug for Simulation<L, G, I> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Simulation")
+            .field("particles", &self.particles.len())
+            .field("geometry", &self.engine.geometry)
+            .field("law", &self.engine.law)
+            .field("integrator", &self.integrator.name())
+            .field("time", &self.time)
+            .field("step", &self.step)
+            .finish()
+    }
+}
+
+impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
+    /// Advances the simulation by one time step.
+    ///
+    /// On error the error names the particle and the step. A non-finite state stops the step
+    /// where it was detected. An excessive overlap is found while the forces are evaluated;
+    /// with the integrators of this crate (which update each particle as soon as its forces
+    /// are final) the step is then completed before the error is returned, so the state and
+    /// [`Self::steps`] are those after the step named in the error. Observers are not called
+    /// for a step that ends with an error.
+    pub fn step(&mut self) -> Result<()> {
+        self.run_steps(1)
+    }
+
+    /// Advances by `n` steps (inside one entry into the thread pool, so prefer this to
+    /// calling [`Self::step`] in a loop).
+    pub fn run_steps(&mut self, n: u64) -> Result<()> {
+        let pool = std::sync::Arc::clone(&self.pool);
+        pool.install(|| {
+            if n > 1 && crate::engine::raw::team::Team::worthwhile() {
+                self.engine.team = Some(crate::engine::raw::team::Team::start());
+                self.engine.replan(self.particles.len());
+            }
+            // The team ends (its threads return to the pool) however the steps end, a panic
+            // (in an observer, a user's law or integrator) included.
+            let r =
+                std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| (0..n).try_for_each(|_| self.step_in_pool())));
+            if self.engine.team.take().is_some() {
+                self.engine.replan(self.particles.len());
+            }
+            r.unwrap_or_else(|payload| std::panic::resume_unwind(payload))
+        })
+    }
+
+    fn step_in_pool(&mut self) -> Result<()> {
+        let t0 = Instant::now();
+        let force_time = self.engine.times.total();
+        let out = self.step_unmeasured();
+        let elapsed = t0.elapsed().as_secs_f64();
+        self.engine.times.other += elapsed - (self.engine.times.total() - force_time);
+        out
+    }
+
+    fn step_unmeasured(&mut self) -> Result<()> {
+        self.engine.completed_on_error = false;
+        self.engine.step = self.step;
+        self.engine.time = self.time;
+        let dt = self.engine.dt;
+        self.engine.prepare(&mut self.particles, &mut self.integrator);
+        let stepped = self.integrator.step(&mut self.particles, &mut self.engine, dt).and_then(|()| {
+            if I::CHECKS_FINITE { Ok(()) } else { crate::integrator::first_non_finite(&self.particles) }
+        });
+        if let Err(Error::NonFiniteState { id, what, .. }) = stepped {
+            return Err(Error::NonFiniteState { id, what, step: self.step + 1 });
+        }
+        if stepped.is_err() && !std::mem::take(&mut self.engine.completed_on_error) {
+            return stepped;
+        }
+        // Also after an overlap found by a fused force-and-update pass: the step is complete.
+        self.step += 1;
+        self.time = self.step as f64 * dt;
+        self.phase += self.engine.geometry.angular_velocity() * dt;
+        stepped?;
+        self.notify();
+        Ok(())
+    }
+
+    /// Advances by `seconds` of simulated time (rounded to whole steps).
+    pub fn run_for(&mut self, seconds: f64) -> Result<()> {
+        let n = (check_finite("run duration", seconds)?.max(0.0) / self.engine.dt).round() as u64;
+        self.run_steps(n)
+    }
+
+    fn notify(&mut self) {
+        if self.observers.is_empty() {
+            return;
+        }
+        let frame = Frame {
+            step: self.step,
+            time: self.time,
+            dt: self.engine.dt,
+            phase: self.phase,
+            particles: &self.particles,
+        };
+        for (interval, obs) in self.observers.iter_mut().flatten() {
+            if self.step.is_multiple_of(*interval) {
+                obs.observe(&frame);
+            }
+        }
+    }
+
+    /// Attaches an observer called every `interval` steps (≥ 1). It is called once right
+    /// away with the current state.
+    pub fn attach(&mut self, interval: u64, observer: impl Observer) -> ObserverId {
+        let mut boxed: Box<dyn Observer> = Box::new(observer);
+        let frame = Frame {
+            step: self.step,
+            time: self.time,
+            dt: self.engine.dt,
+            phase: self.phase,
+            particles: &self.particles,
+        };
+        boxed.observe(&frame);
+        self.observers.push(Some((interval.max(1), boxed)));
+        ObserverId(self.observers.len() - 1)
+    }
+
+    /// The attached observer `id`, if it is of type `T`.
+    pub fn observer<T: Observer>(&self, id: ObserverId) -> Option<&T> {
+        let (_, o) = self.observers.get(id.0)?.as_ref()?;
+        let any: &dyn Any = o.as_ref();
+        any.downcast_ref::<T>()
+    }
+
+    /// Detaches observer `id` and gives it back.
+    pub fn detach(&mut self, id: ObserverId) -> Option<Box<dyn Observer>> {
+        self.observers.get_mut(id.0)?.take().map(|(_, o)| o)
+    }
+
+    /// Wall-clock time spent in each stage of the step so far.
+    pub fn stage_times(&self) -> StageTimes {
+        self.engine.times
+    }
+
+    /// The particles.
+    pub fn particles(&self) -> &Particles {
+        &self.particles
+    }
+    /// Simulated time, s.
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+    /// Rotation angle of the drum shell since the start, rad.
+    pub fn phase(&self) -> f64 {
+        self.phase
+    }
+    /// Steps taken.
+    pub fn steps(&self) -> u64 {
+        self.step
+    }
+    /// Time step, s.
+    pub fn dt(&self) -> f64 {
+        self.engine.dt
+    }
+    /// The geometry.
+    pub fn geometry(&self) -> &G {
+        &self.engine.geometry
+    }
+    /// The particle–particle law.
+    pub fn law(&self) -> &L {
+        &self.engine.law
+    }
+    /// The particle–wall law.
+    pub fn wall_law(&self) -> &L {
+        &self.engine.wall_law
+    }
+    /// The integrator.
+    pub fn integrator(&self) -> &I {
+        &self.integrator
+    }
+    /// Gravity, m/s².
+    pub fn gravity(&self) -> Vec3 {
+        self.engine.gravity
+    }
+    /// The neighbour list (pairs, rebuild count).
+    pub fn neighbours(&self) -> &NeighbourList {
+        &self.engine.neighbours
+    }
+    /// Number of rayon threads the simulation runs on.
+    pub fn threads(&self) -> usize {
+        self.pool.current_num_threads()
+    }
+    /// Contact history of each pair in the neighbour list, in list order.
+    pub fn pair_history(&self) -> &[L::History] {
+        &self.engine.pair_history
+    }
+    /// Shell-contact history of each particle, by index.
+    pub fn wall_history(&self) -> &[L::History] {
+        &self.engine.wall_history
+    }
+
+    /// Particle–particle pairs that overlap in the current state.
+    pub fn contacts(&self) -> Vec<ContactInfo> {
+        let p = &self.particles;
+        self.engine
+            .neighbours
+            .pairs()
+            .filter_map(|(i, j)| {
+                let (i, j) = (i as usize, j as usize);
+                let d = self.engine.geometry.min_image(p.positions[i] - p.positions[j]);
+                let overlap = p.radii[i] + p.radii[j] - d.norm();
+                (overlap > 0.0).then(|| ContactInfo { id_i: p.ids[i], id_j: p.ids[j], overlap })
+            })
+            .collect()
+    }
+
+    /// Approximate heap memory of the particle state, neighbour list, contact history and
+    /// integrator history, bytes.
+    pub fn memory_bytes(&self) -> usize {
+        let p = &self.particles;
+        let per_particle = 4 + 8 * 24 + 3 * 8 + 4 + 4;
+        p.len() * per_particle + self.engine.memory_bytes() + self.integrator.memory_bytes()
+    }
+}
+
+impl<L: ContactLaw, E: crate::geometry::Ends, I: Integrator> Simulation<L, crate::geometry::Drum<E>, I> {
+    /// Changes the drum's angular velocity (rad/s) from the next step on, for staged runs
+    /// (settle at rest, then rotate).
+    pub fn set_drum_speed(&mut self, omega: f64) -> Result<()> {
+        check_finite("drum angular velocity", omega)?;
+        self.engine.geometry.omega = omega;
+        Ok(())
+    }
+}

@@ -1,0 +1,49 @@
+//! Observers: hooks called between steps with a read-only [`Frame`] of the state. The one
+//! coarse-grained `dyn` of the crate (never inside the force loop).
+
+use std::any::Any;
+
+use crate::error::Result;
+use crate::particles::Particles;
+
+/// What an observer sees: the state after a step.
+#[derive(Debug, Clone, Copy)]
+pub struct Frame<'a> {
+    /// Steps taken so far.
+    pub step: u64,
+    /// Simulated time, s.
+    pub time: f64,
+    /// Time step, s.
+    pub dt: f64,
+    /// Rotation angle of the drum shell, rad.
+    pub phase: f64,
+    /// The particles.
+    pub particles: &'a Particles,
+}
+
+/// A hook called every `interval` steps with the current [`Frame`].
+///
+/// Any `FnMut(&Frame) + Send + 'static` closure is an observer.
+pub trait Observer: Any + Send {
+    /// Called after every `interval`-th step (and once at attach time, with the state then).
+    fn observe(&mut self, frame: &Frame<'_>);
+    /// State to keep in a checkpoint (default: none, for stateless observers).
+    fn save(&self) -> Option<Vec<u8>> {
+        None
+    }
+    /// Restores what [`Observer::save`] returned.
+    fn load(&mut self, bytes: &[u8]) -> Result<()> {
+        let _ = bytes;
+        Ok(())
+    }
+}
+
+impl<F: FnMut(&Frame<'_>) + Send + 'static> Observer for F {
+    fn observe(&mut self, frame: &Frame<'_>) {
+        self(frame)
+    }
+}
+
+/// Handle to an attached observer.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct ObserverId(pub(crate) usize);
