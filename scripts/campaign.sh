@@ -58,8 +58,11 @@ status)
         e=${r%:*} s=${r#*:} pf=$(pidfile "$e" "$s") l=$(label "$e" "$s")
         state=stopped
         alive "$pf" && state="running (pid $(cat "$pf"))"
-        last=$(grep -h "checkpoint saved" "$ROOT/$l.log" 2>/dev/null | tail -1 || true)
-        echo "$l: $state; ${last:-no checkpoint written by the campaign yet}"
+        ck="$ROOT/$e/$l/run.ckpt"
+        # Simulated time from the checkpoint's header (framing in src/checkpoint.rs: 20 bytes,
+        # then the scene fingerprint with its u64 length, the step u64 and the time f64).
+        t=$(python3 -c "import struct,sys; b=open(sys.argv[1],'rb').read(4096); n=struct.unpack_from('<Q',b,20)[0]; print('%.2f' % struct.unpack_from('<d',b,28+n+8)[0])" "$ck" 2>/dev/null || echo none)
+        echo "$l: $state; checkpoint at t = $t s of $((WARM + MEASURE)) s, saved $(date -u -r "$ck" +%FT%TZ 2>/dev/null || echo never)"
     done
     ;;
 report)
