@@ -1,6 +1,8 @@
 //! Embedding drumdem from another crate: a contact law defined outside the library
-//! (frictionless Hooke with a linear dashpot, no history), plugged in through the public
-//! [`ContactLaw`] trait, with the loop driven step by step and an observer of our own.
+//! (frictionless Hooke with a linear dashpot, no history, its stiffness scaled by the
+//! contact's effective radius so that big and small spheres see the same strain), plugged
+//! in through the public [`ContactLaw`] trait, with the loop driven step by step and an
+//! observer of our own.
 //!
 //! ```text
 //! cargo run --release --example custom_law
@@ -8,11 +10,15 @@
 
 use drumdem::prelude::*;
 
-/// Frictionless Hooke: F = max(0, k δ − c v_n) n with a fixed damping coefficient c (N s/m).
+/// Frictionless Hooke: F = max(0, k δ − c v_n) n with k = k_r R*/R_ref, R* the contact's
+/// effective radius (r_i r_j/(r_i + r_j); r_i against a wall), and a fixed damping
+/// coefficient c (N s/m).
 #[derive(Debug, Clone, Copy)]
 struct FrictionlessHooke {
-    /// Stiffness, N/m.
+    /// Stiffness of a contact of effective radius `r_ref`, N/m.
     k: f64,
+    /// Reference effective radius, m.
+    r_ref: f64,
     /// Damping coefficient, N s/m.
     c: f64,
 }
@@ -26,18 +32,26 @@ impl ContactLaw for FrictionlessHooke {
     }
 
     fn normal_force(&self, kin: &Kinematics) -> f64 {
-        (self.k * kin.overlap - self.c * kin.velocity.dot(&kin.normal)).max(0.0)
+        let k = self.k * kin.effective_radius() / self.r_ref;
+        (k * kin.overlap - self.c * kin.velocity.dot(&kin.normal)).max(0.0)
     }
 
-    fn collision_time(&self, m_eff: f64) -> f64 {
-        std::f64::consts::PI / (self.k / m_eff).sqrt()
+    fn collision_time(&self, c: &CollisionScale) -> f64 {
+        // The undamped half period, for the effective radius the time-step check asks about.
+        let k = self.k * c.effective_radius / self.r_ref;
+        std::f64::consts::PI / (k / c.effective_mass).sqrt()
     }
 
     fn validate(&self) -> drumdem::Result<()> {
-        if self.k > 0.0 && self.c >= 0.0 && self.k.is_finite() && self.c.is_finite() {
+        let finite = self.k.is_finite() && self.c.is_finite() && self.r_ref.is_finite();
+        if self.k > 0.0 && self.c >= 0.0 && self.r_ref > 0.0 && finite {
             Ok(())
         } else {
-            Err(drumdem::Error::OutOfRange { name: "FrictionlessHooke", value: self.k, range: "k > 0, c >= 0" })
+            Err(drumdem::Error::OutOfRange {
+                name: "FrictionlessHooke",
+                value: self.k,
+                range: "k > 0, c >= 0, r_ref > 0",
+            })
         }
     }
 }
@@ -53,7 +67,8 @@ impl drumdem::Observer for Heights {
 }
 
 fn main() -> drumdem::Result<()> {
-    let law = FrictionlessHooke { k: 1000.0, c: 2e-3 };
+    // 1000 N/m between two Table 1 spheres (R* = 0.75 mm), 2000 N/m against a wall.
+    let law = FrictionlessHooke { k: 1000.0, r_ref: 0.75e-3, c: 2e-3 };
     let mut sim = SimulationBuilder::new()
         .geometry(Drum::capped(0.02, 0.03, rpm(10.0)))
         .law(law)

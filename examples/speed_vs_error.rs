@@ -90,12 +90,7 @@ fn collision<I: Integrator + Clone>(
         let d = p.positions()[0] - p.positions()[1];
         let delta = 2.0 * R - d.norm();
         peak = peak.max(delta);
-        let kin = Kinematics {
-            normal: d.normalize(),
-            overlap: delta,
-            velocity: p.velocities()[0] - p.velocities()[1],
-            effective_mass: m_eff,
-        };
+        let kin = Kinematics::new(d.normalize(), delta, p.velocities()[0] - p.velocities()[1], m_eff);
         let f = if delta > 0.0 { law.normal_force(&kin) } else { 0.0 };
         if first.is_none() && delta > 0.0 {
             first = Some(n);
@@ -207,7 +202,7 @@ fn main() -> std::result::Result<(), Box<dyn std::error::Error>> {
     let law = LinearSpringDashpot::table1();
     let m = 2500.0 * std::f64::consts::PI / 6.0 * (2.0 * R).powi(3);
     let (tc_force, e0) = cutoff_collision(law.kn, law.eta_n, 0.5 * m);
-    let t_col = law.collision_time(0.5 * m);
+    let t_col = law.collision_time(&drumdem::contact::CollisionScale::new(0.5 * m, 0.5 * R, 1.0));
     let peak0 = peak_overlap(&law, 0.5 * m, 0.5);
     println!(
         "closed form: e = {e0:.5}, F_n = 0 after {tc_force:.4e} s, peak overlap {peak0:.4e} m, t_col = {t_col:.4e} s"

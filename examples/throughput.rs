@@ -205,8 +205,8 @@ impl ContactLaw for Frictionless {
     fn normal_force(&self, k: &Kinematics) -> f64 {
         self.0.normal_force(k)
     }
-    fn collision_time(&self, m: f64) -> f64 {
-        self.0.collision_time(m)
+    fn collision_time(&self, c: &drumdem::contact::CollisionScale) -> f64 {
+        self.0.collision_time(c)
     }
     fn validate(&self) -> drumdem::Result<()> {
         self.0.validate()

@@ -59,7 +59,7 @@ pub mod scene;
 pub mod simulation;
 pub mod vtk;
 
-pub use contact::{Body, ContactLaw, CoulombCap, Kinematics, LinearSpringDashpot, PairForces};
+pub use contact::{Body, CollisionScale, ContactLaw, CoulombCap, Kinematics, LinearSpringDashpot, PairForces};
 pub use error::{Error, Result};
 pub use geometry::{Capped, Drum, Ends, FreeSpace, Geometry, MinImage, Periodic, WallContact, WallKind, rpm};
 pub use integrator::{AdamsBashforth3, ForceField, Integrator, SymplecticEuler, VelocityVerlet};
@@ -82,7 +82,7 @@ pub struct ReadmeDoctests;
 
 /// Everything a typical user needs, in one import.
 pub mod prelude {
-    pub use crate::contact::{Body, ContactLaw, CoulombCap, Kinematics, LinearSpringDashpot};
+    pub use crate::contact::{Body, CollisionScale, ContactLaw, CoulombCap, Kinematics, LinearSpringDashpot};
     pub use crate::error::Error;
     pub use crate::geometry::{Capped, Drum, FreeSpace, Geometry, Periodic, rpm};
     pub use crate::integrator::{AdamsBashforth3, Integrator, SymplecticEuler, VelocityVerlet};

@@ -337,8 +337,8 @@ impl ContactLaw for RealContactsOnly {
         assert!(k.overlap > 0.0 && k.overlap < 1e-3, "law called with overlap {}", k.overlap);
         self.0.normal_force(k)
     }
-    fn collision_time(&self, m_eff: f64) -> f64 {
-        self.0.collision_time(m_eff)
+    fn collision_time(&self, c: &drumdem::contact::CollisionScale) -> f64 {
+        self.0.collision_time(c)
     }
     fn validate(&self) -> drumdem::Result<()> {
         self.0.validate()

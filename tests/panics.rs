@@ -68,8 +68,8 @@ impl ContactLaw for Fragile {
     fn normal_force(&self, k: &Kinematics) -> f64 {
         self.law.normal_force(k)
     }
-    fn collision_time(&self, m: f64) -> f64 {
-        self.law.collision_time(m)
+    fn collision_time(&self, c: &drumdem::contact::CollisionScale) -> f64 {
+        self.law.collision_time(c)
     }
     fn validate(&self) -> drumdem::Result<()> {
         self.law.validate()

@@ -1,7 +1,7 @@
 //! The paper's linear spring–dashpot law with tangential history (Eqs. 1–2 of Third et al.
 //! 2010), its closed-form collision, and the rotation of the tangential spring.
 
-use super::{ContactLaw, Kinematics};
+use super::{CollisionScale, ContactLaw, Kinematics};
 use crate::error::{Error, Result, check_finite, check_positive};
 use crate::math::Vec3;
 
@@ -147,9 +147,10 @@ impl ContactLaw for LinearSpringDashpot {
         (self.kn * k.overlap - cn * vn).max(0.0)
     }
 
-    fn collision_time(&self, m_eff: f64) -> f64 {
-        // The classic duration π/ω_d (the longer of the two definitions, as in the paper).
-        let w0 = (self.kn / m_eff).sqrt();
+    fn collision_time(&self, c: &CollisionScale) -> f64 {
+        // The classic duration π/ω_d (the longer of the two definitions, as in the paper);
+        // a linear contact's duration depends on neither the radius nor the impact speed.
+        let w0 = (self.kn / c.effective_mass).sqrt();
         std::f64::consts::PI / (w0 * (1.0 - self.eta_n * self.eta_n).sqrt())
     }
 
@@ -178,6 +179,6 @@ mod tests {
         assert!((law.restitution() - 0.54419).abs() < 2e-5);
         assert!((law.force_duration(m / 2.0) - 3.677e-4).abs() < 1e-7);
         assert!((law.force_duration(m) - 5.200e-4).abs() < 1e-7);
-        assert!((law.collision_time(m / 2.0) - 4.281e-4).abs() < 1e-7);
+        assert!((law.collision_time(&CollisionScale::new(m / 2.0, 0.75e-3, 1.0)) - 4.281e-4).abs() < 1e-7);
     }
 }

@@ -32,7 +32,12 @@ use crate::error::Result;
 use crate::math::Vec3;
 
 /// What a contact law needs to know about one contact.
+///
+/// Body *i* is a particle; body *j* is another particle or a wall (infinite radius and
+/// mass, no spin). Built by the engine; [`Kinematics::new`] and the `with_*` methods build
+/// one by hand (for tests of a law).
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub struct Kinematics {
     /// Unit normal from j to i (from the wall into the particle).
     pub normal: Vec3,
@@ -42,26 +47,178 @@ pub struct Kinematics {
     pub velocity: Vec3,
     /// Effective mass m_ij (1/m_ij = 1/m_i + 1/m_j; m_i for a wall), kg.
     pub effective_mass: f64,
+    /// Radii r_i and r_j (`f64::INFINITY` for a wall), m.
+    pub radii: [f64; 2],
+    /// Masses m_i and m_j (`f64::INFINITY` for a wall), kg.
+    pub masses: [f64; 2],
+    /// Angular velocities ω_i and ω_j (zero for a wall), rad/s: what a rolling-resistance
+    /// law needs.
+    pub angular_velocities: [Vec3; 2],
+    /// Stable particle ids of i and j ([`Kinematics::NO_ID`] for a wall). The engine gathers
+    /// them only for a law whose [`ContactLaw::NEEDS_IDS`] is true; otherwise both read
+    /// `NO_ID`.
+    pub ids: [u32; 2],
+    /// For a wall contact, the wall's id ([`crate::geometry::WallKind`]); `None` for a pair.
+    pub wall: Option<crate::geometry::WallKind>,
+}
+
+impl Kinematics {
+    /// The id of a wall, or of a body whose id was not gathered.
+    pub const NO_ID: u32 = u32::MAX;
+
+    /// A contact with the given normal (unit, from j to i), overlap (m), relative velocity of
+    /// the contact points (m/s) and effective mass (kg); radii, masses and spins of the two
+    /// bodies unknown (NaN, zero spin), ids [`Self::NO_ID`], no wall.
+    ///
+    /// ```
+    /// use drumdem::prelude::*;
+    /// let k = Kinematics::new(vec3(1.0, 0.0, 0.0), 1e-5, vec3(-0.1, 0.0, 0.0), 1.8e-5)
+    ///     .with_radii(1.5e-3, 1.5e-3)
+    ///     .with_masses(3.5e-5, 3.5e-5);
+    /// assert!((k.effective_radius() - 0.75e-3).abs() < 1e-15);
+    /// let f = LinearSpringDashpot::table1().force(&k, &mut Vec3::zeros(), 1e-5);
+    /// assert!(f.x > 0.0); // repulsive along n
+    /// ```
+    pub fn new(normal: Vec3, overlap: f64, velocity: Vec3, effective_mass: f64) -> Self {
+        Kinematics {
+            normal,
+            overlap,
+            velocity,
+            effective_mass,
+            radii: [f64::NAN; 2],
+            masses: [f64::NAN; 2],
+            angular_velocities: [Vec3::zeros(); 2],
+            ids: [Self::NO_ID; 2],
+            wall: None,
+        }
+    }
+
+    /// The same contact with radii r_i, r_j (m; `f64::INFINITY` for a wall).
+    pub fn with_radii(mut self, ri: f64, rj: f64) -> Self {
+        self.radii = [ri, rj];
+        self
+    }
+
+    /// The same contact with masses m_i, m_j (kg; `f64::INFINITY` for a wall). The effective
+    /// mass is left as given to [`Self::new`].
+    pub fn with_masses(mut self, mi: f64, mj: f64) -> Self {
+        self.masses = [mi, mj];
+        self
+    }
+
+    /// The same contact with spins ω_i, ω_j (rad/s).
+    pub fn with_angular_velocities(mut self, wi: Vec3, wj: Vec3) -> Self {
+        self.angular_velocities = [wi, wj];
+        self
+    }
+
+    /// The same contact between particles with ids `i` and `j`.
+    pub fn with_ids(mut self, i: u32, j: u32) -> Self {
+        self.ids = [i, j];
+        self
+    }
+
+    /// Effective radius R* = r_i r_j / (r_i + r_j) (r_i for a wall), m.
+    #[inline(always)]
+    pub fn effective_radius(&self) -> f64 {
+        1.0 / (1.0 / self.radii[0] + 1.0 / self.radii[1])
+    }
+}
+
+/// The scale of the shortest collision a scene can have, as the time-step check asks a law
+/// for its collision time ([`ContactLaw::collision_time`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
+pub struct CollisionScale {
+    /// Effective mass m* of the pair, kg (the lightest particle against its twin: m/2; against
+    /// a wall: m).
+    pub effective_mass: f64,
+    /// Effective radius R* of the pair, m (r/2 for twins; r against a wall).
+    pub effective_radius: f64,
+    /// Impact speed the check assumes, m/s ([`crate::SimulationBuilder::impact_speed`]);
+    /// a Hertz contact is shorter the faster the impact (t_c ∝ v^(−1/5)), a linear one is not.
+    pub impact_speed: f64,
+}
+
+impl CollisionScale {
+    /// A collision of effective mass `m` (kg) and radius `r` (m) at `v` (m/s).
+    pub fn new(effective_mass: f64, effective_radius: f64, impact_speed: f64) -> Self {
+        CollisionScale { effective_mass, effective_radius, impact_speed }
+    }
 }
 
 /// A contact force law with per-contact history.
 ///
 /// Implementations must return the force on body *i* and keep their history consistent:
 /// the history of a new contact is `History::default()`, and the engine resets it to the
-/// default when the contact ends.
+/// default when the contact ends. The engine calls the law through its batched kernels,
+/// monomorphised for the law: a law pays only for what it reads (the two constants below
+/// switch off what it does not need at compile time).
+///
+/// ```
+/// use drumdem::prelude::*;
+/// use drumdem::contact::CollisionScale;
+///
+/// /// Frictionless Hooke spring scaled by the effective radius (no history).
+/// #[derive(Debug, Clone, Copy)]
+/// struct Spring { k_per_m: f64 }
+///
+/// impl ContactLaw for Spring {
+///     type History = ();
+///     fn force(&self, k: &Kinematics, _: &mut (), _: f64) -> Vec3 {
+///         k.normal * self.normal_force(k)
+///     }
+///     fn normal_force(&self, k: &Kinematics) -> f64 {
+///         self.k_per_m * k.effective_radius() * k.overlap
+///     }
+///     fn collision_time(&self, c: &CollisionScale) -> f64 {
+///         std::f64::consts::PI * (c.effective_mass / (self.k_per_m * c.effective_radius)).sqrt()
+///     }
+///     fn validate(&self) -> drumdem::Result<()> {
+///         Ok(())
+///     }
+/// }
+///
+/// let mut sim = SimulationBuilder::new()
+///     .geometry(Drum::capped(0.02, 0.02, rpm(10.0)))
+///     .law(Spring { k_per_m: 1e6 })
+///     .fill(Fill::lattice(100))
+///     .threads(1)
+///     .build()?;
+/// sim.run_steps(50)?;
+/// # Ok::<(), drumdem::Error>(())
+/// ```
 pub trait ContactLaw: Clone + Send + Sync + std::fmt::Debug + 'static {
     /// State carried by one contact from step to step (the tangential spring, or `()`).
     type History: Copy + Default + PartialEq + Send + Sync + std::fmt::Debug + crate::checkpoint::HistoryData + 'static;
 
+    /// Whether the law reads [`Kinematics::ids`]. When false (the default) the engine does
+    /// not gather ids, and they read [`Kinematics::NO_ID`].
+    const NEEDS_IDS: bool = false;
+
+    /// Whether the law returns a torque of its own ([`ContactLaw::force_and_torque`]), as a
+    /// rolling-resistance law does. When false (the default) the engine calls
+    /// [`ContactLaw::force`] and the only torques are those of the force at the contact point.
+    const HAS_TORQUE: bool = false;
+
     /// Force on body i (N) for a frictional contact, advancing `history` by `dt` (s).
     fn force(&self, k: &Kinematics, history: &mut Self::History, dt: f64) -> Vec3;
+
+    /// Force on body i (N) and a torque on i (N m) beyond that of the force at the contact
+    /// point; body j receives the opposite torque (so the pair conserves angular momentum).
+    /// Called instead of [`ContactLaw::force`] only when [`ContactLaw::HAS_TORQUE`] is true.
+    /// The default returns `force` and no torque.
+    fn force_and_torque(&self, k: &Kinematics, history: &mut Self::History, dt: f64) -> (Vec3, Vec3) {
+        (self.force(k, history, dt), Vec3::zeros())
+    }
 
     /// Normal force magnitude (N) for a frictionless contact (end plates).
     fn normal_force(&self, k: &Kinematics) -> f64;
 
-    /// Duration of a binary collision for effective mass `m_eff` (kg), s: the time-step
-    /// check compares dt with this for the lightest pair.
-    fn collision_time(&self, m_eff: f64) -> f64;
+    /// Duration of a binary collision at the scale `c` (effective mass and radius, impact
+    /// speed), s: the time-step check compares dt with this for the lightest particle, against
+    /// its twin and against a wall.
+    fn collision_time(&self, c: &CollisionScale) -> f64;
 
     /// Checks the law's parameters.
     fn validate(&self) -> Result<()>;
@@ -101,20 +258,18 @@ pub struct PairForces {
 ///
 /// `history` is the contact's history (default for a new contact); it is advanced by `dt`
 /// (s) and reset when the bodies are apart, in which case all forces are zero. No periodic
-/// image is applied.
+/// image is applied. The law sees no particle ids ([`Kinematics::NO_ID`]).
 pub fn evaluate_pair<L: ContactLaw>(law: &L, a: &Body, b: &Body, history: &mut L::History, dt: f64) -> PairForces {
     let d = a.position - b.position;
-    let m_eff = a.mass * b.mass / (a.mass + b.mass);
     match pair_kernel(
         law,
         d,
-        a.radius,
-        b.radius,
+        [a.radius, b.radius],
+        [a.mass, b.mass],
         &a.velocity,
         &b.velocity,
         &a.angular_velocity,
         &b.angular_velocity,
-        m_eff,
         history,
         dt,
     ) {
@@ -132,5 +287,15 @@ pub fn evaluate_wall<L: ContactLaw>(
     history: &mut L::History,
     dt: f64,
 ) -> (Vec3, Vec3) {
-    wall_kernel(law, wall, body.radius, &body.velocity, &body.angular_velocity, body.mass, history, dt)
+    wall_kernel(
+        law,
+        wall,
+        body.radius,
+        &body.velocity,
+        &body.angular_velocity,
+        body.mass,
+        Kinematics::NO_ID,
+        history,
+        dt,
+    )
 }

@@ -18,48 +18,47 @@ pub fn touching(d: &Vec3, ri: f64, rj: f64) -> bool {
     d.norm_squared() < sum * sum
 }
 
-/// The pair kernel shared by the simulation and [`evaluate_pair`].
+/// The pair kernel of [`crate::contact::evaluate_pair`].
 ///
-/// `d` is the (minimum-image) separation x_i − x_j. Returns `None` (and resets the history)
-/// when the spheres do not overlap; otherwise (force on i, torque on i, torque on j, overlap).
+/// `d` is the (minimum-image) separation x_i − x_j, `r` and `m` the radii and masses of i
+/// and j. Returns `None` (and resets the history) when the spheres do not overlap;
+/// otherwise (force on i, torque on i, torque on j, overlap).
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 pub fn pair_kernel<L: ContactLaw>(
     law: &L,
     d: Vec3,
-    ri: f64,
-    rj: f64,
+    r: [f64; 2],
+    m: [f64; 2],
     vi: &Vec3,
     vj: &Vec3,
     wi: &Vec3,
     wj: &Vec3,
-    m_eff: f64,
     history: &mut L::History,
     dt: f64,
 ) -> Option<(Vec3, Vec3, Vec3, f64)> {
-    if !touching(&d, ri, rj) {
+    if !touching(&d, r[0], r[1]) {
         if *history != L::History::default() {
             *history = L::History::default();
         }
         return None;
     }
-    Some(contact_kernel(law, d, ri, rj, vi, vj, wi, wj, m_eff, history, dt))
+    Some(contact_kernel(law, d, r, m, vi, vj, wi, wj, history, dt))
 }
 
 /// The pair kernel for spheres known to overlap ([`touching`]): (force on i, torque on i,
-/// torque on j, overlap).
+/// torque on j, overlap). The arithmetic of one lane of [`contact_batch`].
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 pub fn contact_kernel<L: ContactLaw>(
     law: &L,
     d: Vec3,
-    ri: f64,
-    rj: f64,
+    [ri, rj]: [f64; 2],
+    [mi, mj]: [f64; 2],
     vi: &Vec3,
     vj: &Vec3,
     wi: &Vec3,
     wj: &Vec3,
-    m_eff: f64,
     history: &mut L::History,
     dt: f64,
 ) -> (Vec3, Vec3, Vec3, f64) {
@@ -72,10 +71,32 @@ pub fn contact_kernel<L: ContactLaw>(
     let ai = ri - 0.5 * overlap;
     let aj = rj - 0.5 * overlap;
     let v = (vi - vj) - (wi * ai + wj * aj).cross(&n);
-    let k = Kinematics { normal: n, overlap, velocity: v, effective_mass: m_eff };
-    let f = law.force(&k, history, dt);
+    let k = Kinematics {
+        normal: n,
+        overlap,
+        velocity: v,
+        effective_mass: mi * mj / (mi + mj),
+        radii: [ri, rj],
+        masses: [mi, mj],
+        angular_velocities: [*wi, *wj],
+        ids: [Kinematics::NO_ID; 2],
+        wall: None,
+    };
+    let (f, tr) = law_force(law, &k, history, dt);
     let nxf = n.cross(&f);
-    (f, nxf * -ai, nxf * -aj, overlap)
+    let (mut ti, mut tj) = (nxf * -ai, nxf * -aj);
+    if L::HAS_TORQUE {
+        ti += tr;
+        tj -= tr;
+    }
+    (f, ti, tj, overlap)
+}
+
+/// The law's force, and its own torque when it has one ([`ContactLaw::HAS_TORQUE`]; zero
+/// otherwise, and then never added).
+#[inline(always)]
+fn law_force<L: ContactLaw>(law: &L, k: &Kinematics, history: &mut L::History, dt: f64) -> (Vec3, Vec3) {
+    if L::HAS_TORQUE { law.force_and_torque(k, history, dt) } else { (law.force(k, history, dt), Vec3::zeros()) }
 }
 
 /// Contacts the engine's contact loop evaluates together ([`contact_batch`]).
@@ -101,6 +122,8 @@ pub struct ContactBatch {
     pub r: [Lanes; 2],
     /// m_i, m_j, kg.
     pub m: [Lanes; 2],
+    /// Particle ids of i and j, gathered only for a law with [`ContactLaw::NEEDS_IDS`].
+    pub id: [[u32; LANES]; 2],
 }
 
 impl Default for ContactBatch {
@@ -115,6 +138,7 @@ impl Default for ContactBatch {
             wj: [zero; 3],
             r: [one; 2],
             m: [one; 2],
+            id: [[Kinematics::NO_ID; LANES]; 2],
         }
     }
 }
@@ -200,10 +224,24 @@ fn contact_lane<L: ContactLaw>(
     let wj = Vec3::new(c.wj[0][l], c.wj[1][l], c.wj[2][l]);
     let dv = Vec3::new(c.dv[0][l], c.dv[1][l], c.dv[2][l]);
     let v = dv - (wi * ai + wj * aj).cross(&n);
-    let k = Kinematics { normal: n, overlap, velocity: v, effective_mass: mi * mj / (mi + mj) };
-    let f = law.force(&k, history, dt);
+    let k = Kinematics {
+        normal: n,
+        overlap,
+        velocity: v,
+        effective_mass: mi * mj / (mi + mj),
+        radii: [ri, rj],
+        masses: [mi, mj],
+        angular_velocities: [wi, wj],
+        ids: if L::NEEDS_IDS { [c.id[0][l], c.id[1][l]] } else { [Kinematics::NO_ID; 2] },
+        wall: None,
+    };
+    let (f, tr) = law_force(law, &k, history, dt);
     let nxf = n.cross(&f);
-    let (ti, tj) = (nxf * -ai, nxf * -aj);
+    let (mut ti, mut tj) = (nxf * -ai, nxf * -aj);
+    if L::HAS_TORQUE {
+        ti += tr;
+        tj -= tr;
+    }
     for a in 0..3 {
         out.force[a][l] = f[a];
         out.torque_i[a][l] = ti[a];
@@ -231,6 +269,10 @@ pub struct WallBatch {
     pub r: Lanes,
     /// Particle mass, kg.
     pub m: Lanes,
+    /// Particle id, gathered only for a law with [`ContactLaw::NEEDS_IDS`].
+    pub id: [u32; LANES],
+    /// The wall of each lane.
+    pub wall: [crate::geometry::WallKind; LANES],
 }
 
 impl Default for WallBatch {
@@ -245,6 +287,8 @@ impl Default for WallBatch {
             w: [zero; 3],
             r: [1.0; LANES],
             m: [1.0; LANES],
+            id: [Kinematics::NO_ID; LANES],
+            wall: [crate::geometry::WallKind::Shell; LANES],
         }
     }
 }
@@ -309,9 +353,22 @@ fn wall_lane<L: ContactLaw>(
     let wv = Vec3::new(c.wall_velocity[0][l], c.wall_velocity[1][l], c.wall_velocity[2][l]);
     let a = c.r[l] - 0.5 * c.overlap[l];
     let vrel = (v - wv) - (w * a).cross(&n);
-    let k = Kinematics { normal: n, overlap: c.overlap[l], velocity: vrel, effective_mass: c.m[l] };
-    let f = law.force(&k, history, dt);
-    let t = n.cross(&f) * -a;
+    let k = Kinematics {
+        normal: n,
+        overlap: c.overlap[l],
+        velocity: vrel,
+        effective_mass: c.m[l],
+        radii: [c.r[l], f64::INFINITY],
+        masses: [c.m[l], f64::INFINITY],
+        angular_velocities: [w, Vec3::zeros()],
+        ids: [if L::NEEDS_IDS { c.id[l] } else { Kinematics::NO_ID }, Kinematics::NO_ID],
+        wall: Some(c.wall[l]),
+    };
+    let (f, tr) = law_force(law, &k, history, dt);
+    let mut t = n.cross(&f) * -a;
+    if L::HAS_TORQUE {
+        t += tr;
+    }
     for d in 0..3 {
         force[d][l] = f[d];
         torque[d][l] = t[d];
@@ -336,16 +393,31 @@ pub fn wall_kernel<L: ContactLaw>(
     v: &Vec3,
     w: &Vec3,
     mass: f64,
+    id: u32,
     history: &mut L::History,
     dt: f64,
 ) -> (Vec3, Vec3) {
     let n = wall.normal;
     let a = r - 0.5 * wall.overlap;
     let vrel = (v - wall.wall_velocity) - (w * a).cross(&n);
-    let k = Kinematics { normal: n, overlap: wall.overlap, velocity: vrel, effective_mass: mass };
+    let k = Kinematics {
+        normal: n,
+        overlap: wall.overlap,
+        velocity: vrel,
+        effective_mass: mass,
+        radii: [r, f64::INFINITY],
+        masses: [mass, f64::INFINITY],
+        angular_velocities: [*w, Vec3::zeros()],
+        ids: [id, Kinematics::NO_ID],
+        wall: Some(wall.kind),
+    };
     if wall.frictional {
-        let f = law.force(&k, history, dt);
-        (f, n.cross(&f) * -a)
+        let (f, tr) = law_force(law, &k, history, dt);
+        let mut t = n.cross(&f) * -a;
+        if L::HAS_TORQUE {
+            t += tr;
+        }
+        (f, t)
     } else {
         (n * law.normal_force(&k), Vec3::zeros())
     }

@@ -117,6 +117,10 @@ fn piece_forces<L: ContactLaw, G: Geometry>(
         batch.r[1][filled] = radii[j];
         batch.m[0][filled] = masses[i];
         batch.m[1][filled] = masses[j];
+        if L::NEEDS_IDS {
+            batch.id[0][filled] = s.ids[i];
+            batch.id[1][filled] = s.ids[j];
+        }
         hl[filled] = *h;
         slots[filled] = slot;
         filled += 1;

@@ -284,6 +284,7 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
             second: nl.second(),
             radii: &p.radii,
             masses: &p.masses,
+            ids: &p.ids,
             blocks,
             boundary: &self.boundary,
             boundary_start: &self.boundary_start,
@@ -467,6 +468,8 @@ struct Shared<'a, L, G> {
     second: &'a [u32],
     radii: &'a [f64],
     masses: &'a [f64],
+    /// Particle ids (gathered into the batches only for a law with `NEEDS_IDS`).
+    ids: &'a [u32],
     blocks: &'a [(u32, u32)],
     boundary: &'a [u32],
     boundary_start: &'a [u32],

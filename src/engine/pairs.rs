@@ -91,6 +91,10 @@ pub(super) fn accumulate<L: ContactLaw, G: Geometry>(
             batch.r[1][filled] = rb[jl];
             batch.m[0][filled] = mb[il];
             batch.m[1][filled] = mb[jl];
+            if L::NEEDS_IDS {
+                batch.id[0][filled] = s.ids[lo + il];
+                batch.id[1][filled] = s.ids[lo + jl];
+            }
             hl[filled] = hist[q];
             filled += 1;
         }

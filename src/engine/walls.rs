@@ -81,6 +81,10 @@ pub(super) fn accumulate<L: ContactLaw, G: Geometry>(
                 wb.overlap[pending] = c.overlap;
                 wb.r[pending] = r;
                 wb.m[pending] = m;
+                wb.wall[pending] = c.kind;
+                if L::NEEDS_IDS {
+                    wb.id[pending] = s.ids[lo + il];
+                }
                 whl[pending] = wh[il];
                 wl[pending] = il;
                 pending += 1;
@@ -97,7 +101,8 @@ pub(super) fn accumulate<L: ContactLaw, G: Geometry>(
                     if c.frictional {
                         touched_shell = true;
                     }
-                    let (wf, wt) = wall_kernel(wall_law, &c, r, &v[il], &o[il], m, whi, dt);
+                    let id = if L::NEEDS_IDS { s.ids[lo + il] } else { crate::contact::Kinematics::NO_ID };
+                    let (wf, wt) = wall_kernel(wall_law, &c, r, &v[il], &o[il], m, id, whi, dt);
                     *fi += wf;
                     *ti += wt;
                     w |= c.overlap > frac * r;

@@ -2,7 +2,7 @@
 //! setting, and builds a [`Simulation`].
 
 use super::{MAX_THREADS, Simulation, TABLE1_GRAVITY};
-use crate::contact::{ContactLaw, LinearSpringDashpot};
+use crate::contact::{CollisionScale, ContactLaw, LinearSpringDashpot};
 use crate::engine::{Engine, EngineSettings};
 use crate::error::{Error, Result, check_finite, check_positive};
 use crate::geometry::{FreeSpace, Geometry};
@@ -14,8 +14,8 @@ use crate::particles::{Fill, ParticleInit, Particles, SizeDistribution, lattice_
 ///
 /// Defaults: free space, Table 1 contact law for pairs and walls, Adams–Bashforth 3,
 /// density 2500 kg/m³, Table 1 sizes, gravity 9.81 m/s² along −y, dt = 1e-5 s, seed 0,
-/// skin 0.3 mm, all available threads, dt ≤ t_col/30 enforced, overlaps above 0.5 r
-/// reported as errors.
+/// skin 0.3 mm, all available threads, dt ≤ t_col/30 enforced (collision time at an impact
+/// speed of 1 m/s), overlaps above 0.5 r reported as errors.
 #[derive(Debug, Clone)]
 pub struct SimulationBuilder<
     L: ContactLaw = LinearSpringDashpot,
@@ -39,6 +39,7 @@ pub struct SimulationBuilder<
     allow_large_dt: bool,
     max_overlap_fraction: f64,
     spatial_sort: bool,
+    impact_speed: f64,
 }
 
 impl Default for SimulationBuilder {
@@ -68,6 +69,7 @@ impl SimulationBuilder {
             allow_large_dt: false,
             max_overlap_fraction: 0.5,
             spatial_sort: true,
+            impact_speed: 1.0,
         }
     }
 
@@ -99,6 +101,7 @@ impl<L: ContactLaw, G: Geometry, I: Integrator + Clone> SimulationBuilder<L, G, 
             allow_large_dt: self.allow_large_dt,
             max_overlap_fraction: self.max_overlap_fraction,
             spatial_sort: self.spatial_sort,
+            impact_speed: self.impact_speed,
         }
     }
 
@@ -123,6 +126,7 @@ impl<L: ContactLaw, G: Geometry, I: Integrator + Clone> SimulationBuilder<L, G, 
             allow_large_dt: self.allow_large_dt,
             max_overlap_fraction: self.max_overlap_fraction,
             spatial_sort: self.spatial_sort,
+            impact_speed: self.impact_speed,
         }
     }
 
@@ -146,6 +150,7 @@ impl<L: ContactLaw, G: Geometry, I: Integrator + Clone> SimulationBuilder<L, G, 
             allow_large_dt: self.allow_large_dt,
             max_overlap_fraction: self.max_overlap_fraction,
             spatial_sort: self.spatial_sort,
+            impact_speed: self.impact_speed,
         }
     }
 
@@ -228,6 +233,15 @@ impl<L: ContactLaw, G: Geometry, I: Integrator + Clone> SimulationBuilder<L, G, 
         self
     }
 
+    /// Impact speed (m/s, > 0, default 1 m/s) at which the time-step check asks the laws for
+    /// their collision time ([`ContactLaw::collision_time`]). A linear law's collision time
+    /// does not depend on it; a Hertz law's does (t_c ∝ v^(−1/5)): set the fastest impact
+    /// the scene will see.
+    pub fn impact_speed(mut self, v: f64) -> Self {
+        self.impact_speed = v;
+        self
+    }
+
     /// Validates everything and returns the simulation.
     pub fn build(self) -> Result<Simulation<L, G, I>> {
         self.law.validate()?;
@@ -278,9 +292,17 @@ impl<L: ContactLaw, G: Geometry, I: Integrator + Clone> SimulationBuilder<L, G, 
                 return Err(Error::ParticleOutside { id: k as u32, x: x.x, y: x.y, z: x.z });
             }
         }
-        // Time step against the shortest collision (the lightest pair).
-        let m_min = particles.masses.iter().copied().fold(f64::INFINITY, f64::min);
-        let t_col = self.law.collision_time(0.5 * m_min).min(wall_law.collision_time(m_min));
+        // Time step against the shortest collision: the lightest particle (and its radius)
+        // against its twin and against a wall, at the stated impact speed.
+        check_positive("impact speed", self.impact_speed)?;
+        let lightest =
+            (0..particles.len()).fold(0, |a, i| if particles.masses[i] < particles.masses[a] { i } else { a });
+        let (m_min, r_min) = (particles.masses[lightest], particles.radii[lightest]);
+        let v = self.impact_speed;
+        let t_col = self
+            .law
+            .collision_time(&CollisionScale::new(0.5 * m_min, 0.5 * r_min, v))
+            .min(wall_law.collision_time(&CollisionScale::new(m_min, r_min, v)));
         let limit = t_col / self.steps_per_collision as f64;
         if !self.allow_large_dt && self.dt > limit {
             return Err(Error::TimeStepTooLarge {
