@@ -150,8 +150,21 @@ where
 /// A named line of (t, y) points in one colour.
 type Curve = (String, Vec<(f64, f64)>, RGBColor);
 
+/// Renders the chart into memory, then writes it atomically (complete or absent).
 fn chart(path: &Path, title: &str, y_label: &str, curves: &[Curve]) -> Result<(), Box<dyn std::error::Error>> {
-    let root = SVGBackend::new(path, (760, 480)).into_drawing_area();
+    let mut svg = String::new();
+    draw_chart(&mut svg, title, y_label, curves)?;
+    drumdem::fs::write_atomic(path, svg.as_bytes())?;
+    Ok(())
+}
+
+fn draw_chart(
+    svg: &mut String,
+    title: &str,
+    y_label: &str,
+    curves: &[Curve],
+) -> Result<(), Box<dyn std::error::Error>> {
+    let root = SVGBackend::with_string(svg, (760, 480)).into_drawing_area();
     root.fill(&WHITE)?;
     let xmax = curves.iter().flat_map(|c| c.1.iter().map(|p| p.0)).fold(1e-9, f64::max);
     let (ymin, ymax) =
@@ -289,7 +302,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         ));
     }
     print!("{report}");
-    std::fs::write(o.dir.join("results.txt"), &report)?;
+    drumdem::fs::write_atomic(o.dir.join("results.txt"), report.as_bytes())?;
 
     // Figures.
     for (k, p) in periodic.iter().enumerate() {

@@ -12,7 +12,7 @@
 //! 3. a small periodic drum at 10 rpm: dynamic angle of repose, surface speed and short-time
 //!    axial MSD against an AB3 run at dt = 2.5e-6 s, with the wall time per simulated second.
 
-use std::io::Write;
+use std::fmt::Write;
 use std::time::Instant;
 
 use drumdem::contact::cutoff_collision;
@@ -216,7 +216,8 @@ fn main() -> std::result::Result<(), Box<dyn std::error::Error>> {
     // 1. Binary collisions.
     let divisors = [200.0, 100.0, 50.0, 30.0, 20.0, 10.0, 5.0];
     let phases = [0.0625, 0.1875, 0.3125, 0.4375, 0.5625, 0.6875, 0.8125, 0.9375];
-    let mut csv = std::fs::File::create(out.join("collisions.csv"))?;
+    // Built in memory, then written atomically (complete or absent).
+    let mut csv = String::new();
     writeln!(csv, "integrator,dt_s,steps_per_tcol,restitution_rel_err,contact_time_rel_err,peak_overlap_rel_err")?;
     let mut series: Vec<(Scheme, Vec<(f64, f64)>)> = Vec::new();
     println!("\n| integrator | dt (s) | t_col/dt | restitution error | contact-time error | peak-overlap error |");
@@ -253,9 +254,11 @@ fn main() -> std::result::Result<(), Box<dyn std::error::Error>> {
         println!("| {} | observed order of the restitution error (dt ≤ t_col/20): {slope:.2} | | | | |", s.name());
         series.push((s, pts));
     }
+    drumdem::fs::write_atomic(out.join("collisions.csv"), csv.as_bytes())?;
 
     // 2. Elastic case.
-    let mut csv = std::fs::File::create(out.join("elastic.csv"))?;
+    // Built in memory, then written atomically (complete or absent).
+    let mut csv = String::new();
     writeln!(csv, "integrator,dt_s,steps_per_tcol,ke_rel_err_after_50_collisions")?;
     println!("\n| integrator | dt (s) | t_col/dt | KE error after 50 wall collisions (η = 0) |");
     println!("|---|---|---|---|");
@@ -268,6 +271,8 @@ fn main() -> std::result::Result<(), Box<dyn std::error::Error>> {
             writeln!(csv, "{},{dt:e},{d},{}", s.name(), err.unwrap_or(f64::NAN))?;
         }
     }
+
+    drumdem::fs::write_atomic(out.join("elastic.csv"), csv.as_bytes())?;
 
     // 3. The drum.
     let dts = if quick { vec![2e-5, 1e-5] } else { vec![2e-5, 1.33e-5, 1e-5, 5e-6] };
@@ -283,7 +288,8 @@ fn main() -> std::result::Result<(), Box<dyn std::error::Error>> {
         "another seed at the reference dt: bed angle {:.2} deg, surface speed {:.4} m/s, MSD {:.3e} m² (the noise floor)",
         other_seed.angle, other_seed.surface_speed, other_seed.msd
     );
-    let mut csv = std::fs::File::create(out.join("drum.csv"))?;
+    // Built in memory, then written atomically (complete or absent).
+    let mut csv = String::new();
     writeln!(
         csv,
         "integrator,dt_s,bed_angle_deg,angle_err_deg,surface_speed_m_s,surface_speed_rel_err,msd_m2,msd_rel_err,wall_s_per_sim_s"
@@ -328,60 +334,71 @@ fn main() -> std::result::Result<(), Box<dyn std::error::Error>> {
         }
         cost_err.push((s, pts));
     }
+    drumdem::fs::write_atomic(out.join("drum.csv"), csv.as_bytes())?;
     println!("noise floor of the bed angle (two seeds at the reference dt): {noise:.2} deg");
 
     // Charts.
     let colours = [RED, BLUE, GREEN];
     {
         let path = out.join("collisions.svg");
-        let root = SVGBackend::new(&path, (720, 480)).into_drawing_area();
-        root.fill(&WHITE)?;
-        let mut chart = ChartBuilder::on(&root)
-            .caption("Restitution error of a binary collision (mean over 8 contact phases)", ("sans-serif", 18))
-            .margin(10)
-            .x_label_area_size(40)
-            .y_label_area_size(60)
-            .build_cartesian_2d((1e-6..1e-4).log_scale(), (1e-5..1.0).log_scale())?;
-        chart.configure_mesh().x_desc("dt (s)").y_desc("|e - e0| / e0").draw()?;
-        for ((s, pts), c) in series.iter().zip(colours) {
-            chart
-                .draw_series(LineSeries::new(pts.iter().map(|p| (p.0, p.1.max(1e-5))), c.stroke_width(2)))?
-                .label(s.name())
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c));
-            chart.draw_series(pts.iter().map(|p| Circle::new((p.0, p.1.max(1e-5)), 3, c.filled())))?;
+        let mut svg = String::new();
+        // Rendered into memory, then written atomically.
+        {
+            let root = SVGBackend::with_string(&mut svg, (720, 480)).into_drawing_area();
+            root.fill(&WHITE)?;
+            let mut chart = ChartBuilder::on(&root)
+                .caption("Restitution error of a binary collision (mean over 8 contact phases)", ("sans-serif", 18))
+                .margin(10)
+                .x_label_area_size(40)
+                .y_label_area_size(60)
+                .build_cartesian_2d((1e-6..1e-4).log_scale(), (1e-5..1.0).log_scale())?;
+            chart.configure_mesh().x_desc("dt (s)").y_desc("|e - e0| / e0").draw()?;
+            for ((s, pts), c) in series.iter().zip(colours) {
+                chart
+                    .draw_series(LineSeries::new(pts.iter().map(|p| (p.0, p.1.max(1e-5))), c.stroke_width(2)))?
+                    .label(s.name())
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c));
+                chart.draw_series(pts.iter().map(|p| Circle::new((p.0, p.1.max(1e-5)), 3, c.filled())))?;
+            }
+            chart.configure_series_labels().border_style(BLACK).background_style(WHITE).draw()?;
+            root.present()?;
         }
-        chart.configure_series_labels().border_style(BLACK).background_style(WHITE).draw()?;
-        root.present()?;
+        drumdem::fs::write_atomic(&path, svg.as_bytes())?;
     }
     {
         let path = out.join("speed_vs_error.svg");
-        let root = SVGBackend::new(&path, (720, 480)).into_drawing_area();
-        root.fill(&WHITE)?;
-        let xmax = cost_err.iter().flat_map(|s| s.1.iter().map(|p| p.0)).fold(1.0, f64::max) * 1.3;
-        let mut chart = ChartBuilder::on(&root)
-            .caption("Drum: bed-angle error against cost", ("sans-serif", 18))
-            .margin(10)
-            .x_label_area_size(40)
-            .y_label_area_size(60)
-            .build_cartesian_2d((0.1..xmax).log_scale(), (1e-3..10.0).log_scale())?;
-        chart
-            .configure_mesh()
-            .x_desc("wall seconds per simulated second (552 particles, 1 thread)")
-            .y_desc("|angle - reference| (deg)")
-            .draw()?;
-        for ((s, pts), c) in cost_err.iter().zip(colours) {
+        let mut svg = String::new();
+        // Rendered into memory, then written atomically.
+        {
+            let root = SVGBackend::with_string(&mut svg, (720, 480)).into_drawing_area();
+            root.fill(&WHITE)?;
+            let xmax = cost_err.iter().flat_map(|s| s.1.iter().map(|p| p.0)).fold(1.0, f64::max) * 1.3;
+            let mut chart = ChartBuilder::on(&root)
+                .caption("Drum: bed-angle error against cost", ("sans-serif", 18))
+                .margin(10)
+                .x_label_area_size(40)
+                .y_label_area_size(60)
+                .build_cartesian_2d((0.1..xmax).log_scale(), (1e-3..10.0).log_scale())?;
             chart
-                .draw_series(LineSeries::new(pts.iter().copied(), c.stroke_width(2)))?
-                .label(s.name())
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c));
-            chart.draw_series(pts.iter().map(|&p| Circle::new(p, 3, c.filled())))?;
+                .configure_mesh()
+                .x_desc("wall seconds per simulated second (552 particles, 1 thread)")
+                .y_desc("|angle - reference| (deg)")
+                .draw()?;
+            for ((s, pts), c) in cost_err.iter().zip(colours) {
+                chart
+                    .draw_series(LineSeries::new(pts.iter().copied(), c.stroke_width(2)))?
+                    .label(s.name())
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c));
+                chart.draw_series(pts.iter().map(|&p| Circle::new(p, 3, c.filled())))?;
+            }
+            chart
+                .draw_series(LineSeries::new([(0.1, noise.max(1e-3)), (xmax, noise.max(1e-3))], BLACK.stroke_width(1)))?
+                .label("noise floor (other seed)")
+                .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK));
+            chart.configure_series_labels().border_style(BLACK).background_style(WHITE).draw()?;
+            root.present()?;
         }
-        chart
-            .draw_series(LineSeries::new([(0.1, noise.max(1e-3)), (xmax, noise.max(1e-3))], BLACK.stroke_width(1)))?
-            .label("noise floor (other seed)")
-            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK));
-        chart.configure_series_labels().border_style(BLACK).background_style(WHITE).draw()?;
-        root.present()?;
+        drumdem::fs::write_atomic(&path, svg.as_bytes())?;
     }
     println!("\nwrote {}", out.display());
     Ok(())

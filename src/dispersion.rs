@@ -410,14 +410,16 @@ pub fn fit_confined(points: &[(f64, f64)], a: f64, b: f64, l: f64, d_lo: f64, d_
     (best - lo0 > edge && hi0 - best > edge && f1.is_finite() && f2.is_finite()).then(|| best.exp())
 }
 
-/// Writes a series as CSV: `t_s,mean_dz_m,msd_m2,corrected_var_m2`.
-pub fn write_csv(path: impl AsRef<std::path::Path>, series: &[Sample]) -> std::io::Result<()> {
-    let mut f = std::io::BufWriter::new(std::fs::File::create(path)?);
-    writeln!(f, "t_s,mean_dz_m,msd_m2,corrected_var_m2")?;
-    for s in series {
-        writeln!(f, "{:e},{:e},{:e},{:e}", s.t, s.mean, s.msd, s.corrected)?;
-    }
-    f.flush()
+/// Writes a series as CSV: `t_s,mean_dz_m,msd_m2,corrected_var_m2`, atomically
+/// ([`crate::fs::write_atomic_with`]: the file is complete or keeps its old contents).
+pub fn write_csv(path: impl AsRef<std::path::Path>, series: &[Sample]) -> crate::Result<()> {
+    crate::fs::write_atomic_with(path, |f| {
+        writeln!(f, "t_s,mean_dz_m,msd_m2,corrected_var_m2")?;
+        for s in series {
+            writeln!(f, "{:e},{:e},{:e},{:e}", s.t, s.mean, s.msd, s.corrected)?;
+        }
+        Ok(())
+    })
 }
 
 #[cfg(test)]

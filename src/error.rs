@@ -1,12 +1,32 @@
 //! Typed errors: what is wrong, the offending value, and the allowed range.
+//!
+//! One error type, [`Error`], covers the whole crate: building and running a simulation,
+//! checkpoints, scene files, data files and every file written ([`Error::Io`] keeps the
+//! operating system's [`std::io::ErrorKind`], see [`Error::io_kind`]). With the
+//! [`From`] conversions a `main` returning [`Result`] can use `?` on this crate's calls and on
+//! `std::io` calls alike:
+//!
+//! ```no_run
+//! fn main() -> drumdem::Result<()> {
+//!     let atoms = drumdem::io::read_lammps_data("bed.data")?;
+//!     std::fs::create_dir_all("out")?; // a std::io::Error converts too
+//!     drumdem::fs::write_atomic("out/count.txt", atoms.len().to_string().as_bytes())?;
+//!     Ok(())
+//! }
+//! ```
+
+use std::path::{Path, PathBuf};
 
 use thiserror::Error;
 
-/// Everything that can go wrong while building or running a simulation.
+/// Everything that can go wrong while building or running a simulation, or reading and
+/// writing its files.
 ///
 /// Build-time variants name the setting and its allowed range; run-time variants name the
-/// particle (by stable id) and the step.
-#[derive(Debug, Clone, PartialEq, Error)]
+/// particle (by stable id) and the step; file variants name the file. New variants may be
+/// added in minor releases, so a `match` needs a wildcard arm.
+#[derive(Debug, Error)]
+#[non_exhaustive]
 pub enum Error {
     /// A setting is NaN or infinite.
     #[error("{name} must be finite, got {value}")]
@@ -116,13 +136,39 @@ pub enum Error {
         /// Step at which it was detected.
         step: u64,
     },
-    /// A scene file has an unknown key or a value out of range.
-    #[error("scene file: `{key}`: {reason}")]
+    /// A scene file has an unknown key, a malformed value or a value out of range.
+    #[error("{}`{key}`: {reason}", file_prefix(file.as_deref()))]
     SceneFile {
-        /// The key (`table.key`), or what could be identified of it.
+        /// The file, when the scene was read from one ([`crate::scene::Scene::from_file`]).
+        file: Option<PathBuf>,
+        /// The full key path (`table.key`, for example `drum.radius_m`); for a syntax error
+        /// that cannot be tied to a key, `line N`.
         key: String,
-        /// What is wrong.
+        /// What is wrong, with the value given and the allowed range where there is one.
         reason: String,
+    },
+    /// A file could not be read or written (the folder is missing, the disk is full, ...).
+    /// The operating system's error is the [`std::error::Error::source`], and its kind is
+    /// [`Error::io_kind`].
+    #[error("{}{source}", file_prefix(Some(path)))]
+    Io {
+        /// The file (empty when the error came from a bare [`std::io::Error`] through
+        /// [`From`]).
+        path: PathBuf,
+        /// The operating system's error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// A data file ([`crate::io::read_lammps_data`]) is not in the expected format: not
+    /// UTF-8, a malformed or missing field, or a value out of range.
+    #[error("{}{}{message}", file_prefix(Some(path)), line_prefix(*line))]
+    DataFile {
+        /// The file (`<text>` for [`crate::io::parse_lammps_data`]).
+        path: PathBuf,
+        /// 1-based line number, or 0 when the error concerns the whole file.
+        line: usize,
+        /// What is wrong.
+        message: String,
     },
     /// A checkpoint could not be written, read or restored.
     #[error("checkpoint refused: {reason}")]
@@ -151,11 +197,55 @@ pub enum Error {
     },
 }
 
+fn file_prefix(path: Option<&Path>) -> String {
+    match path {
+        Some(p) if !p.as_os_str().is_empty() => format!("{}: ", p.display()),
+        _ => String::new(),
+    }
+}
+
+fn line_prefix(line: usize) -> String {
+    if line > 0 { format!("line {line}: ") } else { String::new() }
+}
+
 /// Checkpoint errors live in the same enum (see [`crate::checkpoint`]).
 impl Error {
     /// Shorthand for [`Error::Checkpoint`].
     pub fn checkpoint(reason: impl Into<String>) -> Self {
         Error::Checkpoint { reason: reason.into() }
+    }
+
+    /// An [`Error::Io`] for `path`.
+    pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
+        Error::Io { path: path.into(), source }
+    }
+
+    /// The kind of the operating system's error for [`Error::Io`] (for example
+    /// [`std::io::ErrorKind::NotFound`] for a missing folder, `StorageFull` for a full disk);
+    /// `None` for every other variant.
+    pub fn io_kind(&self) -> Option<std::io::ErrorKind> {
+        match self {
+            Error::Io { source, .. } => Some(source.kind()),
+            _ => None,
+        }
+    }
+
+    /// The file the error concerns, for [`Error::Io`], [`Error::DataFile`] and
+    /// [`Error::SceneFile`] read from a file.
+    pub fn path(&self) -> Option<&Path> {
+        match self {
+            Error::Io { path, .. } | Error::DataFile { path, .. } => Some(path),
+            Error::SceneFile { file, .. } => file.as_deref(),
+            _ => None,
+        }
+    }
+}
+
+/// A bare [`std::io::Error`] (no file known) becomes [`Error::Io`] with an empty path, so
+/// `?` works on `std::io` calls in a function returning [`Result`].
+impl From<std::io::Error> for Error {
+    fn from(source: std::io::Error) -> Self {
+        Error::Io { path: PathBuf::new(), source }
     }
 }
 

@@ -8,6 +8,7 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
+use crate::error::{Error, Result};
 use crate::math::vec3;
 use crate::particles::ParticleInit;
 
@@ -24,38 +25,45 @@ pub struct DataAtom {
     pub init: ParticleInit,
 }
 
-/// Errors reading a data file, with the line number.
-#[derive(Debug, thiserror::Error)]
-pub enum DataError {
-    /// The file could not be read.
-    #[error("cannot read {path}: {source}")]
-    Io {
-        /// The path.
-        path: String,
-        /// The cause.
-        source: std::io::Error,
-    },
-    /// A line could not be parsed.
-    #[error("line {line}: {what}")]
-    Parse {
-        /// 1-based line number.
-        line: usize,
-        /// What was wrong.
-        what: String,
-    },
-}
+/// Errors reading a data file are [`crate::Error::DataFile`] (with the file and line) and
+/// [`crate::Error::Io`]; this alias is kept for code written against earlier versions.
+#[deprecated(since = "0.2.0", note = "data-file errors are `drumdem::Error` (`Error::DataFile`, `Error::Io`)")]
+pub type DataError = Error;
+
+/// Name used for the text given to [`parse_lammps_data`] in its errors.
+pub const TEXT_SOURCE: &str = "<text>";
 
 /// Reads the spheres of a LAMMPS / LIGGGHTS data file, sorted by atom id. Units are the
 /// file's; this crate expects SI.
-pub fn read_lammps_data(path: impl AsRef<Path>) -> Result<Vec<DataAtom>, DataError> {
+///
+/// Errors name the file: [`Error::Io`] when it cannot be read (with its
+/// [`std::io::ErrorKind`]), [`Error::DataFile`] with the line when its contents are not a
+/// valid data file (not UTF-8, a malformed number, a diameter or density that is not a
+/// finite number > 0, a duplicate or unknown atom id, a count that does not match).
+pub fn read_lammps_data(path: impl AsRef<Path>) -> Result<Vec<DataAtom>> {
     let path = path.as_ref();
-    let text =
-        std::fs::read_to_string(path).map_err(|source| DataError::Io { path: path.display().to_string(), source })?;
-    parse_lammps_data(&text)
+    let bytes = std::fs::read(path).map_err(|source| Error::io(path, source))?;
+    let text = match std::str::from_utf8(&bytes) {
+        Ok(t) => t,
+        Err(e) => {
+            let line = 1 + bytes[..e.valid_up_to()].iter().filter(|&&b| b == b'\n').count();
+            return Err(Error::DataFile {
+                path: path.to_path_buf(),
+                line,
+                message: format!("not UTF-8 text (invalid byte at offset {})", e.valid_up_to()),
+            });
+        }
+    };
+    parse(text, path)
 }
 
-/// Parses the text of a data file (see [`read_lammps_data`]).
-pub fn parse_lammps_data(text: &str) -> Result<Vec<DataAtom>, DataError> {
+/// Parses the text of a data file (see [`read_lammps_data`]); errors name the source
+/// [`TEXT_SOURCE`].
+pub fn parse_lammps_data(text: &str) -> Result<Vec<DataAtom>> {
+    parse(text, Path::new(TEXT_SOURCE))
+}
+
+fn parse(text: &str, path: &Path) -> Result<Vec<DataAtom>> {
     #[derive(PartialEq)]
     enum Section {
         Header,
@@ -63,18 +71,19 @@ pub fn parse_lammps_data(text: &str) -> Result<Vec<DataAtom>, DataError> {
         Velocities,
         Other,
     }
+    let err = |line: usize, message: String| Error::DataFile { path: path.to_path_buf(), line, message };
     let mut section = Section::Header;
     let mut atoms: BTreeMap<u64, DataAtom> = BTreeMap::new();
     let mut expected = None;
-    let num = |tok: Option<&str>, line: usize, what: &str| -> Result<f64, DataError> {
-        let t = tok.ok_or_else(|| DataError::Parse { line, what: format!("missing {what}") })?;
-        let v: f64 = t.parse().map_err(|_| DataError::Parse { line, what: format!("bad {what} {t:?}") })?;
-        if v.is_finite() { Ok(v) } else { Err(DataError::Parse { line, what: format!("non-finite {what}") }) }
+    let num = |tok: Option<&str>, line: usize, what: &str| -> Result<f64> {
+        let t = tok.ok_or_else(|| err(line, format!("missing {what}")))?;
+        let v: f64 = t.parse().map_err(|_| err(line, format!("bad {what} {t:?}")))?;
+        if v.is_finite() { Ok(v) } else { Err(err(line, format!("non-finite {what} {t:?}"))) }
     };
     // Ids, types and counts are non-negative integers (no sign, no fraction).
-    let int = |tok: Option<&str>, line: usize, what: &str| -> Result<u64, DataError> {
-        let t = tok.ok_or_else(|| DataError::Parse { line, what: format!("missing {what}") })?;
-        let bad = || DataError::Parse { line, what: format!("bad {what} {t:?} (a non-negative integer)") };
+    let int = |tok: Option<&str>, line: usize, what: &str| -> Result<u64> {
+        let t = tok.ok_or_else(|| err(line, format!("missing {what}")))?;
+        let bad = || err(line, format!("bad {what} {t:?} (a non-negative integer)"));
         if !t.bytes().all(|b| b.is_ascii_digit()) {
             return Err(bad());
         }
@@ -103,38 +112,50 @@ pub fn parse_lammps_data(text: &str) -> Result<Vec<DataAtom>, DataError> {
         match section {
             Section::Header => {
                 if content.ends_with(" atoms") {
-                    expected = Some(int(it.next(), line, "atom count")? as usize);
+                    let n = int(it.next(), line, "atom count")?;
+                    expected = Some(usize::try_from(n).map_err(|_| err(line, format!("atom count {n} too large")))?);
                 }
             }
             Section::Atoms => {
                 let id = int(it.next(), line, "atom id")?;
                 let kind = u32::try_from(int(it.next(), line, "atom type")?)
-                    .map_err(|_| DataError::Parse { line, what: "atom type too large".into() })?;
+                    .map_err(|_| err(line, format!("atom {id}: atom type too large")))?;
                 if kind == 0 {
-                    return Err(DataError::Parse { line, what: "atom type 0 (types start at 1)".into() });
+                    return Err(err(line, format!("atom {id}: atom type 0 (types start at 1)")));
                 }
-                let diameter = num(it.next(), line, "diameter")?;
-                let density = num(it.next(), line, "density")?;
-                let x = num(it.next(), line, "x")?;
-                let y = num(it.next(), line, "y")?;
-                let z = num(it.next(), line, "z")?;
+                // Every value of an atom's line names the atom.
+                let of_atom = |r: Result<f64>| {
+                    r.map_err(|e| match e {
+                        Error::DataFile { path, line, message } => {
+                            Error::DataFile { path, line, message: format!("atom {id}: {message}") }
+                        }
+                        e => e,
+                    })
+                };
+                let positive = |tok: Option<&str>, what: &str| -> Result<f64> {
+                    let v = of_atom(num(tok, line, what))?;
+                    if v > 0.0 { Ok(v) } else { Err(err(line, format!("atom {id}: {what} {v} must be > 0"))) }
+                };
+                let diameter = positive(it.next(), "diameter")?;
+                let density = positive(it.next(), "density")?;
+                let x = of_atom(num(it.next(), line, "x"))?;
+                let y = of_atom(num(it.next(), line, "y"))?;
+                let z = of_atom(num(it.next(), line, "z"))?;
                 let init = ParticleInit::at_rest(vec3(x, y, z), 0.5 * diameter);
                 if atoms.insert(id, DataAtom { id, kind, density, init }).is_some() {
-                    return Err(DataError::Parse { line, what: format!("atom id {id} appears twice") });
+                    return Err(err(line, format!("atom id {id} appears twice")));
                 }
             }
             Section::Velocities => {
                 let id = int(it.next(), line, "atom id")?;
                 if !with_velocity.insert(id) {
-                    return Err(DataError::Parse { line, what: format!("velocity of atom {id} given twice") });
+                    return Err(err(line, format!("velocity of atom {id} given twice")));
                 }
                 let mut v = [0.0; 6];
                 for (c, name) in v.iter_mut().zip(["vx", "vy", "vz", "wx", "wy", "wz"]) {
                     *c = num(it.next(), line, name)?;
                 }
-                let a = atoms
-                    .get_mut(&id)
-                    .ok_or_else(|| DataError::Parse { line, what: format!("velocity for unknown atom {id}") })?;
+                let a = atoms.get_mut(&id).ok_or_else(|| err(line, format!("velocity for unknown atom {id}")))?;
                 a.init.velocity = vec3(v[0], v[1], v[2]);
                 a.init.angular_velocity = vec3(v[3], v[4], v[5]);
             }
@@ -144,7 +165,7 @@ pub fn parse_lammps_data(text: &str) -> Result<Vec<DataAtom>, DataError> {
     if let Some(n) = expected
         && n != atoms.len()
     {
-        return Err(DataError::Parse { line: 0, what: format!("header says {n} atoms, found {}", atoms.len()) });
+        return Err(err(0, format!("header says {n} atoms, found {}", atoms.len())));
     }
     Ok(atoms.into_values().collect())
 }
@@ -183,5 +204,45 @@ mod tests {
             assert!(err.contains(expect), "{what}: {err}");
         }
         assert!(parse_lammps_data("t\n2.5 atoms\nAtoms\n\n1 1 1 2500 0 0 0\n").is_err(), "fractional count");
+    }
+
+    #[test]
+    fn refuses_sizes_and_densities_that_are_not_positive_naming_atom_and_line() {
+        for (body, expect) in [
+            ("7 1 0 2500 0 0 0\n", "line 5: atom 7: diameter 0 must be > 0"),
+            ("7 1 -2e-3 2500 0 0 0\n", "line 5: atom 7: diameter -0.002 must be > 0"),
+            ("7 1 inf 2500 0 0 0\n", "line 5: atom 7: non-finite diameter \"inf\""),
+            ("7 1 NaN 2500 0 0 0\n", "line 5: atom 7: non-finite diameter \"NaN\""),
+            ("7 1 2e-3 0 0 0 0\n", "line 5: atom 7: density 0 must be > 0"),
+            ("7 1 2e-3 -1 0 0 0\n", "line 5: atom 7: density -1 must be > 0"),
+            ("7 1 2e-3 1e400 0 0 0\n", "line 5: atom 7: non-finite density \"1e400\""),
+            ("7 1 2e-3 2500 0 nan 0\n", "line 5: atom 7: non-finite y \"nan\""),
+        ] {
+            let err = parse_lammps_data(&format!("t\n\nAtoms\n\n{body}")).unwrap_err();
+            assert!(matches!(err, Error::DataFile { line: 5, .. }), "{body:?}: {err:?}");
+            assert_eq!(err.to_string(), format!("<text>: {expect}"), "{body:?}");
+        }
+    }
+
+    #[test]
+    fn errors_name_the_file_and_non_utf8_is_a_format_error() {
+        let dir = std::env::temp_dir().join(format!("drumdem-io-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("bed.data");
+        std::fs::write(&path, b"title\n\nAtoms\n\n1 1 2e-3 2500 0 0 0\n2 1 \xff 2500 0 0 0\n").unwrap();
+        let err = read_lammps_data(&path).unwrap_err();
+        assert!(matches!(err, Error::DataFile { line: 6, .. }), "{err:?}");
+        assert_eq!(err.path(), Some(path.as_path()));
+        assert!(err.to_string().starts_with(&format!("{}: line 6: not UTF-8", path.display())), "{err}");
+
+        std::fs::write(&path, "title\n\nAtoms\n\n1 1 2e-3 2500 0 0 0\n1 1 2e-3 2500 0 0 0\n").unwrap();
+        let err = read_lammps_data(&path).unwrap_err();
+        assert_eq!(err.to_string(), format!("{}: line 6: atom id 1 appears twice", path.display()));
+
+        let missing = dir.join("missing.data");
+        let err = read_lammps_data(&missing).unwrap_err();
+        assert_eq!(err.io_kind(), Some(std::io::ErrorKind::NotFound));
+        assert_eq!(err.path(), Some(missing.as_path()));
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }

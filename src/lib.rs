@@ -23,6 +23,8 @@
 //! * [`dispersion`]: axial MSD, drift-corrected variance and D_ax (Eqs. 3–4).
 //! * [`checkpoint`]: versioned checkpoints; a restart is bitwise identical.
 //! * [`vtk`]: ParaView output. [`scene`]: TOML scene files. [`io`]: LAMMPS/LIGGGHTS data files.
+//! * [`fs`]: atomic file writes (every file this crate writes is complete or absent).
+//! * [`error`]: the one [`Error`] type.
 //!
 //! ## Example
 //! ```
@@ -46,6 +48,7 @@ pub mod checkpoint;
 pub mod contact;
 pub mod dispersion;
 pub mod error;
+pub mod fs;
 pub mod geometry;
 pub mod integrator;
 pub mod io;

@@ -182,7 +182,7 @@ pub struct Scene {
 }
 
 fn key_err(key: &str, reason: String) -> Error {
-    Error::SceneFile { key: key.to_string(), reason }
+    Error::SceneFile { file: None, key: key.to_string(), reason }
 }
 
 fn positive(key: &str, v: f64) -> Result<()> {
@@ -208,8 +208,7 @@ impl Scene {
     /// Reads a scene file.
     pub fn from_file(path: impl AsRef<std::path::Path>) -> Result<Scene> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| key_err("(file)", format!("cannot read {}: {e}", path.display())))?;
+        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
         Self::from_toml(&text)
     }
 

@@ -1268,11 +1268,9 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
     /// Writes a checkpoint to `path` (through a temporary file and a rename, so an
     /// interrupted write never replaces a good checkpoint with a broken one).
     pub fn save_checkpoint(&self, path: impl AsRef<std::path::Path>) -> Result<()> {
-        let path = path.as_ref();
-        let tmp = path.with_extension("tmp");
-        let io = |e: std::io::Error| Error::checkpoint(format!("{}: {e}", path.display()));
-        std::fs::write(&tmp, self.checkpoint_bytes()).map_err(io)?;
-        std::fs::rename(&tmp, path).map_err(io)
+        // A unique temporary file, fsync of file and folder, no leftover on failure; an
+        // I/O failure is `Error::Io` with its `io::ErrorKind` (see `crate::fs`).
+        crate::fs::write_atomic(path, &self.checkpoint_bytes())
     }
 
     /// Restores a checkpoint written by [`Self::save_checkpoint`] into this simulation,

@@ -11,6 +11,8 @@ use std::fmt::Write as _;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
+use crate::error::{Error, Result};
+
 use crate::geometry::{Drum, Ends};
 use crate::math::Vec3;
 use crate::particles::Particles;
@@ -29,7 +31,7 @@ fn write_polydata(
     point_data: &[Block<'_>],
     cells: (&str, Vec<i64>, Vec<i64>),
     field_time: Option<f64>,
-) -> std::io::Result<()> {
+) -> Result<()> {
     let n_points = points.len() / 3;
     let (cell_kind, connectivity, offsets) = cells;
     let n_cells = offsets.len();
@@ -90,18 +92,18 @@ fn write_polydata(
     let at = push(&mut blob, &offs);
     let _ = writeln!(xml, "<DataArray type=\"Int64\" Name=\"offsets\" format=\"appended\" offset=\"{at}\"/>");
     let _ = writeln!(xml, "</{cell_kind}>\n</Piece>\n</PolyData>\n<AppendedData encoding=\"raw\">");
-    let mut f = std::io::BufWriter::new(std::fs::File::create(path)?);
-    f.write_all(xml.as_bytes())?;
-    f.write_all(b"_")?;
-    f.write_all(&blob)?;
-    f.write_all(b"\n</AppendedData>\n</VTKFile>\n")?;
-    f.flush()
+    crate::fs::write_atomic_with(path, |f| {
+        f.write_all(xml.as_bytes())?;
+        f.write_all(b"_")?;
+        f.write_all(&blob)?;
+        f.write_all(b"\n</AppendedData>\n</VTKFile>\n")
+    })
 }
 
 /// Writes the particles as a `.vtp` file: points at the centres (axial coordinate wrapped),
 /// one vertex cell per particle, and point arrays `id`, `radius` (m), `velocity` (m/s),
 /// `angular_velocity` (rad/s), `unwrapped_z` (m); the time (s) as field data `TimeValue`.
-pub fn write_particles(path: impl AsRef<Path>, p: &Particles, time: f64) -> std::io::Result<()> {
+pub fn write_particles(path: impl AsRef<Path>, p: &Particles, time: f64) -> Result<()> {
     let n = p.len();
     let flat = |v: &[Vec3]| v.iter().flat_map(|x| [x.x, x.y, x.z]).collect::<Vec<f64>>();
     let points = flat(p.positions());
@@ -126,7 +128,7 @@ pub fn write_particles(path: impl AsRef<Path>, p: &Particles, time: f64) -> std:
 /// Writes the drum's shell (and, for capped drums, its end plates) as polygons, with the
 /// surface velocity Ω × x (m/s) as point data and a point array `azimuth` (rad, measured in
 /// the turning frame at time `t`, so a rendering can show the rotation).
-pub fn write_drum<E: Ends>(path: impl AsRef<Path>, drum: &Drum<E>, t: f64) -> std::io::Result<()> {
+pub fn write_drum<E: Ends>(path: impl AsRef<Path>, drum: &Drum<E>, t: f64) -> Result<()> {
     let (nt, nz) = (96usize, 16usize);
     let mut pts = Vec::new();
     let mut vel = Vec::new();
@@ -165,18 +167,37 @@ pub fn write_drum<E: Ends>(path: impl AsRef<Path>, drum: &Drum<E>, t: f64) -> st
 }
 
 /// Writes a `.pvd` collection listing `frames` as (time in s, file name relative to the
-/// collection).
-pub fn write_collection(path: impl AsRef<Path>, frames: &[(f64, String)]) -> std::io::Result<()> {
+/// collection). File names are escaped for XML.
+pub fn write_collection(path: impl AsRef<Path>, frames: &[(f64, String)]) -> Result<()> {
     let mut s = String::from("<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\">\n<Collection>\n");
     for (t, file) in frames {
-        let _ = writeln!(s, "<DataSet timestep=\"{t:e}\" part=\"0\" file=\"{file}\"/>");
+        let _ = writeln!(s, "<DataSet timestep=\"{t:e}\" part=\"0\" file=\"{}\"/>", xml_escape(file));
     }
     s.push_str("</Collection>\n</VTKFile>\n");
-    std::fs::write(path, s)
+    crate::fs::write_atomic(path, s.as_bytes())
+}
+
+fn xml_escape(s: &str) -> String {
+    let mut out = String::with_capacity(s.len());
+    for c in s.chars() {
+        match c {
+            '&' => out.push_str("&amp;"),
+            '<' => out.push_str("&lt;"),
+            '>' => out.push_str("&gt;"),
+            '"' => out.push_str("&quot;"),
+            '\'' => out.push_str("&apos;"),
+            c => out.push(c),
+        }
+    }
+    out
 }
 
 /// An observer that writes one particle frame per call into a directory, and keeps
-/// `particles.pvd` there up to date (valid even if the run is interrupted).
+/// `particles.pvd` there up to date.
+///
+/// Frames and the collection are written atomically ([`crate::fs`]): a frame is listed in
+/// `particles.pvd` only once it is complete on disk, and the collection is replaced by a
+/// rename, so after a kill or a full disk it still parses and lists only complete frames.
 ///
 /// I/O errors do not stop the simulation; the first one is kept in [`VtkOutput::error`].
 #[derive(Debug)]
@@ -188,9 +209,9 @@ pub struct VtkOutput {
 
 impl VtkOutput {
     /// Writes into `dir`, creating it.
-    pub fn new(dir: impl Into<PathBuf>) -> std::io::Result<Self> {
+    pub fn new(dir: impl Into<PathBuf>) -> Result<Self> {
         let dir = dir.into();
-        std::fs::create_dir_all(&dir)?;
+        std::fs::create_dir_all(&dir).map_err(|e| Error::io(&dir, e))?;
         Ok(VtkOutput { dir, frames: Vec::new(), error: None })
     }
     /// Frames written so far: (time in s, file name).
@@ -207,13 +228,17 @@ impl Observer for VtkOutput {
     fn observe(&mut self, frame: &Frame<'_>) {
         let name = format!("particles_{:08}.vtp", frame.step);
         let r = write_particles(self.dir.join(&name), frame.particles, frame.time).and_then(|()| {
-            self.frames.push((frame.time, name));
+            // A frame written again for the same step (after a restore) replaces its entry.
+            match self.frames.iter_mut().find(|(_, f)| *f == name) {
+                Some(entry) => entry.0 = frame.time,
+                None => self.frames.push((frame.time, name)),
+            }
             write_collection(self.dir.join("particles.pvd"), &self.frames)
         });
         if let Err(e) = r
             && self.error.is_none()
         {
-            self.error = Some(format!("{}: {e}", self.dir.display()));
+            self.error = Some(e.to_string());
         }
     }
 }
