@@ -30,8 +30,20 @@
 //! threads = 0                # 0 = all cores
 //! ```
 //! Every table and key is optional and defaults to Table 1 of the paper
-//! (`examples/table1.toml` holds the whole file). Unknown keys and out-of-range values are
-//! errors that name the key.
+//! (`examples/table1.toml` holds the whole file). Unknown keys, malformed values and
+//! out-of-range values are [`Error::SceneFile`] errors that name the full key path (for
+//! example `drum.radius_m`), the file when there is one, the value and the allowed range.
+//!
+//! Besides the obvious signs and finiteness, values that cannot describe a meaningful run
+//! are refused:
+//! * `particles.initial_speed_m_s` and the shell's rim speed (`drum.speed_rpm` × 2π/60 ×
+//!   `drum.radius_m`) must not exceed [`MAX_STEP_FRACTION`] × `particles.diameter_min_m` /
+//!   `run.dt_s` (28.5 m/s for Table 1): a faster particle would cross more than a tenth of
+//!   the smallest diameter in one time step, and contacts could not be resolved;
+//! * `particles.density_kg_m3` must lie in (0, [`MAX_DENSITY`]] kg/m³;
+//! * `run.gravity_m_s2` must lie in [−[`MAX_GRAVITY`], [`MAX_GRAVITY`]] m/s².
+
+use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
 
@@ -181,6 +193,14 @@ pub struct Scene {
     pub run: RunSpec,
 }
 
+/// Largest distance a particle may cross per time step at the initial speed, or the shell's
+/// rim at its speed, as a fraction of the smallest diameter.
+pub const MAX_STEP_FRACTION: f64 = 0.1;
+/// Largest density accepted, kg/m³ (the densest element, osmium, is 22 590 kg/m³).
+pub const MAX_DENSITY: f64 = 1e6;
+/// Largest magnitude of gravity accepted, m/s² (about 1000 g).
+pub const MAX_GRAVITY: f64 = 1e4;
+
 fn key_err(key: &str, reason: String) -> Error {
     Error::SceneFile { file: None, key: key.to_string(), reason }
 }
@@ -193,26 +213,116 @@ fn in_range(key: &str, v: f64, lo: f64, hi: f64, range: &str) -> Result<()> {
     if v.is_finite() && v >= lo && v < hi { Ok(()) } else { Err(key_err(key, format!("must lie in {range}, got {v}"))) }
 }
 
+fn at_most(key: &str, v: f64, lo: f64, hi: f64, unit: &str, why: &str) -> Result<()> {
+    if v.is_finite() && v >= lo && v <= hi {
+        Ok(())
+    } else {
+        Err(key_err(key, format!("must lie in [{lo}, {hi:.4e}] {unit} ({why}), got {v}")))
+    }
+}
+
+/// The full key path of the TOML construct at byte `offset` of `text`: the last table
+/// header before it, then the keys of the line (inline tables included) up to `offset`.
+/// `line N` when no key can be identified.
+fn key_path_at(text: &str, offset: usize) -> String {
+    let offset = offset.min(text.len());
+    let offset = (0..=offset).rev().find(|&i| text.is_char_boundary(i)).unwrap_or(0);
+    let line_start = text[..offset].rfind('\n').map_or(0, |i| i + 1);
+    let line_no = text[..line_start].matches('\n').count() + 1;
+    let clean = |k: &str| -> String {
+        k.split('.').map(|p| p.trim().trim_matches(|c| c == '"' || c == '\'')).collect::<Vec<_>>().join(".")
+    };
+    // The table: the last header at or before this line.
+    let mut header = String::new();
+    for l in text[..line_start].lines().chain(text[line_start..].lines().take(1)) {
+        let t = l.trim_start();
+        if t.starts_with('[') {
+            let name = t.trim_start_matches('[');
+            let name = name.split(']').next().unwrap_or(name).split('#').next().unwrap_or("");
+            header = clean(name);
+        }
+    }
+    let line = &text[line_start..];
+    let line = &line[..line.find('\n').unwrap_or(line.len())];
+    if line.trim_start().starts_with('[') {
+        return if header.is_empty() { format!("line {line_no}") } else { header };
+    }
+    // Keys on this line up to the offset: `a = { b = 1, c = "x" }` at "x" gives a.c.
+    let upto = &line[..(offset - line_start).min(line.len())];
+    let (mut stack, mut current, mut token) = (Vec::<String>::new(), None::<String>, String::new());
+    let mut quote = None;
+    for c in upto.chars() {
+        match (quote, c) {
+            (Some(q), c) if c == q => quote = None,
+            (Some(_), c) if current.is_none() => token.push(c),
+            (Some(_), _) => {}
+            (None, '"' | '\'') => quote = Some(c),
+            (None, '=') if current.is_none() => current = Some(clean(&std::mem::take(&mut token))),
+            (None, '{') => {
+                stack.extend(current.take());
+                token.clear();
+            }
+            (None, '}') => {
+                stack.pop();
+                current = None;
+                token.clear();
+            }
+            (None, ',') => {
+                current = None;
+                token.clear();
+            }
+            (None, c) if current.is_none() => token.push(c),
+            _ => {}
+        }
+    }
+    // A span that starts at a key (an unknown field) has the key after the offset.
+    if current.is_none() {
+        let rest = &line[upto.len()..];
+        let key = rest.split(['=', ',', '}']).next().unwrap_or("");
+        token.push_str(key);
+        let t = clean(&token);
+        current = (!t.is_empty()).then_some(t);
+    }
+    let parts: Vec<String> = std::iter::once(header).chain(stack).chain(current).filter(|p| !p.is_empty()).collect();
+    if parts.is_empty() { format!("line {line_no}") } else { parts.join(".") }
+}
+
 impl Scene {
     /// Parses and checks a scene from TOML text.
     pub fn from_toml(text: &str) -> Result<Scene> {
         let scene: Scene = toml::from_str(text).map_err(|e| {
-            let msg = e.message().to_string();
-            let key = msg.split('`').nth(1).unwrap_or("?").to_string();
-            key_err(&key, e.to_string().trim().to_string())
+            let span = e.span().unwrap_or(0..0);
+            let key = key_path_at(text, span.start);
+            let line_start = text[..span.start.min(text.len())].rfind('\n').map_or(0, |i| i + 1);
+            let line = text[..line_start].matches('\n').count() + 1;
+            let column = text[line_start..span.start.min(text.len()).max(line_start)].chars().count() + 1;
+            key_err(&key, format!("{} (line {line}, column {column})", e.message().trim()))
         })?;
         scene.validate()?;
         Ok(scene)
     }
 
-    /// Reads a scene file.
-    pub fn from_file(path: impl AsRef<std::path::Path>) -> Result<Scene> {
+    /// Reads a scene file. An unreadable file is [`Error::Io`]; every other error is
+    /// [`Error::SceneFile`] naming the file.
+    pub fn from_file(path: impl AsRef<Path>) -> Result<Scene> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
-        Self::from_toml(&text)
+        let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+        let with_file = |e: Error| match e {
+            Error::SceneFile { key, reason, .. } => Error::SceneFile { file: Some(PathBuf::from(path)), key, reason },
+            e => e,
+        };
+        let text = std::str::from_utf8(&bytes).map_err(|e| {
+            let line = 1 + bytes[..e.valid_up_to()].iter().filter(|&&b| b == b'\n').count();
+            with_file(key_err(
+                &format!("line {line}"),
+                format!("not UTF-8 text (invalid byte at offset {})", e.valid_up_to()),
+            ))
+        })?;
+        Self::from_toml(text).map_err(with_file)
     }
 
-    /// Range checks that name the key (the builder checks the rest again).
+    /// Range checks that name the key (the builder checks the rest again); see the
+    /// [module documentation](self) for the limits.
     pub fn validate(&self) -> Result<()> {
         let d = &self.drum;
         positive("drum.radius_m", d.radius_m)?;
@@ -233,18 +343,22 @@ impl Scene {
             ));
         }
         positive("particles.density_kg_m3", p.density_kg_m3)?;
-        in_range("particles.initial_speed_m_s", p.initial_speed_m_s, 0.0, f64::INFINITY, "[0, inf)")?;
+        at_most("particles.density_kg_m3", p.density_kg_m3, 0.0, MAX_DENSITY, "kg/m³", "denser than any material")?;
+        let r = &self.run;
+        positive("run.dt_s", r.dt_s)?;
+        let v_max = MAX_STEP_FRACTION * p.diameter_min_m / r.dt_s;
+        let why = "at most 0.1 × particles.diameter_min_m per run.dt_s";
+        at_most("particles.initial_speed_m_s", p.initial_speed_m_s, 0.0, v_max, "m/s", why)?;
+        let rpm_max = v_max / (rpm(1.0) * d.radius_m);
+        let why = "a rim speed of at most 0.1 × particles.diameter_min_m per run.dt_s";
+        at_most("drum.speed_rpm", d.speed_rpm, -rpm_max, rpm_max, "rpm", why)?;
         let c = &self.contact;
         positive("contact.kn_n_per_m", c.kn_n_per_m)?;
         positive("contact.kt_n_per_m", c.kt_n_per_m)?;
         in_range("contact.damping_ratio_normal", c.damping_ratio_normal, 0.0, 1.0, "[0, 1)")?;
         in_range("contact.damping_ratio_tangential", c.damping_ratio_tangential, 0.0, 1.0, "[0, 1)")?;
         in_range("contact.friction", c.friction, 0.0, f64::INFINITY, "[0, inf)")?;
-        let r = &self.run;
-        positive("run.dt_s", r.dt_s)?;
-        if !r.gravity_m_s2.is_finite() {
-            return Err(key_err("run.gravity_m_s2", format!("must be finite, got {}", r.gravity_m_s2)));
-        }
+        at_most("run.gravity_m_s2", r.gravity_m_s2, -MAX_GRAVITY, MAX_GRAVITY, "m/s²", "about 1000 g")?;
         positive("run.skin_m", r.skin_m)?;
         Ok(())
     }
@@ -324,5 +438,70 @@ mod tests {
             let err = Scene::from_toml(text).unwrap_err().to_string();
             assert!(err.contains(key), "{text:?}: {err}");
         }
+    }
+
+    /// The key of every malformed value is its full path, never a fragment of the message.
+    #[test]
+    fn malformed_values_name_the_full_key_path() {
+        let cases = [
+            ("[drum]\nradius_m = \"big\"\n", "drum.radius_m"),
+            ("[drum]\nradius_m = 0.05\nlength_m = [1, 2]\n", "drum.length_m"),
+            ("[drum]\nradus_m = 0.05\n", "drum.radus_m"),
+            ("[particles]\ncount = -3\n", "particles.count"),
+            ("[particles]\ncount = 1.5\n", "particles.count"),
+            ("[run]\nthreads = \"all\"\n", "run.threads"),
+            ("[ run ]\n\"dt_s\" = true\n", "run.dt_s"),
+            ("drum = { radius_m = 0.05, length_m = \"x\" }\n", "drum.length_m"),
+            ("drum.speed_rpm = \"fast\"\n", "drum.speed_rpm"),
+            ("[drum]\nends = \"open\"\n", "drum.ends"),
+            ("[colour]\nred = 1\n", "colour"),
+            ("[drum]\nradius_m = \n", "drum.radius_m"),
+        ];
+        for (text, key) in cases {
+            match Scene::from_toml(text).unwrap_err() {
+                Error::SceneFile { key: k, reason, file: None } => assert_eq!(k, key, "{text:?}: {reason}"),
+                e => panic!("{text:?}: {e:?}"),
+            }
+        }
+    }
+
+    #[test]
+    fn absurd_values_are_refused_with_the_range() {
+        for (text, key, range) in [
+            ("[particles]\ninitial_speed_m_s = 1e15\n", "particles.initial_speed_m_s", "[0, 2.8500e1] m/s"),
+            ("[particles]\ninitial_speed_m_s = 30\n", "particles.initial_speed_m_s", "[0, 2.8500e1] m/s"),
+            ("[drum]\nspeed_rpm = 1e9\n", "drum.speed_rpm", "rpm"),
+            ("[drum]\nspeed_rpm = -1e9\n", "drum.speed_rpm", "rpm"),
+            ("[particles]\ndensity_kg_m3 = 1e300\n", "particles.density_kg_m3", "[0, 1.0000e6] kg/m³"),
+            ("[run]\ngravity_m_s2 = 1e20\n", "run.gravity_m_s2", "[-10000, 1.0000e4] m/s²"),
+        ] {
+            match Scene::from_toml(text).unwrap_err() {
+                Error::SceneFile { key: k, reason, .. } => {
+                    assert_eq!(k, key, "{text:?}");
+                    assert!(reason.contains(range), "{text:?}: {reason}");
+                }
+                e => panic!("{text:?}: {e:?}"),
+            }
+        }
+        // Just inside the limits.
+        Scene::from_toml("[particles]\ninitial_speed_m_s = 28\n[drum]\nspeed_rpm = -5000\n").unwrap();
+    }
+
+    #[test]
+    fn file_errors_name_the_file() {
+        let dir = std::env::temp_dir().join(format!("drumdem-scene-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("bad.toml");
+        std::fs::write(&path, "[drum]\nradius_m = -1\n").unwrap();
+        let err = Scene::from_file(&path).unwrap_err();
+        assert_eq!(err.path(), Some(path.as_path()));
+        assert!(err.to_string().starts_with(&format!("{}: `drum.radius_m`", path.display())), "{err}");
+        std::fs::write(&path, b"[drum]\nradius_m = 0.05 # \xff\n").unwrap();
+        let err = Scene::from_file(&path).unwrap_err();
+        assert!(matches!(&err, Error::SceneFile { key, .. } if key == "line 2"), "{err:?}");
+        assert_eq!(err.path(), Some(path.as_path()));
+        let err = Scene::from_file(dir.join("missing.toml")).unwrap_err();
+        assert_eq!(err.io_kind(), Some(std::io::ErrorKind::NotFound));
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }
