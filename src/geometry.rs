@@ -80,6 +80,12 @@ pub trait Geometry: Clone + Send + Sync + std::fmt::Debug + 'static {
 
     /// Wraps an axial coordinate into the periodic cell `[0, L)`, counting crossings in
     /// `image`. Identity unless periodic.
+    ///
+    /// Never corrupts the counter: when `z` is not finite, or the crossing count would leave
+    /// the range of `i32` (a particle that ran more than about 2·10⁹ periods), the periodic
+    /// drum returns NaN and leaves `image` unchanged, so the simulation's check of the state
+    /// after each step stops the run with [`crate::Error::NonFiniteState`] (position) instead
+    /// of continuing with a wrong unwrapped coordinate. Implementations should do the same.
     #[inline(always)]
     fn wrap(&self, z: f64, image: &mut i32) -> f64 {
         let _ = image;
@@ -104,6 +110,11 @@ pub trait Geometry: Clone + Send + Sync + std::fmt::Debug + 'static {
     /// Lattice sites of spacing `spacing` (m) where a sphere of radius `r_max` fits without
     /// touching a wall, lowest along `gravity` first. `None` when the geometry cannot be
     /// filled (free space).
+    ///
+    /// At most one site per cell of a cubic grid of spacing `spacing` over [`Self::bounds`]:
+    /// before calling this, a lattice fill refuses a count above that many sites
+    /// ([`crate::Error::FillImpossible`]) and a grid of more than 10⁸ sites
+    /// ([`crate::Error::OutOfRange`]), so the list is never larger than that.
     fn lattice_sites(&self, spacing: f64, r_max: f64, gravity: &Vec3) -> Option<Vec<Vec3>>;
 
     /// Angular velocity of the container about z, rad/s (zero for non-rotating ones); the
@@ -243,20 +254,13 @@ impl<E: Ends> Geometry for Drum<E> {
     #[inline(always)]
     fn wrap(&self, z: f64, image: &mut i32) -> f64 {
         if E::PERIODIC {
-            let l = self.length;
-            if (0.0..l).contains(&z) {
-                return z;
+            match wrap_checked(self.length, z, *image) {
+                Some((w, im)) => {
+                    *image = im;
+                    w
+                }
+                None => f64::NAN,
             }
-            let k = (z / l).floor();
-            let mut w = z - k * l;
-            let mut k = k as i32;
-            // Guard the rounding edge where z - k L lands exactly on L.
-            if w >= l {
-                w -= l;
-                k += 1;
-            }
-            *image += k;
-            w
         } else {
             z
         }
@@ -376,6 +380,30 @@ impl<E: Ends> Geometry for Drum<E> {
     }
 }
 
+/// Wraps `z` into `[0, l)` for a period `l` (m, finite and > 0), returning the wrapped
+/// coordinate and `image` plus the number of periods crossed, or `None` when `z` is not
+/// finite or the new count does not fit an `i32`. The arithmetic is checked throughout: no
+/// saturating cast, no wrapping addition.
+#[inline(always)]
+pub(crate) fn wrap_checked(l: f64, z: f64, image: i32) -> Option<(f64, i32)> {
+    if (0.0..l).contains(&z) {
+        return Some((z, image));
+    }
+    let k = (z / l).floor();
+    // Also refuses NaN and ±inf (the comparisons are false).
+    if !(k >= i32::MIN as f64 && k <= i32::MAX as f64) {
+        return None;
+    }
+    let mut w = z - k * l;
+    let mut k = k as i32; // exact: k is an integer within the range of i32
+    // Guard the rounding edge where z - k L lands exactly on L.
+    if w >= l {
+        w -= l;
+        k = k.checked_add(1)?;
+    }
+    Some((w, image.checked_add(k)?))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -390,6 +418,38 @@ mod tests {
             let back = w + image as f64 * 0.152;
             assert!((back - z).abs() < 1e-12, "{z} -> {w} + {image} L = {back}");
         }
+    }
+
+    #[test]
+    fn wrap_arithmetic_is_checked() {
+        let l = 0.02;
+        // Ordinary crossings are exact and counted.
+        assert_eq!(wrap_checked(l, 0.01, 7), Some((0.01, 7)));
+        let (w, im) = wrap_checked(l, -0.005, 0).unwrap();
+        assert!((w - 0.015).abs() < 1e-15 && im == -1);
+        let (w, im) = wrap_checked(l, 0.05, i32::MAX - 2).unwrap();
+        assert!((w - 0.01).abs() < 1e-15 && im == i32::MAX);
+        // One crossing too many, either way: refused, not wrapped around.
+        assert_eq!(wrap_checked(l, 0.05, i32::MAX - 1), None);
+        assert_eq!(wrap_checked(l, -0.05, i32::MIN + 2), None);
+        // A jump of more than i32::MAX periods (1e12 m/s for 1e-5 s is 5e8 periods; 1e15 m/s
+        // is 5e11): refused instead of saturating.
+        assert_eq!(wrap_checked(l, 1e10, 0), None);
+        assert_eq!(wrap_checked(l, -1e10, 0), None);
+        let (w, im) = wrap_checked(l, 1e7, 0).unwrap();
+        assert!((0.0..l).contains(&w) && im == 500_000_000, "{w} {im}");
+        assert_eq!(wrap_checked(l, 1e7, 2_000_000_000), None);
+        for z in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            assert_eq!(wrap_checked(l, z, 0), None);
+        }
+        // Through the trait: NaN, counter unchanged.
+        let d = Drum::periodic(0.05, l, 0.0);
+        let mut image = i32::MAX - 1;
+        assert!(d.wrap(0.05, &mut image).is_nan());
+        assert_eq!(image, i32::MAX - 1);
+        let mut image = 3;
+        assert!(d.wrap(f64::INFINITY, &mut image).is_nan());
+        assert_eq!(image, 3);
     }
 
     #[test]

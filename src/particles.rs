@@ -326,6 +326,9 @@ const MAX_LATTICE_SITES: usize = 20_000_000;
 /// ... and, for larger fills, per particle placed (the simulation holds about 50 times
 /// more per particle than a site takes).
 const SITES_PER_PARTICLE: f64 = 8.0;
+/// Lattice sites no fill may list, whatever its count (about 2.4 GB of positions): a fill of
+/// more than this many particles is refused before anything is allocated.
+const MAX_ENUMERATED_SITES: f64 = 1e8;
 
 /// Generates the paper's initial state: lattice sites in `geometry`, sizes from `sizes`,
 /// velocities uniform per component with zero net momentum. Deterministic in `seed`.
@@ -348,17 +351,29 @@ pub(crate) fn lattice_fill<G: Geometry>(
     if spacing < sizes.max_diameter {
         return Err(Error::OutOfRange { name: "fill spacing", value: spacing, range: "[largest diameter, inf)" });
     }
-    // The geometry lists every site before the lowest are taken: refuse a lattice far larger
-    // than the fill (tiny particles in a large container) instead of aborting on the
-    // allocation. The count is of the bounding box's sites, about 1.3× a drum's.
+    // The geometry lists every site before the lowest are taken. Decide from the container's
+    // extent and the spacing, before anything is listed or allocated, (1) that the fill cannot
+    // fit: a lattice of this spacing has at most `box_sites` sites in the bounding box; (2)
+    // that listing the sites would take too much memory: a lattice far larger than the fill
+    // (tiny particles in a large container), or more than MAX_ENUMERATED_SITES sites in all.
+    // The count is of the bounding box's sites, about 1.3× a drum's.
     if let Some(b) = geometry.bounds() {
         let extent = b.max - b.min;
-        let sites: f64 = (0..3).map(|a| (extent[a] / spacing).floor() + 1.0).product();
-        if sites > (MAX_LATTICE_SITES as f64).max(SITES_PER_PARTICLE * fill.count as f64) {
+        let box_sites: f64 = (0..3).map(|a| (extent[a] / spacing).floor() + 1.0).product();
+        if !(fill.count as f64 <= box_sites) {
+            return Err(Error::FillImpossible {
+                requested: fill.count,
+                available: if box_sites < usize::MAX as f64 { box_sites as usize } else { usize::MAX },
+                reason: format!("at most, in the container's bounding box at spacing {spacing} m"),
+            });
+        }
+        let limit = (MAX_LATTICE_SITES as f64).max(SITES_PER_PARTICLE * fill.count as f64).min(MAX_ENUMERATED_SITES);
+        if box_sites > limit {
             return Err(Error::OutOfRange {
                 name: "lattice sites of the fill (container extent / fill spacing, per axis, multiplied)",
-                value: sites,
-                range: "[0, max(2e7, 8 × count)]: choose a larger fill spacing or diameter, or place the particles yourself",
+                value: box_sites,
+                range: "[0, min(1e8, max(2e7, 8 × count))]: choose a larger fill spacing or diameter, or place the \
+                        particles yourself",
             });
         }
     }
