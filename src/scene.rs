@@ -229,8 +229,11 @@ fn key_path_at(text: &str, offset: usize) -> String {
     let offset = (0..=offset).rev().find(|&i| text.is_char_boundary(i)).unwrap_or(0);
     let line_start = text[..offset].rfind('\n').map_or(0, |i| i + 1);
     let line_no = text[..line_start].matches('\n').count() + 1;
+    // A key path of bare-key characters, or nothing (then the caller falls back).
     let clean = |k: &str| -> String {
-        k.split('.').map(|p| p.trim().trim_matches(|c| c == '"' || c == '\'')).collect::<Vec<_>>().join(".")
+        let parts: Vec<&str> = k.split('.').map(|p| p.trim().trim_matches(|c| c == '"' || c == '\'')).collect();
+        let bare = |p: &&str| !p.is_empty() && p.chars().all(|c| c.is_alphanumeric() || c == '_' || c == '-');
+        if parts.iter().all(bare) { parts.join(".") } else { String::new() }
     };
     // The table: the last header at or before this line.
     let mut header = String::new();
