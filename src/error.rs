@@ -1,6 +1,6 @@
 //! Typed errors: what is wrong, the offending value, and the allowed range.
 //!
-//! One error type, [`Error`], covers the whole crate: building and running a simulation,
+//! One error type, [`Error`](enum@Error), covers the whole crate: building and running a simulation,
 //! checkpoints, scene files, data files and every file written ([`Error::Io`] keeps the
 //! operating system's [`std::io::ErrorKind`], see [`Error::io_kind`]). With the
 //! [`From`] conversions a `main` returning [`Result`] can use `?` on this crate's calls and on

@@ -13,7 +13,7 @@
 //! 4. the folder is `fsync`ed (on Unix), so the rename itself survives a power cut.
 //!
 //! When any step fails the temporary file is removed and the error is an
-//! [`Error::Io`](crate::Error::Io) that names the target and keeps the operating system's
+//! [`Error::Io`] that names the target and keeps the operating system's
 //! [`std::io::ErrorKind`] (a full disk reads `StorageFull`, a missing folder `NotFound`).
 //!
 //! A target that is a symbolic link is replaced by a regular file (the link is not

@@ -360,7 +360,7 @@ pub(crate) fn lattice_fill<G: Geometry>(
     if let Some(b) = geometry.bounds() {
         let extent = b.max - b.min;
         let box_sites: f64 = (0..3).map(|a| (extent[a] / spacing).floor() + 1.0).product();
-        if !(fill.count as f64 <= box_sites) {
+        if fill.count as f64 > box_sites {
             return Err(Error::FillImpossible {
                 requested: fill.count,
                 available: if box_sites < usize::MAX as f64 { box_sites as usize } else { usize::MAX },
