@@ -9,29 +9,79 @@
 use crate::error::{Error, Result, check_finite, check_positive};
 use crate::math::{Vec3, vec3};
 
-/// Which wall a [`WallContact`] belongs to.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum WallKind {
-    /// The cylindrical shell (frictional, rotating).
-    Shell,
-    /// The end plate at z = 0 (frictionless).
-    PlateLow,
-    /// The end plate at z = L (frictionless).
-    PlateHigh,
+/// A wall of a geometry: its index in [`Geometry::walls`].
+///
+/// Open-ended: a geometry declares as many walls as it has (a drum with lifters declares a
+/// face and an edge per lifter). Each frictional wall has its own tangential history slot
+/// per particle, so a particle touching two walls at once drives two independent springs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct WallId(pub u16);
+
+/// What a geometry says about one of its walls ([`Geometry::walls`]).
+#[derive(Debug, Clone, PartialEq, Eq)]
+#[non_exhaustive]
+pub struct Wall {
+    /// The name errors print ("the shell", "the end plate at z = 0").
+    pub name: String,
+    /// Whether contacts with it have friction, and so a tangential history per particle.
+    /// Every [`WallContact`] with this wall must carry the same flag.
+    pub frictional: bool,
+}
+
+impl Wall {
+    /// A wall named `name`, frictional or not.
+    pub fn new(name: impl Into<String>, frictional: bool) -> Self {
+        Wall { name: name.into(), frictional }
+    }
+}
+
+/// The clock a geometry's walls move by, as [`Geometry::wall_contacts`] sees it.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[non_exhaustive]
+pub struct WallClock {
+    /// Simulated time, s.
+    pub time: f64,
+    /// Rotation angle of the container about +z since the start, rad: the time integral of
+    /// [`Geometry::angular_velocity`] (continuous across speed changes), so walls that turn
+    /// with the shell (lifters) are placed by it.
+    pub angle: f64,
+}
+
+impl WallClock {
+    /// The clock at `time` (s) with the container turned by `angle` (rad).
+    pub fn new(time: f64, angle: f64) -> Self {
+        WallClock { time, angle }
+    }
+}
+
+/// A surface for visualisation ([`Geometry::surface`]): points, polygons over them and a
+/// velocity per point, as `vtk::write_surface` writes them for ParaView.
+#[derive(Debug, Clone, PartialEq, Default)]
+#[non_exhaustive]
+pub struct SurfaceMesh {
+    /// Points, m.
+    pub points: Vec<Vec3>,
+    /// Velocity of the wall material at each point, m/s.
+    pub velocities: Vec<Vec3>,
+    /// Polygons, each a list of point indices.
+    pub polygons: Vec<Vec<u32>>,
+    /// Further per-point scalars (name, one value per point), written as point data.
+    pub scalars: Vec<(String, Vec<f64>)>,
 }
 
 /// One particle–wall contact, as the geometry sees it.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct WallContact {
-    /// Which wall.
-    pub kind: WallKind,
+    /// Which wall (an index into the geometry's [`Geometry::walls`]).
+    pub wall: WallId,
     /// Unit normal pointing from the wall into the particle.
     pub normal: Vec3,
     /// Overlap δ > 0, m.
     pub overlap: f64,
     /// Velocity of the wall material at the contact point, m/s.
     pub wall_velocity: Vec3,
-    /// Whether the wall exerts friction (the shell) or only a normal force (end plates).
+    /// Whether the wall exerts friction (the shell) or only a normal force (end plates); the
+    /// same as the wall's [`Wall::frictional`].
     pub frictional: bool,
 }
 
@@ -92,10 +142,18 @@ pub trait Geometry: Clone + Send + Sync + std::fmt::Debug + 'static {
         z
     }
 
-    /// Calls `f` for every wall touched by a sphere of radius `r` at `x`, at time `t` (s).
+    /// The walls of the geometry, in [`WallId`] order (`WallId(k)` is the `k`-th); empty for
+    /// a geometry without walls. Called when a simulation is built and when an error names a
+    /// wall, never in the force loop.
+    fn walls(&self) -> Vec<Wall> {
+        Vec::new()
+    }
+
+    /// Calls `f` for every wall touched by a sphere of radius `r` at `x`, with the walls
+    /// where `clock` puts them, in a fixed order (the order the engine adds their forces).
     /// Must be a pure function of its arguments: the engine may call it more than once for
     /// the same particle in one evaluation (a first call to count the contacts).
-    fn wall_contacts(&self, x: &Vec3, r: f64, t: f64, f: impl FnMut(WallContact));
+    fn wall_contacts(&self, x: &Vec3, r: f64, clock: &WallClock, f: impl FnMut(WallContact));
 
     /// Fixed bounds for the neighbour-search grid, or `None` to use the particles' extent.
     fn bounds(&self) -> Option<Aabb>;
@@ -122,6 +180,20 @@ pub trait Geometry: Clone + Send + Sync + std::fmt::Debug + 'static {
     fn angular_velocity(&self) -> f64 {
         0.0
     }
+
+    /// Sets the angular velocity about z (rad/s) from the next step on, for staged runs
+    /// (settle at rest, then rotate); see [`crate::Simulation::set_drum_speed`]. The default
+    /// refuses: the geometry does not rotate.
+    fn set_angular_velocity(&mut self, omega: f64) -> Result<()> {
+        Err(Error::OutOfRange { name: "angular velocity (this geometry does not rotate)", value: omega, range: "none" })
+    }
+
+    /// The geometry's surface for visualisation with the container turned by `angle`
+    /// (rad), or `None` (the default) when it has none to draw.
+    fn surface(&self, angle: f64) -> Option<SurfaceMesh> {
+        let _ = angle;
+        None
+    }
 }
 
 /// No container at all: no walls, no periodicity (for collision tests).
@@ -136,7 +208,7 @@ impl Geometry for FreeSpace {
         MinImage::Identity
     }
     #[inline(always)]
-    fn wall_contacts(&self, _: &Vec3, _: f64, _: f64, _: impl FnMut(WallContact)) {}
+    fn wall_contacts(&self, _: &Vec3, _: f64, _: &WallClock, _: impl FnMut(WallContact)) {}
     fn bounds(&self) -> Option<Aabb> {
         None
     }
@@ -212,6 +284,12 @@ pub fn rpm(revolutions_per_minute: f64) -> f64 {
 }
 
 impl<E: Ends> Drum<E> {
+    /// The shell, the drum's first wall (frictional, turning).
+    pub const SHELL: WallId = WallId(0);
+    /// The end plate at z = 0 (capped drums; frictionless).
+    pub const PLATE_LOW: WallId = WallId(1);
+    /// The end plate at z = L (capped drums; frictionless).
+    pub const PLATE_HIGH: WallId = WallId(2);
     /// The paper's drum (Table 1): D = 100 mm, L = 152 mm, 10 rpm.
     pub fn table1() -> Self {
         Drum { radius: 0.05, length: 0.152, omega: rpm(10.0), ends: E::default() }
@@ -267,7 +345,7 @@ impl<E: Ends> Geometry for Drum<E> {
     }
 
     #[inline(always)]
-    fn wall_contacts(&self, x: &Vec3, r: f64, _t: f64, mut f: impl FnMut(WallContact)) {
+    fn wall_contacts(&self, x: &Vec3, r: f64, _: &WallClock, mut f: impl FnMut(WallContact)) {
         let rho2 = x.x * x.x + x.y * x.y;
         let reach = self.radius - r;
         if rho2 > reach * reach || reach <= 0.0 {
@@ -279,7 +357,7 @@ impl<E: Ends> Geometry for Drum<E> {
                 let (ex, ey) = if rho > 0.0 { (x.x / rho, x.y / rho) } else { (1.0, 0.0) };
                 let (px, py) = (self.radius * ex, self.radius * ey);
                 f(WallContact {
-                    kind: WallKind::Shell,
+                    wall: Self::SHELL,
                     normal: vec3(-ex, -ey, 0.0),
                     overlap,
                     wall_velocity: vec3(-self.omega * py, self.omega * px, 0.0),
@@ -291,7 +369,7 @@ impl<E: Ends> Geometry for Drum<E> {
             let low = r - x.z;
             if low > 0.0 {
                 f(WallContact {
-                    kind: WallKind::PlateLow,
+                    wall: Self::PLATE_LOW,
                     normal: vec3(0.0, 0.0, 1.0),
                     overlap: low,
                     wall_velocity: Vec3::zeros(),
@@ -301,7 +379,7 @@ impl<E: Ends> Geometry for Drum<E> {
             let high = x.z + r - self.length;
             if high > 0.0 {
                 f(WallContact {
-                    kind: WallKind::PlateHigh,
+                    wall: Self::PLATE_HIGH,
                     normal: vec3(0.0, 0.0, -1.0),
                     overlap: high,
                     wall_velocity: Vec3::zeros(),
@@ -377,6 +455,53 @@ impl<E: Ends> Geometry for Drum<E> {
 
     fn angular_velocity(&self) -> f64 {
         self.omega
+    }
+
+    fn walls(&self) -> Vec<Wall> {
+        let mut w = vec![Wall::new("the shell", true)];
+        if !E::PERIODIC {
+            w.push(Wall::new("the end plate at z = 0", false));
+            w.push(Wall::new(format!("the end plate at z = {} m", self.length), false));
+        }
+        w
+    }
+
+    fn set_angular_velocity(&mut self, omega: f64) -> Result<()> {
+        check_finite("drum angular velocity", omega)?;
+        self.omega = omega;
+        Ok(())
+    }
+
+    /// The shell (96 × 16 quadrilaterals) and, capped, the two end plates, with the surface
+    /// velocity Ω × x and a point scalar `azimuth` (rad, measured in the turning frame).
+    fn surface(&self, angle: f64) -> Option<SurfaceMesh> {
+        let (nt, nz) = (96usize, 16usize);
+        let mut m = SurfaceMesh::default();
+        let mut az = Vec::new();
+        for k in 0..=nz {
+            let z = self.length * k as f64 / nz as f64;
+            for a in 0..nt {
+                let th = std::f64::consts::TAU * a as f64 / nt as f64;
+                let (x, y) = (self.radius * th.cos(), self.radius * th.sin());
+                m.points.push(vec3(x, y, z));
+                m.velocities.push(vec3(-self.omega * y, self.omega * x, 0.0));
+                az.push((th - angle).rem_euclid(std::f64::consts::TAU));
+            }
+        }
+        for k in 0..nz {
+            for a in 0..nt {
+                let b = (a + 1) % nt;
+                m.polygons
+                    .push([k * nt + a, k * nt + b, (k + 1) * nt + b, (k + 1) * nt + a].map(|x| x as u32).to_vec());
+            }
+        }
+        if !E::PERIODIC {
+            for k in [0, nz] {
+                m.polygons.push((0..nt).map(|a| (k * nt + a) as u32).collect());
+            }
+        }
+        m.scalars.push(("azimuth".into(), az));
+        Some(m)
     }
 }
 
@@ -465,7 +590,7 @@ mod tests {
     fn shell_velocity_is_omega_cross_x() {
         let d = Drum::capped(0.05, 0.152, 2.0);
         let mut seen = Vec::new();
-        d.wall_contacts(&vec3(0.0, -0.049, 0.07), 0.0015, 0.0, |c| seen.push(c));
+        d.wall_contacts(&vec3(0.0, -0.049, 0.07), 0.0015, &WallClock::default(), |c| seen.push(c));
         assert_eq!(seen.len(), 1);
         let c = seen[0];
         assert!((c.overlap - 0.0005).abs() < 1e-12);

@@ -64,7 +64,9 @@ pub mod vtk;
 
 pub use contact::{Body, CollisionScale, ContactLaw, CoulombCap, Kinematics, LinearSpringDashpot, PairForces};
 pub use error::{Error, Result};
-pub use geometry::{Capped, Drum, Ends, FreeSpace, Geometry, MinImage, Periodic, WallContact, WallKind, rpm};
+pub use geometry::{
+    Capped, Drum, Ends, FreeSpace, Geometry, MinImage, Periodic, SurfaceMesh, Wall, WallClock, WallContact, WallId, rpm,
+};
 pub use integrator::{AdamsBashforth3, ForceField, Integrator, SymplecticEuler, VelocityVerlet};
 pub use math::{Vec3, vec3};
 pub use particles::{Fill, ParticleInit, Particles, SizeDistribution};

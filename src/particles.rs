@@ -321,6 +321,16 @@ pub(crate) fn permute_vec<T: Copy + Send + Sync>(v: &mut Vec<T>, order: &[u32]) 
     *v = order.par_iter().with_min_len(2048).map(|&o| old[o as usize]).collect();
 }
 
+/// Reorders `v`, `chunk` values per particle, so that chunk `k` becomes the old chunk
+/// `order[k]`.
+pub(crate) fn permute_chunks<T: Copy>(v: &mut Vec<T>, order: &[u32], chunk: usize) {
+    let old = std::mem::take(v);
+    v.reserve(old.len());
+    for &o in order {
+        v.extend_from_slice(&old[o as usize * chunk..(o as usize + 1) * chunk]);
+    }
+}
+
 /// Lattice sites a fill may always list (about 0.5 GB of positions) ...
 const MAX_LATTICE_SITES: usize = 20_000_000;
 /// ... and, for larger fills, per particle placed (the simulation holds about 50 times

@@ -13,7 +13,7 @@ use std::path::{Path, PathBuf};
 
 use crate::error::{Error, Result};
 
-use crate::geometry::{Drum, Ends};
+use crate::geometry::{Drum, Ends, Geometry};
 use crate::math::Vec3;
 use crate::particles::Particles;
 use crate::simulation::{Frame, Observer};
@@ -125,45 +125,49 @@ pub fn write_particles(path: impl AsRef<Path>, p: &Particles, time: f64) -> Resu
     )
 }
 
+/// Writes a geometry's surface ([`Geometry::surface`]) with the container turned by `angle`
+/// (rad) as polygons, with the wall velocity (m/s) as point data `surface_velocity` and the
+/// mesh's own scalars; `time` (s) is stored as the file's time. A geometry with no surface
+/// to draw is an error naming it.
+///
+/// ```
+/// use drumdem::prelude::*;
+/// let dir = std::env::temp_dir().join(format!("drumdem-doc-surface-{}", std::process::id()));
+/// std::fs::create_dir_all(&dir)?;
+/// let drum = Drum::capped(0.05, 0.152, rpm(10.0));
+/// drumdem::vtk::write_surface(dir.join("drum.vtp"), &drum, 0.3, 0.5)?;
+/// let file = std::fs::read(dir.join("drum.vtp"))?; // XML header, then raw binary data
+/// assert!(String::from_utf8_lossy(&file).contains("surface_velocity"));
+/// # std::fs::remove_dir_all(&dir)?;
+/// # Ok::<(), drumdem::Error>(())
+/// ```
+pub fn write_surface<G: Geometry>(path: impl AsRef<Path>, geometry: &G, angle: f64, time: f64) -> Result<()> {
+    let Some(mesh) = geometry.surface(angle) else {
+        return Err(Error::OutOfRange {
+            name: "geometry surface (this geometry draws none)",
+            value: angle,
+            range: "none",
+        });
+    };
+    let pts: Vec<f64> = mesh.points.iter().flat_map(|p| [p.x, p.y, p.z]).collect();
+    let vel: Vec<f64> = mesh.velocities.iter().flat_map(|v| [v.x, v.y, v.z]).collect();
+    let (mut conn, mut offs) = (Vec::new(), Vec::new());
+    for poly in &mesh.polygons {
+        conn.extend(poly.iter().map(|&k| k as i64));
+        offs.push(conn.len() as i64);
+    }
+    let mut blocks = vec![Block::F64(&vel, 3, "surface_velocity")];
+    blocks.extend(mesh.scalars.iter().map(|(name, v)| Block::F64(v, 1, name.as_str())));
+    write_polydata(path.as_ref(), &pts, &blocks, ("Polys", conn, offs), Some(time))
+}
+
 /// Writes the drum's shell (and, for capped drums, its end plates) as polygons, with the
 /// surface velocity Ω × x (m/s) as point data and a point array `azimuth` (rad, measured in
-/// the turning frame at time `t`, so a rendering can show the rotation).
+/// the turning frame at time `t`, taking the angle as Ω t). [`write_surface`] with the
+/// drum's [`Geometry::surface`]; use that one with the simulation's integrated angle
+/// ([`crate::Simulation::phase`]) after speed changes.
 pub fn write_drum<E: Ends>(path: impl AsRef<Path>, drum: &Drum<E>, t: f64) -> Result<()> {
-    let (nt, nz) = (96usize, 16usize);
-    let mut pts = Vec::new();
-    let mut vel = Vec::new();
-    let mut az = Vec::new();
-    for k in 0..=nz {
-        let z = drum.length * k as f64 / nz as f64;
-        for a in 0..nt {
-            let th = std::f64::consts::TAU * a as f64 / nt as f64;
-            let (x, y) = (drum.radius * th.cos(), drum.radius * th.sin());
-            pts.extend([x, y, z]);
-            vel.extend([-drum.omega * y, drum.omega * x, 0.0]);
-            az.push((th - drum.omega * t).rem_euclid(std::f64::consts::TAU));
-        }
-    }
-    let (mut conn, mut offs) = (Vec::new(), Vec::new());
-    for k in 0..nz {
-        for a in 0..nt {
-            let b = (a + 1) % nt;
-            conn.extend([k * nt + a, k * nt + b, (k + 1) * nt + b, (k + 1) * nt + a].map(|x| x as i64));
-            offs.push(conn.len() as i64);
-        }
-    }
-    if !E::PERIODIC {
-        for k in [0, nz] {
-            conn.extend((0..nt).map(|a| (k * nt + a) as i64));
-            offs.push(conn.len() as i64);
-        }
-    }
-    write_polydata(
-        path.as_ref(),
-        &pts,
-        &[Block::F64(&vel, 3, "surface_velocity"), Block::F64(&az, 1, "azimuth")],
-        ("Polys", conn, offs),
-        Some(t),
-    )
+    write_surface(path, drum, drum.omega * t, t)
 }
 
 /// Writes a `.pvd` collection listing `frames` as (time in s, file name relative to the

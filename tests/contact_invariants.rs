@@ -4,7 +4,7 @@
 //! translation, and the stored tangential spring lying in the tangent plane.
 
 use drumdem::contact::{evaluate_pair, evaluate_wall};
-use drumdem::geometry::{WallContact, WallKind};
+use drumdem::geometry::{WallContact, WallId};
 use drumdem::prelude::*;
 use nalgebra::{Rotation3, Unit};
 use proptest::prelude::*;
@@ -169,7 +169,7 @@ proptest! {
     fn wall_contact_bounds((a, _b, h) in pair_state(), overlap in 1e-7..1e-4f64, wv in v3(0.2)) {
         let l = law();
         let n = vec3(0.0, 1.0, 0.0);
-        let wall = WallContact { kind: WallKind::Shell, normal: n, overlap, wall_velocity: vec3(wv.x, 0.0, wv.z), frictional: true };
+        let wall = WallContact { wall: WallId(0), normal: n, overlap, wall_velocity: vec3(wv.x, 0.0, wv.z), frictional: true };
         let mut hist = h;
         let (f, t) = evaluate_wall(&l, &a, &wall, &mut hist, 1e-5);
         prop_assert!(f.dot(&n) >= 0.0);

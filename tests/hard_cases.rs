@@ -266,7 +266,9 @@ fn check_ended_contacts_hold_no_history(sim: &Simulation<LinearSpringDashpot, Dr
     }
     for (i, h) in sim.wall_history().iter().enumerate() {
         let mut shell = false;
-        g.wall_contacts(&before[i], p.radii()[i], sim.time(), |c| shell |= c.frictional);
+        g.wall_contacts(&before[i], p.radii()[i], &drumdem::WallClock::new(sim.time(), sim.phase()), |c| {
+            shell |= c.frictional
+        });
         if !shell {
             assert_eq!(*h, Vec3::zeros(), "particle {i} off the shell but holds a spring");
         }

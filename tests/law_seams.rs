@@ -3,7 +3,6 @@
 //! through single-contact evaluation.
 
 use drumdem::contact::{CollisionScale, evaluate_pair};
-use drumdem::geometry::WallKind;
 use drumdem::prelude::*;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
@@ -26,7 +25,7 @@ impl<const IDS: bool> Inspecting<IDS> {
         assert!((k.masses[0] / mass(k.radii[0]) - 1.0).abs() < 1e-12, "mass of i");
         let which = match k.wall {
             None => 0,
-            Some(WallKind::Shell) => 1,
+            Some(Drum::<Capped>::SHELL) => 1,
             Some(_) => 2,
         };
         SEEN[which].fetch_add(1, Ordering::Relaxed);
@@ -62,7 +61,11 @@ impl<const IDS: bool> ContactLaw for Inspecting<IDS> {
     }
     fn normal_force(&self, k: &Kinematics) -> f64 {
         self.check(k);
-        assert!(matches!(k.wall, Some(WallKind::PlateLow | WallKind::PlateHigh)), "frictionless wall {:?}", k.wall);
+        assert!(
+            matches!(k.wall, Some(Drum::<Capped>::PLATE_LOW | Drum::<Capped>::PLATE_HIGH)),
+            "frictionless wall {:?}",
+            k.wall
+        );
         self.law.normal_force(k)
     }
     fn collision_time(&self, c: &CollisionScale) -> f64 {

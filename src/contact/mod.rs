@@ -58,8 +58,9 @@ pub struct Kinematics {
     /// them only for a law whose [`ContactLaw::NEEDS_IDS`] is true; otherwise both read
     /// `NO_ID`.
     pub ids: [u32; 2],
-    /// For a wall contact, the wall's id ([`crate::geometry::WallKind`]); `None` for a pair.
-    pub wall: Option<crate::geometry::WallKind>,
+    /// For a wall contact, the wall (an index into the geometry's
+    /// [`crate::geometry::Geometry::walls`]); `None` for a pair.
+    pub wall: Option<crate::geometry::WallId>,
 }
 
 impl Kinematics {

@@ -272,7 +272,7 @@ pub struct WallBatch {
     /// Particle id, gathered only for a law with [`ContactLaw::NEEDS_IDS`].
     pub id: [u32; LANES],
     /// The wall of each lane.
-    pub wall: [crate::geometry::WallKind; LANES],
+    pub wall: [crate::geometry::WallId; LANES],
 }
 
 impl Default for WallBatch {
@@ -288,7 +288,7 @@ impl Default for WallBatch {
             r: [1.0; LANES],
             m: [1.0; LANES],
             id: [Kinematics::NO_ID; LANES],
-            wall: [crate::geometry::WallKind::Shell; LANES],
+            wall: [crate::geometry::WallId(0); LANES],
         }
     }
 }
@@ -409,7 +409,7 @@ pub fn wall_kernel<L: ContactLaw>(
         masses: [mass, f64::INFINITY],
         angular_velocities: [*w, Vec3::zeros()],
         ids: [id, Kinematics::NO_ID],
-        wall: Some(wall.kind),
+        wall: Some(wall.wall),
     };
     if wall.frictional {
         let (f, tr) = law_force(law, &k, history, dt);

@@ -4,7 +4,7 @@
 //! the forces saw.
 
 use super::Shared;
-use crate::geometry::{Geometry, WallKind};
+use crate::geometry::{Geometry, WallId};
 use crate::math::Vec3;
 
 /// Worst overlap seen in one force evaluation: overlap / radius, particle index, other.
@@ -21,7 +21,7 @@ pub(super) struct Worst {
 pub(super) enum Other {
     None,
     Particle(usize),
-    Wall(WallKind),
+    Wall(WallId),
 }
 
 impl Worst {
@@ -56,8 +56,8 @@ pub(super) fn culprit<L, G: Geometry>(s: &Shared<'_, L, G>, b: usize, x: &[Vec3]
     }
     for i in lo..hi {
         let r = radii[i];
-        s.geometry.wall_contacts(&x[i - lo], r, s.time, |c| {
-            worst = Worst::max(worst, Worst { i, other: Other::Wall(c.kind), overlap: c.overlap, radius: r });
+        s.geometry.wall_contacts(&x[i - lo], r, &s.clock, |c| {
+            worst = Worst::max(worst, Worst { i, other: Other::Wall(c.wall), overlap: c.overlap, radius: r });
         });
     }
     worst

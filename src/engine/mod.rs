@@ -46,7 +46,7 @@ use guard::{Other, Worst};
 
 use crate::contact::ContactLaw;
 use crate::error::{Error, Result};
-use crate::geometry::{Geometry, WallKind};
+use crate::geometry::{Geometry, WallClock};
 use crate::integrator::{ForceField, Integrator, ParticleUpdate};
 use crate::math::{Vec3, vec3};
 use crate::neighbour::NeighbourList;
@@ -67,7 +67,14 @@ pub(crate) struct Engine<L: ContactLaw, G: Geometry> {
     pub(crate) max_overlap_fraction: f64,
     pub(crate) neighbours: NeighbourList,
     pub(crate) pair_history: Vec<L::History>,
+    /// Wall histories, `wall_slots` per particle (particle-major): slot `s` of particle `i`
+    /// at `i * wall_slots + s`, one slot per frictional wall of the geometry (at least one).
     pub(crate) wall_history: Vec<L::History>,
+    /// History slots per particle.
+    wall_slots: usize,
+    /// For each wall of the geometry (by `WallId`), its history slot (`NO_SLOT` when the wall
+    /// is frictionless).
+    slot_of: Vec<u16>,
     /// Particle ranges of the blocks of the parallel force loop.
     blocks: Vec<(u32, u32)>,
     /// Pairs whose members lie in different blocks, ascending; `boundary_start[b]..` per block.
@@ -91,6 +98,8 @@ pub(crate) struct Engine<L: ContactLaw, G: Geometry> {
     unwrapped: Vec<Vec3>,
     pub(crate) step: u64,
     pub(crate) time: f64,
+    /// Rotation angle of the container at the start of the step, rad.
+    pub(crate) angle: f64,
     pub(crate) times: StageTimes,
     /// Reorder particles by cell at each rebuild.
     spatial_sort: bool,
@@ -119,10 +128,40 @@ pub(crate) struct EngineSettings<L, G> {
     pub(crate) spatial_sort: bool,
 }
 
+/// The history slot of a frictionless wall.
+const NO_SLOT: u16 = u16::MAX;
+
+/// Most frictional walls a geometry may declare (the touched slots of one particle are a
+/// 64-bit mask).
+pub(crate) const MAX_FRICTIONAL_WALLS: usize = 64;
+
 impl<L: ContactLaw, G: Geometry> Engine<L, G> {
-    /// An engine for `n` particles, with no pair list yet.
-    pub(crate) fn new(s: EngineSettings<L, G>, n: usize) -> Self {
-        Engine {
+    /// An engine for `n` particles, with no pair list yet. Refuses a geometry with more than
+    /// [`MAX_FRICTIONAL_WALLS`] frictional walls.
+    pub(crate) fn new(s: EngineSettings<L, G>, n: usize) -> Result<Self> {
+        let walls = s.geometry.walls();
+        let frictional = walls.iter().filter(|w| w.frictional).count();
+        if frictional > MAX_FRICTIONAL_WALLS {
+            return Err(Error::OutOfRange {
+                name: "frictional walls of the geometry",
+                value: frictional as f64,
+                range: "[0, 64]",
+            });
+        }
+        let mut next = 0u16;
+        let slot_of: Vec<u16> = walls
+            .iter()
+            .map(|w| {
+                if w.frictional {
+                    next += 1;
+                    next - 1
+                } else {
+                    NO_SLOT
+                }
+            })
+            .collect();
+        let wall_slots = frictional.max(1);
+        Ok(Engine {
             geometry: s.geometry,
             law: s.law,
             wall_law: s.wall_law,
@@ -131,7 +170,9 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
             max_overlap_fraction: s.max_overlap_fraction,
             neighbours: NeighbourList::new(s.skin),
             pair_history: Vec::new(),
-            wall_history: vec![L::History::default(); n],
+            wall_history: vec![L::History::default(); n * wall_slots],
+            wall_slots,
+            slot_of,
             blocks: Vec::new(),
             boundary: Vec::new(),
             boundary_start: Vec::new(),
@@ -146,13 +187,14 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
             unwrapped: Vec::with_capacity(n),
             step: 0,
             time: 0.0,
+            angle: 0.0,
             times: StageTimes::default(),
             spatial_sort: s.spatial_sort,
             prepared: false,
             pending_displacement: None,
             completed_on_error: false,
             team: None,
-        }
+        })
     }
 
     /// Heap bytes held by the engine's arrays (pair list, histories, block plan, scratch).
@@ -165,6 +207,16 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
             + 4 * (self.boundary.capacity() + self.incoming.capacity() + self.incoming_start.capacity())
             + 4 * (self.pair_lists.iter().chain(&self.previous_lists)).map(Vec::capacity).sum::<usize>()
             + 8 * (self.block_busy.capacity() + self.block_weight.capacity())
+    }
+
+    /// Wall-history slots per particle (one per frictional wall, at least one).
+    pub(crate) fn wall_slots(&self) -> usize {
+        self.wall_slots
+    }
+
+    /// The name of wall `id`, for errors.
+    pub(crate) fn wall_name(&self, id: crate::geometry::WallId) -> String {
+        self.geometry.walls().get(id.0 as usize).map_or_else(|| format!("wall {}", id.0), |w| w.name.clone())
     }
 
     /// Forgets the fused pass's state after the particles were replaced (a restore).
@@ -233,7 +285,11 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
                 let order = self.neighbours.cell_order(&self.geometry, &p.positions, &p.radii);
                 p.permute(&order);
                 integrator.permute(&order);
-                crate::particles::permute_vec(&mut self.wall_history, &order);
+                if self.wall_slots == 1 {
+                    crate::particles::permute_vec(&mut self.wall_history, &order);
+                } else {
+                    crate::particles::permute_chunks(&mut self.wall_history, &order, self.wall_slots);
+                }
                 self.rebuild(p, Some(&order));
             } else {
                 self.rebuild(p, None);
@@ -277,7 +333,9 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
             dt,
             frac: self.max_overlap_fraction,
             gravity: self.gravity,
-            time: self.time,
+            clock: WallClock::new(self.time, self.angle),
+            wall_slots: self.wall_slots,
+            slot_of: &self.slot_of,
             period: self.geometry.period().unwrap_or(0.0),
             neighbours: nl,
             first: nl.first(),
@@ -351,7 +409,7 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
                 let len = (blocks[b].1 - blocks[b].0) as usize;
                 let (x, v, o) = (cut(&mut x_rest, len), cut(&mut v_rest, len), cut(&mut o_rest, len));
                 let (f, tq) = (cut(&mut f_rest, len), cut(&mut t_rest, len));
-                let (im, wh) = (cut(&mut im_rest, len), cut(&mut w_rest, len));
+                let (im, wh) = (cut(&mut im_rest, len), cut(&mut w_rest, len * self.wall_slots));
                 let e = e_rest.as_mut().map(|rest| cut(rest, len));
                 items.push(BlockData { b, hist, x, v, o, im, f, tq, wh, e, list, prev });
             }
@@ -410,8 +468,7 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
             let worst = pass.worst;
             let other = match worst.other {
                 Other::Particle(j) => format!("particle {}", p.ids[j]),
-                Other::Wall(WallKind::Shell) => "the shell".into(),
-                Other::Wall(_) => "an end plate".into(),
+                Other::Wall(id) => self.wall_name(id),
                 Other::None => "nothing".into(),
             };
             return Err(Error::ExcessiveOverlap {
@@ -459,8 +516,11 @@ struct Shared<'a, L, G> {
     /// handling; the kernels copy it into a local first).
     frac: f64,
     gravity: Vec3,
-    /// Simulated time at the start of the step, s.
-    time: f64,
+    /// Where the walls are: time and container angle at the start of the step.
+    clock: WallClock,
+    /// Wall-history slots per particle, and each wall's slot (see [`Engine::wall_history`]).
+    wall_slots: usize,
+    slot_of: &'a [u16],
     /// Axial period, m (0 without one).
     period: f64,
     neighbours: &'a NeighbourList,
@@ -509,7 +569,7 @@ impl<L: ContactLaw, G: Geometry> Phase2<'_, L, G> {
         let n_b = hi - lo;
         let (x, v, o, f, tq) = (&mut x[..n_b], &mut v[..n_b], &mut o[..n_b], &mut f[..n_b], &mut tq[..n_b]);
         let mut deep = pairs::accumulate(self, b, hist, x, v, o, f, tq, list, prev);
-        deep |= walls::accumulate(self.s, lo, x, v, o, f, tq, &mut wh[..n_b]);
+        deep |= walls::accumulate(self.s, lo, x, v, o, f, tq, &mut wh[..n_b * self.s.wall_slots]);
         // The culprit is named from the state the forces saw, before any update.
         let worst = if deep { guard::culprit(self.s, b, x) } else { Worst::NONE };
         match (update, e) {

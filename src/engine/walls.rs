@@ -4,7 +4,9 @@
 //! evaluated together; its wall force and gravity are added when the batch is, so each
 //! particle's sum keeps its order (pairs, walls, gravity). A particle with several wall
 //! contacts, or one with a frictionless wall (an end plate), is evaluated contact by contact
-//! in the geometry's order. A particle off every frictional wall drops its wall history.
+//! in the geometry's order. Each frictional wall has its own history slot per particle
+//! (`wall_slots` of them, particle-major); a slot whose wall the particle does not touch is
+//! reset, so a particle off every frictional wall holds no wall history.
 
 use super::Shared;
 use super::batch::{LANES, WallBatch, wall_batch, wall_kernel};
@@ -13,7 +15,8 @@ use crate::geometry::{Geometry, WallContact};
 use crate::math::{Vec3, vec3};
 
 /// Adds the wall forces and gravity of the block starting at particle `lo` (its positions,
-/// velocities and spins `x`, `v`, `o`) to `f` and `tq`; `wh` is the block's wall history.
+/// velocities and spins `x`, `v`, `o`) to `f` and `tq`; `wh` is the block's wall history
+/// (`s.wall_slots` slots per particle).
 /// Returns whether a wall contact tripped the overlap guard.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
@@ -29,20 +32,35 @@ pub(super) fn accumulate<L: ContactLaw, G: Geometry>(
 ) -> bool {
     // Local copies, as in the pair pass.
     let (wall_law, geometry) = (&s.wall_law.clone(), &s.geometry.clone());
-    let (dt, frac, g, t) = (s.dt, s.frac, s.gravity, s.time);
+    let (dt, frac, g, clock) = (s.dt, s.frac, s.gravity, &s.clock);
+    let (slots, slot_of) = (s.wall_slots, s.slot_of);
     let n_b = x.len();
-    let (v, o, f, tq, wh) = (&v[..n_b], &o[..n_b], &mut f[..n_b], &mut tq[..n_b], &mut wh[..n_b]);
+    let (v, o, f, tq, wh) = (&v[..n_b], &o[..n_b], &mut f[..n_b], &mut tq[..n_b], &mut wh[..n_b * slots]);
+    // The slot of a frictional wall; a wall the geometry declared frictionless (or did not
+    // declare) has none, and its contacts use a scratch history that is never kept.
+    let slot = |c: &WallContact| slot_of.get(c.wall.0 as usize).copied().filter(|&k| (k as usize) < slots);
+    // Resets the slots of particle `il` not in `touched` (a bit per slot).
+    let clear = |wh: &mut [L::History], il: usize, touched: u64| {
+        for k in 0..slots {
+            let h = &mut wh[il * slots + k];
+            if touched & (1 << k) == 0 && *h != L::History::default() {
+                *h = L::History::default();
+            }
+        }
+    };
     let (rb, mb) = (&s.radii[lo..lo + n_b], &s.masses[lo..lo + n_b]);
     let mut w = false;
     let mut wb = WallBatch::default();
     let (mut wf, mut wt) = ([[0.0; LANES]; 3], [[0.0; LANES]; 3]);
     let mut whl = [L::History::default(); LANES];
     let mut wl = [0usize; LANES];
+    // History index of each lane: particle · slots + slot.
+    let mut wk = [0usize; LANES];
     let mut pending = 0;
     let mut flush = |pending: usize,
                      wb: &WallBatch,
                      whl: &mut [L::History; LANES],
-                     wl: &[usize; LANES],
+                     (wl, wk): (&[usize; LANES], &[usize; LANES]),
                      f: &mut [Vec3],
                      tq: &mut [Vec3],
                      wh: &mut [L::History]| {
@@ -51,7 +69,7 @@ pub(super) fn accumulate<L: ContactLaw, G: Geometry>(
             let il = wl[l];
             f[il] += vec3(wf[0][l], wf[1][l], wf[2][l]);
             tq[il] += vec3(wt[0][l], wt[1][l], wt[2][l]);
-            wh[il] = whl[l];
+            wh[wk[l]] = whl[l];
             f[il] += g * mb[il];
         }
     };
@@ -59,18 +77,20 @@ pub(super) fn accumulate<L: ContactLaw, G: Geometry>(
         let (r, m) = (rb[il], mb[il]);
         let mut only: Option<WallContact> = None;
         let mut count = 0;
-        geometry.wall_contacts(&x[il], r, t, |c| {
+        geometry.wall_contacts(&x[il], r, clock, |c| {
             only = Some(c);
             count += 1;
         });
         match only {
             None => {
-                if wh[il] != L::History::default() {
-                    wh[il] = L::History::default();
-                }
+                clear(wh, il, 0);
                 f[il] += g * m;
             }
-            Some(c) if count == 1 && c.frictional => {
+            Some(c) if count == 1 && c.frictional && slot(&c).is_some() => {
+                let k = slot(&c).map_or(0, |k| k as usize);
+                if slots > 1 {
+                    clear(wh, il, 1 << k);
+                }
                 w |= c.overlap > frac * r;
                 for a in 0..3 {
                     wb.normal[a][pending] = c.normal[a];
@@ -81,41 +101,47 @@ pub(super) fn accumulate<L: ContactLaw, G: Geometry>(
                 wb.overlap[pending] = c.overlap;
                 wb.r[pending] = r;
                 wb.m[pending] = m;
-                wb.wall[pending] = c.kind;
+                wb.wall[pending] = c.wall;
                 if L::NEEDS_IDS {
                     wb.id[pending] = s.ids[lo + il];
                 }
-                whl[pending] = wh[il];
+                whl[pending] = wh[il * slots + k];
                 wl[pending] = il;
+                wk[pending] = il * slots + k;
                 pending += 1;
                 if pending == LANES {
-                    flush(pending, &wb, &mut whl, &wl, f, tq, wh);
+                    flush(pending, &wb, &mut whl, (&wl, &wk), f, tq, wh);
                     pending = 0;
                 }
             }
             Some(_) => {
-                // Several contacts, or an end plate: one by one, in order.
-                let (fi, ti, whi) = (&mut f[il], &mut tq[il], &mut wh[il]);
-                let mut touched_shell = false;
-                geometry.wall_contacts(&x[il], r, t, |c| {
-                    if c.frictional {
-                        touched_shell = true;
-                    }
+                // Several contacts, or a frictionless wall: one by one, in order, each
+                // frictional wall with its own slot.
+                let (fi, ti) = (&mut f[il], &mut tq[il]);
+                let own = &mut wh[il * slots..(il + 1) * slots];
+                let mut touched = 0u64;
+                geometry.wall_contacts(&x[il], r, clock, |c| {
+                    let mut scratch = L::History::default();
+                    let h = match slot(&c) {
+                        Some(k) if c.frictional => {
+                            touched |= 1 << k;
+                            &mut own[k as usize]
+                        }
+                        _ => &mut scratch,
+                    };
                     let id = if L::NEEDS_IDS { s.ids[lo + il] } else { crate::contact::Kinematics::NO_ID };
-                    let (wf, wt) = wall_kernel(wall_law, &c, r, &v[il], &o[il], m, id, whi, dt);
+                    let (wf, wt) = wall_kernel(wall_law, &c, r, &v[il], &o[il], m, id, h, dt);
                     *fi += wf;
                     *ti += wt;
                     w |= c.overlap > frac * r;
                 });
-                if !touched_shell && *whi != L::History::default() {
-                    *whi = L::History::default();
-                }
+                clear(wh, il, touched);
                 *fi += g * m;
             }
         }
     }
     if pending > 0 {
-        flush(pending, &wb, &mut whl, &wl, f, tq, wh);
+        flush(pending, &wb, &mut whl, (&wl, &wk), f, tq, wh);
     }
     w
 }

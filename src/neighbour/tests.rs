@@ -141,7 +141,7 @@ impl Geometry for Opaque {
     fn wrap(&self, z: f64, image: &mut i32) -> f64 {
         self.0.wrap(z, image)
     }
-    fn wall_contacts(&self, x: &Vec3, r: f64, t: f64, f: impl FnMut(crate::WallContact)) {
+    fn wall_contacts(&self, x: &Vec3, r: f64, t: &crate::WallClock, f: impl FnMut(crate::WallContact)) {
         self.0.wall_contacts(x, r, t, f)
     }
     fn bounds(&self) -> Option<crate::geometry::Aabb> {

@@ -333,7 +333,7 @@ impl<L: ContactLaw, G: Geometry, I: Integrator + Clone> SimulationBuilder<L, G, 
                 spatial_sort: self.spatial_sort,
             },
             n,
-        );
+        )?;
         Ok(Simulation {
             engine,
             particles,

@@ -153,6 +153,7 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
         self.engine.completed_on_error = false;
         self.engine.step = self.step;
         self.engine.time = self.time;
+        self.engine.angle = self.phase;
         let dt = self.engine.dt;
         self.engine.prepare(&mut self.particles, &mut self.integrator);
         let stepped = self.integrator.step(&mut self.particles, &mut self.engine, dt).and_then(|()| {
@@ -282,9 +283,15 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
     pub fn pair_history(&self) -> &[L::History] {
         &self.engine.pair_history
     }
-    /// Shell-contact history of each particle, by index.
+    /// Wall-contact histories: [`Self::wall_slots`] per particle, particle by particle (slot
+    /// `s` of the particle at index `i` is element `i * wall_slots + s`), one slot per
+    /// frictional wall of the geometry in [`Geometry::walls`] order.
     pub fn wall_history(&self) -> &[L::History] {
         &self.engine.wall_history
+    }
+    /// Wall-history slots per particle: the geometry's frictional walls (at least one).
+    pub fn wall_slots(&self) -> usize {
+        self.engine.wall_slots()
     }
 
     /// Particle–particle pairs that overlap in the current state.
@@ -311,12 +318,13 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
     }
 }
 
-impl<L: ContactLaw, E: crate::geometry::Ends, I: Integrator> Simulation<L, crate::geometry::Drum<E>, I> {
-    /// Changes the drum's angular velocity (rad/s) from the next step on, for staged runs
-    /// (settle at rest, then rotate).
+impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
+    /// Changes the container's angular velocity (rad/s) from the next step on, for staged
+    /// runs (settle at rest, then rotate), through [`Geometry::set_angular_velocity`]: any
+    /// geometry that turns supports it; one that does not refuses. The shell angle stays
+    /// continuous (it is integrated step by step).
     pub fn set_drum_speed(&mut self, omega: f64) -> Result<()> {
         check_finite("drum angular velocity", omega)?;
-        self.engine.geometry.omega = omega;
-        Ok(())
+        self.engine.geometry.set_angular_velocity(omega)
     }
 }

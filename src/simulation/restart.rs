@@ -106,9 +106,16 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
             x.store(&mut values);
             history(&mut values, &[p.ids[first[k] as usize], p.ids[second[k] as usize]], &mut eat);
         }
-        for (i, x) in self.engine.wall_history.iter().enumerate() {
+        // With one slot per particle (every geometry of the crate) the slot is not hashed, so
+        // the hash is the one recorded before walls had slots.
+        let slots = self.engine.wall_slots();
+        for (k, x) in self.engine.wall_history.iter().enumerate() {
             x.store(&mut values);
-            history(&mut values, &[p.ids[i]], &mut eat);
+            if slots == 1 {
+                history(&mut values, &[p.ids[k]], &mut eat);
+            } else {
+                history(&mut values, &[p.ids[k / slots], (k % slots) as u32], &mut eat);
+            }
         }
         h
     }
@@ -165,7 +172,7 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
         nl.load(&mut r, n)?;
         let hl = <L::History as HistoryData>::LEN;
         let ph = r.f64s(Some(nl.len() * hl), "pair history")?;
-        let wh = r.f64s(Some(n * hl), "wall history")?;
+        let wh = r.f64s(Some(n * self.engine.wall_slots() * hl), "wall history")?;
         let mut integrator = self.integrator.clone();
         integrator.load(&mut r, n)?;
         let n_obs = r.u64()? as usize;
@@ -202,7 +209,7 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
             if hl == 0 { vec![L::History::default(); count] } else { values.chunks(hl).map(L::History::load).collect() }
         };
         self.engine.pair_history = unpack(&ph, self.engine.neighbours.len());
-        self.engine.wall_history = unpack(&wh, n);
+        self.engine.wall_history = unpack(&wh, n * self.engine.wall_slots());
         self.step = step;
         self.time = time;
         self.phase = phase;

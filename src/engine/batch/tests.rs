@@ -4,7 +4,7 @@
 
 use super::{BatchForces, ContactBatch, LANES, WallBatch, contact_batch, wall_batch};
 use crate::contact::{Body, LinearSpringDashpot, evaluate_pair, evaluate_wall};
-use crate::geometry::{WallContact, WallKind};
+use crate::geometry::{WallContact, WallId};
 use crate::math::{Vec3, vec3};
 use proptest::prelude::*;
 
@@ -89,13 +89,7 @@ fn batched_kernels_match_the_scalar_kernels_bit_for_bit() {
                 .map(|(a, b, _)| {
                     let n = (a.position - b.position).normalize();
                     let overlap = a.radius + b.radius - (a.position - b.position).norm();
-                    WallContact {
-                        kind: WallKind::Shell,
-                        normal: n,
-                        overlap,
-                        wall_velocity: b.velocity,
-                        frictional: true,
-                    }
+                    WallContact { wall: WallId(0), normal: n, overlap, wall_velocity: b.velocity, frictional: true }
                 })
                 .collect();
             for (l, ((a, _, h), c)) in states.iter().zip(&walls).enumerate() {
