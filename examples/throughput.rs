@@ -8,7 +8,7 @@
 //! are scaled by F^(1/3) (same fill level), for the cost-versus-size check; `--warm` steps
 //! then run untimed from the lattice.
 //! By default the run starts from the settled, rotating state that the LIGGGHTS and LAMMPS
-//! benchmarks start from (`../shared/peers/data/state_spun_pbc.data`: 0.25 s settling and 1 s
+//! benchmarks start from (`peers/data/state_spun_pbc.data`: 0.25 s settling and 1 s
 //! at 10 rpm), runs `--warm` untimed steps (2000, as the peers do, to rebuild contact
 //! history), then times `--steps` steps (10 000). `--lattice` instead builds the paper's
 //! lattice and rotates it for one untimed second first.
@@ -70,7 +70,7 @@ fn parse() -> std::result::Result<Args, String> {
     }
     if a.state.is_none() && !lattice {
         let file = if a.ends == "capped" { "state_spun_walls.data" } else { "state_spun_pbc.data" };
-        let p = format!("../shared/peers/data/{file}");
+        let p = format!("peers/data/{file}");
         if std::path::Path::new(&p).exists() {
             a.state = Some(p);
         } else {

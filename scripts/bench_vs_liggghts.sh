@@ -6,7 +6,7 @@
 #   REPS=1 STEPS=5000 scripts/bench_vs_liggghts.sh
 #   BASELINE=path/to/throughput scripts/bench_vs_liggghts.sh   # also an older build, same run
 #
-# Both codes start from the same spun-up state (shared/peers/data/state_spun_pbc.data), run
+# Both codes start from the same spun-up state (peers/data/state_spun_pbc.data, shipped in the repository), run
 # 2000 untimed steps, then time STEPS steps (default 10000). LIGGGHTS's figure is its own
 # "Loop time" of the timed run; drumdem's is printed by examples/throughput.rs, built twice:
 # as the repository builds it (.cargo/config.toml: target-cpu=native) and portable
@@ -16,7 +16,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 REPS=${REPS:-3}
 STEPS=${STEPS:-10000}
-PEERS=${PEERS:-../shared/peers}
+PEERS=${PEERS:-peers}
 N=11220
 if ! command -v liggghts >/dev/null; then
   echo "liggghts not found: apt-get install -y --no-install-recommends liggghts" >&2

@@ -428,7 +428,7 @@ mod tests {
 
     #[test]
     fn confined_pulse_matches_scene_numbers() {
-        // SCENE.md: D = 1.8e-6, 0.1 m pulse centred in 0.152 m: MSD/(2Dt) ≈ 0.96 at 100 s and
+        // docs/model.md: D = 1.8e-6, 0.1 m pulse centred in 0.152 m: MSD/(2Dt) ≈ 0.96 at 100 s and
         // 0.81 at 300 s; and ≈ 1 at early times.
         let (d, l) = (1.8e-6, 0.152);
         let (a, b) = (0.026, 0.126);

@@ -3,7 +3,7 @@
 //! [`read_lammps_data`] reads a LAMMPS / LIGGGHTS data file of spheres (`atom_style sphere`
 //! or `granular`: `id type diameter density x y z` in the Atoms section, `id vx vy vz ωx ωy
 //! ωz` in the Velocities section), so a state prepared with those codes (for example the
-//! spun-up drums of `shared/peers/data/`) can be continued here.
+//! spun-up drums of `peers/data/`) can be continued here.
 
 use std::collections::BTreeMap;
 use std::path::Path;

@@ -1,5 +1,5 @@
 //! Binary collisions against the closed form of the linear spring–dashpot with the
-//! no-attraction cutoff (SCENE.md): restitution, time until the normal force vanishes,
+//! no-attraction cutoff (docs/model.md): restitution, time until the normal force vanishes,
 //! time until the overlap ends; sphere–sphere and sphere–shell; and the tangential impulse
 //! of a grossly sliding oblique impact, which tells the paper's Coulomb cap μ k_n δ_n apart
 //! from μ F_n.
@@ -92,7 +92,7 @@ fn shell_collision(dt: f64, phase: f64) -> Measured {
 
 #[test]
 fn closed_form_constants() {
-    // SCENE.md: e = 0.54419 with the cutoff; F_n returns to zero after 3.677e-4 s (pair) and
+    // docs/model.md: e = 0.54419 with the cutoff; F_n returns to zero after 3.677e-4 s (pair) and
     // 5.200e-4 s (shell) for 3 mm spheres of 2500 kg/m³.
     let law = LinearSpringDashpot::table1();
     let m = 2500.0 * std::f64::consts::PI / 6.0 * 3e-3f64.powi(3);
@@ -161,13 +161,13 @@ fn head_on_pair_restitution_and_contact_time() {
 
 #[test]
 fn ab3_restitution_converges_at_first_order_as_stated() {
-    // SCENE.md: a correct AB3 gives e ≈ 0.5532 at 1e-5 s, 0.5488 at 5e-6 s, 0.5451 at 1e-6 s
+    // docs/model.md: a correct AB3 gives e ≈ 0.5532 at 1e-5 s, 0.5488 at 5e-6 s, 0.5451 at 1e-6 s
     // (contact starting just after a step, so the first overlap seen is almost v·dt).
     let e0 = LinearSpringDashpot::table1().restitution();
     let mut errors = Vec::new();
     for (dt, expect) in [(1e-5, 0.5532), (5e-6, 0.5488), (1e-6, 0.5451)] {
         let e = pair_collision(dt, 0.999).restitution;
-        println!("dt={dt:e}: e={e:.5} (SCENE.md {expect})");
+        println!("dt={dt:e}: e={e:.5} (docs/model.md {expect})");
         assert!((e - expect).abs() < 2e-4, "dt={dt}: e={e} expected {expect}");
         errors.push(e - e0);
     }
