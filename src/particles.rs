@@ -11,25 +11,167 @@ use crate::error::{Error, Result, check_finite, check_positive};
 use crate::geometry::Geometry;
 use crate::math::{Vec3, is_finite};
 
-/// Struct-of-arrays storage of the particles' state.
-///
-/// The axial coordinate of `positions` is wrapped into the periodic cell for periodic
-/// drums; `images` counts the crossings, so the unwrapped coordinate is
-/// `z + image · L` ([`Particles::unwrapped_position`]).
-#[derive(Debug, Clone, PartialEq)]
-pub struct Particles {
-    pub(crate) ids: Vec<u32>,
-    pub(crate) positions: Vec<Vec3>,
-    pub(crate) velocities: Vec<Vec3>,
-    pub(crate) angular_velocities: Vec<Vec3>,
-    pub(crate) radii: Vec<f64>,
-    pub(crate) masses: Vec<f64>,
-    pub(crate) inv_masses: Vec<f64>,
-    pub(crate) inv_inertias: Vec<f64>,
-    pub(crate) images: Vec<i32>,
-    pub(crate) forces: Vec<Vec3>,
-    pub(crate) torques: Vec<Vec3>,
-    pub(crate) period: Option<f64>,
+/// The per-particle columns, one line each, in the order a checkpoint stores them: the one
+/// place to add per-particle data (a species, a temperature). A column declared here is
+/// stored in [`Particles`], filled from each [`ParticleInit`] by its initialiser (a closure of
+/// the init, its mass, its moment of inertia and its index), moved with its particle at every
+/// spatial sort ([`Particles::permute`]), saved and restored by checkpoints
+/// ([`Particles::save_columns`], [`Particles::load_columns`]) and, when it names a ParaView
+/// array, written to every particle frame ([`Particles::vtk_columns`]). (A new column changes
+/// the checkpoint layout: bump `checkpoint::VERSION` and give old files a default.)
+macro_rules! particle_columns {
+    ($(
+        $(#[$doc:meta])*
+        $name:ident: $ty:ty = $init:expr, vtk: $vtk:expr;
+    )*) => {
+        /// Struct-of-arrays storage of the particles' state.
+        ///
+        /// The axial coordinate of `positions` is wrapped into the periodic cell for periodic
+        /// drums; `images` counts the crossings, so the unwrapped coordinate is
+        /// `z + image · L` ([`Particles::unwrapped_position`]).
+        #[derive(Debug, Clone, PartialEq)]
+        pub struct Particles {
+            $($(#[$doc])* pub(crate) $name: Vec<$ty>,)*
+            pub(crate) period: Option<f64>,
+        }
+
+        impl Particles {
+            /// No particles, room for `n`.
+            fn with_capacity(n: usize, period: Option<f64>) -> Self {
+                Particles { $($name: Vec::with_capacity(n),)* period }
+            }
+
+            /// Appends one particle: every column from its initialiser.
+            fn push_init(&mut self, q: &ParticleInit, mass: f64, inertia: f64, index: usize) {
+                $(
+                    let init: fn(&ParticleInit, f64, f64, usize) -> $ty = $init;
+                    self.$name.push(init(q, mass, inertia, index));
+                )*
+            }
+
+            /// Reorders every column so that the particle at index `k` is the one that was
+            /// at `order[k]`.
+            pub(crate) fn permute(&mut self, order: &[u32]) {
+                debug_assert_eq!(order.len(), self.len());
+                $(permute_vec(&mut self.$name, order);)*
+            }
+
+            /// Writes every column, in declaration order.
+            pub(crate) fn save_columns(&self, w: &mut crate::checkpoint::Writer) {
+                $(Column::save(&self.$name, w);)*
+            }
+
+            /// Reads every column of `n` particles, in declaration order.
+            pub(crate) fn load_columns(
+                r: &mut crate::checkpoint::Reader<'_>,
+                n: usize,
+                period: Option<f64>,
+            ) -> Result<Self> {
+                $(let $name = Column::load(r, n, stringify!($name))?;)*
+                Ok(Particles { $($name,)* period })
+            }
+
+            /// The columns written to ParaView frames, with their array names.
+            pub(crate) fn vtk_columns(&self) -> Vec<(&'static str, VtkArray)> {
+                let mut out = Vec::new();
+                $(
+                    let name: Option<&'static str> = $vtk;
+                    if let Some(name) = name {
+                        out.push((name, Column::vtk(&self.$name)));
+                    }
+                )*
+                out
+            }
+        }
+    };
+}
+
+particle_columns! {
+    /// Stable ids, 0.. in the order the particles were given.
+    ids: u32 = |_, _, _, k| k as u32, vtk: Some("id");
+    /// Centres, m.
+    positions: Vec3 = |q, _, _, _| q.position, vtk: None;
+    /// Velocities, m/s.
+    velocities: Vec3 = |q, _, _, _| q.velocity, vtk: Some("velocity");
+    /// Angular velocities, rad/s.
+    angular_velocities: Vec3 = |q, _, _, _| q.angular_velocity, vtk: Some("angular_velocity");
+    /// Radii, m.
+    radii: f64 = |q, _, _, _| q.radius, vtk: Some("radius");
+    /// Masses, kg.
+    masses: f64 = |_, m, _, _| m, vtk: None;
+    /// 1 / mass, 1/kg.
+    inv_masses: f64 = |_, m, _, _| 1.0 / m, vtk: None;
+    /// 1 / moment of inertia, 1/(kg m²).
+    inv_inertias: f64 = |_, _, i, _| 1.0 / i, vtk: None;
+    /// Periodic image counts.
+    images: i32 = |_, _, _, _| 0, vtk: None;
+    /// Forces of the last evaluation, N.
+    forces: Vec3 = |_, _, _, _| Vec3::zeros(), vtk: None;
+    /// Torques of the last evaluation, N m.
+    torques: Vec3 = |_, _, _, _| Vec3::zeros(), vtk: None;
+}
+
+/// One column as a ParaView array.
+pub(crate) enum VtkArray {
+    /// Values, components per particle.
+    F64(Vec<f64>, usize),
+    /// Unsigned integers, one per particle.
+    U32(Vec<u32>),
+}
+
+/// A value type a per-particle column holds: how it is checkpointed and written to ParaView.
+pub(crate) trait Column: Copy + Send + Sync + Sized {
+    fn save(v: &[Self], w: &mut crate::checkpoint::Writer);
+    fn load(r: &mut crate::checkpoint::Reader<'_>, n: usize, what: &str) -> Result<Vec<Self>>;
+    fn vtk(v: &[Self]) -> VtkArray;
+}
+
+impl Column for Vec3 {
+    fn save(v: &[Self], w: &mut crate::checkpoint::Writer) {
+        w.vecs(v)
+    }
+    fn load(r: &mut crate::checkpoint::Reader<'_>, n: usize, what: &str) -> Result<Vec<Self>> {
+        r.vecs(Some(n), what)
+    }
+    fn vtk(v: &[Self]) -> VtkArray {
+        VtkArray::F64(v.iter().flat_map(|x| [x.x, x.y, x.z]).collect(), 3)
+    }
+}
+
+impl Column for f64 {
+    fn save(v: &[Self], w: &mut crate::checkpoint::Writer) {
+        w.f64s(v)
+    }
+    fn load(r: &mut crate::checkpoint::Reader<'_>, n: usize, what: &str) -> Result<Vec<Self>> {
+        r.f64s(Some(n), what)
+    }
+    fn vtk(v: &[Self]) -> VtkArray {
+        VtkArray::F64(v.to_vec(), 1)
+    }
+}
+
+impl Column for u32 {
+    fn save(v: &[Self], w: &mut crate::checkpoint::Writer) {
+        w.u32s(v)
+    }
+    fn load(r: &mut crate::checkpoint::Reader<'_>, n: usize, what: &str) -> Result<Vec<Self>> {
+        r.u32s(Some(n), what)
+    }
+    fn vtk(v: &[Self]) -> VtkArray {
+        VtkArray::U32(v.to_vec())
+    }
+}
+
+impl Column for i32 {
+    fn save(v: &[Self], w: &mut crate::checkpoint::Writer) {
+        w.i32s(v)
+    }
+    fn load(r: &mut crate::checkpoint::Reader<'_>, n: usize, what: &str) -> Result<Vec<Self>> {
+        r.i32s(Some(n), what)
+    }
+    fn vtk(v: &[Self]) -> VtkArray {
+        VtkArray::F64(v.iter().map(|&x| x as f64).collect(), 1)
+    }
 }
 
 /// One particle's initial state, for scenes built particle by particle.
@@ -138,20 +280,7 @@ impl Particles {
     /// Builds storage from explicit initial states; ids are `first_id..`.
     pub(crate) fn from_inits(inits: &[ParticleInit], density: f64, period: Option<f64>) -> Result<Self> {
         let n = inits.len();
-        let mut p = Particles {
-            ids: Vec::with_capacity(n),
-            positions: Vec::with_capacity(n),
-            velocities: Vec::with_capacity(n),
-            angular_velocities: Vec::with_capacity(n),
-            radii: Vec::with_capacity(n),
-            masses: Vec::with_capacity(n),
-            inv_masses: Vec::with_capacity(n),
-            inv_inertias: Vec::with_capacity(n),
-            images: vec![0; n],
-            forces: vec![Vec3::zeros(); n],
-            torques: vec![Vec3::zeros(); n],
-            period,
-        };
+        let mut p = Particles::with_capacity(n, period);
         for (k, q) in inits.iter().enumerate() {
             check_positive("particle radius", q.radius)?;
             // Radius and density must give a finite, positive mass and moment of inertia.
@@ -186,14 +315,7 @@ impl Particles {
                     range: "(-1e9, 1e9)",
                 });
             }
-            p.ids.push(k as u32);
-            p.positions.push(q.position);
-            p.velocities.push(q.velocity);
-            p.angular_velocities.push(q.angular_velocity);
-            p.radii.push(q.radius);
-            p.masses.push(m);
-            p.inv_masses.push(1.0 / m);
-            p.inv_inertias.push(1.0 / inertia);
+            p.push_init(q, m, inertia, k);
         }
         Ok(p)
     }
@@ -290,23 +412,6 @@ impl Particles {
         let m: f64 = self.masses.iter().sum();
         (0..self.len()).map(|i| self.unwrapped_position(i) * self.masses[i]).sum::<Vec3>() / m
     }
-    /// Reorders every per-particle array: the particle at index `order[k]` moves to index `k`.
-    /// `order` must be a permutation of `0..len()`.
-    pub(crate) fn permute(&mut self, order: &[u32]) {
-        debug_assert_eq!(order.len(), self.len());
-        permute_vec(&mut self.ids, order);
-        permute_vec(&mut self.positions, order);
-        permute_vec(&mut self.velocities, order);
-        permute_vec(&mut self.angular_velocities, order);
-        permute_vec(&mut self.radii, order);
-        permute_vec(&mut self.masses, order);
-        permute_vec(&mut self.inv_masses, order);
-        permute_vec(&mut self.inv_inertias, order);
-        permute_vec(&mut self.images, order);
-        permute_vec(&mut self.forces, order);
-        permute_vec(&mut self.torques, order);
-    }
-
     /// Index of the particle with stable id `id`.
     pub fn index_of(&self, id: u32) -> Option<usize> {
         self.ids.iter().position(|&x| x == id)

@@ -14,8 +14,7 @@ use std::path::{Path, PathBuf};
 use crate::error::{Error, Result};
 
 use crate::geometry::{Drum, Ends, Geometry};
-use crate::math::Vec3;
-use crate::particles::Particles;
+use crate::particles::{Particles, VtkArray};
 use crate::simulation::{Frame, Observer};
 
 enum Block<'a> {
@@ -105,21 +104,22 @@ fn write_polydata(
 /// `angular_velocity` (rad/s), `unwrapped_z` (m); the time (s) as field data `TimeValue`.
 pub fn write_particles(path: impl AsRef<Path>, p: &Particles, time: f64) -> Result<()> {
     let n = p.len();
-    let flat = |v: &[Vec3]| v.iter().flat_map(|x| [x.x, x.y, x.z]).collect::<Vec<f64>>();
-    let points = flat(p.positions());
-    let vel = flat(p.velocities());
-    let omega = flat(p.angular_velocities());
+    let points: Vec<f64> = p.positions().iter().flat_map(|x| [x.x, x.y, x.z]).collect();
     let uz: Vec<f64> = (0..n).map(|i| p.unwrapped_z(i)).collect();
+    // Every column the particle table marks for ParaView, then the unwrapped axial coordinate.
+    let columns = p.vtk_columns();
+    let mut blocks: Vec<Block<'_>> = columns
+        .iter()
+        .map(|(name, a)| match a {
+            VtkArray::F64(v, comps) => Block::F64(v, *comps, name),
+            VtkArray::U32(v) => Block::U32(v, name),
+        })
+        .collect();
+    blocks.push(Block::F64(&uz, 1, "unwrapped_z"));
     write_polydata(
         path.as_ref(),
         &points,
-        &[
-            Block::U32(p.ids(), "id"),
-            Block::F64(p.radii(), 1, "radius"),
-            Block::F64(&vel, 3, "velocity"),
-            Block::F64(&omega, 3, "angular_velocity"),
-            Block::F64(&uz, 1, "unwrapped_z"),
-        ],
+        &blocks,
         ("Verts", (0..n as i64).collect(), (1..=n as i64).collect()),
         Some(time),
     )
