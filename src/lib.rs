@@ -70,7 +70,7 @@ pub use geometry::{
 pub use integrator::{AdamsBashforth3, ForceField, Integrator, SymplecticEuler, VelocityVerlet};
 pub use math::{Vec3, vec3};
 pub use particles::{Fill, ParticleInit, Particles, SizeDistribution};
-pub use simulation::{Frame, Observer, ObserverId, Simulation, SimulationBuilder, StageTimes};
+pub use simulation::{AnySimulation, Frame, Observer, ObserverId, Simulation, SimulationBuilder, StageTimes};
 
 /// The engine's batched kernels, for the crate's own benchmarks (cargo feature `internals`).
 /// Not a stable API: anything here may change in any release.
@@ -94,5 +94,5 @@ pub mod prelude {
     pub use crate::math::{Vec3, vec3};
     pub use crate::measure::bed_angle_degrees;
     pub use crate::particles::{Fill, ParticleInit, Particles, SizeDistribution};
-    pub use crate::simulation::{Frame, Observer, Simulation, SimulationBuilder};
+    pub use crate::simulation::{AnySimulation, Frame, Observer, Simulation, SimulationBuilder};
 }

@@ -413,6 +413,17 @@ impl Scene {
         let d = &self.drum;
         Ok(self.base().geometry(Drum::capped(d.radius_m, d.length_m, rpm(d.speed_rpm))))
     }
+
+    /// Builds the scene's simulation whatever its ends, as a trait object
+    /// ([`crate::simulation::AnySimulation`]): the caller need not name the geometry type.
+    /// The engine inside is the monomorphised one of [`Self::periodic_builder`] or
+    /// [`Self::capped_builder`], so the results are bitwise the same.
+    pub fn build(&self) -> Result<Box<dyn crate::simulation::AnySimulation>> {
+        Ok(match self.drum.ends {
+            EndsKind::Periodic => Box::new(self.periodic_builder()?.build()?),
+            EndsKind::Capped => Box::new(self.capped_builder()?.build()?),
+        })
+    }
 }
 
 #[cfg(test)]

@@ -12,10 +12,12 @@
 //! | `simulation/builder.rs` | [`SimulationBuilder`]: settings and their validation |
 //! | `simulation/observer.rs` | [`Observer`], [`Frame`], [`ObserverId`] |
 //! | `simulation/restart.rs` | checkpoints, restore, [`Simulation::state_hash`] |
+//! | `simulation/dynamic.rs` | [`AnySimulation`]: any simulation behind a trait object |
 //!
 //! The forces and the fused integrator update are the crate-internal `engine` module.
 
 mod builder;
+mod dynamic;
 mod observer;
 mod restart;
 
@@ -23,6 +25,7 @@ use std::any::Any;
 use std::time::Instant;
 
 pub use builder::SimulationBuilder;
+pub use dynamic::AnySimulation;
 pub use observer::{Frame, Observer, ObserverId};
 
 use crate::contact::{ContactLaw, LinearSpringDashpot};
