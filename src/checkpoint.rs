@@ -14,6 +14,30 @@
 //! build time and holds no state afterwards. A checkpoint is restored into a simulation built
 //! from the same scene (same geometry, laws, integrator type, time step and particle count);
 //! a mismatch is refused with [`crate::Error::Checkpoint`].
+//!
+//! ```
+//! use drumdem::prelude::*;
+//!
+//! let build = || {
+//!     SimulationBuilder::new()
+//!         .geometry(Drum::capped(0.02, 0.02, rpm(10.0)))
+//!         .fill(Fill::lattice(150))
+//!         .seed(3)
+//!         .threads(1)
+//!         .build()
+//! };
+//! let path = std::env::temp_dir().join(format!("drumdem-doc-{}.ckpt", std::process::id()));
+//! let mut a = build()?;
+//! a.run_steps(100)?;
+//! a.save_checkpoint(&path)?; // through a temporary file and a rename
+//! let mut b = build()?;
+//! b.restore_checkpoint(&path)?;
+//! a.run_steps(100)?;
+//! b.run_steps(100)?;
+//! assert_eq!(a.state_hash(), b.state_hash()); // the restart is bitwise the same run
+//! # std::fs::remove_file(&path)?;
+//! # Ok::<(), drumdem::Error>(())
+//! ```
 
 use crate::error::{Error, Result};
 use crate::math::Vec3;

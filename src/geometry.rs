@@ -110,6 +110,60 @@ pub struct Aabb {
 ///
 /// The methods called per particle per step are `#[inline]` and generic code is
 /// monomorphised over the implementing type, so a geometry without walls does no wall work.
+///
+/// A geometry of one's own: a box with a frictional floor (walls beyond the floor are left
+/// out for brevity).
+///
+/// ```
+/// use drumdem::prelude::*;
+/// use drumdem::geometry::{Aabb, Wall, WallClock, WallContact, WallId};
+///
+/// #[derive(Debug, Clone, Copy)]
+/// struct Floor;
+///
+/// impl Geometry for Floor {
+///     fn period(&self) -> Option<f64> {
+///         None
+///     }
+///     fn walls(&self) -> Vec<Wall> {
+///         vec![Wall::new("the floor", true)]
+///     }
+///     fn wall_contacts(&self, x: &Vec3, r: f64, _: &WallClock, mut f: impl FnMut(WallContact)) {
+///         if x.y < r {
+///             f(WallContact {
+///                 wall: WallId(0),
+///                 normal: vec3(0.0, 1.0, 0.0),
+///                 overlap: r - x.y,
+///                 wall_velocity: Vec3::zeros(),
+///                 frictional: true,
+///             });
+///         }
+///     }
+///     fn bounds(&self) -> Option<Aabb> {
+///         Some(Aabb { min: vec3(-0.1, 0.0, -0.1), max: vec3(0.1, 0.2, 0.1) })
+///     }
+///     fn validate(&self, _: f64, _: f64) -> drumdem::Result<()> {
+///         Ok(())
+///     }
+///     fn contains(&self, x: &Vec3) -> bool {
+///         x.y >= 0.0
+///     }
+///     fn lattice_sites(&self, _: f64, _: f64, _: &Vec3) -> Option<Vec<Vec3>> {
+///         None
+///     }
+/// }
+///
+/// // A sphere dropped onto the floor comes to rest on it.
+/// let mut sim = SimulationBuilder::new()
+///     .geometry(Floor)
+///     .add_particle(ParticleInit::at_rest(vec3(0.0, 0.005, 0.0), 1.5e-3))
+///     .threads(1)
+///     .build()?;
+/// sim.run_for(0.2)?;
+/// let y = sim.particles().positions()[0].y;
+/// assert!((y - 1.5e-3).abs() < 1e-4, "resting height {y}");
+/// # Ok::<(), drumdem::Error>(())
+/// ```
 pub trait Geometry: Clone + Send + Sync + std::fmt::Debug + 'static {
     /// Period along z, m, when the geometry is periodic along its axis.
     fn period(&self) -> Option<f64>;

@@ -204,6 +204,26 @@ fn xml_escape(s: &str) -> String {
 /// rename, so after a kill or a full disk it still parses and lists only complete frames.
 ///
 /// I/O errors do not stop the simulation; the first one is kept in [`VtkOutput::error`].
+///
+/// ```
+/// use drumdem::prelude::*;
+/// use drumdem::vtk::VtkOutput;
+///
+/// let dir = std::env::temp_dir().join(format!("drumdem-doc-vtk-{}", std::process::id()));
+/// let mut sim = SimulationBuilder::new()
+///     .geometry(Drum::periodic(0.02, 0.02, rpm(10.0)))
+///     .fill(Fill::lattice(100))
+///     .threads(1)
+///     .build()?;
+/// let id = sim.attach(50, VtkOutput::new(&dir)?); // a frame now and every 50 steps
+/// sim.run_steps(100)?;
+/// drumdem::vtk::write_surface(dir.join("drum.vtp"), sim.geometry(), sim.phase(), sim.time())?;
+/// let out = sim.observer::<VtkOutput>(id).unwrap();
+/// assert_eq!(out.frames().len(), 3);
+/// assert!(out.error().is_none() && dir.join("particles.pvd").exists());
+/// # std::fs::remove_dir_all(&dir)?;
+/// # Ok::<(), drumdem::Error>(())
+/// ```
 #[derive(Debug)]
 pub struct VtkOutput {
     dir: PathBuf,

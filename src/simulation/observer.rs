@@ -23,7 +23,41 @@ pub struct Frame<'a> {
 
 /// A hook called every `interval` steps with the current [`Frame`].
 ///
-/// Any `FnMut(&Frame) + Send + 'static` closure is an observer.
+/// Any `FnMut(&Frame) + Send + 'static` closure is an observer. One with state that must
+/// survive a restart implements [`Observer::save`] and [`Observer::load`]: a checkpoint then
+/// carries it, and a restored run continues it bitwise.
+///
+/// ```
+/// use drumdem::prelude::*;
+///
+/// /// The largest kinetic energy seen, kept across restarts.
+/// #[derive(Default)]
+/// struct PeakEnergy(f64);
+///
+/// impl Observer for PeakEnergy {
+///     fn observe(&mut self, f: &Frame<'_>) {
+///         self.0 = self.0.max(f.particles.kinetic_energy());
+///     }
+///     fn save(&self) -> Option<Vec<u8>> {
+///         Some(self.0.to_le_bytes().to_vec())
+///     }
+///     fn load(&mut self, b: &[u8]) -> drumdem::Result<()> {
+///         let bytes: [u8; 8] = b.try_into().map_err(|_| drumdem::Error::checkpoint("peak: 8 bytes"))?;
+///         self.0 = f64::from_le_bytes(bytes);
+///         Ok(())
+///     }
+/// }
+///
+/// let mut sim = SimulationBuilder::new()
+///     .geometry(Drum::periodic(0.02, 0.02, rpm(10.0)))
+///     .fill(Fill::lattice(200))
+///     .threads(1)
+///     .build()?;
+/// let id = sim.attach(10, PeakEnergy::default());
+/// sim.run_steps(100)?;
+/// assert!(sim.observer::<PeakEnergy>(id).unwrap().0 > 0.0);
+/// # Ok::<(), drumdem::Error>(())
+/// ```
 pub trait Observer: Any + Send {
     /// Called after every `interval`-th step (and once at attach time, with the state then).
     fn observe(&mut self, frame: &Frame<'_>);
