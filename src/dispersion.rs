@@ -29,6 +29,7 @@ use crate::simulation::{Frame, Observer};
 
 /// Which particles are tracked.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub enum Tracked {
     /// Every particle.
     All,

@@ -87,6 +87,7 @@ pub struct WallContact {
 
 /// The form of a geometry's minimum-image convention ([`Geometry::min_image_kind`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub enum MinImage {
     /// `min_image` returns its argument.
     Identity,

@@ -242,6 +242,7 @@ pub struct Body {
 
 /// Forces and torques of one pair contact.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[non_exhaustive]
 pub struct PairForces {
     /// Force on i, N.
     pub force_i: Vec3,

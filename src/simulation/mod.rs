@@ -48,6 +48,7 @@ pub const TABLE1_GRAVITY: Vec3 = Vec3::new(0.0, -9.81, 0.0);
 ///
 /// Measured with `std::time::Instant` around each stage (a few calls per step, negligible).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[non_exhaustive]
 pub struct StageTimes {
     /// Periodic wrap and the displacement check of the rebuild criterion, when they run as
     /// a pass of their own (with the crate's integrators they run inside `forces`).
@@ -71,6 +72,7 @@ impl StageTimes {
 
 /// One active contact, as reported by [`Simulation::contacts`].
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub struct ContactInfo {
     /// Stable id of the first particle.
     pub id_i: u32,

@@ -8,6 +8,7 @@ use crate::particles::Particles;
 
 /// What an observer sees: the state after a step.
 #[derive(Debug, Clone, Copy)]
+#[non_exhaustive]
 pub struct Frame<'a> {
     /// Steps taken so far.
     pub step: u64,
