@@ -120,7 +120,7 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
     /// Restores a checkpoint written by [`Self::save_checkpoint`] into this simulation,
     /// which must have been built from the same scene. Nothing is changed unless the whole
     /// checkpoint is valid (an observer that refuses its saved state is given back the state
-    /// it had, through its own [`Observer::save`] and [`Observer::load`]; an observer whose
+    /// it had, through its own [`crate::Observer::save`] and [`crate::Observer::load`]; an observer whose
     /// `save` returns `None` cannot be given back its state, and keeps the checkpoint's if it
     /// loaded one).
     pub fn restore_checkpoint(&mut self, path: impl AsRef<std::path::Path>) -> Result<()> {
