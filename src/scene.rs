@@ -379,6 +379,7 @@ impl Scene {
                 CapKind::Elastic => CoulombCap::Elastic,
                 CapKind::TotalNormal => CoulombCap::TotalNormal,
             },
+            tangential: Default::default(),
         }
     }
 

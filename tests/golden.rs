@@ -5,14 +5,37 @@
 //! and re-records these values in the same commit (`GOLDEN_PRINT=1 cargo test --release
 //! --test golden -- --nocapture` prints the current ones).
 //!
+//! The hashes recorded before the second-order tangential update are pinned to the explicit
+//! update it replaced as the default ([`TangentialUpdate::Explicit`], the law's old bits);
+//! the `*_midpoint` tests record the default law ([`LinearSpringDashpot::table1`], with
+//! [`TangentialUpdate::Midpoint`]) since that change.
+//!
 //! The values hold for the native and the portable (x86-64) build alike: Rust never fuses a
 //! multiply and an add on its own, and every vector path has a scalar twin with the same bits.
 
+use drumdem::contact::TangentialUpdate;
 use drumdem::prelude::*;
+
+/// The law of the hashes recorded before the midpoint update: today's explicit update.
+fn explicit() -> LinearSpringDashpot {
+    LinearSpringDashpot::table1().with_tangential(TangentialUpdate::Explicit)
+}
 
 /// Hash, neighbour builds and touching contacts after `steps` steps.
 fn run<G: Geometry, I: Integrator + Clone>(g: G, integrator: I, threads: usize, steps: u64) -> (u64, u64, usize) {
+    run_with(explicit(), g, integrator, threads, steps)
+}
+
+/// [`run`] with the given law.
+fn run_with<G: Geometry, I: Integrator + Clone>(
+    law: LinearSpringDashpot,
+    g: G,
+    integrator: I,
+    threads: usize,
+    steps: u64,
+) -> (u64, u64, usize) {
     let mut sim = SimulationBuilder::new()
+        .law(law)
         .geometry(g)
         .fill(Fill::lattice(1500))
         .seed(11)
@@ -79,21 +102,53 @@ fn symplectic_euler_capped() {
 }
 
 /// The paper's scene itself: Table 1 (11 220 particles, AB3, dt = 1e-5 s), both ends.
-fn table1<E: drumdem::Ends>() -> (u64, u64, usize)
+fn table1<E: drumdem::Ends>(law: LinearSpringDashpot) -> (u64, u64, usize)
 where
     Drum<E>: Geometry,
 {
-    let mut sim = SimulationBuilder::table1(Drum::<E>::table1()).seed(1).threads(2).build().unwrap();
+    let mut sim = SimulationBuilder::table1(Drum::<E>::table1()).law(law).seed(1).threads(2).build().unwrap();
     sim.run_steps(3000).unwrap();
     (sim.state_hash(), sim.neighbours().builds(), sim.contacts().len())
 }
 
 #[test]
 fn table1_periodic() {
-    check("table 1 periodic", table1::<Periodic>(), 0xfac4572d1159eddd);
+    check("table 1 periodic", table1::<Periodic>(explicit()), 0xfac4572d1159eddd);
 }
 
 #[test]
 fn table1_capped() {
-    check("table 1 capped", table1::<Capped>(), 0xf7180cfb32d35536);
+    check("table 1 capped", table1::<Capped>(explicit()), 0xf7180cfb32d35536);
+}
+
+// The default law since the second-order tangential update (TangentialUpdate::Midpoint).
+
+#[test]
+fn adams_bashforth3_periodic_midpoint() {
+    let got = run_with(LinearSpringDashpot::table1(), periodic(), AdamsBashforth3::new(), 1, STEPS);
+    check("ab3 periodic, midpoint", got, 0xfb2dbd791f645820);
+}
+
+#[test]
+fn adams_bashforth3_capped_midpoint() {
+    let got = run_with(LinearSpringDashpot::table1(), capped(), AdamsBashforth3::new(), 1, STEPS);
+    check("ab3 capped, midpoint", got, 0xf0850b370ba24bea);
+}
+
+#[test]
+fn table1_periodic_midpoint() {
+    check("table 1 periodic, midpoint", table1::<Periodic>(LinearSpringDashpot::table1()), 0xd709023ba6e685dd);
+}
+
+#[test]
+fn table1_capped_midpoint() {
+    check("table 1 capped, midpoint", table1::<Capped>(LinearSpringDashpot::table1()), 0x1c5111dc360c47f7);
+}
+
+#[test]
+fn the_default_law_is_the_midpoint_update() {
+    let sim = SimulationBuilder::new().geometry(capped()).fill(Fill::lattice(50)).threads(1).build().unwrap();
+    assert_eq!(sim.law().tangential, TangentialUpdate::Midpoint);
+    assert_eq!(*sim.law(), LinearSpringDashpot::table1());
+    assert_eq!(LinearSpringDashpot::default().tangential, TangentialUpdate::Midpoint);
 }

@@ -15,6 +15,28 @@ pub enum CoulombCap {
     TotalNormal,
 }
 
+/// How [`LinearSpringDashpot`] advances the tangential spring of an enduring contact.
+///
+/// Both schemes advance the stored spring by the full **v**_t dt per evaluation (the
+/// engine calls the law once per step, with the step as the history's advance); they differ
+/// in the spring the force sees at the evaluation time t_n.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[non_exhaustive]
+pub enum TangentialUpdate {
+    /// The force sees the spring already advanced by the whole step, **δ**_t + **v**_t dt,
+    /// as LAMMPS and LIGGGHTS (and drumdem up to 0.x) do. The spring is then half a step
+    /// ahead of t_n, which acts as an extra dashpot k_t dt/2: first order in dt (a sticking
+    /// contact's logarithmic decrement is 19 % too large for η_t = 0.05, k_t = 500 N/m,
+    /// m = 3.53e-5 kg at dt = 1e-5 s).
+    Explicit,
+    /// The stored spring lives at half steps (t_n + dt/2); the force at t_n sees it
+    /// advanced by half a step, **δ**_t + **v**_t dt/2 (the mean of the springs at
+    /// t_n − dt/2 and t_n + dt/2), and the store advances by the other half: second order in
+    /// dt for an enduring contact (the midpoint rule). The default.
+    #[default]
+    Midpoint,
+}
+
 /// The paper's linear spring–dashpot with tangential history (Third et al. 2010, Eqs. 1–2).
 ///
 /// Normal (Eq. 1, damping-ratio form, no attraction):
@@ -26,12 +48,21 @@ pub enum CoulombCap {
 /// **F**_t = −(k_t **δ**_t + c_t **v**_t),  c_t = 2 η_t √(m_ij k_t),  |**F**_t| ≤ μ k_n δ_n
 ///
 /// Each step the stored spring is first rotated into the current tangent plane (its
-/// magnitude kept), then incremented by **v**_t dt. When the trial force exceeds the Coulomb
-/// limit the force is scaled to the limit along the trial direction and the spring is
-/// truncated to **δ**_t = −**F**_t / k_t, so that the spring alone gives the capped force
-/// (Cundall–Strack). While sliding the dashpot therefore only steers the direction; it adds
-/// no magnitude beyond the cap.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// magnitude kept), then advanced by **v**_t dt, the force seeing it either half-way
+/// ([`TangentialUpdate::Midpoint`], the default: the spring at the evaluation time, second
+/// order) or after the whole advance ([`TangentialUpdate::Explicit`], LAMMPS' and LIGGGHTS'
+/// update, first order). When the trial force exceeds the Coulomb limit the force is scaled
+/// to the limit along the trial direction and the spring is truncated to
+/// **δ**_t = −**F**_t / k_t, so that the spring alone gives the capped force
+/// (Cundall–Strack); the truncated spring is what is stored, with either scheme. While
+/// sliding the dashpot therefore only steers the direction; it adds no magnitude beyond the
+/// cap.
+///
+/// `Debug` prints the fields as `#[derive(Debug)]` would, except that `tangential` is left
+/// out when it is [`TangentialUpdate::Explicit`]: the text, part of a checkpoint's scene
+/// fingerprint, is then exactly that of the law before the field existed, so checkpoints
+/// written with the explicit update still restore.
+#[derive(Clone, Copy, PartialEq)]
 pub struct LinearSpringDashpot {
     /// Normal stiffness k_n, N/m.
     pub kn: f64,
@@ -45,6 +76,24 @@ pub struct LinearSpringDashpot {
     pub mu: f64,
     /// Which normal force bounds the friction.
     pub cap: CoulombCap,
+    /// How the tangential spring advances (second order by default).
+    pub tangential: TangentialUpdate,
+}
+
+impl std::fmt::Debug for LinearSpringDashpot {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let mut d = f.debug_struct("LinearSpringDashpot");
+        d.field("kn", &self.kn)
+            .field("kt", &self.kt)
+            .field("eta_n", &self.eta_n)
+            .field("eta_t", &self.eta_t)
+            .field("mu", &self.mu)
+            .field("cap", &self.cap);
+        if self.tangential != TangentialUpdate::Explicit {
+            d.field("tangential", &self.tangential);
+        }
+        d.finish()
+    }
 }
 
 impl Default for LinearSpringDashpot {
@@ -55,9 +104,30 @@ impl Default for LinearSpringDashpot {
 
 impl LinearSpringDashpot {
     /// Table 1 of the paper: k_n = 1000 N/m, k_t = 500 N/m, η_n = 0.22, η_t = 0.2, μ = 0.7,
-    /// with the paper's elastic Coulomb cap.
+    /// with the paper's elastic Coulomb cap and the second-order tangential update
+    /// ([`TangentialUpdate::Midpoint`]).
     pub fn table1() -> Self {
-        LinearSpringDashpot { kn: 1000.0, kt: 500.0, eta_n: 0.22, eta_t: 0.2, mu: 0.7, cap: CoulombCap::Elastic }
+        LinearSpringDashpot {
+            kn: 1000.0,
+            kt: 500.0,
+            eta_n: 0.22,
+            eta_t: 0.2,
+            mu: 0.7,
+            cap: CoulombCap::Elastic,
+            tangential: TangentialUpdate::Midpoint,
+        }
+    }
+
+    /// Table 1 with the explicit, first-order tangential update
+    /// ([`TangentialUpdate::Explicit`]): bit for bit the law of drumdem before the midpoint
+    /// update, and the one the paper's reproduction campaign started with.
+    pub fn table1_explicit() -> Self {
+        Self::table1().with_tangential(TangentialUpdate::Explicit)
+    }
+
+    /// The same law with the tangential spring advanced by `update`.
+    pub fn with_tangential(self, update: TangentialUpdate) -> Self {
+        LinearSpringDashpot { tangential: update, ..self }
     }
 
     /// Restitution coefficient of a head-on collision with the max(0, ·) cutoff
@@ -121,7 +191,14 @@ impl ContactLaw for LinearSpringDashpot {
 
         // Tangential spring with history.
         let ct = 2.0 * self.eta_t * (self.kt).sqrt() * sqrt_m;
-        let s = project_spring(*spring, n) + vt * dt;
+        // The force sees the spring advanced by `seen` (the whole step, or half of it); the
+        // store advances by the rest. Both springs are computed and one is selected (a
+        // select, not a branch, and the same for every contact of the law); the explicit
+        // update sees `dt` itself and stores `s`, its bits of before.
+        let midpoint = self.tangential == TangentialUpdate::Midpoint;
+        let seen = if midpoint { 0.5 * dt } else { dt };
+        let s = project_spring(*spring, n) + vt * seen;
+        let ahead = s + vt * (dt - seen);
         let trial = -(s * self.kt + vt * ct);
         let limit = self.mu
             * match self.cap {
@@ -134,9 +211,12 @@ impl ContactLaw for LinearSpringDashpot {
         let sliding = t2 > limit * limit;
         let scale = (limit / t2.sqrt()).min(1.0);
         let ft = trial * scale;
-        // While sliding, truncate the spring so that it alone gives the capped force.
+        // While sliding, truncate the spring so that it alone gives the capped force (at the
+        // evaluation time; a sliding spring stays at the cap, so the half step ahead is the
+        // same spring). Sticking, the store advances by the whole step.
         let truncated = ft * (-1.0 / self.kt);
-        *spring = if sliding { truncated } else { s };
+        let stuck = if midpoint { ahead } else { s };
+        *spring = if sliding { truncated } else { stuck };
         n * fn_mag + ft
     }
 
@@ -170,6 +250,72 @@ impl ContactLaw for LinearSpringDashpot {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The law as it was before `tangential` existed, with the derived `Debug`.
+    #[derive(Debug)]
+    #[allow(dead_code)]
+    struct LinearSpringDashpotBefore {
+        kn: f64,
+        kt: f64,
+        eta_n: f64,
+        eta_t: f64,
+        mu: f64,
+        cap: CoulombCap,
+    }
+
+    #[test]
+    fn explicit_debug_text_is_the_old_derived_text() {
+        for law in [
+            LinearSpringDashpot::table1_explicit(),
+            LinearSpringDashpot {
+                kn: 2e5,
+                eta_t: 0.05,
+                cap: CoulombCap::TotalNormal,
+                ..LinearSpringDashpot::table1_explicit()
+            },
+        ] {
+            let before = LinearSpringDashpotBefore {
+                kn: law.kn,
+                kt: law.kt,
+                eta_n: law.eta_n,
+                eta_t: law.eta_t,
+                mu: law.mu,
+                cap: law.cap,
+            };
+            let old = |t: String| t.replace("LinearSpringDashpotBefore", "LinearSpringDashpot");
+            assert_eq!(format!("{law:?}"), old(format!("{before:?}")));
+            assert_eq!(format!("{law:#?}"), old(format!("{before:#?}")));
+        }
+        // The text checkpoints of the campaign carry (derived `Debug` before the field).
+        assert_eq!(
+            format!("{:?}", LinearSpringDashpot::table1_explicit()),
+            "LinearSpringDashpot { kn: 1000.0, kt: 500.0, eta_n: 0.22, eta_t: 0.2, mu: 0.7, cap: Elastic }"
+        );
+        assert_eq!(
+            format!("{:?}", LinearSpringDashpot::table1()),
+            "LinearSpringDashpot { kn: 1000.0, kt: 500.0, eta_n: 0.22, eta_t: 0.2, mu: 0.7, cap: Elastic, \
+             tangential: Midpoint }"
+        );
+        assert_eq!(LinearSpringDashpot::default(), LinearSpringDashpot::table1());
+    }
+
+    #[test]
+    fn midpoint_force_sees_half_the_advance_and_stores_all_of_it() {
+        let k = Kinematics::new(Vec3::new(0.0, 1.0, 0.0), 1e-5, Vec3::new(0.02, 0.0, 0.0), 3.5e-5);
+        let dt = 1e-5;
+        let (mut e, mut m) = (Vec3::new(1e-7, 0.0, 0.0), Vec3::new(1e-7, 0.0, 0.0));
+        let fe = LinearSpringDashpot::table1_explicit().force(&k, &mut e, dt);
+        let fm = LinearSpringDashpot::table1().force(&k, &mut m, dt);
+        assert!((e - m).norm() < 1e-21, "both store the whole advance: {e} {m}");
+        assert!((e.x - (1e-7 + 0.02 * dt)).abs() < 1e-20);
+        // The midpoint force is weaker by k_t v_t dt/2 (both stick here).
+        assert!((fm.x - fe.x - 500.0 * 0.02 * dt / 2.0).abs() < 1e-15, "{} {}", fm.x, fe.x);
+        // A zero advance (velocity Verlet's start-up evaluation) gives the same force.
+        let (mut e0, mut m0) = (Vec3::new(1e-7, 0.0, 0.0), Vec3::new(1e-7, 0.0, 0.0));
+        let a = LinearSpringDashpot::table1_explicit().force(&k, &mut e0, 0.0);
+        let b = LinearSpringDashpot::table1().force(&k, &mut m0, 0.0);
+        assert_eq!((a, e0), (b, m0));
+    }
 
     #[test]
     fn closed_form_matches_scene_numbers() {

@@ -19,13 +19,14 @@
 //!
 //! The paper's law is [`LinearSpringDashpot`] (Eqs. 1–2 of Third et al. 2010), in
 //! `contact/linear.rs`: the **tangential spring** is [`LinearSpringDashpot`]'s
-//! `ContactLaw::force` with [`project_spring`]. A new law is a new file beside it that
+//! `ContactLaw::force` with [`project_spring`], advanced by the second-order midpoint update
+//! or, selectable, by LAMMPS' explicit one ([`TangentialUpdate`]). A new law is a new file beside it that
 //! implements [`ContactLaw`]; the engine calls it through the batched kernels, monomorphised
 //! for the law, so it costs nothing when a scene does not use it.
 
 mod linear;
 
-pub use linear::{CoulombCap, LinearSpringDashpot, cutoff_collision, project_spring};
+pub use linear::{CoulombCap, LinearSpringDashpot, TangentialUpdate, cutoff_collision, project_spring};
 
 use crate::engine::{pair_kernel, wall_kernel};
 use crate::error::Result;
