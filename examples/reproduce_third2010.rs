@@ -4,8 +4,13 @@
 //! ```text
 //! cargo run --release --example reproduce_third2010 -- [--warm S] [--measure S] [--full]
 //!       [--seeds 1,2,3] [--threads N] [--dir DIR] [--checkpoint-every S] [--only capped|periodic]
-//!       [--quiet] [--report-only] [--origin-every S]
+//!       [--quiet] [--report-only] [--origin-every S] [--tangential explicit|midpoint]
 //! ```
+//! `--tangential` picks the law's tangential-spring update ([`TangentialUpdate`]): `explicit`
+//! (the default here: LAMMPS' first-order update, the one the campaign's checkpoints began
+//! with, so that they restore and continue with the same scheme) or `midpoint` (the
+//! second-order update, the default of `LinearSpringDashpot::table1`). It is printed on the first line of
+//! `results.txt`; a checkpoint written with one scheme refuses to restore under the other.
 //! `--origin-every S` spaces the 10 time origins of the dispersion statistics S seconds apart
 //! (default: a tenth of the measurement); the campaign of `scripts/campaign.sh` uses 3 s for
 //! every run, the spacing the first 30 s runs began with.
@@ -26,6 +31,7 @@
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+use drumdem::contact::TangentialUpdate;
 use drumdem::dispersion::{AxialSampler, Sample, Tracked, confined_msd, fit_confined, write_csv};
 use drumdem::prelude::*;
 use drumdem::{Ends, Geometry, Observer};
@@ -67,6 +73,8 @@ struct Opts {
     report_only: bool,
     /// Spacing of the time origins (s); `None`: a tenth of the measurement.
     origin_every: Option<f64>,
+    /// The law's tangential update.
+    tangential: TangentialUpdate,
 }
 
 /// Speeds of the top 10 % of the bed (the flowing layer) at the end of a run, m/s.
@@ -92,7 +100,9 @@ where
     let dir = o.dir.join(&label);
     std::fs::create_dir_all(&dir)?;
     let ckpt = dir.join("run.ckpt");
-    let mut sim = SimulationBuilder::table1(Drum::<E>::table1()).seed(seed).threads(o.threads).build()?;
+    // Table 1's law with the chosen update (the builder's `table1` has the crate's default).
+    let law = LinearSpringDashpot::table1().with_tangential(o.tangential);
+    let mut sim = SimulationBuilder::table1(Drum::<E>::table1()).law(law).seed(seed).threads(o.threads).build()?;
     let tracked = if E::PERIODIC { Tracked::All } else { Tracked::Pulse { lo: PULSE.0, hi: PULSE.1 } };
     let sample_every = (0.01 / sim.dt()).round() as u64; // 0.01 s
     // 10 origins, a tenth of the measurement apart unless --origin-every says otherwise.
@@ -200,6 +210,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         quiet: false,
         report_only: false,
         origin_every: None,
+        tangential: TangentialUpdate::Explicit,
     };
     let mut it = std::env::args().skip(1);
     while let Some(a) = it.next() {
@@ -225,6 +236,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 }
                 o.origin_every = Some(s);
             }
+            "--tangential" => {
+                o.tangential = match v()?.as_str() {
+                    "explicit" => TangentialUpdate::Explicit,
+                    "midpoint" => TangentialUpdate::Midpoint,
+                    t => return Err(format!("--tangential must be explicit or midpoint, not {t}").into()),
+                }
+            }
             other => return Err(format!("unknown argument {other}").into()),
         }
     }
@@ -247,7 +265,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             periodic.push(run::<Periodic>(&o, s)?);
         }
     }
-    report.push_str(&format!("warm-up {} s, measurement {} s, dt 1e-5 s, 11 220 particles\n", o.warm, o.measure));
+    let tangential = match o.tangential {
+        TangentialUpdate::Explicit => "explicit (first order)",
+        _ => "midpoint (second order)",
+    };
+    report.push_str(&format!(
+        "warm-up {} s, measurement {} s, dt 1e-5 s, 11 220 particles, tangential update {tangential}\n",
+        o.warm, o.measure
+    ));
     let measured = |x: &Outcome| x.series.last().map_or(0.0, |s| s.t);
     let wall = |x: &Outcome| {
         if o.report_only {
