@@ -20,12 +20,15 @@
 //! shell contact; driving it from a small loop keeps δ_n and the normal exactly constant
 //! (in a `Simulation` the normal force would oscillate too and gravity would have to hold
 //! the sphere), so the closed form above is exact and only the tangential update is
-//! measured. The loop integrates v and ω with the crate's Adams–Bashforth 3 (Euler, AB2,
-//! then AB3, as [`AdamsBashforth3`]), one force evaluation per step advancing the history by
-//! dt, as the engine does. AB3's own error is third order, so the first (explicit) and
-//! second (midpoint) order of the tangential update show through.
+//! measured. The loop integrates v and ω by Adams–Bashforth, one force evaluation per step
+//! advancing the history by dt, as the engine does: with the crate's AB3 (Euler, AB2, then
+//! AB3, as [`AdamsBashforth3`]) and with AB4. AB3's own decrement error is third order but
+//! large (+6.9e-4 at 1e-5 s, against the midpoint law's −2.2e-4), so the sum shows no clean
+//! order; with AB4 the integrator's error is negligible and the law's order shows: first
+//! (explicit) and second (midpoint). The convergence orders are asserted with AB4, the
+//! explicit update's 19 % and the midpoint's advantage at the paper's dt with both.
 //!
-//! **The measurement.** The discrete system is linear, so once AB3's parasitic roots have
+//! **The measurement.** The discrete system is linear, so once the parasitic roots have
 //! died out the tangential force obeys a two-term recurrence F_{n+1} = p F_n − q F_{n−1}
 //! exactly (to rounding); a least-squares fit of p, q gives the step's complex root z, hence
 //! T = 2π dt / arg z and Λ = −ln|z| · 2π / arg z, with no interpolation error. The fit's
@@ -191,6 +194,7 @@ fn sticking_contact_converges_at_second_order_with_the_midpoint_update() {
     // size of the midpoint law's O(dt²) one (−2e-4), so the sum does not show a clean order;
     // it is still far below the explicit update's.
     let (explicit3, midpoint3) = table(3);
+    assert!((0.17..0.21).contains(&explicit3[0].2), "AB3: explicit decrement error at 1e-5 s: {}", explicit3[0].2);
     assert!(
         midpoint3[0].2.abs() < explicit3[0].2 / 50.0,
         "AB3: midpoint {} vs explicit {}",
