@@ -3,7 +3,12 @@
 //! ```text
 //! cargo run --release --example throughput -- [--threads N] [--steps N] [--warm N]
 //!       [--state FILE | --lattice | --scale F] [--ends periodic|capped] [--skin M] [--frictionless]
+//!       [--tangential explicit|midpoint]
 //! ```
+//! The Table 1 law with the explicit tangential update (`LinearSpringDashpot::table1_explicit`,
+//! the scheme of LIGGGHTS and LAMMPS, so the side-by-side comparison runs the same model);
+//! `--tangential midpoint` runs the crate's default, second-order update.
+//!
 //! `--scale F` builds F × 11 220 particles on the lattice in a drum whose radius and length
 //! are scaled by F^(1/3) (same fill level), for the cost-versus-size check; `--warm` steps
 //! then run untimed from the lattice.
@@ -30,6 +35,9 @@ struct Args {
     ends: String,
     skin: f64,
     frictionless: bool,
+    /// The tangential update: explicit (LIGGGHTS's and LAMMPS's, the default here so the
+    /// side-by-side comparison runs the same scheme) or midpoint (the crate's default).
+    midpoint: bool,
     /// Particle count relative to the reference scene; the drum is scaled to keep the fill.
     scale: Option<f64>,
 }
@@ -43,6 +51,7 @@ fn parse() -> std::result::Result<Args, String> {
         ends: "periodic".into(),
         skin: 3e-4,
         frictionless: false,
+        midpoint: false,
         scale: None,
     };
     let mut lattice = false;
@@ -58,6 +67,13 @@ fn parse() -> std::result::Result<Args, String> {
             "--ends" => a.ends = value()?,
             "--skin" => a.skin = value()?.parse().map_err(|e| format!("--skin: {e}"))?,
             "--frictionless" => a.frictionless = true,
+            "--tangential" => {
+                a.midpoint = match value()?.as_str() {
+                    "explicit" => false,
+                    "midpoint" => true,
+                    other => return Err(format!("--tangential: {other}: expected explicit or midpoint")),
+                }
+            }
             "--scale" => {
                 a.scale = Some(value()?.parse().map_err(|e| format!("--scale: {e}"))?);
                 lattice = true;
@@ -174,7 +190,7 @@ fn main() {
             std::process::exit(2);
         }
     };
-    let law = LinearSpringDashpot::table1();
+    let law = if a.midpoint { LinearSpringDashpot::table1() } else { LinearSpringDashpot::table1_explicit() };
     let r = match (a.ends.as_str(), a.frictionless) {
         ("periodic", false) => run::<Periodic, _>(&a, law),
         ("capped", false) => run::<Capped, _>(&a, law),

@@ -62,7 +62,9 @@ pub mod scene;
 pub mod simulation;
 pub mod vtk;
 
-pub use contact::{Body, CollisionScale, ContactLaw, CoulombCap, Kinematics, LinearSpringDashpot, PairForces};
+pub use contact::{
+    Body, CollisionScale, ContactLaw, CoulombCap, Kinematics, LinearSpringDashpot, PairForces, TangentialUpdate,
+};
 pub use error::{Error, Result};
 pub use geometry::{
     Capped, Drum, Ends, FreeSpace, Geometry, MinImage, Periodic, SurfaceMesh, Wall, WallClock, WallContact, WallId, rpm,
@@ -87,7 +89,9 @@ pub struct ReadmeDoctests;
 
 /// Everything a typical user needs, in one import.
 pub mod prelude {
-    pub use crate::contact::{Body, CollisionScale, ContactLaw, CoulombCap, Kinematics, LinearSpringDashpot};
+    pub use crate::contact::{
+        Body, CollisionScale, ContactLaw, CoulombCap, Kinematics, LinearSpringDashpot, TangentialUpdate,
+    };
     pub use crate::error::Error;
     pub use crate::geometry::{Capped, Drum, FreeSpace, Geometry, Periodic, rpm};
     pub use crate::integrator::{AdamsBashforth3, Integrator, SymplecticEuler, VelocityVerlet};
