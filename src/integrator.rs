@@ -120,7 +120,7 @@ pub trait Integrator: Clone + Send + Sync + std::fmt::Debug + 'static {
     /// Forgets any history (after the state was changed from outside).
     fn reset(&mut self);
     /// Reorders per-particle history along with the particles: the particle at index
-    /// `order[k]` moved to index `k` (see [`Particles::permute`]).
+    /// `order[k]` moved to index `k` (the crate-internal `Particles::permute`).
     fn permute(&mut self, order: &[u32]);
     /// Approximate heap memory held, bytes.
     fn memory_bytes(&self) -> usize {
