@@ -76,7 +76,7 @@ fn main() -> drumdem::Result<()> {
         .seed(3)
         .threads(1)
         .build()?;
-    let id = sim.attach(5_000, Heights::default());
+    let id = sim.attach(5_000, Heights::default())?;
     // Drive the loop ourselves: a frictionless bed is not lifted by the turning shell.
     while sim.time() < 0.5 {
         sim.run_steps(1_000)?;

@@ -124,7 +124,7 @@ where
             drumdem::vtk::write_drum(std::path::Path::new(dir).join("drum.vtp"), &drum, 0.0)?;
             let every = (args.vtk_every / sim.dt()).round().max(1.0) as u64;
             println!("writing ParaView frames every {every} steps to {dir}/particles.pvd");
-            Some(sim.attach(every, out))
+            Some(sim.attach(every, out)?)
         }
         None => None,
     };

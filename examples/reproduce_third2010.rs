@@ -97,7 +97,8 @@ where
     let sample_every = (0.01 / sim.dt()).round() as u64; // 0.01 s
     // 10 origins, a tenth of the measurement apart unless --origin-every says otherwise.
     let origin_every = (o.origin_every.unwrap_or(o.measure / 10.0).max(0.01) / 0.01).round() as usize;
-    let id = sim.attach(sample_every, Measure { start: o.warm, sampler: AxialSampler::new(tracked, origin_every, 10) });
+    let id =
+        sim.attach(sample_every, Measure { start: o.warm, sampler: AxialSampler::new(tracked, origin_every, 10) })?;
     if ckpt.exists() {
         sim.restore_checkpoint(&ckpt)?;
         println!("{label}: resumed from {} at t = {:.3} s", ckpt.display(), sim.time());

@@ -54,17 +54,67 @@ pub enum Error {
         /// The allowed range, written out (for example `[0, 1)`).
         range: &'static str,
     },
-    /// The time step is larger than `t_col / 30` for the stiffest pair.
+    /// A setting lies outside an allowed interval that depends on other settings (the
+    /// interval is written out with their values).
+    #[error("{name} = {value} is outside the allowed range {range}")]
+    OutOfLimit {
+        /// Name of the setting.
+        name: &'static str,
+        /// The value given.
+        value: f64,
+        /// The allowed range, with the values it depends on.
+        range: String,
+    },
+    /// A value of one particle given to the builder is invalid (radius, mass, position,
+    /// velocity, ...).
+    #[error("particle {id}: {field} = {value} is outside the allowed range {range}")]
+    InvalidParticle {
+        /// Particle id (explicit particles are numbered 0, 1, … in the order added).
+        id: u32,
+        /// Which value (for a vector, the first component that is out of range).
+        field: &'static str,
+        /// The value given.
+        value: f64,
+        /// The allowed range.
+        range: String,
+    },
+    /// Two particles given to the builder overlap by more than the overlap guard allows
+    /// ([`crate::simulation::SimulationBuilder::max_overlap_fraction`] of the smaller radius).
     #[error(
-        "time step dt = {dt:e} s exceeds t_col/{steps_per_collision} = {limit:e} s \
-         (t_col = {t_col:e} s for the stiffest pair); lower dt or call allow_large_dt()"
+        "particles {id} and {other} overlap by {overlap:.3e} m, more than {max_fraction} × the smaller \
+         radius {radius:.3e} m: move them apart"
+    )]
+    InitialOverlap {
+        /// Id of one particle.
+        id: u32,
+        /// Id of the other.
+        other: u32,
+        /// The overlap, m.
+        overlap: f64,
+        /// The smaller radius, m.
+        radius: f64,
+        /// The allowed fraction.
+        max_fraction: f64,
+    },
+    /// `wall_law` was called before `law`, which sets both laws and would silently drop the
+    /// wall law.
+    #[error(
+        "the builder's wall_law() was called before law(), which replaces both laws and drops the wall law: \
+         call law() first, then wall_law()"
+    )]
+    WallLawDropped,
+    /// The time step is larger than `t_col / 30` for the lightest pair (the shortest
+    /// collision).
+    #[error(
+        "time step dt = {dt:.2e} s exceeds t_col/{steps_per_collision} = {limit:.2e} s \
+         (t_col = {t_col:.2e} s for the lightest pair); lower dt or call allow_large_dt()"
     )]
     TimeStepTooLarge {
         /// The requested time step, s.
         dt: f64,
         /// The largest allowed time step, s.
         limit: f64,
-        /// Collision duration of the stiffest pair, s.
+        /// Collision duration of the lightest pair (particle–particle or particle–wall), s.
         t_col: f64,
         /// Required number of steps per collision.
         steps_per_collision: u32,

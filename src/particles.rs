@@ -9,7 +9,7 @@ use rand_distr::{Distribution, Uniform};
 
 use crate::error::{Error, Result, check_finite, check_positive};
 use crate::geometry::Geometry;
-use crate::math::{Vec3, is_finite};
+use crate::math::Vec3;
 
 /// Struct-of-arrays storage of the particles' state.
 ///
@@ -88,10 +88,13 @@ impl SizeDistribution {
         check_positive("minimum diameter", self.min_diameter)?;
         check_positive("maximum diameter", self.max_diameter)?;
         if self.max_diameter < self.min_diameter {
-            return Err(Error::OutOfRange {
-                name: "maximum diameter",
+            return Err(Error::OutOfLimit {
+                name: "maximum diameter (m)",
                 value: self.max_diameter,
-                range: "[minimum diameter, inf)",
+                range: format!(
+                    "[minimum diameter, inf) = [{}, inf) m: the diameters given are min {} m, max {} m",
+                    self.min_diameter, self.min_diameter, self.max_diameter
+                ),
             });
         }
         Ok(())
@@ -153,38 +156,36 @@ impl Particles {
             period,
         };
         for (k, q) in inits.iter().enumerate() {
-            check_positive("particle radius", q.radius)?;
+            let id = k as u32;
+            let bad = |field: &'static str, value: f64, range: &str| Error::InvalidParticle {
+                id,
+                field,
+                value,
+                range: range.to_string(),
+            };
+            if !(q.radius.is_finite() && q.radius > 0.0) {
+                return Err(bad("radius", q.radius, "(0, inf) m"));
+            }
             // Radius and density must give a finite, positive mass and moment of inertia.
             let m = sphere_mass(density, q.radius);
             let inertia = 0.4 * m * q.radius * q.radius;
-            for (name, v) in [("particle mass", m), ("particle moment of inertia", inertia)] {
+            for (name, v) in [("mass", m), ("moment of inertia", inertia)] {
                 if !(v.is_finite() && v > 0.0 && (1.0 / v).is_finite()) {
-                    return Err(Error::OutOfRange {
-                        name,
-                        value: v,
-                        range: "(0, inf) with a finite inverse: change the radius or the density",
-                    });
+                    return Err(bad(name, v, "(0, inf) with a finite inverse: change the radius or the density"));
                 }
             }
-            for (name, v) in [
-                ("particle position", &q.position),
-                ("particle velocity", &q.velocity),
-                ("particle angular velocity", &q.angular_velocity),
-            ] {
-                if !is_finite(v) {
-                    let bad = [v.x, v.y, v.z].into_iter().find(|c| !c.is_finite()).unwrap_or(f64::NAN);
-                    check_finite(name, bad)?;
+            for (name, v) in
+                [("position", &q.position), ("velocity", &q.velocity), ("angular velocity", &q.angular_velocity)]
+            {
+                if let Some(c) = v.iter().copied().find(|c| !c.is_finite()) {
+                    return Err(bad(name, c, "finite numbers"));
                 }
             }
             // The periodic image count is an i32: a centre a billion periods out is refused.
             if let Some(l) = period
                 && (q.position.z / l).abs() >= 1e9
             {
-                return Err(Error::OutOfRange {
-                    name: "particle axial position / period",
-                    value: q.position.z / l,
-                    range: "(-1e9, 1e9)",
-                });
+                return Err(bad("axial position / period", q.position.z / l, "(-1e9, 1e9)"));
             }
             p.ids.push(k as u32);
             p.positions.push(q.position);

@@ -120,7 +120,7 @@ fn the_collection_lists_only_complete_frames_and_is_replaced_by_rename() {
     let mut sim = small();
     // The frame of step 20 cannot be written: its name is taken by a non-empty folder.
     std::fs::create_dir_all(dir.join("particles_00000020.vtp/blocked")).unwrap();
-    let id = sim.attach(10, VtkOutput::new(&dir).unwrap());
+    let id = sim.attach(10, VtkOutput::new(&dir).unwrap()).unwrap();
     sim.run_steps(10).unwrap();
     let pvd = dir.join("particles.pvd");
     std::fs::hard_link(&pvd, dir.join("snapshot.pvd")).unwrap();

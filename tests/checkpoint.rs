@@ -54,7 +54,7 @@ impl Observer for Tally {
 #[test]
 fn restart_is_bitwise_identical_to_an_uninterrupted_run() {
     let mut a = builder(1).build().unwrap();
-    let ta = a.attach(100, Tally::default());
+    let ta = a.attach(100, Tally::default()).unwrap();
     // An odd step count: the AB3 history ring is then in its second orientation.
     a.run_steps(1501).unwrap();
     let path = std::env::temp_dir().join(format!("drumdem-ck-{}.bin", std::process::id()));
@@ -63,7 +63,7 @@ fn restart_is_bitwise_identical_to_an_uninterrupted_run() {
 
     for threads in [1, 2] {
         let mut b = builder(threads).build().unwrap();
-        let tb = b.attach(100, Tally::default());
+        let tb = b.attach(100, Tally::default()).unwrap();
         b.restore_checkpoint(&path).unwrap();
         assert_eq!(b.steps(), 1501);
         b.run_steps(1499).unwrap();
@@ -121,12 +121,12 @@ fn dispersion_sampling_resumes_bitwise() {
     use drumdem::dispersion::{AxialSampler, Tracked};
     let sampler = || AxialSampler::new(Tracked::All, 5, 4);
     let mut a = builder(1).build().unwrap();
-    let ia = a.attach(50, sampler());
+    let ia = a.attach(50, sampler()).unwrap();
     a.run_steps(1000).unwrap();
     let bytes = a.checkpoint_bytes();
     a.run_steps(1000).unwrap();
     let mut b = builder(2).build().unwrap();
-    let ib = b.attach(50, sampler());
+    let ib = b.attach(50, sampler()).unwrap();
     b.restore_bytes(&bytes).unwrap();
     b.run_steps(1000).unwrap();
     let (sa, sb) = (a.observer::<AxialSampler>(ia).unwrap(), b.observer::<AxialSampler>(ib).unwrap());
@@ -164,13 +164,13 @@ impl Observer for Picky {
 #[test]
 fn an_observer_that_refuses_its_state_leaves_the_others_unchanged() {
     let mut a = builder(1).build().unwrap();
-    a.attach(10, Tally::default());
-    a.attach(10, Picky);
+    a.attach(10, Tally::default()).unwrap();
+    a.attach(10, Picky).unwrap();
     a.run_steps(200).unwrap();
     let bytes = a.checkpoint_bytes();
     let mut b = builder(1).build().unwrap();
-    let tb = b.attach(10, Tally::default());
-    b.attach(10, Picky);
+    let tb = b.attach(10, Tally::default()).unwrap();
+    b.attach(10, Picky).unwrap();
     b.run_steps(30).unwrap();
     let (before, tally) = (state(&b), b.observer::<Tally>(tb).map(|t| (t.calls, t.energy.to_bits())).unwrap());
     let err = b.restore_bytes(&bytes).unwrap_err();

@@ -58,18 +58,18 @@ fn fast_head_on_impacts_are_physical_or_refused() {
 
 #[test]
 fn coincident_centres_stop_with_a_typed_error() {
+    // Refused where they are given since issue 18 (they used to fail at the first step with
+    // `ExcessiveOverlap`): the builder names both particles.
     for offset in [0.0, 1e-12, 1e-9] {
-        let mut sim = SimulationBuilder::new()
+        let err = SimulationBuilder::new()
             .gravity(Vec3::zeros())
             .threads(1)
             .add_particle(ParticleInit::at_rest(vec3(0.0, 0.0, 0.0), R))
             .add_particle(ParticleInit::at_rest(vec3(offset, 0.0, 0.0), R))
             .build()
-            .unwrap();
-        let err = sim.step().unwrap_err();
+            .unwrap_err();
         println!("offset {offset:e}: {err}");
-        assert!(matches!(err, Error::ExcessiveOverlap { .. }));
-        assert!(all_finite(sim.particles()));
+        assert!(matches!(err, Error::InitialOverlap { id: 0, other: 1, .. }), "{err:?}");
     }
 }
 
@@ -308,7 +308,8 @@ fn ended_contacts_hold_no_history_step_by_step_and_in_runs() {
         if s.len() > 2 {
             s.remove(0);
         }
-    });
+    })
+    .unwrap();
     for _ in 0..60 {
         let builds = sim.neighbours().builds();
         sim.run_steps(5).unwrap();

@@ -9,8 +9,9 @@ use drumdem::prelude::*;
 fn an_image_counter_that_would_overflow_stops_the_run_instead_of_wrapping() {
     // 1e12 m/s along the axis of a 2 cm periodic cell: 5e8 periods per 1e-5 s step, so the
     // i32 counter would overflow in the fifth step. It used to saturate and wrap silently
-    // (images = -1961633963, every step Ok).
-    let mut sim = SimulationBuilder::new()
+    // (images = -1961633963, every step Ok). Such a speed is now refused where it is given
+    // (at most 0.1 × period / dt, issue 18) ...
+    let fast = SimulationBuilder::new()
         .geometry(Drum::periodic(0.02, 0.02, rpm(10.0)))
         .add_particle(ParticleInit {
             velocity: vec3(0.0, 0.0, 1e12),
@@ -18,17 +19,29 @@ fn an_image_counter_that_would_overflow_stops_the_run_instead_of_wrapping() {
         })
         .dt(1e-5)
         .threads(1)
+        .build();
+    assert!(matches!(fast, Err(Error::InvalidParticle { id: 0, .. })), "{fast:?}");
+    // ... and a particle that reaches it during the run (an absurd axial gravity of
+    // 1.6e16 m/s² accelerates it past 1e12 m/s within a few steps) stops the run instead of
+    // wrapping the counter.
+    let mut sim = SimulationBuilder::new()
+        .geometry(Drum::periodic(0.02, 0.02, rpm(10.0)))
+        .add_particle(ParticleInit::at_rest(vec3(0.0, 0.0, 0.01), 1.5e-3))
+        .gravity(vec3(0.0, 0.0, 1.6e16))
+        .dt(1e-5)
+        .threads(1)
         .build()
         .unwrap();
     let mut last = 0i32;
     let mut stopped = None;
-    for step in 0..10 {
+    for step in 0..40 {
         match sim.run_steps(1) {
             Ok(()) => {
                 let (image, z) = (sim.particles().images()[0], sim.particles().positions()[0].z);
-                // The counter only ever grows; the step that cannot count its crossings leaves
-                // it as it was and the position NaN, which stops the next step at the latest.
-                assert!(image > last || (image == last && z.is_nan()), "step {step}: {last} -> {image}, z = {z}");
+                // The counter never decreases (never wraps); the step that cannot count its
+                // crossings leaves it as it was and the position NaN, which stops the next
+                // step at the latest.
+                assert!(image >= last, "step {step}: {last} -> {image}, z = {z}");
                 last = image;
             }
             Err(e) => {
@@ -39,7 +52,7 @@ fn an_image_counter_that_would_overflow_stops_the_run_instead_of_wrapping() {
     }
     let err = stopped.expect("the run must stop instead of overflowing the counter");
     assert!(matches!(err, Error::NonFiniteState { id: 0, what: "position", .. }), "{err:?}");
-    assert!(last >= 1_500_000_000, "it stopped at the overflow, not before: {last}");
+    assert!(last >= 1_000_000_000, "it stopped at the overflow, not before: {last}");
 }
 
 #[test]

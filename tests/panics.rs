@@ -36,7 +36,8 @@ fn an_observer_panic_reaches_the_caller_and_the_simulation_goes_on() {
             if f.step == 10 && a.load(Ordering::Relaxed) {
                 panic!("observer failed at step 10");
             }
-        });
+        })
+        .unwrap();
         let r = catch_unwind(AssertUnwindSafe(|| sim.run_steps(100)));
         assert!(r.is_err(), "the observer's panic must reach the caller");
         assert_eq!(sim.steps(), 10);

@@ -25,7 +25,7 @@ fn bad_settings_are_refused_with_named_errors() {
         (
             "negative radius",
             SimulationBuilder::new().add_particle(ParticleInit::at_rest(Vec3::zeros(), -1e-3)).build().map(|_| ()),
-            "particle radius must be > 0",
+            "particle 0: radius = -0.001 is outside the allowed range (0, inf) m",
         ),
         ("zero density", drum().density(0.0).build().map(|_| ()), "density must be > 0"),
         ("NaN density", drum().density(f64::NAN).build().map(|_| ()), "density must be finite"),
@@ -80,7 +80,7 @@ fn bad_settings_are_refused_with_named_errors() {
                 .add_particle(ParticleInit::at_rest(Vec3::zeros(), 1e-3).with_velocity(vec3(f64::NAN, 0.0, 0.0)))
                 .build()
                 .map(|_| ()),
-            "particle velocity must be finite",
+            "particle 0: velocity = NaN is outside the allowed range finite numbers",
         ),
         (
             "infinite position",
@@ -88,7 +88,7 @@ fn bad_settings_are_refused_with_named_errors() {
                 .add_particle(ParticleInit::at_rest(vec3(0.0, f64::INFINITY, 0.0), 1e-3))
                 .build()
                 .map(|_| ()),
-            "particle position must be finite",
+            "particle 0: position = inf is outside the allowed range finite numbers",
         ),
         (
             "outside drum",
@@ -117,24 +117,37 @@ fn bad_settings_are_refused_with_named_errors() {
         ),
         (
             "huge fill speed",
-            drum().fill(Fill { speed: 1e308, ..Fill::lattice(50) }).build().map(|_| ()),
+            SimulationBuilder::new()
+                .geometry(Drum::capped(0.02, 0.03, 1.0))
+                .fill(Fill { speed: 1e308, ..Fill::lattice(50) })
+                .build()
+                .map(|_| ()),
             "is outside the allowed range [0, f64::MAX / 4]",
+        ),
+        (
+            "fill speed that crosses the period",
+            drum().fill(Fill { speed: 1e308, ..Fill::lattice(50) }).build().map(|_| ()),
+            "is outside the allowed range [0, 3.000e2] m/s (0.1 × period 0.03 m / dt 0.00001 s)",
         ),
         (
             "infinite mass",
             SimulationBuilder::new().add_particle(ParticleInit::at_rest(Vec3::zeros(), 1e103)).build().map(|_| ()),
-            "particle mass = inf is outside",
+            "particle 0: mass = inf is outside",
         ),
-        ("overflowing density", drum().density(1e308).build().map(|_| ()), "particle mass = inf is outside"),
+        (
+            "overflowing density",
+            drum().density(1e308).build().map(|_| ()),
+            "is outside the allowed range (0, 1e6] kg/m³",
+        ),
         (
             "vanishing mass",
             SimulationBuilder::new().add_particle(ParticleInit::at_rest(Vec3::zeros(), 1e-120)).build().map(|_| ()),
-            "particle mass = 0 is outside",
+            "particle 0: mass = 0 is outside",
         ),
         (
             "a billion periods out",
             drum().add_particle(ParticleInit::at_rest(vec3(0.0, 0.0, 1e9), 1.5e-3)).build().map(|_| ()),
-            "particle axial position / period",
+            "particle 0: axial position / period = 33333333333.33",
         ),
         ("too many threads", drum().threads(30_000).build().map(|_| ()), "threads = 30000 is outside"),
     ];

@@ -61,7 +61,7 @@ fn particle_frames_round_trip_every_field() {
         .threads(1)
         .build()
         .unwrap();
-    let id = sim.attach(200, VtkOutput::new(&dir).unwrap());
+    let id = sim.attach(200, VtkOutput::new(&dir).unwrap()).unwrap();
     sim.run_steps(600).unwrap();
     let out = sim.observer::<VtkOutput>(id).unwrap();
     assert_eq!(out.error(), None);

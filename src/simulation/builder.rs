@@ -9,6 +9,77 @@ use crate::geometry::{FreeSpace, Geometry};
 use crate::integrator::{AdamsBashforth3, Integrator};
 use crate::math::Vec3;
 use crate::particles::{Fill, ParticleInit, Particles, SizeDistribution, lattice_fill};
+use crate::scene::MAX_DENSITY;
+
+/// Largest axial distance a particle may cover in one time step in a periodic geometry, as
+/// a fraction of the period: [`SimulationBuilder::build`] refuses a fill speed bound or an
+/// explicit particle's axial velocity above `MAX_AXIAL_STEP_FRACTION × period / dt` (1520 m/s
+/// for the Table 1 drum at dt = 1e-5 s). (Scene files are stricter: at most `scene::MAX_STEP_FRACTION` × the smallest
+/// diameter per step, in any direction.)
+pub const MAX_AXIAL_STEP_FRACTION: f64 = 0.1;
+
+/// Refuses two particles that overlap by more than `max_fraction` × the smaller radius,
+/// naming both. A cell list of cells at least the largest diameter wide (periodic along z
+/// where the geometry is): O(N) for a dense packing, not O(N²).
+pub(crate) fn check_initial_overlaps<G: Geometry>(geometry: &G, p: &Particles, max_fraction: f64) -> Result<()> {
+    use std::collections::HashMap;
+    let n = p.len();
+    let r_max = p.radii.iter().copied().fold(0.0, f64::max);
+    if n < 2 || r_max <= 0.0 {
+        return Ok(());
+    }
+    let cell = 2.0 * r_max;
+    // Along a periodic axis: a whole number of cells per period, each at least `cell` long.
+    let periodic = geometry.period().map(|l| {
+        let nz = ((l / cell).floor() as i64).max(1);
+        (nz, l / nz as f64)
+    });
+    let key = |x: &Vec3| -> [i64; 3] {
+        let z = match periodic {
+            Some((nz, cz)) => ((x.z / cz).floor() as i64).rem_euclid(nz),
+            None => (x.z / cell).floor() as i64,
+        };
+        [(x.x / cell).floor() as i64, (x.y / cell).floor() as i64, z]
+    };
+    let mut cells: HashMap<[i64; 3], Vec<u32>> = HashMap::new();
+    for (i, x) in p.positions.iter().enumerate() {
+        cells.entry(key(x)).or_default().push(i as u32);
+    }
+    let mut around: Vec<[i64; 3]> = Vec::with_capacity(27);
+    for i in 0..n {
+        let c = key(&p.positions[i]);
+        around.clear();
+        for dx in -1..=1i64 {
+            for dy in -1..=1i64 {
+                for dz in -1..=1i64 {
+                    let mut k = [c[0].saturating_add(dx), c[1].saturating_add(dy), c[2].saturating_add(dz)];
+                    if let Some((nz, _)) = periodic {
+                        k[2] = k[2].rem_euclid(nz);
+                    }
+                    if !around.contains(&k) {
+                        around.push(k);
+                    }
+                }
+            }
+        }
+        for k in &around {
+            for &j in cells.get(k).map(Vec::as_slice).unwrap_or(&[]) {
+                let j = j as usize;
+                if j <= i {
+                    continue;
+                }
+                let d = geometry.min_image(p.positions[i] - p.positions[j]).norm();
+                let overlap = p.radii[i] + p.radii[j] - d;
+                let radius = p.radii[i].min(p.radii[j]);
+                if overlap > max_fraction * radius {
+                    let (a, b) = (p.ids[i].min(p.ids[j]), p.ids[i].max(p.ids[j]));
+                    return Err(Error::InitialOverlap { id: a, other: b, overlap, radius, max_fraction });
+                }
+            }
+        }
+    }
+    Ok(())
+}
 
 /// Composes and validates a [`Simulation`].
 ///
@@ -40,6 +111,8 @@ pub struct SimulationBuilder<
     max_overlap_fraction: f64,
     spatial_sort: bool,
     impact_speed: f64,
+    /// `wall_law` was called before `law` (which drops it): refused at `build`.
+    wall_law_dropped: bool,
 }
 
 impl Default for SimulationBuilder {
@@ -70,6 +143,7 @@ impl SimulationBuilder {
             max_overlap_fraction: 0.5,
             spatial_sort: true,
             impact_speed: 1.0,
+            wall_law_dropped: false,
         }
     }
 
@@ -102,11 +176,14 @@ impl<L: ContactLaw, G: Geometry, I: Integrator + Clone> SimulationBuilder<L, G, 
             max_overlap_fraction: self.max_overlap_fraction,
             spatial_sort: self.spatial_sort,
             impact_speed: self.impact_speed,
+            wall_law_dropped: self.wall_law_dropped,
         }
     }
 
-    /// Sets the contact law, for particle pairs and (unless [`Self::wall_law`] is called)
-    /// for particle–wall contacts.
+    /// Sets the contact law, for particle pairs and (unless [`Self::wall_law`] is called
+    /// afterwards) for particle–wall contacts. Call it before [`Self::wall_law`]: a wall
+    /// law set earlier would be dropped, so [`Self::build`] then refuses with
+    /// [`Error::WallLawDropped`].
     pub fn law<L2: ContactLaw>(self, law: L2) -> SimulationBuilder<L2, G, I> {
         SimulationBuilder {
             geometry: self.geometry,
@@ -127,6 +204,7 @@ impl<L: ContactLaw, G: Geometry, I: Integrator + Clone> SimulationBuilder<L, G, 
             max_overlap_fraction: self.max_overlap_fraction,
             spatial_sort: self.spatial_sort,
             impact_speed: self.impact_speed,
+            wall_law_dropped: self.wall_law_dropped || self.wall_law.is_some(),
         }
     }
 
@@ -151,15 +229,19 @@ impl<L: ContactLaw, G: Geometry, I: Integrator + Clone> SimulationBuilder<L, G, 
             max_overlap_fraction: self.max_overlap_fraction,
             spatial_sort: self.spatial_sort,
             impact_speed: self.impact_speed,
+            wall_law_dropped: self.wall_law_dropped,
         }
     }
 
-    /// Sets a separate law for particle–wall contacts.
+    /// Sets a separate law for particle–wall contacts (after [`Self::law`], which would
+    /// drop it).
     pub fn wall_law(mut self, law: L) -> Self {
         self.wall_law = Some(law);
+        self.wall_law_dropped = false;
         self
     }
-    /// Particle density, kg/m³ (> 0).
+    /// Particle density, kg/m³, in (0, [`crate::scene::MAX_DENSITY`]] (1e6 kg/m³, far
+    /// above any material: larger densities give masses and forces that overflow).
     pub fn density(mut self, rho: f64) -> Self {
         self.density = rho;
         self
@@ -169,12 +251,19 @@ impl<L: ContactLaw, G: Geometry, I: Integrator + Clone> SimulationBuilder<L, G, 
         self.sizes = sizes;
         self
     }
-    /// Fills the container with a lattice of particles (after any explicit particles).
+    /// Fills the container with a lattice of particles (after any explicit particles). In a
+    /// periodic geometry the fill's speed bound ([`Fill::speed`]) must not exceed
+    /// [`MAX_AXIAL_STEP_FRACTION`] × period / dt.
     pub fn fill(mut self, fill: Fill) -> Self {
         self.fill = Some(fill);
         self
     }
     /// Adds one particle; explicit particles get ids 0, 1, … in the order added.
+    ///
+    /// [`Self::build`] refuses a particle whose centre lies outside the geometry, two
+    /// particles that overlap by more than [`Self::max_overlap_fraction`] of the smaller
+    /// radius, and, in a periodic geometry, an axial speed above
+    /// [`MAX_AXIAL_STEP_FRACTION`] × period / dt.
     pub fn add_particle(mut self, p: ParticleInit) -> Self {
         self.explicit.push(p);
         self
@@ -220,7 +309,8 @@ impl<L: ContactLaw, G: Geometry, I: Integrator + Clone> SimulationBuilder<L, G, 
         self
     }
     /// Largest overlap, as a fraction of the smaller radius, before a step fails
-    /// (default 0.5, allowed (0, 1]).
+    /// (default 0.5, allowed (0, 1]). [`Self::build`] applies it to the initial state too:
+    /// two particles that overlap by more are refused there, naming both.
     pub fn max_overlap_fraction(mut self, f: f64) -> Self {
         self.max_overlap_fraction = f;
         self
@@ -244,11 +334,40 @@ impl<L: ContactLaw, G: Geometry, I: Integrator + Clone> SimulationBuilder<L, G, 
 
     /// Validates everything and returns the simulation.
     pub fn build(self) -> Result<Simulation<L, G, I>> {
+        if self.wall_law_dropped {
+            return Err(Error::WallLawDropped);
+        }
         self.law.validate()?;
         let wall_law = self.wall_law.clone().unwrap_or_else(|| self.law.clone());
         wall_law.validate()?;
         check_positive("density", self.density)?;
+        if self.density > MAX_DENSITY {
+            return Err(Error::OutOfRange {
+                name: "density (kg/m³)",
+                value: self.density,
+                range: "(0, 1e6] kg/m³ (scene::MAX_DENSITY; osmium, the densest element, is 22 590 kg/m³)",
+            });
+        }
         check_positive("time step dt", self.dt)?;
+        // In a periodic geometry, no particle may cross a set fraction of the period in one
+        // step (the image counter and the minimum image assume far less).
+        let axial_limit = self.geometry.period().map(|l| (l, MAX_AXIAL_STEP_FRACTION * l / self.dt));
+        let axial_range = |low: &str, l: f64, limit: f64| {
+            format!(
+                "[{low}, {limit:.3e}] m/s ({MAX_AXIAL_STEP_FRACTION} × period {l} m / dt {} s): a faster \
+                 particle could cross the periodic cell in one step",
+                self.dt
+            )
+        };
+        if let (Some(fill), Some((l, limit))) = (&self.fill, axial_limit)
+            && fill.speed.abs() > limit
+        {
+            return Err(Error::OutOfLimit {
+                name: "fill speed (m/s)",
+                value: fill.speed,
+                range: axial_range("0", l, limit),
+            });
+        }
         check_positive("skin", self.skin)?;
         for c in self.gravity.iter() {
             check_finite("gravity", *c)?;
@@ -292,6 +411,16 @@ impl<L: ContactLaw, G: Geometry, I: Integrator + Clone> SimulationBuilder<L, G, 
                 return Err(Error::ParticleOutside { id: k as u32, x: x.x, y: x.y, z: x.z });
             }
         }
+        if let Some((l, limit)) = axial_limit
+            && let Some(i) = (0..particles.len()).find(|&i| particles.velocities[i].z.abs() > limit)
+        {
+            return Err(Error::InvalidParticle {
+                id: particles.ids[i],
+                field: "axial velocity (m/s)",
+                value: particles.velocities[i].z,
+                range: axial_range(&format!("-{limit:.3e}"), l, limit),
+            });
+        }
         // Time step against the shortest collision: the lightest particle (and its radius)
         // against its twin and against a wall, at the stated impact speed.
         check_positive("impact speed", self.impact_speed)?;
@@ -316,6 +445,7 @@ impl<L: ContactLaw, G: Geometry, I: Integrator + Clone> SimulationBuilder<L, G, 
             let (z, im) = (particles.positions[i].z, &mut particles.images[i]);
             particles.positions[i].z = self.geometry.wrap(z, im);
         }
+        check_initial_overlaps(&self.geometry, &particles, self.max_overlap_fraction)?;
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(self.threads)
             .build()

@@ -22,7 +22,7 @@ mod restart;
 use std::any::Any;
 use std::time::Instant;
 
-pub use builder::SimulationBuilder;
+pub use builder::{MAX_AXIAL_STEP_FRACTION, SimulationBuilder};
 pub use observer::{Frame, Observer, ObserverId};
 
 use crate::contact::{ContactLaw, LinearSpringDashpot};
@@ -37,6 +37,11 @@ use crate::particles::Particles;
 /// Most threads a simulation may ask for (far past any core count; a pool of tens of
 /// thousands of threads takes minutes to start).
 const MAX_THREADS: usize = 1024;
+
+/// Largest step count a simulation may reach (2^53): up to it, the step count is exact as
+/// an `f64` and the time `step · dt` is computed without loss; [`Simulation::run_for`] and a
+/// restore refuse more.
+pub const MAX_STEPS: u64 = 1 << 53;
 
 /// Gravity of Table 1: 9.81 m/s² along −y, perpendicular to the drum axis.
 pub const TABLE1_GRAVITY: Vec3 = Vec3::new(0.0, -9.81, 0.0);
@@ -173,10 +178,25 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
         Ok(())
     }
 
-    /// Advances by `seconds` of simulated time (rounded to whole steps).
+    /// Advances by `seconds` of simulated time (s, finite and ≥ 0; rounded to whole steps).
+    ///
+    /// A negative, NaN or infinite duration, or one of more than [`MAX_STEPS`] steps, is
+    /// refused before any step is taken.
     pub fn run_for(&mut self, seconds: f64) -> Result<()> {
-        let n = (check_finite("run duration", seconds)?.max(0.0) / self.engine.dt).round() as u64;
-        self.run_steps(n)
+        check_finite("run duration (s)", seconds)?;
+        let n = (seconds / self.engine.dt).round();
+        if seconds < 0.0 || !(0.0..=MAX_STEPS as f64).contains(&n) {
+            return Err(Error::OutOfLimit {
+                name: "run duration (s)",
+                value: seconds,
+                range: format!(
+                    "[0, {:.3e}] s (at most 2^53 steps of dt = {} s)",
+                    MAX_STEPS as f64 * self.engine.dt,
+                    self.engine.dt
+                ),
+            });
+        }
+        self.run_steps(n as u64)
     }
 
     fn notify(&mut self) {
@@ -199,7 +219,13 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
 
     /// Attaches an observer called every `interval` steps (≥ 1). It is called once right
     /// away with the current state.
-    pub fn attach(&mut self, interval: u64, observer: impl Observer) -> ObserverId {
+    ///
+    /// An interval of 0 is refused ([`Error::OutOfRange`]) and the observer is dropped
+    /// without being called.
+    pub fn attach(&mut self, interval: u64, observer: impl Observer) -> Result<ObserverId> {
+        if interval == 0 {
+            return Err(Error::OutOfRange { name: "observer interval (steps)", value: 0.0, range: "[1, 2^64)" });
+        }
         let mut boxed: Box<dyn Observer> = Box::new(observer);
         let frame = Frame {
             step: self.step,
@@ -209,8 +235,8 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
             particles: &self.particles,
         };
         boxed.observe(&frame);
-        self.observers.push(Some((interval.max(1), boxed)));
-        ObserverId(self.observers.len() - 1)
+        self.observers.push(Some((interval, boxed)));
+        Ok(ObserverId(self.observers.len() - 1))
     }
 
     /// The attached observer `id`, if it is of type `T`.
