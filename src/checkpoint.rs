@@ -13,7 +13,9 @@
 //! observer that implements [`crate::Observer::save`]. The initial-state RNG is consumed at
 //! build time and holds no state afterwards. A checkpoint is restored into a simulation built
 //! from the same scene (same geometry, laws, integrator type, time step and particle count);
-//! a mismatch is refused with [`crate::Error::Checkpoint`].
+//! a mismatch is refused with [`crate::Error::CheckpointMismatch`], naming the setting that
+//! differs. [`crate::Simulation::restore_state_from`] continues a checkpoint's state under
+//! changed settings.
 
 use crate::error::{Error, Result};
 use crate::math::Vec3;

@@ -226,6 +226,40 @@ pub enum Error {
         /// What was wrong.
         reason: String,
     },
+    /// A value read from a checkpoint is invalid (a restore changes nothing then).
+    #[error("checkpoint refused: {}{field} = {value} is outside the allowed range {range}", particle_prefix(*id))]
+    CheckpointValue {
+        /// The particle's id, for a per-particle value; `None` for the clock (step, time,
+        /// shell angle).
+        id: Option<u32>,
+        /// Which value (for a vector, the first component that is out of range).
+        field: &'static str,
+        /// The value read.
+        value: f64,
+        /// The allowed range.
+        range: String,
+    },
+    /// A checkpoint was written for another scene: a plain restore needs the same settings
+    /// ([`crate::simulation::Simulation::restore_state_from`] continues a checkpoint under
+    /// changed ones).
+    #[error(
+        "checkpoint refused: written for another scene: {field} is {checkpoint} in the checkpoint, {current} in \
+         this simulation{}",
+        if *carries_over { " (restore_state_from continues a checkpoint's state under changed settings)" } else { "" }
+    )]
+    CheckpointMismatch {
+        /// The setting that differs (`geometry`, `law`, `wall law`, `integrator`, `dt`,
+        /// `gravity`, `skin`, `max overlap`, `particle count`, or `scene` when the stored
+        /// description cannot be split into fields).
+        field: &'static str,
+        /// Its value in the checkpoint, as written there.
+        checkpoint: String,
+        /// Its value in this simulation.
+        current: String,
+        /// Whether [`crate::simulation::Simulation::restore_state_from`] could take the
+        /// checkpoint's state despite this difference.
+        carries_over: bool,
+    },
     /// An overlap exceeded the allowed fraction of the smaller radius.
     #[error(
         "overlap {overlap:e} m between particle {id} and {other} at step {step} exceeds \
@@ -252,6 +286,10 @@ fn file_prefix(path: Option<&Path>) -> String {
         Some(p) if !p.as_os_str().is_empty() => format!("{}: ", p.display()),
         _ => String::new(),
     }
+}
+
+fn particle_prefix(id: Option<u32>) -> String {
+    id.map_or_else(String::new, |id| format!("particle {id}: "))
 }
 
 fn line_prefix(line: usize) -> String {

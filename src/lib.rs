@@ -68,7 +68,7 @@ pub use geometry::{Capped, Drum, Ends, FreeSpace, Geometry, MinImage, Periodic, 
 pub use integrator::{AdamsBashforth3, ForceField, Integrator, SymplecticEuler, VelocityVerlet};
 pub use math::{Vec3, vec3};
 pub use particles::{Fill, ParticleInit, Particles, SizeDistribution};
-pub use simulation::{Frame, Observer, ObserverId, Simulation, SimulationBuilder, StageTimes};
+pub use simulation::{CheckpointSource, Frame, Observer, ObserverId, Simulation, SimulationBuilder, StageTimes};
 
 /// The engine's batched kernels, for the crate's own benchmarks (cargo feature `internals`).
 /// Not a stable API: anything here may change in any release.

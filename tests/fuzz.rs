@@ -274,7 +274,13 @@ fn checkpoints_never_panic() {
         match catch_unwind(AssertUnwindSafe(|| target.restore_bytes(&file))) {
             Err(_) => panic!("input {i} ({what}): restore_bytes panicked"),
             Ok(Err(e)) => {
-                assert!(matches!(e, Error::Checkpoint { .. }), "input {i} ({what}): {e:?}");
+                assert!(
+                    matches!(
+                        e,
+                        Error::Checkpoint { .. } | Error::CheckpointValue { .. } | Error::CheckpointMismatch { .. }
+                    ),
+                    "input {i} ({what}): {e:?}"
+                );
                 err += 1;
             }
             Ok(Ok(())) => {
@@ -298,10 +304,7 @@ fn checkpoints_never_panic() {
     println!("accepted although invalid: {} {kinds:?} (first: {:?})", accepted_invalid.len(), accepted_invalid.first());
     println!("panicked on the steps after: {} (first: {:?})", panicked_later.len(), panicked_later.first());
     assert!(err > 100 && ok > 10, "the mutations reach both outcomes: {ok} / {err}");
-    // TODO(restore validation): `Simulation::restore_bytes` (src/simulation.rs) does not yet
-    // validate the values it reads (issue 18: NaN positions and velocities, radius <= 0 or
-    // infinite, infinite masses, duplicate ids, NaN time...). Once it does, these two must
-    // hold; today they are reported above and not asserted.
-    // assert!(accepted_invalid.is_empty(), "{accepted_invalid:#?}");
-    // assert!(panicked_later.is_empty(), "{panicked_later:#?}");
+    // Every accepted restore is a valid state, and it steps without a panic (issue 18).
+    assert!(accepted_invalid.is_empty(), "{accepted_invalid:#?}");
+    assert!(panicked_later.is_empty(), "{panicked_later:#?}");
 }

@@ -14,7 +14,8 @@ use crate::scene::MAX_DENSITY;
 /// Largest axial distance a particle may cover in one time step in a periodic geometry, as
 /// a fraction of the period: [`SimulationBuilder::build`] refuses a fill speed bound or an
 /// explicit particle's axial velocity above `MAX_AXIAL_STEP_FRACTION × period / dt` (1520 m/s
-/// for the Table 1 drum at dt = 1e-5 s). (Scene files are stricter: at most `scene::MAX_STEP_FRACTION` × the smallest
+/// for the Table 1 drum at dt = 1e-5 s), and a restore refuses a checkpoint with such a
+/// velocity. (Scene files are stricter: at most `scene::MAX_STEP_FRACTION` × the smallest
 /// diameter per step, in any direction.)
 pub const MAX_AXIAL_STEP_FRACTION: f64 = 0.1;
 

@@ -24,6 +24,7 @@ use std::time::Instant;
 
 pub use builder::{MAX_AXIAL_STEP_FRACTION, SimulationBuilder};
 pub use observer::{Frame, Observer, ObserverId};
+pub use restart::CheckpointSource;
 
 use crate::contact::{ContactLaw, LinearSpringDashpot};
 use crate::engine::Engine;

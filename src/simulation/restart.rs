@@ -127,24 +127,170 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
     /// it had, through its own [`Observer::save`] and [`Observer::load`]; an observer whose
     /// `save` returns `None` cannot be given back its state, and keeps the checkpoint's if it
     /// loaded one).
+    ///
+    /// A file that cannot be read is [`Error::Io`]; a checkpoint of another scene is
+    /// [`Error::CheckpointMismatch`], naming the first setting that differs (see
+    /// [`Self::restore_state_from`] to continue under changed settings); an invalid value
+    /// is [`Error::CheckpointValue`], naming the particle and the field (see
+    /// [`Self::restore_bytes`] for what is checked).
+    ///
+    /// [`Observer::save`]: crate::Observer::save
+    /// [`Observer::load`]: crate::Observer::load
     pub fn restore_checkpoint(&mut self, path: impl AsRef<std::path::Path>) -> Result<()> {
         let path = path.as_ref();
-        let bytes = std::fs::read(path).map_err(|e| Error::checkpoint(format!("{}: {e}", path.display())))?;
+        let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
         self.restore_bytes(&bytes)
     }
 
     /// Restores checkpoint bytes (see [`Self::restore_checkpoint`]).
+    ///
+    /// Every value is checked as strictly as the builder checks its input, and nothing is
+    /// changed if one fails: ids (each of `0..n` exactly once); radii (finite, > 0); masses,
+    /// inverse masses and inverse moments of inertia (finite, > 0, consistent with the
+    /// radius for a solid sphere, and a density of at most [`crate::scene::MAX_DENSITY`]);
+    /// positions inside the geometry ([`Geometry::contains`], and within the periodic cell);
+    /// finite velocities, angular velocities, forces, torques and contact histories; an
+    /// axial speed of at most [`super::MAX_AXIAL_STEP_FRACTION`] × period / dt; a finite time
+    /// and shell angle; `time = step · dt` (to rounding); `step` below [`super::MAX_STEPS`].
     pub fn restore_bytes(&mut self, bytes: &[u8]) -> Result<()> {
+        let c = self.read_checkpoint(bytes, false)?;
+        // Everything read and checked. The observers check their own states as they load
+        // them: if one refuses, those already loaded (and the one that refused) get back the
+        // state they saved just before, and nothing else has been changed.
+        let mut before: Vec<(usize, Option<Vec<u8>>)> = Vec::new();
+        for (k, st) in c.observers.iter().enumerate() {
+            let (Some((_, o)), Some(b)) = (self.observers[k].as_mut(), st) else { continue };
+            before.push((k, o.save()));
+            if let Err(e) = o.load(b) {
+                for (k, old) in before {
+                    if let (Some((_, o)), Some(old)) = (self.observers[k].as_mut(), old) {
+                        // The state came from the observer itself a moment ago.
+                        let _ = o.load(&old);
+                    }
+                }
+                return Err(e);
+            }
+        }
+        let (step, time, phase) = (c.step, c.time, c.phase);
+        self.install(c, step, time, phase);
+        Ok(())
+    }
+
+    /// Continues a checkpoint's state in this simulation, which may have been built with
+    /// changed settings: another drum speed, time step, gravity, contact law parameters
+    /// (friction, stiffness, damping), wall law or overlap guard — the way LIGGGHTS reads a
+    /// restart file and then changes `pair_coeff` or the time step.
+    ///
+    /// Taken from the checkpoint: every particle's id, position, velocity, angular velocity,
+    /// periodic image count, radius, mass and inertia, force and torque, the pair list with
+    /// its contact springs, the wall springs, the integrator's history, the step count, time
+    /// and shell angle. Kept from this simulation: its settings (geometry, laws, dt,
+    /// gravity, ...) and its observers, which keep their own state.
+    ///
+    /// * Time continues as the checkpoint's time. With the same dt the step count is the
+    ///   checkpoint's; with another dt it becomes `round(time / dt)` and the time
+    ///   `step · dt` (within dt/2 of the checkpoint's), and the integrator's history is
+    ///   restarted with its bootstrap (Adams–Bashforth 3 takes an Euler step, then a
+    ///   second-order one; velocity Verlet evaluates the forces anew), since a history
+    ///   recorded at another step cannot be reused.
+    /// * A spring longer than a changed friction coefficient allows is capped by the law at
+    ///   its next evaluation, as for any sliding contact.
+    /// * Refused, with [`Error::CheckpointMismatch`] naming the setting: another particle
+    ///   count, geometry kind (a drum's ends, or any change of the geometry other than in
+    ///   its numbers), integrator, or Verlet skin (the pair list and its springs are stored
+    ///   for one skin). Every value is checked as in [`Self::restore_bytes`], against this
+    ///   simulation's geometry and dt. Nothing is changed when anything is refused.
+    ///
+    /// `source` is a file path or checkpoint bytes ([`CheckpointSource`]).
+    ///
+    /// Settle a bed at rest, save it, and continue at 10 rpm with more friction and a
+    /// smaller time step:
+    ///
+    /// ```
+    /// use drumdem::prelude::*;
+    /// let builder = || {
+    ///     SimulationBuilder::new()
+    ///         .geometry(Drum::periodic(0.02, 0.02, 0.0))
+    ///         .fill(Fill::lattice(100))
+    ///         .seed(1)
+    ///         .threads(1)
+    /// };
+    /// let mut settle = builder().build()?;
+    /// settle.run_steps(200)?;
+    /// let dir = std::env::temp_dir().join(format!("drumdem-doc-{}", std::process::id()));
+    /// std::fs::create_dir_all(&dir)?;
+    /// let path = dir.join("settled.ckpt");
+    /// settle.save_checkpoint(&path)?;
+    ///
+    /// let law = LinearSpringDashpot { mu: 0.8, ..LinearSpringDashpot::table1() };
+    /// let mut spin = builder()
+    ///     .geometry(Drum::periodic(0.02, 0.02, rpm(10.0)))
+    ///     .law(law)
+    ///     .dt(5e-6)
+    ///     .build()?;
+    /// spin.restore_state_from(&path)?;
+    /// assert_eq!(spin.particles().positions(), settle.particles().positions());
+    /// assert_eq!(spin.steps(), 400); // the same 2 ms at half the time step
+    /// spin.run_steps(100)?;
+    /// # std::fs::remove_dir_all(&dir)?;
+    /// # Ok::<(), drumdem::Error>(())
+    /// ```
+    pub fn restore_state_from<'a>(&mut self, source: impl Into<CheckpointSource<'a>>) -> Result<()> {
+        let owned;
+        let bytes: &[u8] = match source.into() {
+            CheckpointSource::Bytes(b) => b,
+            CheckpointSource::Path(path) => {
+                owned = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+                &owned
+            }
+        };
+        let mut c = self.read_checkpoint(bytes, true)?;
+        let dt = self.engine.dt;
+        let (mut step, mut time) = (c.step, c.time);
+        if c.dt != dt {
+            c.integrator.reset();
+            let n = (time / dt).round();
+            if !(0.0..(super::MAX_STEPS as f64)).contains(&n) {
+                return Err(Error::CheckpointValue {
+                    id: None,
+                    field: "step count at the new dt",
+                    value: n,
+                    range: format!("[0, 2^53) steps of dt = {dt} s"),
+                });
+            }
+            step = n as u64;
+            time = step as f64 * dt;
+        }
+        let phase = c.phase;
+        self.install(c, step, time, phase);
+        Ok(())
+    }
+
+    /// Replaces the state by a checkpoint that has been read and checked.
+    fn install(&mut self, c: Loaded<L::History, I>, step: u64, time: f64, phase: f64) {
+        self.integrator = c.integrator;
+        self.particles = c.particles;
+        self.engine.neighbours = c.neighbours;
+        self.engine.pair_history = c.pair_history;
+        self.engine.wall_history = c.wall_history;
+        self.step = step;
+        self.time = time;
+        self.phase = phase;
+        self.engine.invalidate();
+        let pool = std::sync::Arc::clone(&self.pool);
+        let n = self.particles.len();
+        pool.install(|| self.engine.replan(n));
+    }
+
+    /// Reads and checks a whole checkpoint without changing anything. `continuing`: the
+    /// settings may differ (see [`Self::restore_state_from`]); otherwise they must match.
+    fn read_checkpoint(&self, bytes: &[u8], continuing: bool) -> Result<Loaded<L::History, I>> {
         use crate::checkpoint::HistoryData;
         let mut r = crate::checkpoint::Reader::open(bytes)?;
         let fp = r.bytes()?;
-        if fp != self.fingerprint().as_bytes() {
-            return Err(Error::checkpoint(format!(
-                "written for another scene:\n  checkpoint: {}\n  this run:   {}",
-                String::from_utf8_lossy(&fp),
-                self.fingerprint()
-            )));
-        }
+        let fp = String::from_utf8_lossy(&fp);
+        let ours = self.fingerprint();
+        let dt_written = if fp == ours { self.engine.dt } else { compare_scenes(&fp, &ours, continuing)? };
         let n = self.particles.len();
         let step = r.u64()?;
         let time = r.f64()?;
@@ -168,48 +314,135 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
         let wh = r.f64s(Some(n * hl), "wall history")?;
         let mut integrator = self.integrator.clone();
         integrator.load(&mut r, n)?;
-        let n_obs = r.u64()? as usize;
-        if n_obs != self.observers.len() {
+        let n_obs = r.u64()?;
+        if !continuing && n_obs != self.observers.len() as u64 {
             return Err(Error::checkpoint(format!("{n_obs} observers saved, {} attached", self.observers.len())));
         }
-        let mut obs_states = Vec::with_capacity(n_obs);
+        let mut observers = Vec::new();
         for _ in 0..n_obs {
-            obs_states.push(if r.u64()? == 1 { Some(r.bytes()?) } else { None });
-        }
-        r.done()?;
-        // Everything read and checked. The observers check their own states as they load
-        // them: if one refuses, those already loaded (and the one that refused) get back the
-        // state they saved just before, and nothing else has been changed.
-        let mut before: Vec<(usize, Option<Vec<u8>>)> = Vec::new();
-        for (k, st) in obs_states.into_iter().enumerate() {
-            let (Some((_, o)), Some(b)) = (self.observers[k].as_mut(), st) else { continue };
-            before.push((k, o.save()));
-            if let Err(e) = o.load(&b) {
-                for (k, old) in before {
-                    if let (Some((_, o)), Some(old)) = (self.observers[k].as_mut(), old) {
-                        // The state came from the observer itself a moment ago.
-                        let _ = o.load(&old);
-                    }
-                }
-                return Err(e);
+            let st = if r.u64()? == 1 { Some(r.bytes()?) } else { None };
+            if !continuing {
+                observers.push(st);
             }
         }
-        self.integrator = integrator;
-        self.particles = p;
-        self.engine.neighbours = nl;
+        r.done()?;
+        self.check_clock(step, time, phase, dt_written)?;
+        self.check_particles(&p)?;
+        let bad = |field, value: f64| Error::CheckpointValue { id: None, field, value, range: "finite numbers".into() };
+        if let Some(v) = ph.iter().chain(&wh).copied().find(|v| !v.is_finite()) {
+            return Err(bad("contact history", v));
+        }
+        if let Some(v) = nl.reference().unwrap_or(&[]).iter().flat_map(|x| x.iter().copied()).find(|v| !v.is_finite()) {
+            return Err(bad("neighbour-list reference position", v));
+        }
         // `count` histories of `hl` values each (a law without history stores none).
         let unpack = |values: &[f64], count: usize| -> Vec<L::History> {
             if hl == 0 { vec![L::History::default(); count] } else { values.chunks(hl).map(L::History::load).collect() }
         };
-        self.engine.pair_history = unpack(&ph, self.engine.neighbours.len());
-        self.engine.wall_history = unpack(&wh, n);
-        self.step = step;
-        self.time = time;
-        self.phase = phase;
-        self.engine.invalidate();
-        let pool = std::sync::Arc::clone(&self.pool);
-        let n = self.particles.len();
-        pool.install(|| self.engine.replan(n));
+        let pair_history = unpack(&ph, nl.len());
+        Ok(Loaded {
+            dt: dt_written,
+            step,
+            time,
+            phase,
+            particles: p,
+            neighbours: nl,
+            pair_history,
+            wall_history: unpack(&wh, n),
+            integrator,
+            observers,
+        })
+    }
+
+    /// The clock: a step count that can still advance, a finite time equal to `step · dt`
+    /// (to rounding, `dt` the checkpoint's), a finite shell angle.
+    fn check_clock(&self, step: u64, time: f64, phase: f64, dt: f64) -> Result<()> {
+        let clock = |field, value: f64, range: String| Error::CheckpointValue { id: None, field, value, range };
+        if step >= super::MAX_STEPS {
+            return Err(clock("step", step as f64, "[0, 2^53)".into()));
+        }
+        if !time.is_finite() {
+            return Err(clock("time (s)", time, "finite numbers".into()));
+        }
+        let expect = step as f64 * dt;
+        if (time - expect).abs() > 4.0 * f64::EPSILON * expect.abs() {
+            return Err(clock("time (s)", time, format!("step · dt = {step} × {dt} s = {expect} s (to rounding)")));
+        }
+        if !phase.is_finite() {
+            return Err(clock("shell angle (rad)", phase, "finite numbers".into()));
+        }
+        Ok(())
+    }
+
+    /// Every particle's values, as strictly as the builder checks them.
+    fn check_particles(&self, p: &crate::particles::Particles) -> Result<()> {
+        let n = p.len();
+        let geometry = &self.engine.geometry;
+        let dt = self.engine.dt;
+        let axial_limit = geometry.period().map(|l| (l, super::MAX_AXIAL_STEP_FRACTION * l / dt));
+        let mut seen = vec![false; n];
+        for i in 0..n {
+            let id = p.ids[i];
+            let bad = |field, value: f64, range: String| Error::CheckpointValue { id: Some(id), field, value, range };
+            if id as usize >= n || seen[id as usize] {
+                let range = format!("ids 0 to {}, each once", n - 1);
+                return Err(bad(if (id as usize) < n { "id (a duplicate)" } else { "id" }, id as f64, range));
+            }
+            seen[id as usize] = true;
+            let (r, m) = (p.radii[i], p.masses[i]);
+            if !(r.is_finite() && r > 0.0) {
+                return Err(bad("radius (m)", r, "(0, inf) m".into()));
+            }
+            if !(m.is_finite() && m > 0.0) {
+                return Err(bad("mass (kg)", m, "(0, inf) kg".into()));
+            }
+            let density = m / crate::particles::sphere_mass(1.0, r);
+            if !(density > 0.0 && density <= crate::scene::MAX_DENSITY) {
+                return Err(bad("density (kg/m³) = mass / volume", density, "(0, 1e6] kg/m³".into()));
+            }
+            let consistent = |inv: f64, of: f64| inv.is_finite() && inv > 0.0 && (inv * of - 1.0).abs() <= 1e-12;
+            if !consistent(p.inv_masses[i], m) {
+                return Err(bad("inverse mass (1/kg)", p.inv_masses[i], format!("1 / mass = {} 1/kg", 1.0 / m)));
+            }
+            let inertia = 0.4 * m * r * r;
+            if !consistent(p.inv_inertias[i], inertia) {
+                let range = format!("1 / (0.4 m r²) = {} 1/(kg m²)", 1.0 / inertia);
+                return Err(bad("inverse moment of inertia (1/(kg m²))", p.inv_inertias[i], range));
+            }
+            for (field, v) in [
+                ("position (m)", &p.positions[i]),
+                ("velocity (m/s)", &p.velocities[i]),
+                ("angular velocity (rad/s)", &p.angular_velocities[i]),
+                ("force (N)", &p.forces[i]),
+                ("torque (N m)", &p.torques[i]),
+            ] {
+                if let Some(c) = v.iter().copied().find(|c| !c.is_finite()) {
+                    return Err(bad(field, c, "finite numbers".into()));
+                }
+            }
+            let x = p.positions[i];
+            if !geometry.contains(&x) {
+                return Err(bad(
+                    "position (m), x component",
+                    x.x,
+                    format!("inside the geometry (y = {}, z = {})", x.y, x.z),
+                ));
+            }
+            if let Some((l, limit)) = axial_limit {
+                if !(0.0..=l).contains(&x.z) {
+                    return Err(bad("position z (m)", x.z, format!("[0, {l}] m (the periodic cell)")));
+                }
+                let vz = p.velocities[i].z;
+                if vz.abs() > limit {
+                    let range = format!(
+                        "[-{limit:.3e}, {limit:.3e}] m/s ({} × period {l} m / dt {dt} s): a faster particle could \
+                         cross the periodic cell in one step",
+                        super::MAX_AXIAL_STEP_FRACTION
+                    );
+                    return Err(bad("axial velocity (m/s)", vz, range));
+                }
+            }
+        }
         Ok(())
     }
 
@@ -228,6 +461,158 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
             self.engine.max_overlap_fraction,
             self.particles.len()
         )
+    }
+}
+
+/// A checkpoint read and checked, not yet installed.
+struct Loaded<H, I> {
+    /// The time step the checkpoint was written with, s.
+    dt: f64,
+    step: u64,
+    time: f64,
+    phase: f64,
+    particles: crate::particles::Particles,
+    neighbours: NeighbourList,
+    pair_history: Vec<H>,
+    wall_history: Vec<H>,
+    integrator: I,
+    /// The observers' states (empty when continuing under changed settings).
+    observers: Vec<Option<Vec<u8>>>,
+}
+
+/// Where [`Simulation::restore_state_from`] reads a checkpoint: a file, or bytes from
+/// [`Simulation::checkpoint_bytes`]. Made by `From` from a path (`&Path`, `&PathBuf`,
+/// `&str`, `&String`) or a byte slice (`&[u8]`, `&Vec<u8>`).
+#[derive(Debug, Clone, Copy)]
+pub enum CheckpointSource<'a> {
+    /// A checkpoint file.
+    Path(&'a std::path::Path),
+    /// Checkpoint bytes.
+    Bytes(&'a [u8]),
+}
+
+impl<'a> From<&'a std::path::Path> for CheckpointSource<'a> {
+    fn from(p: &'a std::path::Path) -> Self {
+        CheckpointSource::Path(p)
+    }
+}
+impl<'a> From<&'a std::path::PathBuf> for CheckpointSource<'a> {
+    fn from(p: &'a std::path::PathBuf) -> Self {
+        CheckpointSource::Path(p)
+    }
+}
+impl<'a> From<&'a str> for CheckpointSource<'a> {
+    fn from(p: &'a str) -> Self {
+        CheckpointSource::Path(std::path::Path::new(p))
+    }
+}
+impl<'a> From<&'a String> for CheckpointSource<'a> {
+    fn from(p: &'a String) -> Self {
+        CheckpointSource::Path(std::path::Path::new(p))
+    }
+}
+impl<'a> From<&'a [u8]> for CheckpointSource<'a> {
+    fn from(b: &'a [u8]) -> Self {
+        CheckpointSource::Bytes(b)
+    }
+}
+impl<'a> From<&'a Vec<u8>> for CheckpointSource<'a> {
+    fn from(b: &'a Vec<u8>) -> Self {
+        CheckpointSource::Bytes(b)
+    }
+}
+
+/// The fields of a scene fingerprint (see `Simulation::fingerprint`), in order; `None` when
+/// the text is not in that form.
+fn scene_fields(fp: &str) -> Option<Vec<(&'static str, &str)>> {
+    let mut rest = fp.strip_prefix("drumdem scene: ")?;
+    let mut out = Vec::with_capacity(9);
+    let mut name = "geometry";
+    for (sep, next) in [
+        ("; law ", "law"),
+        ("; wall law ", "wall law"),
+        ("; integrator ", "integrator"),
+        ("; dt ", "dt"),
+        ("; gravity ", "gravity"),
+        ("; skin ", "skin"),
+        ("; max overlap ", "max overlap"),
+    ] {
+        let (value, tail) = rest.split_once(sep)?;
+        out.push((name, value));
+        (name, rest) = (next, tail);
+    }
+    let (value, count) = rest.rsplit_once("; ")?;
+    out.push((name, value));
+    out.push(("particle count", count.strip_suffix(" particles")?));
+    Some(out)
+}
+
+/// A value's shape with every number replaced by `#`: two geometries of the same kind
+/// differ only in their numbers.
+fn kind_of(value: &str) -> String {
+    let mut out = String::with_capacity(value.len());
+    let mut in_number = false;
+    let mut prev = ' ';
+    for ch in value.chars() {
+        let starts = ch.is_ascii_digit() || ((ch == '-' || ch == '.') && !prev.is_alphanumeric());
+        let continues = in_number && (ch.is_ascii_digit() || matches!(ch, '.' | 'e' | 'E' | '+' | '-'));
+        if starts || continues {
+            if !in_number {
+                out.push('#');
+            }
+            in_number = true;
+        } else {
+            in_number = false;
+            out.push(ch);
+        }
+        prev = ch;
+    }
+    out
+}
+
+/// Compares the scene a checkpoint was written for with this simulation's (they differ as
+/// text). A plain restore (`continuing` false) refuses, naming the first field that
+/// differs; a continuation refuses only what cannot carry over. Returns the checkpoint's
+/// time step, s.
+fn compare_scenes(written: &str, ours: &str, continuing: bool) -> Result<f64> {
+    let shorten = |s: &str| {
+        if s.chars().count() > 200 { format!("{}…", s.chars().take(200).collect::<String>()) } else { s.to_string() }
+    };
+    let (Some(theirs), Some(mine)) = (scene_fields(written), scene_fields(ours)) else {
+        return Err(Error::CheckpointMismatch {
+            field: "scene",
+            checkpoint: shorten(written),
+            current: shorten(ours),
+            carries_over: false,
+        });
+    };
+    for ((field, a), (_, b)) in theirs.iter().zip(&mine) {
+        if a == b {
+            continue;
+        }
+        let carries_over = match *field {
+            "particle count" | "integrator" | "skin" => false,
+            "geometry" => kind_of(a) == kind_of(b),
+            _ => true,
+        };
+        if !continuing || !carries_over {
+            return Err(Error::CheckpointMismatch {
+                field,
+                checkpoint: a.to_string(),
+                current: b.to_string(),
+                carries_over: carries_over && !continuing,
+            });
+        }
+    }
+    let dt = theirs.iter().find(|(f, _)| *f == "dt").and_then(|(_, v)| v.parse::<f64>().ok());
+    match dt {
+        Some(dt) if dt.is_finite() && dt > 0.0 => Ok(dt),
+        _ => Err(Error::CheckpointMismatch {
+            field: "dt",
+            checkpoint: theirs[4].1.to_string(),
+            current: mine[4].1.to_string(),
+            carries_over: false,
+        }),
     }
 }
 

@@ -1,0 +1,259 @@
+//! Issue 18, restart side: a restore checks every value it reads and names the particle and
+//! the field; a checkpoint's state continues under changed settings (`restore_state_from`),
+//! and a plain restore into another scene names the setting that differs.
+
+use drumdem::prelude::*;
+
+fn fnv1a(bytes: &[u8]) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for &b in bytes {
+        h ^= b as u64;
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    h
+}
+
+fn builder() -> SimulationBuilder<LinearSpringDashpot, Drum<Periodic>> {
+    SimulationBuilder::new().geometry(Drum::periodic(0.02, 0.02, rpm(10.0))).fill(Fill::lattice(40)).seed(5).threads(1)
+}
+
+/// Byte offsets of the values in a checkpoint's payload (see `src/simulation/restart.rs`:
+/// fingerprint, step, time, angle, then the per-particle arrays, each length-prefixed).
+struct Layout {
+    step: usize,
+    time: usize,
+    phase: usize,
+    ids: usize,
+    positions: usize,
+    velocities: usize,
+    spins: usize,
+    radii: usize,
+    masses: usize,
+    inv_masses: usize,
+    inv_inertias: usize,
+    forces: usize,
+    torques: usize,
+}
+
+fn layout(payload: &[u8], n: usize) -> Layout {
+    let fp = u64::from_le_bytes(payload[..8].try_into().unwrap()) as usize;
+    let mut o = 8 + fp;
+    let (step, time, phase) = (o, o + 8, o + 16);
+    o += 24;
+    let mut next = |bytes_each: usize| {
+        let at = o + 8;
+        o += 8 + bytes_each * n;
+        at
+    };
+    let ids = next(4);
+    let (positions, velocities, spins) = (next(24), next(24), next(24));
+    let (radii, masses, inv_masses, inv_inertias) = (next(8), next(8), next(8), next(8));
+    let _images = next(4);
+    let (forces, torques) = (next(24), next(24));
+    Layout {
+        step,
+        time,
+        phase,
+        ids,
+        positions,
+        velocities,
+        spins,
+        radii,
+        masses,
+        inv_masses,
+        inv_inertias,
+        forces,
+        torques,
+    }
+}
+
+/// A checkpoint with one 8-byte (or 4-byte id) value replaced, hash recomputed.
+fn mutated(good: &[u8], at: usize, bytes: &[u8]) -> Vec<u8> {
+    let mut payload = good[20..good.len() - 8].to_vec();
+    payload[at..at + bytes.len()].copy_from_slice(bytes);
+    let mut out = good[..12].to_vec();
+    out.extend_from_slice(&(payload.len() as u64).to_le_bytes());
+    out.extend_from_slice(&payload);
+    out.extend_from_slice(&fnv1a(&payload).to_le_bytes());
+    out
+}
+
+#[test]
+fn restore_refuses_invalid_values_naming_particle_and_field() {
+    let mut a = builder().build().unwrap();
+    a.run_steps(50).unwrap();
+    let good = a.checkpoint_bytes();
+    let n = a.particles().len();
+    let l = layout(&good[20..good.len() - 8], n);
+    let ids = a.particles().ids().to_vec();
+    let f = |x: f64| x.to_le_bytes().to_vec();
+    let m3 = a.particles().masses()[3];
+    // (what, offset, new bytes, expected id, expected field fragment)
+    type Case<'a> = (&'a str, usize, Vec<u8>, Option<u32>, &'a str);
+    let cases: Vec<Case> = vec![
+        ("duplicate id", l.ids + 4, ids[0].to_le_bytes().to_vec(), Some(ids[0]), "id (a duplicate)"),
+        ("id out of range", l.ids + 8, 1000u32.to_le_bytes().to_vec(), Some(1000), "id"),
+        ("negative radius", l.radii + 3 * 8, f(-1e-3), Some(ids[3]), "radius"),
+        ("infinite radius", l.radii + 3 * 8, f(f64::INFINITY), Some(ids[3]), "radius"),
+        ("infinite mass", l.masses + 3 * 8, f(f64::INFINITY), Some(ids[3]), "mass"),
+        ("zero mass", l.masses + 3 * 8, f(0.0), Some(ids[3]), "mass"),
+        ("mass too dense", l.masses + 3 * 8, f(1e300), Some(ids[3]), "density"),
+        ("mass inconsistent with its inverse", l.masses + 3 * 8, f(2.0 * m3), Some(ids[3]), "inverse mass"),
+        ("zero inverse mass", l.inv_masses + 3 * 8, f(0.0), Some(ids[3]), "inverse mass"),
+        ("NaN inverse inertia", l.inv_inertias + 3 * 8, f(f64::NAN), Some(ids[3]), "inverse moment of inertia"),
+        ("NaN position", l.positions + 5 * 24 + 8, f(f64::NAN), Some(ids[5]), "position"),
+        ("position outside the drum", l.positions + 5 * 24, f(1.0), Some(ids[5]), "position"),
+        ("z outside the periodic cell", l.positions + 5 * 24 + 16, f(0.5), Some(ids[5]), "position z"),
+        ("infinite velocity", l.velocities + 6 * 24, f(f64::INFINITY), Some(ids[6]), "velocity"),
+        ("axial speed crossing the period", l.velocities + 6 * 24 + 16, f(1e12), Some(ids[6]), "axial velocity"),
+        ("NaN spin", l.spins + 7 * 24 + 16, f(f64::NAN), Some(ids[7]), "angular velocity"),
+        ("NaN force", l.forces + 8 * 24, f(f64::NAN), Some(ids[8]), "force"),
+        ("infinite torque", l.torques + 9 * 24 + 8, f(f64::NEG_INFINITY), Some(ids[9]), "torque"),
+        ("NaN time", l.time, f(f64::NAN), None, "time"),
+        ("time not step · dt", l.time, f(1.0), None, "time"),
+        ("infinite shell angle", l.phase, f(f64::INFINITY), None, "shell angle"),
+        ("step u64::MAX", l.step, u64::MAX.to_le_bytes().to_vec(), None, "step"),
+    ];
+    let mut b = builder().build().unwrap();
+    b.run_steps(7).unwrap();
+    let before = b.state_hash();
+    for (what, at, bytes, id, field) in cases {
+        let err = b.restore_bytes(&mutated(&good, at, &bytes)).expect_err(what);
+        println!("{what}: {err}");
+        match &err {
+            Error::CheckpointValue { id: got, field: name, .. } => {
+                assert_eq!(*got, id, "{what}: {err}");
+                assert!(name.contains(field), "{what}: field {name:?} lacks {field:?}");
+            }
+            e => panic!("{what}: not a CheckpointValue: {e:?}"),
+        }
+        if let Some(id) = id {
+            assert!(err.to_string().contains(&format!("particle {id}: ")), "{what}: {err}");
+        }
+        assert_eq!(b.state_hash(), before, "{what}: a refused checkpoint changed the simulation");
+        assert_eq!(b.steps(), 7);
+    }
+    // The unchanged checkpoint restores.
+    b.restore_bytes(&good).unwrap();
+    assert_eq!(b.state_hash(), a.state_hash());
+}
+
+#[test]
+fn unreadable_checkpoint_file_is_an_io_error() {
+    let mut b = builder().build().unwrap();
+    let err = b.restore_checkpoint("/nonexistent-folder-drumdem/x.ckpt").unwrap_err();
+    assert_eq!(err.io_kind(), Some(std::io::ErrorKind::NotFound), "{err:?}");
+    assert!(err.to_string().contains("/nonexistent-folder-drumdem/x.ckpt"), "{err}");
+    let err = b.restore_state_from("/nonexistent-folder-drumdem/x.ckpt").unwrap_err();
+    assert_eq!(err.io_kind(), Some(std::io::ErrorKind::NotFound), "{err:?}");
+}
+
+#[test]
+fn plain_restore_names_the_setting_that_differs() {
+    let mut a = builder().build().unwrap();
+    a.run_steps(20).unwrap();
+    let good = a.checkpoint_bytes();
+    let law = LinearSpringDashpot { mu: 0.9, ..LinearSpringDashpot::table1() };
+    type Sim = Simulation<LinearSpringDashpot, Drum<Periodic>>;
+    let cases: Vec<(&str, Sim, &str, &str)> = vec![
+        ("dt", builder().dt(5e-6).build().unwrap(), "1e-5", "5e-6"),
+        ("law", builder().law(law).build().unwrap(), "mu: 0.7", "mu: 0.9"),
+        ("geometry", builder().geometry(Drum::periodic(0.02, 0.02, rpm(20.0))).build().unwrap(), "omega", "omega"),
+        ("gravity", builder().gravity(vec3(0.0, -1.0, 0.0)).build().unwrap(), "-9.81", "-1.0"),
+        ("particle count", builder().fill(Fill::lattice(41)).build().unwrap(), "40", "41"),
+    ];
+    for (field, mut sim, theirs, ours) in cases {
+        let before = sim.state_hash();
+        let err = sim.restore_bytes(&good).unwrap_err();
+        let msg = err.to_string();
+        println!("{field}: {msg}");
+        match &err {
+            Error::CheckpointMismatch { field: f, checkpoint, current, .. } => {
+                assert_eq!(*f, field, "{msg}");
+                assert!(checkpoint.contains(theirs) && current.contains(ours), "{msg}");
+            }
+            e => panic!("{field}: {e:?}"),
+        }
+        assert!(msg.contains("another scene") && msg.len() < 600, "{msg}");
+        assert_eq!(sim.state_hash(), before);
+    }
+}
+
+#[test]
+fn a_settled_bed_continues_at_another_speed_and_friction() {
+    let at_rest = || {
+        SimulationBuilder::new().geometry(Drum::periodic(0.02, 0.02, 0.0)).fill(Fill::lattice(150)).seed(9).threads(1)
+    };
+    let mut settle = at_rest().build().unwrap();
+    settle.run_steps(3000).unwrap();
+    let saved = settle.checkpoint_bytes();
+    let springs = settle.pair_history().iter().filter(|h| h.norm() > 0.0).count();
+    assert!(springs > 0, "the settled bed has tangential springs");
+
+    let law = LinearSpringDashpot { mu: 0.8, ..LinearSpringDashpot::table1() };
+    let spin = || at_rest().geometry(Drum::periodic(0.02, 0.02, rpm(10.0))).law(law);
+    let mut sim = spin().build().unwrap();
+    // A plain restore refuses, naming the geometry (its speed differs) ...
+    let err = sim.restore_bytes(&saved).unwrap_err();
+    assert!(matches!(err, Error::CheckpointMismatch { field: "geometry", carries_over: true, .. }), "{err:?}");
+    assert!(err.to_string().contains("restore_state_from"), "{err}");
+    // ... the explicit continuation takes the state.
+    sim.restore_state_from(&saved).unwrap();
+    assert_eq!(sim.steps(), 3000);
+    assert_eq!(sim.time(), settle.time());
+    assert_eq!(sim.phase(), settle.phase());
+    assert_eq!(sim.particles().positions(), settle.particles().positions(), "bit for bit");
+    assert_eq!(sim.particles().velocities(), settle.particles().velocities());
+    assert_eq!(sim.particles().ids(), settle.particles().ids());
+    assert_eq!(sim.pair_history(), settle.pair_history(), "the springs carry over");
+    assert_eq!(sim.wall_history(), settle.wall_history());
+    assert_eq!(sim.law().mu, 0.8);
+    assert_eq!(sim.geometry().omega, rpm(10.0));
+    sim.step().unwrap();
+    // The first step starts from the saved positions: the same as continuing the settled
+    // run for one step would give, up to the changed friction and shell speed.
+    let moved = sim.particles().positions().iter().zip(settle.particles().positions()).map(|(a, b)| (a - b).norm());
+    assert!(moved.fold(0.0, f64::max) < 1e-4);
+    sim.run_steps(500).unwrap();
+    assert_eq!(sim.steps(), 3501);
+
+    // Through a file, and at another time step: the clock continues at the saved time.
+    let path = std::env::temp_dir().join(format!("drumdem-continue-{}.ckpt", std::process::id()));
+    settle.save_checkpoint(&path).unwrap();
+    let mut half = spin().dt(5e-6).build().unwrap();
+    half.restore_state_from(&path).unwrap();
+    assert_eq!(half.steps(), 6000);
+    assert!((half.time() - settle.time()).abs() < 1e-15, "{} {}", half.time(), settle.time());
+    assert_eq!(half.particles().positions(), settle.particles().positions());
+    half.run_steps(200).unwrap();
+    std::fs::remove_file(&path).unwrap();
+
+    // What cannot carry over is refused, naming it, and changes nothing.
+    let mut more = at_rest().fill(Fill::lattice(151)).build().unwrap();
+    let before = more.state_hash();
+    let err = more.restore_state_from(&saved).unwrap_err();
+    println!("{err}");
+    match &err {
+        Error::CheckpointMismatch { field: "particle count", checkpoint, current, carries_over: false } => {
+            assert_eq!((checkpoint.as_str(), current.as_str()), ("150", "151"));
+        }
+        e => panic!("{e:?}"),
+    }
+    assert!(err.to_string().contains("particle count is 150 in the checkpoint, 151 in this simulation"), "{err}");
+    assert_eq!(more.state_hash(), before);
+    let mut capped = at_rest().geometry(Drum::capped(0.02, 0.02, 0.0)).build().unwrap();
+    let err = capped.restore_state_from(&saved).unwrap_err();
+    assert!(matches!(err, Error::CheckpointMismatch { field: "geometry", carries_over: false, .. }), "{err:?}");
+    let mut skin = at_rest().skin(0.5e-3).build().unwrap();
+    let err = skin.restore_state_from(&saved).unwrap_err();
+    assert!(matches!(err, Error::CheckpointMismatch { field: "skin", .. }), "{err:?}");
+    let mut verlet = at_rest().integrator(VelocityVerlet::new()).build().unwrap();
+    let err = verlet.restore_state_from(&saved).unwrap_err();
+    assert!(matches!(err, Error::CheckpointMismatch { field: "integrator", .. }), "{err:?}");
+    // A narrower drum that leaves particles outside is refused by the value checks.
+    let mut narrow = at_rest().geometry(Drum::periodic(0.012, 0.02, 0.0)).fill(Fill::lattice(150)).build();
+    if let Ok(narrow) = narrow.as_mut() {
+        let err = narrow.restore_state_from(&saved).unwrap_err();
+        assert!(matches!(err, Error::CheckpointValue { id: Some(_), .. }), "{err:?}");
+    }
+}
