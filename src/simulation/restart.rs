@@ -195,6 +195,9 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
     ///   recorded at another step cannot be reused.
     /// * A spring longer than a changed friction coefficient allows is capped by the law at
     ///   its next evaluation, as for any sliding contact.
+    /// * A changed drum radius or length is accepted when every particle still lies inside
+    ///   (and, periodic, within the new cell); the image counts are kept, so unwrapped axial
+    ///   coordinates then count whole periods of the new length.
     /// * Refused, with [`Error::CheckpointMismatch`] naming the setting: another particle
     ///   count, geometry kind (a drum's ends, or any change of the geometry other than in
     ///   its numbers), integrator, or Verlet skin (the pair list and its springs are stored
