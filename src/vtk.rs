@@ -215,7 +215,7 @@ fn xml_escape(s: &str) -> String {
 ///     .fill(Fill::lattice(100))
 ///     .threads(1)
 ///     .build()?;
-/// let id = sim.attach(50, VtkOutput::new(&dir)?); // a frame now and every 50 steps
+/// let id = sim.attach(50, VtkOutput::new(&dir)?)?; // a frame now and every 50 steps
 /// sim.run_steps(100)?;
 /// drumdem::vtk::write_surface(dir.join("drum.vtp"), sim.geometry(), sim.phase(), sim.time())?;
 /// let out = sim.observer::<VtkOutput>(id).unwrap();

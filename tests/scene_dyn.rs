@@ -38,14 +38,14 @@ fn observers_checkpoints_and_speed_changes_go_through_the_trait_object() {
     let mut a = s.build().unwrap();
     let seen = Arc::new(Mutex::new(0u32));
     let count = Arc::clone(&seen);
-    a.attach_boxed(10, Box::new(move |_: &drumdem::Frame<'_>| *count.lock().unwrap() += 1));
+    a.attach_boxed(10, Box::new(move |_: &drumdem::Frame<'_>| *count.lock().unwrap() += 1)).unwrap();
     a.run_steps(100).unwrap();
     assert_eq!(*seen.lock().unwrap(), 11, "once at attach, then every 10 steps");
     let dir = std::env::temp_dir().join(format!("drumdem-scene-dyn-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     a.save_checkpoint(&dir.join("a.ckpt")).unwrap();
     let mut b = s.build().unwrap();
-    b.attach_boxed(10, Box::new(|_: &drumdem::Frame<'_>| {}));
+    b.attach_boxed(10, Box::new(|_: &drumdem::Frame<'_>| {})).unwrap();
     b.restore_checkpoint(&dir.join("a.ckpt")).unwrap();
     assert_eq!(a.state_hash(), b.state_hash());
     a.set_drum_speed(0.0).unwrap();

@@ -49,8 +49,8 @@ pub trait AnySimulation: Send {
     fn phase(&self) -> f64;
     /// Number of threads the simulation runs on.
     fn threads(&self) -> usize;
-    /// Attaches an observer called every `interval` steps ([`Simulation::attach`]).
-    fn attach_boxed(&mut self, interval: u64, observer: Box<dyn Observer>) -> ObserverId;
+    /// Attaches an observer called every `interval` steps (≥ 1; [`Simulation::attach`]).
+    fn attach_boxed(&mut self, interval: u64, observer: Box<dyn Observer>) -> Result<ObserverId>;
     /// Changes the container's angular velocity, rad/s ([`Simulation::set_drum_speed`]).
     fn set_drum_speed(&mut self, omega: f64) -> Result<()>;
     /// Writes a checkpoint ([`Simulation::save_checkpoint`]).
@@ -113,7 +113,7 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> AnySimulation for Simulation<L, 
     fn threads(&self) -> usize {
         Simulation::threads(self)
     }
-    fn attach_boxed(&mut self, interval: u64, observer: Box<dyn Observer>) -> ObserverId {
+    fn attach_boxed(&mut self, interval: u64, observer: Box<dyn Observer>) -> Result<ObserverId> {
         Simulation::attach(self, interval, Boxed(observer))
     }
     fn set_drum_speed(&mut self, omega: f64) -> Result<()> {

@@ -54,7 +54,7 @@ pub struct Frame<'a> {
 ///     .fill(Fill::lattice(200))
 ///     .threads(1)
 ///     .build()?;
-/// let id = sim.attach(10, PeakEnergy::default());
+/// let id = sim.attach(10, PeakEnergy::default())?;
 /// sim.run_steps(100)?;
 /// assert!(sim.observer::<PeakEnergy>(id).unwrap().0 > 0.0);
 /// # Ok::<(), drumdem::Error>(())
