@@ -63,28 +63,28 @@ fn fnv1a(bytes: &[u8]) -> u64 {
 
 /// Little-endian writer of the payload.
 #[derive(Debug, Default)]
-pub struct Writer {
+pub(crate) struct Writer {
     buf: Vec<u8>,
 }
 
 impl Writer {
     /// Appends a `u64`.
-    pub fn u64(&mut self, v: u64) {
+    pub(crate) fn u64(&mut self, v: u64) {
         self.buf.extend_from_slice(&v.to_le_bytes());
     }
     /// Appends an `f64` (bit pattern preserved).
-    pub fn f64(&mut self, v: f64) {
+    pub(crate) fn f64(&mut self, v: f64) {
         self.buf.extend_from_slice(&v.to_le_bytes());
     }
     /// Appends a length-prefixed slice of `f64`.
-    pub fn f64s(&mut self, v: &[f64]) {
+    pub(crate) fn f64s(&mut self, v: &[f64]) {
         self.u64(v.len() as u64);
         for &x in v {
             self.f64(x);
         }
     }
     /// Appends a length-prefixed slice of vectors.
-    pub fn vecs(&mut self, v: &[Vec3]) {
+    pub(crate) fn vecs(&mut self, v: &[Vec3]) {
         self.u64(v.len() as u64);
         for x in v {
             self.f64(x.x);
@@ -93,26 +93,26 @@ impl Writer {
         }
     }
     /// Appends a length-prefixed slice of `u32`.
-    pub fn u32s(&mut self, v: &[u32]) {
+    pub(crate) fn u32s(&mut self, v: &[u32]) {
         self.u64(v.len() as u64);
         for &x in v {
             self.buf.extend_from_slice(&x.to_le_bytes());
         }
     }
     /// Appends a length-prefixed slice of `i32`.
-    pub fn i32s(&mut self, v: &[i32]) {
+    pub(crate) fn i32s(&mut self, v: &[i32]) {
         self.u64(v.len() as u64);
         for &x in v {
             self.buf.extend_from_slice(&x.to_le_bytes());
         }
     }
     /// Appends a length-prefixed byte string.
-    pub fn bytes(&mut self, v: &[u8]) {
+    pub(crate) fn bytes(&mut self, v: &[u8]) {
         self.u64(v.len() as u64);
         self.buf.extend_from_slice(v);
     }
     /// The framed file contents: magic, version, length, payload, hash.
-    pub fn finish(self) -> Vec<u8> {
+    pub(crate) fn finish(self) -> Vec<u8> {
         self.finish_as(VERSION)
     }
     /// Frames the payload under another format version (for compatibility tests).
@@ -145,7 +145,7 @@ pub(crate) fn writer_from(payload: &[u8]) -> Writer {
 
 /// Little-endian reader of a verified payload.
 #[derive(Debug)]
-pub struct Reader<'a> {
+pub(crate) struct Reader<'a> {
     buf: &'a [u8],
     at: usize,
     version: u32,
@@ -153,7 +153,7 @@ pub struct Reader<'a> {
 
 impl<'a> Reader<'a> {
     /// Checks the framing (magic, version, length, hash) and returns a reader of the payload.
-    pub fn open(file: &'a [u8]) -> Result<Self> {
+    pub(crate) fn open(file: &'a [u8]) -> Result<Self> {
         if file.len() < 28 || &file[..8] != MAGIC {
             return Err(bad("not a drumdem checkpoint (bad magic)"));
         }
@@ -175,7 +175,7 @@ impl<'a> Reader<'a> {
         Ok(Reader { buf: payload, at: 0, version })
     }
     /// The format version of the file being read.
-    pub fn version(&self) -> u32 {
+    pub(crate) fn version(&self) -> u32 {
         self.version
     }
     fn take(&mut self, n: usize) -> Result<&'a [u8]> {
@@ -187,11 +187,11 @@ impl<'a> Reader<'a> {
         Ok(s)
     }
     /// Reads a `u64`.
-    pub fn u64(&mut self) -> Result<u64> {
+    pub(crate) fn u64(&mut self) -> Result<u64> {
         Ok(u64::from_le_bytes(self.take(8)?.try_into().expect("8 bytes")))
     }
     /// Reads an `f64`.
-    pub fn f64(&mut self) -> Result<f64> {
+    pub(crate) fn f64(&mut self) -> Result<f64> {
         Ok(f64::from_le_bytes(self.take(8)?.try_into().expect("8 bytes")))
     }
     fn len(&mut self, expect: Option<usize>, what: &str) -> Result<usize> {
@@ -207,33 +207,82 @@ impl<'a> Reader<'a> {
         Ok(n)
     }
     /// Reads a length-prefixed `f64` slice, checking its length when `expect` is given.
-    pub fn f64s(&mut self, expect: Option<usize>, what: &str) -> Result<Vec<f64>> {
+    pub(crate) fn f64s(&mut self, expect: Option<usize>, what: &str) -> Result<Vec<f64>> {
         let n = self.len(expect, what)?;
         (0..n).map(|_| self.f64()).collect()
     }
     /// Reads a length-prefixed vector slice.
-    pub fn vecs(&mut self, expect: Option<usize>, what: &str) -> Result<Vec<Vec3>> {
+    pub(crate) fn vecs(&mut self, expect: Option<usize>, what: &str) -> Result<Vec<Vec3>> {
         let n = self.len(expect, what)?;
         (0..n).map(|_| Ok(Vec3::new(self.f64()?, self.f64()?, self.f64()?))).collect()
     }
     /// Reads a length-prefixed `u32` slice.
-    pub fn u32s(&mut self, expect: Option<usize>, what: &str) -> Result<Vec<u32>> {
+    pub(crate) fn u32s(&mut self, expect: Option<usize>, what: &str) -> Result<Vec<u32>> {
         let n = self.len(expect, what)?;
         (0..n).map(|_| Ok(u32::from_le_bytes(self.take(4)?.try_into().expect("4 bytes")))).collect()
     }
     /// Reads a length-prefixed `i32` slice.
-    pub fn i32s(&mut self, expect: Option<usize>, what: &str) -> Result<Vec<i32>> {
+    pub(crate) fn i32s(&mut self, expect: Option<usize>, what: &str) -> Result<Vec<i32>> {
         let n = self.len(expect, what)?;
         (0..n).map(|_| Ok(i32::from_le_bytes(self.take(4)?.try_into().expect("4 bytes")))).collect()
     }
     /// Reads a length-prefixed byte string.
-    pub fn bytes(&mut self) -> Result<Vec<u8>> {
+    pub(crate) fn bytes(&mut self) -> Result<Vec<u8>> {
         let n = self.len(None, "bytes")?;
         Ok(self.take(n)?.to_vec())
     }
     /// Fails unless the whole payload was read.
-    pub fn done(&self) -> Result<()> {
+    pub(crate) fn done(&self) -> Result<()> {
         if self.at == self.buf.len() { Ok(()) } else { Err(bad("payload has trailing data")) }
+    }
+}
+
+/// Where an [`crate::Integrator`] writes its per-particle history in a checkpoint
+/// ([`crate::Integrator::save`]): numbers and arrays, in the order its `load` reads them.
+#[derive(Debug)]
+pub struct StateWriter<'a>(pub(crate) &'a mut Writer);
+
+impl StateWriter<'_> {
+    /// Writes one unsigned integer.
+    pub fn u64(&mut self, v: u64) {
+        self.0.u64(v)
+    }
+    /// Writes one number.
+    pub fn f64(&mut self, v: f64) {
+        self.0.f64(v)
+    }
+    /// Writes an array of numbers (with its length).
+    pub fn f64s(&mut self, v: &[f64]) {
+        self.0.f64s(v)
+    }
+    /// Writes an array of vectors (with its length).
+    pub fn vecs(&mut self, v: &[Vec3]) {
+        self.0.vecs(v)
+    }
+}
+
+/// Where an [`crate::Integrator`] reads back what its [`crate::Integrator::save`] wrote
+/// ([`crate::Integrator::load`]). Every read fails with [`crate::Error::Checkpoint`] past
+/// the end of the data or on a length other than the one expected.
+#[derive(Debug)]
+pub struct StateReader<'a, 'b>(pub(crate) &'a mut Reader<'b>);
+
+impl StateReader<'_, '_> {
+    /// Reads one unsigned integer.
+    pub fn u64(&mut self) -> Result<u64> {
+        self.0.u64()
+    }
+    /// Reads one number.
+    pub fn f64(&mut self) -> Result<f64> {
+        self.0.f64()
+    }
+    /// Reads an array of numbers, of `expect` values when given; `what` names it in errors.
+    pub fn f64s(&mut self, expect: Option<usize>, what: &str) -> Result<Vec<f64>> {
+        self.0.f64s(expect, what)
+    }
+    /// Reads an array of vectors, of `expect` values when given; `what` names it in errors.
+    pub fn vecs(&mut self, expect: Option<usize>, what: &str) -> Result<Vec<Vec3>> {
+        self.0.vecs(expect, what)
     }
 }
 

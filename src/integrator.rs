@@ -10,7 +10,7 @@
 
 use rayon::prelude::*;
 
-use crate::checkpoint::{Reader, Writer};
+use crate::checkpoint::{StateReader, StateWriter};
 use crate::error::Result;
 use crate::math::Vec3;
 use crate::particles::Particles;
@@ -127,9 +127,9 @@ pub trait Integrator: Clone + Send + Sync + std::fmt::Debug + 'static {
         0
     }
     /// Writes the integrator's history to a checkpoint.
-    fn save(&self, w: &mut Writer);
+    fn save(&self, w: &mut StateWriter<'_>);
     /// Reads what [`Integrator::save`] wrote, for `n` particles.
-    fn load(&mut self, r: &mut Reader<'_>, n: usize) -> Result<()>;
+    fn load(&mut self, r: &mut StateReader<'_, '_>, n: usize) -> Result<()>;
 }
 
 /// A sum that is finite exactly when every component of x, v and w is finite (NaN and
@@ -268,7 +268,7 @@ impl Integrator for AdamsBashforth3 {
         self.history.capacity() * std::mem::size_of::<[Vec3; 6]>()
     }
 
-    fn save(&self, w: &mut Writer) {
+    fn save(&self, w: &mut StateWriter<'_>) {
         w.u64(self.level as u64);
         // Canonical order [a_{n−1}, a_{n−2}, v_{n−1}, v_{n−2}, α_{n−1}, α_{n−2}].
         let (p1, p2) = (self.newer as usize, 1 - self.newer as usize);
@@ -277,7 +277,7 @@ impl Integrator for AdamsBashforth3 {
         w.vecs(&flat);
     }
 
-    fn load(&mut self, r: &mut Reader<'_>, n: usize) -> Result<()> {
+    fn load(&mut self, r: &mut StateReader<'_, '_>, n: usize) -> Result<()> {
         let level = r.u64()?;
         if level > 2 {
             return Err(crate::Error::checkpoint(format!("Adams-Bashforth level {level}")));
@@ -353,9 +353,9 @@ impl Integrator for SymplecticEuler {
 
     fn permute(&mut self, _order: &[u32]) {}
 
-    fn save(&self, _w: &mut Writer) {}
+    fn save(&self, _w: &mut StateWriter<'_>) {}
 
-    fn load(&mut self, _r: &mut Reader<'_>, _n: usize) -> Result<()> {
+    fn load(&mut self, _r: &mut StateReader<'_, '_>, _n: usize) -> Result<()> {
         Ok(())
     }
 }
@@ -404,11 +404,11 @@ impl Integrator for VelocityVerlet {
 
     fn permute(&mut self, _order: &[u32]) {}
 
-    fn save(&self, w: &mut Writer) {
+    fn save(&self, w: &mut StateWriter<'_>) {
         w.u64(self.have_forces as u64);
     }
 
-    fn load(&mut self, r: &mut Reader<'_>, _n: usize) -> Result<()> {
+    fn load(&mut self, r: &mut StateReader<'_, '_>, _n: usize) -> Result<()> {
         self.have_forces = r.u64()? != 0;
         Ok(())
     }

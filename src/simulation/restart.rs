@@ -25,7 +25,7 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
         h.clear();
         self.engine.wall_history.iter().for_each(|x| x.store(&mut h));
         w.f64s(&h);
-        self.integrator.save(&mut w);
+        self.integrator.save(&mut crate::checkpoint::StateWriter(&mut w));
         w.u64(self.observers.len() as u64);
         for o in &self.observers {
             match o.as_ref().and_then(|(_, o)| o.save()) {
@@ -302,7 +302,7 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
         let slots = self.engine.wall_slots();
         let wh = r.f64s(Some(n * slots * hl), "wall history")?;
         let mut integrator = self.integrator.clone();
-        integrator.load(&mut r, n)?;
+        integrator.load(&mut crate::checkpoint::StateReader(&mut r), n)?;
         let n_obs = r.u64()?;
         if !continuing && n_obs != self.observers.len() as u64 {
             return Err(Error::checkpoint(format!("{n_obs} observers saved, {} attached", self.observers.len())));
