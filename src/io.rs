@@ -4,6 +4,27 @@
 //! or `granular`: `id type diameter density x y z` in the Atoms section, `id vx vy vz ωx ωy
 //! ωz` in the Velocities section), so a state prepared with those codes (for example the
 //! spun-up drums of `peers/data/`) can be continued here.
+//!
+//! ```
+//! use drumdem::prelude::*;
+//!
+//! let text = "LAMMPS data file\n\n2 atoms\n1 atom types\n\n\
+//!             -0.05 0.05 xlo xhi\n-0.05 0.05 ylo yhi\n0 0.152 zlo zhi\n\n\
+//!             Atoms # sphere\n\n\
+//!             1 1 0.003 2500 0.0 -0.04 0.05\n\
+//!             2 1 0.003 2500 0.0 -0.04 0.06\n";
+//! let atoms = drumdem::io::parse_lammps_data(text)?;
+//! assert_eq!(atoms.len(), 2);
+//! // Continue the state in a drum of our own.
+//! let mut sim = SimulationBuilder::new()
+//!     .geometry(Drum::periodic(0.05, 0.152, rpm(10.0)))
+//!     .density(atoms[0].density)
+//!     .add_particles(atoms.iter().map(|a| a.init))
+//!     .threads(1)
+//!     .build()?;
+//! sim.run_steps(10)?;
+//! # Ok::<(), drumdem::Error>(())
+//! ```
 
 use std::collections::BTreeMap;
 use std::path::Path;

@@ -42,6 +42,20 @@
 //!   the smallest diameter in one time step, and contacts could not be resolved;
 //! * `particles.density_kg_m3` must lie in (0, [`MAX_DENSITY`]] kg/m³;
 //! * `run.gravity_m_s2` must lie in [−[`MAX_GRAVITY`], [`MAX_GRAVITY`]] m/s².
+//!
+//! ```
+//! use drumdem::scene::{EndsKind, Scene};
+//!
+//! let scene = Scene::from_toml("[drum]\nends = \"capped\"\n[particles]\ncount = 500\n[run]\nthreads = 1\n")?;
+//! assert_eq!(scene.drum.ends, EndsKind::Capped);
+//! assert_eq!(scene.drum.radius_m, 0.05); // unset keys keep Table 1's values
+//! let mut sim = scene.capped_builder()?.build()?; // or scene.build() for either ends
+//! sim.run_steps(20)?;
+//! // Errors name the key path and the allowed range.
+//! let err = Scene::from_toml("[drum]\nradius_m = -1\n").unwrap_err().to_string();
+//! assert!(err.contains("drum.radius_m"), "{err}");
+//! # Ok::<(), drumdem::Error>(())
+//! ```
 
 use std::path::{Path, PathBuf};
 

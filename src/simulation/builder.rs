@@ -88,6 +88,32 @@ pub(crate) fn check_initial_overlaps<G: Geometry>(geometry: &G, p: &Particles, m
 /// density 2500 kg/m³, Table 1 sizes, gravity 9.81 m/s² along −y, dt = 1e-5 s, seed 0,
 /// skin 0.3 mm, all available threads, dt ≤ t_col/30 enforced (collision time at an impact
 /// speed of 1 m/s), overlaps above 0.5 r reported as errors.
+///
+/// ```
+/// use drumdem::prelude::*;
+///
+/// // A capped drum at 30 rpm with the paper's law, a lattice fill and two explicit tracers;
+/// // every setting is checked at build().
+/// let mut sim = SimulationBuilder::new()
+///     .geometry(Drum::capped(0.03, 0.04, rpm(30.0)))
+///     .law(LinearSpringDashpot::table1())
+///     .integrator(AdamsBashforth3::new())
+///     .density(2500.0)
+///     .fill(Fill::lattice(400))
+///     .add_particle(ParticleInit::at_rest(vec3(0.0, 0.02, 0.01), 1.5e-3))
+///     .add_particle(ParticleInit::at_rest(vec3(0.0, 0.02, 0.03), 1.5e-3))
+///     .dt(1e-5)
+///     .seed(9)
+///     .threads(2)
+///     .build()?;
+/// sim.run_for(0.01)?;
+/// assert_eq!(sim.particles().len(), 402);
+///
+/// // A bad setting names itself and its range.
+/// let err = SimulationBuilder::new().geometry(Drum::capped(0.03, 0.04, 0.0)).fill(Fill::lattice(10)).dt(1e-3).build();
+/// assert!(err.unwrap_err().to_string().contains("dt"));
+/// # Ok::<(), drumdem::Error>(())
+/// ```
 #[derive(Debug, Clone)]
 pub struct SimulationBuilder<
     L: ContactLaw = LinearSpringDashpot,
