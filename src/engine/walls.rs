@@ -81,13 +81,14 @@ pub(super) fn accumulate<L: ContactLaw, G: Geometry>(
             only = Some(c);
             count += 1;
         });
-        match only {
-            None => {
+        // The batched case: the only contact, frictional, with its slot (looked up once).
+        let batched = only.filter(|c| count == 1 && c.frictional).and_then(|c| slot(&c).map(|k| (c, k as usize)));
+        match (only, batched) {
+            (None, _) => {
                 clear(wh, il, 0);
                 f[il] += g * m;
             }
-            Some(c) if count == 1 && c.frictional && slot(&c).is_some() => {
-                let k = slot(&c).map_or(0, |k| k as usize);
+            (Some(_), Some((c, k))) => {
                 if slots > 1 {
                     clear(wh, il, 1 << k);
                 }
@@ -114,7 +115,7 @@ pub(super) fn accumulate<L: ContactLaw, G: Geometry>(
                     pending = 0;
                 }
             }
-            Some(_) => {
+            (Some(_), None) => {
                 // Several contacts, or a frictionless wall: one by one, in order, each
                 // frictional wall with its own slot.
                 let (fi, ti) = (&mut f[il], &mut tq[il]);

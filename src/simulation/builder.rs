@@ -19,6 +19,22 @@ use crate::scene::MAX_DENSITY;
 /// diameter per step, in any direction.)
 pub const MAX_AXIAL_STEP_FRACTION: f64 = 0.1;
 
+/// A periodic geometry's period and the largest axial speed a particle may have in it at time
+/// step `dt` ([`MAX_AXIAL_STEP_FRACTION`] × period / dt), m and m/s; `None` without a period.
+/// The builder and the restore check both use it.
+pub(crate) fn axial_speed_limit<G: Geometry>(geometry: &G, dt: f64) -> Option<(f64, f64)> {
+    geometry.period().map(|l| (l, MAX_AXIAL_STEP_FRACTION * l / dt))
+}
+
+/// The allowed range of an axial speed from `low` up to `limit` (m/s) in a cell of period
+/// `l` (m) at time step `dt` (s), as errors print it.
+pub(crate) fn axial_speed_range(low: &str, l: f64, limit: f64, dt: f64) -> String {
+    format!(
+        "[{low}, {limit:.3e}] m/s ({MAX_AXIAL_STEP_FRACTION} × period {l} m / dt {dt} s): a faster particle could \
+         cross the periodic cell in one step"
+    )
+}
+
 /// Refuses two particles that overlap by more than `max_fraction` × the smaller radius,
 /// naming both. A cell list of cells at least the largest diameter wide (periodic along z
 /// where the geometry is): O(N) for a dense packing, not O(N²).
@@ -378,14 +394,8 @@ impl<L: ContactLaw, G: Geometry, I: Integrator + Clone> SimulationBuilder<L, G, 
         check_positive("time step dt", self.dt)?;
         // In a periodic geometry, no particle may cross a set fraction of the period in one
         // step (the image counter and the minimum image assume far less).
-        let axial_limit = self.geometry.period().map(|l| (l, MAX_AXIAL_STEP_FRACTION * l / self.dt));
-        let axial_range = |low: &str, l: f64, limit: f64| {
-            format!(
-                "[{low}, {limit:.3e}] m/s ({MAX_AXIAL_STEP_FRACTION} × period {l} m / dt {} s): a faster \
-                 particle could cross the periodic cell in one step",
-                self.dt
-            )
-        };
+        let axial_limit = axial_speed_limit(&self.geometry, self.dt);
+        let axial_range = |low: &str, l: f64, limit: f64| axial_speed_range(low, l, limit, self.dt);
         if let (Some(fill), Some((l, limit))) = (&self.fill, axial_limit)
             && fill.speed.abs() > limit
         {

@@ -368,7 +368,7 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
         let n = p.len();
         let geometry = &self.engine.geometry;
         let dt = self.engine.dt;
-        let axial_limit = geometry.period().map(|l| (l, super::MAX_AXIAL_STEP_FRACTION * l / dt));
+        let axial_limit = super::builder::axial_speed_limit(geometry, dt);
         let mut seen = vec![false; n];
         for i in 0..n {
             let id = p.ids[i];
@@ -423,11 +423,7 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
                 }
                 let vz = p.velocities[i].z;
                 if vz.abs() > limit {
-                    let range = format!(
-                        "[-{limit:.3e}, {limit:.3e}] m/s ({} × period {l} m / dt {dt} s): a faster particle could \
-                         cross the periodic cell in one step",
-                        super::MAX_AXIAL_STEP_FRACTION
-                    );
+                    let range = super::builder::axial_speed_range(&format!("-{limit:.3e}"), l, limit, dt);
                     return Err(bad("axial velocity (m/s)", vz, range));
                 }
             }
