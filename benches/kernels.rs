@@ -18,6 +18,7 @@ fn contact(c: &mut Criterion) {
         angular_velocity: vec3(3.0, -2.0, 1.0),
         radius: 1.5e-3,
         mass: 3.5e-5,
+        species: 0,
     };
     let b = Body { position: Vec3::zeros(), velocity: Vec3::zeros(), angular_velocity: Vec3::zeros(), ..a };
     let mut h = vec3(1e-6, 0.0, 0.0);

@@ -3,11 +3,13 @@
 //! ```text
 //! cargo run --release --example throughput -- [--threads N] [--steps N] [--warm N]
 //!       [--state FILE | --lattice | --scale F] [--ends periodic|capped] [--skin M] [--frictionless]
-//!       [--tangential explicit|midpoint]
+//!       [--tangential explicit|midpoint] [--law linear|hertz]
 //! ```
 //! The Table 1 law with the explicit tangential update (`LinearSpringDashpot::table1_explicit`,
 //! the scheme of LIGGGHTS and LAMMPS, so the side-by-side comparison runs the same model);
-//! `--tangential midpoint` runs the crate's default, second-order update.
+//! `--tangential midpoint` runs the crate's default, second-order update. `--law hertz` runs
+//! Hertz–Mindlin instead (E = 5e6 Pa, ν = 0.3, e = 0.6, μ = 0.7 for particles and shell, the
+//! materials of `peers/liggghts/props_hertz.in`), with the same tangential update option.
 //!
 //! `--scale F` builds F × 11 220 particles on the lattice in a drum whose radius and length
 //! are scaled by F^(1/3) (same fill level), for the cost-versus-size check; `--warm` steps
@@ -38,6 +40,8 @@ struct Args {
     /// The tangential update: explicit (LIGGGHTS's and LAMMPS's, the default here so the
     /// side-by-side comparison runs the same scheme) or midpoint (the crate's default).
     midpoint: bool,
+    /// Hertz–Mindlin instead of the Table 1 law.
+    hertz: bool,
     /// Particle count relative to the reference scene; the drum is scaled to keep the fill.
     scale: Option<f64>,
 }
@@ -52,6 +56,7 @@ fn parse() -> std::result::Result<Args, String> {
         skin: 3e-4,
         frictionless: false,
         midpoint: false,
+        hertz: false,
         scale: None,
     };
     let mut lattice = false;
@@ -72,6 +77,13 @@ fn parse() -> std::result::Result<Args, String> {
                     "explicit" => false,
                     "midpoint" => true,
                     other => return Err(format!("--tangential: {other}: expected explicit or midpoint")),
+                }
+            }
+            "--law" => {
+                a.hertz = match value()?.as_str() {
+                    "linear" => false,
+                    "hertz" => true,
+                    other => return Err(format!("--law: {other}: expected linear or hertz")),
                 }
             }
             "--scale" => {
@@ -191,12 +203,21 @@ fn main() {
         }
     };
     let law = if a.midpoint { LinearSpringDashpot::table1() } else { LinearSpringDashpot::table1_explicit() };
-    let r = match (a.ends.as_str(), a.frictionless) {
-        ("periodic", false) => run::<Periodic, _>(&a, law),
-        ("capped", false) => run::<Capped, _>(&a, law),
-        ("periodic", true) => run::<Periodic, _>(&a, Frictionless(law)),
-        ("capped", true) => run::<Capped, _>(&a, Frictionless(law)),
-        (other, _) => {
+    let update = if a.midpoint { TangentialUpdate::Midpoint } else { TangentialUpdate::Explicit };
+    let glass = Material::new("soft glass (peers/liggghts/props_hertz.in)", 5e6, 0.3, 0.6, 0.7);
+    let hertz = HertzMindlin::mixed(&glass, &glass).expect("valid material").with_tangential(update);
+    let r = match (a.ends.as_str(), a.frictionless, a.hertz) {
+        ("periodic", false, false) => run::<Periodic, _>(&a, law),
+        ("capped", false, false) => run::<Capped, _>(&a, law),
+        ("periodic", true, false) => run::<Periodic, _>(&a, Frictionless(law)),
+        ("capped", true, false) => run::<Capped, _>(&a, Frictionless(law)),
+        ("periodic", false, true) => run::<Periodic, _>(&a, hertz),
+        ("capped", false, true) => run::<Capped, _>(&a, hertz),
+        (_, true, true) => {
+            eprintln!("error: --frictionless is a variant of the linear law, not of --law hertz");
+            std::process::exit(2);
+        }
+        (other, _, _) => {
             eprintln!("error: --ends must be periodic or capped, got {other}");
             std::process::exit(2);
         }

@@ -5,6 +5,8 @@
 #   scripts/bench_vs_liggghts.sh            # 1 and 2 processes/threads, REPS=3 repetitions each
 #   REPS=1 STEPS=5000 scripts/bench_vs_liggghts.sh
 #   BASELINE=path/to/throughput scripts/bench_vs_liggghts.sh   # also an older build, same run
+#   LAW=hertz scripts/bench_vs_liggghts.sh  # Hertz–Mindlin: peers/liggghts/in.drum_hertz against
+#                                           # throughput --law hertz (the same materials)
 #
 # Both codes start from the same spun-up state (peers/data/state_spun_pbc.data, shipped in the repository), run
 # 2000 untimed steps, then time STEPS steps (default 10000). LIGGGHTS's figure is its own
@@ -17,6 +19,12 @@ cd "$(dirname "$0")/.."
 REPS=${REPS:-3}
 STEPS=${STEPS:-10000}
 PEERS=${PEERS:-peers}
+LAW=${LAW:-linear}
+case "$LAW" in
+  linear) DECK=in.drum ;;
+  hertz) DECK=in.drum_hertz ;;
+  *) echo "LAW must be linear or hertz, got $LAW" >&2; exit 2 ;;
+esac
 N=11220
 if ! command -v liggghts >/dev/null; then
   echo "liggghts not found: apt-get install -y --no-install-recommends liggghts" >&2
@@ -32,7 +40,7 @@ RUSTFLAGS="-C target-cpu=x86-64" CARGO_TARGET_DIR=target/portable cargo build --
 liggghts_rate() { # $1 = ranks
   local launch=(liggghts)
   [ "$1" -gt 1 ] && launch=(mpirun --allow-run-as-root -np "$1" liggghts)
-  (cd "$work/liggghts" && "${launch[@]}" -in in.drum -var pz "$1" -var nwarm 2000 -var nrun "$STEPS" \
+  (cd "$work/liggghts" && "${launch[@]}" -in "$DECK" -var pz "$1" -var nwarm 2000 -var nrun "$STEPS" \
       -var thermo 2000 -var ends pbc -var mesh primitive -var init ../data/state_spun_pbc.data \
       -var out "$work/last" -log "$work/lg_$1.log" >/dev/null 2>&1)
   local loop
@@ -40,7 +48,7 @@ liggghts_rate() { # $1 = ranks
   python3 -c "print(f'{$N*$STEPS/$loop:.4e}')"
 }
 drumdem_rate() { # $1 = threads, $2 = target dir
-  "./$2/release/examples/throughput" --threads "$1" --steps "$STEPS" --warm 2000 --state "$state" \
+  "./$2/release/examples/throughput" --law "$LAW" --threads "$1" --steps "$STEPS" --warm 2000 --state "$state" \
     | awk '/particle-steps\/s/ {print $1}'
 }
 median() { python3 -c "import sys,statistics; print(f'{statistics.median(float(x) for x in sys.argv[1:]):.4e}')" "$@"; }
@@ -52,11 +60,12 @@ for rep in $(seq "$REPS"); do
     R[dd_$p]="${R[dd_$p]:-} $(drumdem_rate $p target)"
     R[dp_$p]="${R[dp_$p]:-} $(drumdem_rate $p target/portable)"
     if [ -n "${BASELINE:-}" ]; then
-      R[db_$p]="${R[db_$p]:-} $("$BASELINE" --threads "$p" --steps "$STEPS" --warm 2000 --state "$state" \
+      R[db_$p]="${R[db_$p]:-} $("$BASELINE" ${BASELINE_ARGS:-} --threads "$p" --steps "$STEPS" --warm 2000 --state "$state" \
         | awk '/particle-steps\/s/ {print $1}')"
     fi
   done
 done
+echo "law: $LAW (LIGGGHTS deck $DECK)"
 echo "machine: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | xargs)"
 echo "| code | processes/threads | particle-steps/s (runs) | median | drumdem / LIGGGHTS |"
 echo "|---|---|---|---|---|"

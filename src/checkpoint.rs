@@ -44,8 +44,9 @@
 use crate::error::{Error, Result};
 use crate::math::Vec3;
 
-/// Format version written by this crate. Version 2 added the shell's rotation angle.
-pub const VERSION: u32 = 2;
+/// Format version written by this crate. Version 2 added the shell's rotation angle, version 3
+/// the particles' species.
+pub const VERSION: u32 = 3;
 /// Oldest format version this crate still reads (version 1: the rotation angle is taken as
 /// Ω t).
 pub const OLDEST_READABLE: u32 = 1;
@@ -303,6 +304,19 @@ impl HistoryData for Vec3 {
     }
     fn load(v: &[f64]) -> Self {
         Vec3::new(v[0], v[1], v[2])
+    }
+}
+
+/// A pair of histories (a law wrapped by another, as rolling resistance wraps its law): the
+/// first one's values, then the second's.
+impl<A: HistoryData, B: HistoryData> HistoryData for (A, B) {
+    const LEN: usize = A::LEN + B::LEN;
+    fn store(&self, out: &mut Vec<f64>) {
+        self.0.store(out);
+        self.1.store(out);
+    }
+    fn load(v: &[f64]) -> Self {
+        (A::load(&v[..A::LEN]), B::load(&v[A::LEN..A::LEN + B::LEN]))
     }
 }
 

@@ -78,6 +78,53 @@ pub enum Error {
         /// The allowed range.
         range: String,
     },
+    /// A value of one species ([`crate::particles::Species`]) is invalid.
+    #[error("species {species}: {field} = {value} is outside the allowed range {range}")]
+    InvalidSpecies {
+        /// The species, as `index "name"`.
+        species: String,
+        /// Which value.
+        field: &'static str,
+        /// The value given.
+        value: f64,
+        /// The allowed range.
+        range: String,
+    },
+    /// A value of one species pair of a contact-law table ([`crate::contact::PairTable`]) or
+    /// one material ([`crate::contact::Material`]) is invalid.
+    #[error("{pair}: {field} = {value} is outside the allowed range {range}")]
+    InvalidPair {
+        /// The pair (`species 0 – species 1`, `species 2 – wall`) or material.
+        pair: String,
+        /// Which parameter.
+        field: &'static str,
+        /// The value given.
+        value: f64,
+        /// The allowed range.
+        range: String,
+    },
+    /// An entry of a contact-law table ([`crate::contact::PairTable`]) is invalid: the pair,
+    /// and what is wrong with its law.
+    #[error("{pair}: {error}")]
+    InPair {
+        /// The pair (`species 0 – species 1`, `species 2 – the walls`).
+        pair: String,
+        /// What the law's own check found.
+        error: Box<Error>,
+    },
+    /// A particle's species is not one the scene defines, or not one the contact law's
+    /// table covers.
+    #[error("particle {id}: species {species} is not {what} (species 0 to {last} are)")]
+    UnknownSpecies {
+        /// Particle id, or `u32::MAX` when the species is checked against a law's table.
+        id: u32,
+        /// The species.
+        species: u16,
+        /// What it is missing from: "defined in the builder" or "covered by the contact law's pair table".
+        what: &'static str,
+        /// The last species that is (`-1` when none is).
+        last: i64,
+    },
     /// Two particles given to the builder overlap by more than the overlap guard allows
     /// ([`crate::simulation::SimulationBuilder::max_overlap_fraction`] of the smaller radius).
     #[error(

@@ -42,7 +42,7 @@ pub struct DataAtom {
     pub kind: u32,
     /// Density, kg/m³.
     pub density: f64,
-    /// Initial state (radius = diameter / 2).
+    /// Initial state: radius = diameter / 2, species = atom type − 1, the atom's own density.
     pub init: ParticleInit,
 }
 
@@ -162,7 +162,13 @@ fn parse(text: &str, path: &Path) -> Result<Vec<DataAtom>> {
                 let x = of_atom(num(it.next(), line, "x"))?;
                 let y = of_atom(num(it.next(), line, "y"))?;
                 let z = of_atom(num(it.next(), line, "z"))?;
-                let init = ParticleInit::at_rest(vec3(x, y, z), 0.5 * diameter);
+                // Atom type t is species t − 1; the atom keeps its own density.
+                let species =
+                    u16::try_from(kind - 1).ok().filter(|&s| s < crate::contact::Kinematics::WALL_SPECIES).ok_or_else(
+                        || err(line, format!("atom {id}: atom type {kind} above 65535 (one species per type)")),
+                    )?;
+                let init =
+                    ParticleInit::at_rest(vec3(x, y, z), 0.5 * diameter).with_species(species).with_density(density);
                 if atoms.insert(id, DataAtom { id, kind, density, init }).is_some() {
                     return Err(err(line, format!("atom id {id} appears twice")));
                 }

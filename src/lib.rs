@@ -63,7 +63,8 @@ pub mod simulation;
 pub mod vtk;
 
 pub use contact::{
-    Body, CollisionScale, ContactLaw, CoulombCap, Kinematics, LinearSpringDashpot, PairForces, TangentialUpdate,
+    Body, CollisionScale, ConstantRollingTorque, ContactLaw, CoulombCap, ElasticPlasticRolling, HertzMindlin,
+    Kinematics, LinearSpringDashpot, Material, PairForces, PairTable, TangentialUpdate,
 };
 pub use error::{Error, Result};
 pub use geometry::{
@@ -71,7 +72,7 @@ pub use geometry::{
 };
 pub use integrator::{AdamsBashforth3, ForceField, Integrator, SymplecticEuler, VelocityVerlet};
 pub use math::{Vec3, vec3};
-pub use particles::{Fill, ParticleInit, Particles, SizeDistribution};
+pub use particles::{Fill, ParticleInit, Particles, SizeDistribution, Species};
 pub use simulation::{
     AnySimulation, CheckpointSource, Frame, Observer, ObserverId, Simulation, SimulationBuilder, StageTimes,
 };
@@ -89,16 +90,22 @@ pub mod internals {
 #[cfg(doctest)]
 pub struct ReadmeDoctests;
 
+/// The user guide's code, compiled as a doctest.
+#[doc = include_str!("../docs/user-guide.md")]
+#[cfg(doctest)]
+pub struct UserGuideDoctests;
+
 /// Everything a typical user needs, in one import.
 pub mod prelude {
     pub use crate::contact::{
-        Body, CollisionScale, ContactLaw, CoulombCap, Kinematics, LinearSpringDashpot, TangentialUpdate,
+        Body, CollisionScale, ConstantRollingTorque, ContactLaw, CoulombCap, ElasticPlasticRolling, HertzMindlin,
+        Kinematics, LinearSpringDashpot, Material, PairTable, TangentialUpdate,
     };
     pub use crate::error::Error;
     pub use crate::geometry::{Capped, Drum, FreeSpace, Geometry, Periodic, rpm};
     pub use crate::integrator::{AdamsBashforth3, Integrator, SymplecticEuler, VelocityVerlet};
     pub use crate::math::{Vec3, vec3};
     pub use crate::measure::bed_angle_degrees;
-    pub use crate::particles::{Fill, ParticleInit, Particles, SizeDistribution};
+    pub use crate::particles::{Fill, ParticleInit, Particles, SizeDistribution, Species};
     pub use crate::simulation::{AnySimulation, Frame, Observer, Simulation, SimulationBuilder};
 }

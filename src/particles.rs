@@ -17,12 +17,13 @@ use crate::math::Vec3;
 /// the init, its mass, its moment of inertia and its index), moved with its particle at every
 /// spatial sort ([`Particles::permute`]), saved and restored by checkpoints
 /// ([`Particles::save_columns`], [`Particles::load_columns`]) and, when it names a ParaView
-/// array, written to every particle frame ([`Particles::vtk_columns`]). (A new column changes
-/// the checkpoint layout: bump `checkpoint::VERSION` and give old files a default.)
+/// array, written to every particle frame ([`Particles::vtk_columns`]). `since` is the
+/// checkpoint format version that introduced the column: a new column goes last, bumps
+/// `checkpoint::VERSION` and names it here, and reads as its type's default from older files.
 macro_rules! particle_columns {
     ($(
         $(#[$doc:meta])*
-        $name:ident: $ty:ty = $init:expr, vtk: $vtk:expr;
+        $name:ident: $ty:ty = $init:expr, vtk: $vtk:expr, since: $since:expr;
     )*) => {
         /// Struct-of-arrays storage of the particles' state.
         ///
@@ -61,13 +62,20 @@ macro_rules! particle_columns {
                 $(Column::save(&self.$name, w);)*
             }
 
-            /// Reads every column of `n` particles, in declaration order.
+            /// Reads every column of `n` particles, in declaration order; a column newer
+            /// than the file's format version reads as its type's default (species 0).
             pub(crate) fn load_columns(
                 r: &mut crate::checkpoint::Reader<'_>,
                 n: usize,
                 period: Option<f64>,
             ) -> Result<Self> {
-                $(let $name = Column::load(r, n, stringify!($name))?;)*
+                $(
+                    let $name = if r.version() >= $since {
+                        Column::load(r, n, stringify!($name))?
+                    } else {
+                        vec![<$ty>::default(); n]
+                    };
+                )*
                 Ok(Particles { $($name,)* period })
             }
 
@@ -88,27 +96,29 @@ macro_rules! particle_columns {
 
 particle_columns! {
     /// Stable ids, 0.. in the order the particles were given.
-    ids: u32 = |_, _, _, k| k as u32, vtk: Some("id");
+    ids: u32 = |_, _, _, k| k as u32, vtk: Some("id"), since: 1;
     /// Centres, m.
-    positions: Vec3 = |q, _, _, _| q.position, vtk: None;
+    positions: Vec3 = |q, _, _, _| q.position, vtk: None, since: 1;
     /// Velocities, m/s.
-    velocities: Vec3 = |q, _, _, _| q.velocity, vtk: Some("velocity");
+    velocities: Vec3 = |q, _, _, _| q.velocity, vtk: Some("velocity"), since: 1;
     /// Angular velocities, rad/s.
-    angular_velocities: Vec3 = |q, _, _, _| q.angular_velocity, vtk: Some("angular_velocity");
+    angular_velocities: Vec3 = |q, _, _, _| q.angular_velocity, vtk: Some("angular_velocity"), since: 1;
     /// Radii, m.
-    radii: f64 = |q, _, _, _| q.radius, vtk: Some("radius");
+    radii: f64 = |q, _, _, _| q.radius, vtk: Some("radius"), since: 1;
     /// Masses, kg.
-    masses: f64 = |_, m, _, _| m, vtk: None;
+    masses: f64 = |_, m, _, _| m, vtk: Some("mass"), since: 1;
     /// 1 / mass, 1/kg.
-    inv_masses: f64 = |_, m, _, _| 1.0 / m, vtk: None;
+    inv_masses: f64 = |_, m, _, _| 1.0 / m, vtk: None, since: 1;
     /// 1 / moment of inertia, 1/(kg m²).
-    inv_inertias: f64 = |_, _, i, _| 1.0 / i, vtk: None;
+    inv_inertias: f64 = |_, _, i, _| 1.0 / i, vtk: None, since: 1;
     /// Periodic image counts.
-    images: i32 = |_, _, _, _| 0, vtk: None;
+    images: i32 = |_, _, _, _| 0, vtk: None, since: 1;
     /// Forces of the last evaluation, N.
-    forces: Vec3 = |_, _, _, _| Vec3::zeros(), vtk: None;
+    forces: Vec3 = |_, _, _, _| Vec3::zeros(), vtk: Some("force"), since: 1;
     /// Torques of the last evaluation, N m.
-    torques: Vec3 = |_, _, _, _| Vec3::zeros(), vtk: None;
+    torques: Vec3 = |_, _, _, _| Vec3::zeros(), vtk: Some("torque"), since: 1;
+    /// Species, an index into the scene's species (0 in a one-species scene).
+    species: u16 = |q, _, _, _| q.species, vtk: Some("species"), since: 3;
 }
 
 /// One column as a ParaView array.
@@ -162,6 +172,22 @@ impl Column for u32 {
     }
 }
 
+impl Column for u16 {
+    fn save(v: &[Self], w: &mut crate::checkpoint::Writer) {
+        let wide: Vec<u32> = v.iter().map(|&x| u32::from(x)).collect();
+        w.u32s(&wide)
+    }
+    fn load(r: &mut crate::checkpoint::Reader<'_>, n: usize, what: &str) -> Result<Vec<Self>> {
+        r.u32s(Some(n), what)?
+            .into_iter()
+            .map(|x| u16::try_from(x).map_err(|_| Error::checkpoint(format!("{what}: value {x} is above 65535"))))
+            .collect()
+    }
+    fn vtk(v: &[Self]) -> VtkArray {
+        VtkArray::U32(v.iter().map(|&x| u32::from(x)).collect())
+    }
+}
+
 impl Column for i32 {
     fn save(v: &[Self], w: &mut crate::checkpoint::Writer) {
         w.i32s(v)
@@ -175,7 +201,11 @@ impl Column for i32 {
 }
 
 /// One particle's initial state, for scenes built particle by particle.
+///
+/// Built with [`ParticleInit::at_rest`] and the `with_*` methods (the struct grows, so it
+/// cannot be written as a literal outside the crate).
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub struct ParticleInit {
     /// Centre, m.
     pub position: Vec3,
@@ -185,12 +215,35 @@ pub struct ParticleInit {
     pub angular_velocity: Vec3,
     /// Radius, m.
     pub radius: f64,
+    /// Species, an index into the builder's species ([`crate::SimulationBuilder::species`];
+    /// 0, the default, in a one-species scene).
+    pub species: u16,
+    /// Density of this particle, kg/m³, in place of its species' density (`None`, the
+    /// default: the species' density). What a LAMMPS data file's per-atom density gives.
+    pub density: Option<f64>,
 }
 
 impl ParticleInit {
-    /// A particle at rest at `position` (m) with radius `radius` (m).
+    /// A particle at rest at `position` (m) with radius `radius` (m), species 0.
     pub fn at_rest(position: Vec3, radius: f64) -> Self {
-        ParticleInit { position, velocity: Vec3::zeros(), angular_velocity: Vec3::zeros(), radius }
+        ParticleInit {
+            position,
+            velocity: Vec3::zeros(),
+            angular_velocity: Vec3::zeros(),
+            radius,
+            species: 0,
+            density: None,
+        }
+    }
+    /// The same particle of species `species`.
+    pub fn with_species(mut self, species: u16) -> Self {
+        self.species = species;
+        self
+    }
+    /// The same particle with its own density `rho` (kg/m³), in place of its species'.
+    pub fn with_density(mut self, rho: f64) -> Self {
+        self.density = Some(rho);
+        self
     }
     /// The same particle moving at `velocity` (m/s).
     pub fn with_velocity(mut self, velocity: Vec3) -> Self {
@@ -250,6 +303,103 @@ impl SizeDistribution {
     }
 }
 
+/// A kind of particle: its density and size distribution, and its share of a lattice fill.
+///
+/// Species are numbered 0, 1, … in the order given to
+/// [`crate::SimulationBuilder::species`]; a particle's species is stored with it (checkpoints,
+/// ParaView frames) and is what a contact-law table reads ([`crate::contact::PairTable`]).
+///
+/// ```
+/// use drumdem::prelude::*;
+/// // A 50/50 mixture by volume of 2 mm and 4 mm glass beads.
+/// let small = Species::new("small", 2500.0, SizeDistribution::monodisperse(2e-3)).volume_fraction(0.5);
+/// let large = Species::new("large", 2500.0, SizeDistribution::monodisperse(4e-3)).volume_fraction(0.5);
+/// let sim = SimulationBuilder::new()
+///     .geometry(Drum::capped(0.04, 0.04, rpm(10.0)))
+///     .species(small)
+///     .species(large)
+///     .fill(Fill::lattice(400))
+///     .dt(5e-6) // the 2 mm beads' collision time is 2.3e-4 s
+///     .threads(1)
+///     .build()?;
+/// let p = sim.particles();
+/// let n_small = p.species().iter().filter(|&&s| s == 0).count();
+/// assert!(n_small > 300); // 8 small beads per large one for equal volumes
+/// # Ok::<(), drumdem::Error>(())
+/// ```
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub struct Species {
+    /// Name, for messages and output.
+    pub name: String,
+    /// Density, kg/m³, in (0, [`crate::scene::MAX_DENSITY`]].
+    pub density: f64,
+    /// Diameters of this species' particles in a fill.
+    pub sizes: SizeDistribution,
+    /// Share of the fill's particle volume (any non-negative weights; they are normalised
+    /// over the species). Default 1.
+    pub volume_fraction: f64,
+}
+
+impl Species {
+    /// A species of density `density` (kg/m³) and sizes `sizes`, volume fraction 1.
+    pub fn new(name: impl Into<String>, density: f64, sizes: SizeDistribution) -> Self {
+        Species { name: name.into(), density, sizes, volume_fraction: 1.0 }
+    }
+    /// The same species with volume-fraction weight `f` (≥ 0) in a fill.
+    pub fn volume_fraction(mut self, f: f64) -> Self {
+        self.volume_fraction = f;
+        self
+    }
+    /// The mean of d³ over the size distribution, m³ (uniform in [a, b]: (b⁴ − a⁴) / 4(b − a)).
+    fn mean_cube(&self) -> f64 {
+        let (a, b) = (self.sizes.min_diameter, self.sizes.max_diameter);
+        if b > a { (b.powi(4) - a.powi(4)) / (4.0 * (b - a)) } else { a * a * a }
+    }
+    /// Checks the species numbered `index`.
+    pub(crate) fn validate(&self, index: usize) -> Result<()> {
+        let who = format!("{index} \"{}\"", self.name);
+        let bad = |field: &'static str, value: f64, range: &str| Error::InvalidSpecies {
+            species: who.clone(),
+            field,
+            value,
+            range: range.to_string(),
+        };
+        if !(self.density.is_finite() && self.density > 0.0 && self.density <= crate::scene::MAX_DENSITY) {
+            return Err(bad("density (kg/m³)", self.density, "(0, 1e6] kg/m³"));
+        }
+        if !(self.volume_fraction.is_finite() && self.volume_fraction >= 0.0) {
+            return Err(bad("volume fraction", self.volume_fraction, "[0, inf)"));
+        }
+        self.sizes.validate().map_err(|e| match e {
+            Error::NotPositive { name, value } | Error::NotFinite { name, value } => bad(name, value, "(0, inf) m"),
+            Error::OutOfLimit { name, value, range } => bad(name, value, &range),
+            e => e,
+        })
+    }
+}
+
+/// Number probabilities of the species in a fill: the volume fractions divided by each
+/// species' mean particle volume, normalised; cumulative.
+fn species_cdf(species: &[Species]) -> Result<Vec<f64>> {
+    let w: Vec<f64> = species.iter().map(|s| s.volume_fraction / s.mean_cube()).collect();
+    let total: f64 = w.iter().sum();
+    if !(total.is_finite() && total > 0.0) {
+        return Err(Error::OutOfRange {
+            name: "sum of the species' volume fractions",
+            value: species.iter().map(|s| s.volume_fraction).sum(),
+            range: "(0, inf): at least one species must have a positive volume fraction",
+        });
+    }
+    let mut acc = 0.0;
+    Ok(w.iter()
+        .map(|x| {
+            acc += x / total;
+            acc
+        })
+        .collect())
+}
+
 /// The paper's initial state: `count` particles on a regular lattice in the lower part of the
 /// container, sizes from the size distribution, random velocities with zero net momentum.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -280,8 +430,10 @@ pub fn sphere_mass(rho: f64, r: f64) -> f64 {
 }
 
 impl Particles {
-    /// Builds storage from explicit initial states; ids are `first_id..`.
-    pub(crate) fn from_inits(inits: &[ParticleInit], density: f64, period: Option<f64>) -> Result<Self> {
+    /// Builds storage from explicit initial states; ids are `0..`. `densities[k]` is the
+    /// density of species k (kg/m³); a particle with its own density may be of a species
+    /// beyond them.
+    pub(crate) fn from_inits(inits: &[ParticleInit], densities: &[f64], period: Option<f64>) -> Result<Self> {
         let n = inits.len();
         let mut p = Particles::with_capacity(n, period);
         for (k, q) in inits.iter().enumerate() {
@@ -295,6 +447,23 @@ impl Particles {
             if !(q.radius.is_finite() && q.radius > 0.0) {
                 return Err(bad("radius", q.radius, "(0, inf) m"));
             }
+            let density = match (q.density, densities.get(usize::from(q.species))) {
+                (Some(rho), _) => {
+                    if !(rho.is_finite() && rho > 0.0 && rho <= crate::scene::MAX_DENSITY) {
+                        return Err(bad("density (kg/m³)", rho, "(0, 1e6] kg/m³"));
+                    }
+                    rho
+                }
+                (None, Some(&rho)) => rho,
+                (None, None) => {
+                    return Err(Error::UnknownSpecies {
+                        id,
+                        species: q.species,
+                        what: "defined in the builder, and the particle has no density of its own",
+                        last: densities.len() as i64 - 1,
+                    });
+                }
+            };
             // Radius and density must give a finite, positive mass and moment of inertia.
             let m = sphere_mass(density, q.radius);
             let inertia = 0.4 * m * q.radius * q.radius;
@@ -352,6 +521,10 @@ impl Particles {
     /// Masses, kg.
     pub fn masses(&self) -> &[f64] {
         &self.masses
+    }
+    /// Species, by index (0 in a one-species scene).
+    pub fn species(&self) -> &[u16] {
+        &self.species
     }
     /// Moment of inertia of particle `i` (solid sphere, 2/5 m r²), kg m².
     pub fn inertia(&self, i: usize) -> f64 {
@@ -451,20 +624,20 @@ const MAX_ENUMERATED_SITES: f64 = 1e8;
 pub(crate) fn lattice_fill<G: Geometry>(
     geometry: &G,
     fill: &Fill,
-    sizes: &SizeDistribution,
-    density: f64,
+    species: &[Species],
     gravity: &Vec3,
     seed: u64,
 ) -> Result<Vec<ParticleInit>> {
-    let r_max = 0.5 * sizes.max_diameter;
-    let spacing = fill.spacing.unwrap_or(1.05 * sizes.max_diameter);
+    let d_max = species.iter().map(|s| s.sizes.max_diameter).fold(0.0, f64::max);
+    let r_max = 0.5 * d_max;
+    let spacing = fill.spacing.unwrap_or(1.05 * d_max);
     check_positive("fill spacing", spacing)?;
     check_finite("fill speed", fill.speed)?;
     // Above a quarter of f64::MAX the width of the sampling range (2 × speed) overflows.
     if !(0.0..=f64::MAX / 4.0).contains(&fill.speed) {
         return Err(Error::OutOfRange { name: "fill speed", value: fill.speed, range: "[0, f64::MAX / 4]" });
     }
-    if spacing < sizes.max_diameter {
+    if spacing < d_max {
         return Err(Error::OutOfRange { name: "fill spacing", value: spacing, range: "[largest diameter, inf)" });
     }
     // The geometry lists every site before the lowest are taken. Decide from the container's
@@ -505,24 +678,33 @@ pub(crate) fn lattice_fill<G: Geometry>(
             reason: format!("in the container at spacing {spacing} m"),
         });
     }
+    // One species draws nothing (the stream, and so the fill, of a one-species scene is that
+    // of drumdem before species); several draw the species of each site first.
+    let cdf = if species.len() > 1 { species_cdf(species)? } else { Vec::new() };
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut out: Vec<ParticleInit> = sites[..fill.count]
         .iter()
         .map(|&x| {
-            let d = sizes.sample(&mut rng);
+            let k = if cdf.is_empty() {
+                0
+            } else {
+                let u: f64 = rng.random();
+                cdf.iter().position(|&c| u < c).unwrap_or(cdf.len() - 1)
+            };
+            let d = species[k].sizes.sample(&mut rng);
             let mut v = Vec3::zeros();
             if fill.speed > 0.0 {
                 for c in v.iter_mut() {
                     *c = rng.random_range(-fill.speed..=fill.speed);
                 }
             }
-            ParticleInit { position: x, velocity: v, angular_velocity: Vec3::zeros(), radius: 0.5 * d }
+            ParticleInit::at_rest(x, 0.5 * d).with_velocity(v).with_species(k as u16)
         })
         .collect();
     // Remove the mean momentum exactly (mass-weighted mean velocity).
     let (mut p, mut m) = (Vec3::zeros(), 0.0);
     for q in &out {
-        let mi = sphere_mass(density, q.radius);
+        let mi = sphere_mass(species[usize::from(q.species)].density, q.radius);
         p += q.velocity * mi;
         m += mi;
     }

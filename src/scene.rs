@@ -23,6 +23,13 @@
 //! friction = 0.7
 //! coulomb_cap = "elastic"    # μ k_n δ_n (the paper); or "total-normal" for μ F_n
 //!
+//! # [[species]]             # optional, any number: then [particles] gives only count,
+//! # name = "small"          # initial_speed_m_s and seed, and each species its own sizes,
+//! # diameter_min_m = 2e-3   # density and share of the fill's volume
+//! # diameter_max_m = 2e-3
+//! # density_kg_m3 = 2500.0
+//! # volume_fraction = 0.5
+//!
 //! [run]
 //! dt_s = 1e-5
 //! gravity_m_s2 = 9.81        # along −y
@@ -65,7 +72,7 @@ use crate::contact::{CoulombCap, LinearSpringDashpot};
 use crate::error::{Error, Result};
 use crate::geometry::{Capped, Drum, Periodic, rpm};
 use crate::math::vec3;
-use crate::particles::{Fill, SizeDistribution};
+use crate::particles::{Fill, SizeDistribution, Species};
 use crate::simulation::SimulationBuilder;
 
 /// How the drum's ends are modelled in a scene file.
@@ -126,6 +133,36 @@ impl Default for ParticleSpec {
             density_kg_m3: 2500.0,
             initial_speed_m_s: 0.05,
             seed: 1,
+        }
+    }
+}
+
+/// One `[[species]]` entry: a species of its own sizes and density, and its share of the
+/// fill's volume. With species, `[particles]` gives only the count, speed and seed.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SpeciesSpec {
+    /// Name.
+    pub name: String,
+    /// Smallest diameter, m.
+    pub diameter_min_m: f64,
+    /// Largest diameter, m.
+    pub diameter_max_m: f64,
+    /// Density, kg/m³.
+    pub density_kg_m3: f64,
+    /// Share of the fill's particle volume (weights, normalised over the species).
+    pub volume_fraction: f64,
+}
+
+impl Default for SpeciesSpec {
+    fn default() -> Self {
+        let p = ParticleSpec::default();
+        SpeciesSpec {
+            name: String::new(),
+            diameter_min_m: p.diameter_min_m,
+            diameter_max_m: p.diameter_max_m,
+            density_kg_m3: p.density_kg_m3,
+            volume_fraction: 1.0,
         }
     }
 }
@@ -205,6 +242,8 @@ pub struct Scene {
     pub contact: ContactSpec,
     /// `[run]`.
     pub run: RunSpec,
+    /// `[[species]]`, in order (species 0, 1, …); empty: one species from `[particles]`.
+    pub species: Vec<SpeciesSpec>,
 }
 
 /// Largest distance a particle may cross per time step at the initial speed, or the shell's
@@ -316,6 +355,20 @@ impl Scene {
             key_err(&key, format!("{} (line {line}, column {column})", e.message().trim()))
         })?;
         scene.validate()?;
+        // With species, the one-species keys of [particles] would be silently unused.
+        if !scene.species.is_empty()
+            && let Ok(table) = text.parse::<toml::Table>()
+            && let Some(p) = table.get("particles").and_then(|p| p.as_table())
+        {
+            for key in ["diameter_min_m", "diameter_max_m", "density_kg_m3"] {
+                if p.contains_key(key) {
+                    return Err(key_err(
+                        &format!("particles.{key}"),
+                        "is given with [[species]], where each species has its own: move it into the species".into(),
+                    ));
+                }
+            }
+        }
         Ok(scene)
     }
 
@@ -377,6 +430,29 @@ impl Scene {
         in_range("contact.friction", c.friction, 0.0, f64::INFINITY, "[0, inf)")?;
         at_most("run.gravity_m_s2", r.gravity_m_s2, -MAX_GRAVITY, MAX_GRAVITY, "m/s²", "about 1000 g")?;
         positive("run.skin_m", r.skin_m)?;
+        if self.species.len() >= 65_535 {
+            return Err(key_err("species", format!("at most 65534 species, got {}", self.species.len())));
+        }
+        for (k, sp) in self.species.iter().enumerate() {
+            let key = |f: &str| format!("species[{k}].{f}");
+            positive(&key("diameter_min_m"), sp.diameter_min_m)?;
+            positive(&key("diameter_max_m"), sp.diameter_max_m)?;
+            if sp.diameter_max_m < sp.diameter_min_m {
+                return Err(key_err(
+                    &key("diameter_max_m"),
+                    format!("must be >= {} = {}, got {}", key("diameter_min_m"), sp.diameter_min_m, sp.diameter_max_m),
+                ));
+            }
+            positive(&key("density_kg_m3"), sp.density_kg_m3)?;
+            at_most(&key("density_kg_m3"), sp.density_kg_m3, 0.0, MAX_DENSITY, "kg/m³", "denser than any material")?;
+            in_range(&key("volume_fraction"), sp.volume_fraction, 0.0, f64::INFINITY, "[0, inf)")?;
+            let v_max = MAX_STEP_FRACTION * sp.diameter_min_m / r.dt_s;
+            let why = "at most 0.1 × the smallest diameter per run.dt_s";
+            at_most("particles.initial_speed_m_s", p.initial_speed_m_s, 0.0, v_max, "m/s", why)?;
+        }
+        if !self.species.is_empty() && self.species.iter().all(|s| s.volume_fraction == 0.0) {
+            return Err(key_err("species", "at least one species needs a volume_fraction > 0".into()));
+        }
         Ok(())
     }
 
@@ -399,11 +475,18 @@ impl Scene {
 
     fn base(&self) -> SimulationBuilder {
         let p = &self.particles;
-        SimulationBuilder::new()
-            .law(self.law())
-            .density(p.density_kg_m3)
-            .sizes(SizeDistribution { min_diameter: p.diameter_min_m, max_diameter: p.diameter_max_m })
-            .fill(Fill { count: p.count, spacing: None, speed: p.initial_speed_m_s })
+        let mut b = SimulationBuilder::new().law(self.law());
+        if self.species.is_empty() {
+            b = b
+                .density(p.density_kg_m3)
+                .sizes(SizeDistribution { min_diameter: p.diameter_min_m, max_diameter: p.diameter_max_m });
+        }
+        for (k, sp) in self.species.iter().enumerate() {
+            let name = if sp.name.is_empty() { format!("species {k}") } else { sp.name.clone() };
+            let sizes = SizeDistribution { min_diameter: sp.diameter_min_m, max_diameter: sp.diameter_max_m };
+            b = b.species(Species::new(name, sp.density_kg_m3, sizes).volume_fraction(sp.volume_fraction));
+        }
+        b.fill(Fill { count: p.count, spacing: None, speed: p.initial_speed_m_s })
             .seed(p.seed)
             .dt(self.run.dt_s)
             .gravity(vec3(0.0, -self.run.gravity_m_s2, 0.0))
@@ -532,5 +615,31 @@ mod tests {
         let err = Scene::from_file(dir.join("missing.toml")).unwrap_err();
         assert_eq!(err.io_kind(), Some(std::io::ErrorKind::NotFound));
         std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn species_tables_build_a_mixture() {
+        let text = "[drum]\nends = \"capped\"\nradius_m = 0.04\nlength_m = 0.04\n[particles]\ncount = 300\n\
+                    [run]\nthreads = 1\ndt_s = 5e-6\n\
+                    [[species]]\nname = \"small\"\ndiameter_min_m = 2e-3\ndiameter_max_m = 2e-3\nvolume_fraction = 0.5\n\
+                    [[species]]\nname = \"large\"\ndiameter_min_m = 4e-3\ndiameter_max_m = 4e-3\n\
+                    density_kg_m3 = 7800.0\nvolume_fraction = 0.5\n";
+        let scene = Scene::from_toml(text).unwrap();
+        assert_eq!(scene.species.len(), 2);
+        let sim = scene.build().unwrap();
+        let p = sim.particles();
+        assert!(p.species().contains(&0) && p.species().contains(&1));
+        let i = p.species().iter().position(|&s| s == 1).unwrap();
+        let m = 7800.0 * 4.0 / 3.0 * std::f64::consts::PI * 2e-3f64.powi(3);
+        assert!((p.masses()[i] / m - 1.0).abs() < 1e-14);
+        // One-species keys beside species, and bad species values, name the key.
+        let err = Scene::from_toml(&text.replace("[run]", "density_kg_m3 = 2000.0\n[run]")).unwrap_err().to_string();
+        assert!(err.contains("particles.density_kg_m3") && err.contains("species"), "{err}");
+        let err =
+            Scene::from_toml(&text.replace("density_kg_m3 = 7800.0", "density_kg_m3 = -1.0")).unwrap_err().to_string();
+        assert!(err.contains("species[1].density_kg_m3"), "{err}");
+        let err =
+            Scene::from_toml(&text.replace("diameter_max_m = 4e-3", "diameter_max_m = 1e-3")).unwrap_err().to_string();
+        assert!(err.contains("species[1].diameter_max_m") && err.contains("0.004"), "{err}");
     }
 }

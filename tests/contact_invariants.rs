@@ -33,8 +33,8 @@ fn pair_state() -> impl Strategy<Value = (Body, Body, Vec3)> {
             let xj = vec3(0.01, -0.02, 0.03);
             let xi = xj + n * (ri + rj + gap);
             (
-                Body { position: xi, velocity: vi, angular_velocity: wi, radius: ri, mass: mi },
-                Body { position: xj, velocity: vj, angular_velocity: wj, radius: rj, mass: mj },
+                Body { position: xi, velocity: vi, angular_velocity: wi, radius: ri, mass: mi, species: 0 },
+                Body { position: xj, velocity: vj, angular_velocity: wj, radius: rj, mass: mj, species: 0 },
                 hist,
             )
         })
@@ -169,7 +169,7 @@ proptest! {
     fn wall_contact_bounds((a, _b, h) in pair_state(), overlap in 1e-7..1e-4f64, wv in v3(0.2)) {
         let l = law();
         let n = vec3(0.0, 1.0, 0.0);
-        let wall = WallContact { wall: WallId(0), normal: n, overlap, wall_velocity: vec3(wv.x, 0.0, wv.z), frictional: true };
+        let wall = WallContact::new(WallId(0), n, overlap, vec3(wv.x, 0.0, wv.z), true);
         let mut hist = h;
         let (f, t) = evaluate_wall(&l, &a, &wall, &mut hist, 1e-5);
         prop_assert!(f.dot(&n) >= 0.0);

@@ -13,10 +13,7 @@ fn an_image_counter_that_would_overflow_stops_the_run_instead_of_wrapping() {
     // (at most 0.1 × period / dt, issue 18) ...
     let fast = SimulationBuilder::new()
         .geometry(Drum::periodic(0.02, 0.02, rpm(10.0)))
-        .add_particle(ParticleInit {
-            velocity: vec3(0.0, 0.0, 1e12),
-            ..ParticleInit::at_rest(vec3(0.0, 0.0, 0.01), 1.5e-3)
-        })
+        .add_particle(ParticleInit::at_rest(vec3(0.0, 0.0, 0.01), 1.5e-3).with_velocity(vec3(0.0, 0.0, 1e12)))
         .dt(1e-5)
         .threads(1)
         .build();

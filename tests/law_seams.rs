@@ -141,6 +141,7 @@ fn a_law_torque_acts_on_both_bodies_oppositely() {
         angular_velocity: vec3(0.0, 0.0, w),
         radius: 1.5e-3,
         mass: 3.5e-5,
+        species: 0,
     };
     let (a, b) = (body(0.0, 5.0), body(2.9e-3, -1.0));
     let plain = evaluate_pair(&LinearSpringDashpot::table1(), &a, &b, &mut Vec3::zeros(), 1e-5);

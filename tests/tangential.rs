@@ -83,19 +83,14 @@ fn release(update: TangentialUpdate, dt: f64, periods: f64, order: usize) -> Vec
     let l = law(update);
     let m = mass();
     let inertia = 0.4 * m * R * R;
-    let wall = WallContact {
-        wall: WallId(0),
-        normal: vec3(0.0, 1.0, 0.0),
-        overlap: OVERLAP,
-        wall_velocity: Vec3::zeros(),
-        frictional: true,
-    };
+    let wall = WallContact::new(WallId(0), vec3(0.0, 1.0, 0.0), OVERLAP, Vec3::zeros(), true);
     let mut body = Body {
         position: vec3(0.0, R - OVERLAP, 0.0),
         velocity: Vec3::zeros(),
         angular_velocity: Vec3::zeros(),
         radius: R,
         mass: m,
+        species: 0,
     };
     let mut spring = vec3(1e-6, 0.0, 0.0);
     let (mut acc, mut alpha) = ([Vec3::zeros(); 4], [Vec3::zeros(); 4]);
@@ -240,8 +235,10 @@ fn pair_state() -> impl Strategy<Value = (Body, Body, Vec3, f64)> {
                 angular_velocity: wa,
                 radius: R,
                 mass: m,
+                species: 0,
             };
-            let b = Body { position: Vec3::zeros(), velocity: vb, angular_velocity: wb, radius: R, mass: m };
+            let b =
+                Body { position: Vec3::zeros(), velocity: vb, angular_velocity: wb, radius: R, mass: m, species: 0 };
             (a, b, spring, dt)
         },
     )

@@ -22,31 +22,13 @@ impl Geometry for Corner {
     fn wall_contacts(&self, x: &Vec3, r: f64, _: &WallClock, mut f: impl FnMut(WallContact)) {
         let still = Vec3::zeros();
         if x.y < r {
-            f(WallContact {
-                wall: WallId(0),
-                normal: vec3(0.0, 1.0, 0.0),
-                overlap: r - x.y,
-                wall_velocity: still,
-                frictional: true,
-            });
+            f(WallContact::new(WallId(0), vec3(0.0, 1.0, 0.0), r - x.y, still, true));
         }
         if x.x < r {
-            f(WallContact {
-                wall: WallId(1),
-                normal: vec3(1.0, 0.0, 0.0),
-                overlap: r - x.x,
-                wall_velocity: still,
-                frictional: true,
-            });
+            f(WallContact::new(WallId(1), vec3(1.0, 0.0, 0.0), r - x.x, still, true));
         }
         if x.z < r {
-            f(WallContact {
-                wall: WallId(2),
-                normal: vec3(0.0, 0.0, 1.0),
-                overlap: r - x.z,
-                wall_velocity: vec3(self.speed, 0.0, 0.0),
-                frictional: false,
-            });
+            f(WallContact::new(WallId(2), vec3(0.0, 0.0, 1.0), r - x.z, vec3(self.speed, 0.0, 0.0), false));
         }
     }
     fn bounds(&self) -> Option<Aabb> {

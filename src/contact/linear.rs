@@ -227,6 +227,10 @@ impl ContactLaw for LinearSpringDashpot {
         (self.kn * k.overlap - cn * vn).max(0.0)
     }
 
+    fn normal_stiffness(&self, _: &Kinematics) -> f64 {
+        self.kn
+    }
+
     fn collision_time(&self, c: &CollisionScale) -> f64 {
         // The classic duration π/ω_d (the longer of the two definitions, as in the paper);
         // a linear contact's duration depends on neither the radius nor the impact speed.

@@ -24,9 +24,15 @@
 //! implements [`ContactLaw`]; the engine calls it through the batched kernels, monomorphised
 //! for the law, so it costs nothing when a scene does not use it.
 
+mod hertz;
 mod linear;
+mod rolling;
+mod table;
 
+pub use hertz::{HertzMindlin, Material};
 pub use linear::{CoulombCap, LinearSpringDashpot, TangentialUpdate, cutoff_collision, project_spring};
+pub use rolling::{ConstantRollingTorque, ElasticPlasticRolling};
+pub use table::PairTable;
 
 use crate::engine::{pair_kernel, wall_kernel};
 use crate::error::Result;
@@ -52,13 +58,17 @@ pub struct Kinematics {
     pub radii: [f64; 2],
     /// Masses m_i and m_j (`f64::INFINITY` for a wall), kg.
     pub masses: [f64; 2],
-    /// Angular velocities ω_i and ω_j (zero for a wall), rad/s: what a rolling-resistance
-    /// law needs.
+    /// Angular velocities ω_i and ω_j, rad/s: what a rolling-resistance law needs. For a
+    /// wall, ω_j is the wall's own ([`crate::geometry::WallContact::wall_angular_velocity`])
+    /// for a law with [`ContactLaw::HAS_TORQUE`], and zero otherwise.
     pub angular_velocities: [Vec3; 2],
     /// Stable particle ids of i and j ([`Kinematics::NO_ID`] for a wall). The engine gathers
     /// them only for a law whose [`ContactLaw::NEEDS_IDS`] is true; otherwise both read
     /// `NO_ID`.
     pub ids: [u32; 2],
+    /// Species of i and j ([`Kinematics::WALL_SPECIES`] for a wall). The engine gathers them
+    /// only for a law whose [`ContactLaw::NEEDS_SPECIES`] is true; otherwise both read 0.
+    pub species: [u16; 2],
     /// For a wall contact, the wall (an index into the geometry's
     /// [`crate::geometry::Geometry::walls`]); `None` for a pair.
     pub wall: Option<crate::geometry::WallId>,
@@ -67,6 +77,8 @@ pub struct Kinematics {
 impl Kinematics {
     /// The id of a wall, or of a body whose id was not gathered.
     pub const NO_ID: u32 = u32::MAX;
+    /// The species a wall reads as in [`Kinematics::species`].
+    pub const WALL_SPECIES: u16 = u16::MAX;
 
     /// A contact with the given normal (unit, from j to i), overlap (m), relative velocity of
     /// the contact points (m/s) and effective mass (kg); radii, masses and spins of the two
@@ -91,6 +103,7 @@ impl Kinematics {
             masses: [f64::NAN; 2],
             angular_velocities: [Vec3::zeros(); 2],
             ids: [Self::NO_ID; 2],
+            species: [0; 2],
             wall: None,
         }
     }
@@ -117,6 +130,25 @@ impl Kinematics {
     /// The same contact between particles with ids `i` and `j`.
     pub fn with_ids(mut self, i: u32, j: u32) -> Self {
         self.ids = [i, j];
+        self
+    }
+
+    /// The same contact between bodies of species `i` and `j` ([`Self::WALL_SPECIES`] for
+    /// a wall).
+    pub fn with_species(mut self, i: u16, j: u16) -> Self {
+        self.species = [i, j];
+        self
+    }
+
+    /// The same contact against a wall: j has infinite radius and mass, no spin, species
+    /// [`Self::WALL_SPECIES`], and is the wall `wall`.
+    pub fn against_wall(mut self, wall: crate::geometry::WallId) -> Self {
+        self.radii[1] = f64::INFINITY;
+        self.masses[1] = f64::INFINITY;
+        self.angular_velocities[1] = Vec3::zeros();
+        self.ids[1] = Self::NO_ID;
+        self.species[1] = Self::WALL_SPECIES;
+        self.wall = Some(wall);
         self
     }
 
@@ -198,6 +230,11 @@ pub trait ContactLaw: Clone + Send + Sync + std::fmt::Debug + 'static {
     /// not gather ids, and they read [`Kinematics::NO_ID`].
     const NEEDS_IDS: bool = false;
 
+    /// Whether the law reads [`Kinematics::species`] (a table of parameters per species
+    /// pair, [`PairTable`]). When false (the default) the engine does not gather species, and
+    /// they read 0.
+    const NEEDS_SPECIES: bool = false;
+
     /// Whether the law returns a torque of its own ([`ContactLaw::force_and_torque`]), as a
     /// rolling-resistance law does. When false (the default) the engine calls
     /// [`ContactLaw::force`] and the only torques are those of the force at the contact point.
@@ -217,6 +254,14 @@ pub trait ContactLaw: Clone + Send + Sync + std::fmt::Debug + 'static {
     /// Normal force magnitude (N) for a frictionless contact (end plates).
     fn normal_force(&self, k: &Kinematics) -> f64;
 
+    /// The normal stiffness of the contact `k`, N/m: k_n of a linear law, 4/3 E* √(R* δ) of
+    /// Hertz–Mindlin; what a rolling spring is scaled by
+    /// ([`ElasticPlasticRolling`]). The default is the secant stiffness
+    /// [`ContactLaw::normal_force`] / δ.
+    fn normal_stiffness(&self, k: &Kinematics) -> f64 {
+        self.normal_force(k) / k.overlap
+    }
+
     /// Duration of a binary collision at the scale `c` (effective mass and radius, impact
     /// speed), s: the time-step check compares dt with this for the lightest particle, against
     /// its twin and against a wall.
@@ -224,6 +269,14 @@ pub trait ContactLaw: Clone + Send + Sync + std::fmt::Debug + 'static {
 
     /// Checks the law's parameters.
     fn validate(&self) -> Result<()>;
+
+    /// Checks that the law covers every species of a scene with `count` species (0..count);
+    /// the builder calls it. The default accepts any count (a law that does not read
+    /// species).
+    fn check_species(&self, count: usize) -> Result<()> {
+        let _ = count;
+        Ok(())
+    }
 }
 
 /// One rigid sphere's state, for evaluating a single contact outside a simulation.
@@ -239,6 +292,8 @@ pub struct Body {
     pub radius: f64,
     /// Mass, kg.
     pub mass: f64,
+    /// Species (0 in a one-species scene); what a [`PairTable`] reads.
+    pub species: u16,
 }
 
 /// Forces and torques of one pair contact.
@@ -273,6 +328,7 @@ pub fn evaluate_pair<L: ContactLaw>(law: &L, a: &Body, b: &Body, history: &mut L
         &b.velocity,
         &a.angular_velocity,
         &b.angular_velocity,
+        [a.species, b.species],
         history,
         dt,
     ) {
@@ -298,6 +354,7 @@ pub fn evaluate_wall<L: ContactLaw>(
         &body.angular_velocity,
         body.mass,
         Kinematics::NO_ID,
+        body.species,
         history,
         dt,
     )

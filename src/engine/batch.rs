@@ -34,6 +34,7 @@ pub fn pair_kernel<L: ContactLaw>(
     vj: &Vec3,
     wi: &Vec3,
     wj: &Vec3,
+    species: [u16; 2],
     history: &mut L::History,
     dt: f64,
 ) -> Option<(Vec3, Vec3, Vec3, f64)> {
@@ -43,7 +44,7 @@ pub fn pair_kernel<L: ContactLaw>(
         }
         return None;
     }
-    Some(contact_kernel(law, d, r, m, vi, vj, wi, wj, history, dt))
+    Some(contact_kernel(law, d, r, m, vi, vj, wi, wj, species, history, dt))
 }
 
 /// The pair kernel for spheres known to overlap ([`touching`]): (force on i, torque on i,
@@ -59,6 +60,7 @@ pub fn contact_kernel<L: ContactLaw>(
     vj: &Vec3,
     wi: &Vec3,
     wj: &Vec3,
+    species: [u16; 2],
     history: &mut L::History,
     dt: f64,
 ) -> (Vec3, Vec3, Vec3, f64) {
@@ -80,6 +82,7 @@ pub fn contact_kernel<L: ContactLaw>(
         masses: [mi, mj],
         angular_velocities: [*wi, *wj],
         ids: [Kinematics::NO_ID; 2],
+        species: if L::NEEDS_SPECIES { species } else { [0; 2] },
         wall: None,
     };
     let (f, tr) = law_force(law, &k, history, dt);
@@ -124,6 +127,8 @@ pub struct ContactBatch {
     pub m: [Lanes; 2],
     /// Particle ids of i and j, gathered only for a law with [`ContactLaw::NEEDS_IDS`].
     pub id: [[u32; LANES]; 2],
+    /// Species of i and j, gathered only for a law with [`ContactLaw::NEEDS_SPECIES`].
+    pub species: [[u16; LANES]; 2],
 }
 
 impl Default for ContactBatch {
@@ -139,6 +144,7 @@ impl Default for ContactBatch {
             r: [one; 2],
             m: [one; 2],
             id: [[Kinematics::NO_ID; LANES]; 2],
+            species: [[0; LANES]; 2],
         }
     }
 }
@@ -233,6 +239,7 @@ fn contact_lane<L: ContactLaw>(
         masses: [mi, mj],
         angular_velocities: [wi, wj],
         ids: if L::NEEDS_IDS { [c.id[0][l], c.id[1][l]] } else { [Kinematics::NO_ID; 2] },
+        species: if L::NEEDS_SPECIES { [c.species[0][l], c.species[1][l]] } else { [0; 2] },
         wall: None,
     };
     let (f, tr) = law_force(law, &k, history, dt);
@@ -271,6 +278,11 @@ pub struct WallBatch {
     pub m: Lanes,
     /// Particle id, gathered only for a law with [`ContactLaw::NEEDS_IDS`].
     pub id: [u32; LANES],
+    /// Particle species, gathered only for a law with [`ContactLaw::NEEDS_SPECIES`].
+    pub species: [u16; LANES],
+    /// Angular velocity of the wall, rad/s, gathered only for a law with
+    /// [`ContactLaw::HAS_TORQUE`] (rolling resistance).
+    pub wall_spin: [Lanes; 3],
     /// The wall of each lane.
     pub wall: [crate::geometry::WallId; LANES],
 }
@@ -288,6 +300,8 @@ impl Default for WallBatch {
             r: [1.0; LANES],
             m: [1.0; LANES],
             id: [Kinematics::NO_ID; LANES],
+            species: [0; LANES],
+            wall_spin: [zero; 3],
             wall: [crate::geometry::WallId(0); LANES],
         }
     }
@@ -360,8 +374,16 @@ fn wall_lane<L: ContactLaw>(
         effective_mass: c.m[l],
         radii: [c.r[l], f64::INFINITY],
         masses: [c.m[l], f64::INFINITY],
-        angular_velocities: [w, Vec3::zeros()],
+        angular_velocities: [
+            w,
+            if L::HAS_TORQUE {
+                Vec3::new(c.wall_spin[0][l], c.wall_spin[1][l], c.wall_spin[2][l])
+            } else {
+                Vec3::zeros()
+            },
+        ],
         ids: [if L::NEEDS_IDS { c.id[l] } else { Kinematics::NO_ID }, Kinematics::NO_ID],
+        species: [if L::NEEDS_SPECIES { c.species[l] } else { 0 }, Kinematics::WALL_SPECIES],
         wall: Some(c.wall[l]),
     };
     let (f, tr) = law_force(law, &k, history, dt);
@@ -394,6 +416,7 @@ pub fn wall_kernel<L: ContactLaw>(
     w: &Vec3,
     mass: f64,
     id: u32,
+    species: u16,
     history: &mut L::History,
     dt: f64,
 ) -> (Vec3, Vec3) {
@@ -407,8 +430,9 @@ pub fn wall_kernel<L: ContactLaw>(
         effective_mass: mass,
         radii: [r, f64::INFINITY],
         masses: [mass, f64::INFINITY],
-        angular_velocities: [*w, Vec3::zeros()],
+        angular_velocities: [*w, if L::HAS_TORQUE { wall.wall_angular_velocity } else { Vec3::zeros() }],
         ids: [id, Kinematics::NO_ID],
+        species: [species, Kinematics::WALL_SPECIES],
         wall: Some(wall.wall),
     };
     if wall.frictional {

@@ -121,6 +121,10 @@ fn piece_forces<L: ContactLaw, G: Geometry>(
             batch.id[0][filled] = s.ids[i];
             batch.id[1][filled] = s.ids[j];
         }
+        if L::NEEDS_SPECIES {
+            batch.species[0][filled] = s.species[i];
+            batch.species[1][filled] = s.species[j];
+        }
         hl[filled] = *h;
         slots[filled] = slot;
         filled += 1;

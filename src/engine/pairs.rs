@@ -95,6 +95,10 @@ pub(super) fn accumulate<L: ContactLaw, G: Geometry>(
                 batch.id[0][filled] = s.ids[lo + il];
                 batch.id[1][filled] = s.ids[lo + jl];
             }
+            if L::NEEDS_SPECIES {
+                batch.species[0][filled] = s.species[lo + il];
+                batch.species[1][filled] = s.species[lo + jl];
+            }
             hl[filled] = hist[q];
             filled += 1;
         }

@@ -51,6 +51,7 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
             radii: &p.radii,
             masses: &p.masses,
             ids: &p.ids,
+            species: &p.species,
             blocks,
             boundary: &self.boundary,
             boundary_start: &self.boundary_start,
@@ -174,6 +175,8 @@ pub(super) struct Shared<'a, L, G> {
     pub(super) masses: &'a [f64],
     /// Particle ids (gathered into the batches only for a law with `NEEDS_IDS`).
     pub(super) ids: &'a [u32],
+    /// Particle species (gathered only for a law with `NEEDS_SPECIES`).
+    pub(super) species: &'a [u16],
     pub(super) blocks: &'a [(u32, u32)],
     pub(super) boundary: &'a [u32],
     pub(super) boundary_start: &'a [u32],

@@ -106,6 +106,14 @@ pub(super) fn accumulate<L: ContactLaw, G: Geometry>(
                 if L::NEEDS_IDS {
                     wb.id[pending] = s.ids[lo + il];
                 }
+                if L::NEEDS_SPECIES {
+                    wb.species[pending] = s.species[lo + il];
+                }
+                if L::HAS_TORQUE {
+                    for a in 0..3 {
+                        wb.wall_spin[a][pending] = c.wall_angular_velocity[a];
+                    }
+                }
                 whl[pending] = wh[il * slots + k];
                 wl[pending] = il;
                 wk[pending] = il * slots + k;
@@ -131,7 +139,8 @@ pub(super) fn accumulate<L: ContactLaw, G: Geometry>(
                         _ => &mut scratch,
                     };
                     let id = if L::NEEDS_IDS { s.ids[lo + il] } else { crate::contact::Kinematics::NO_ID };
-                    let (wf, wt) = wall_kernel(wall_law, &c, r, &v[il], &o[il], m, id, h, dt);
+                    let sp = if L::NEEDS_SPECIES { s.species[lo + il] } else { 0 };
+                    let (wf, wt) = wall_kernel(wall_law, &c, r, &v[il], &o[il], m, id, sp, h, dt);
                     *fi += wf;
                     *ti += wt;
                     w |= c.overlap > frac * r;

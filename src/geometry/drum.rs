@@ -143,6 +143,7 @@ impl<E: Ends> Geometry for Drum<E> {
                     overlap,
                     wall_velocity: vec3(-self.omega * py, self.omega * px, 0.0),
                     frictional: true,
+                    wall_angular_velocity: vec3(0.0, 0.0, self.omega),
                 });
             }
         }
@@ -155,6 +156,7 @@ impl<E: Ends> Geometry for Drum<E> {
                     overlap: low,
                     wall_velocity: Vec3::zeros(),
                     frictional: false,
+                    wall_angular_velocity: Vec3::zeros(),
                 });
             }
             let high = x.z + r - self.length;
@@ -165,6 +167,7 @@ impl<E: Ends> Geometry for Drum<E> {
                     overlap: high,
                     wall_velocity: Vec3::zeros(),
                     frictional: false,
+                    wall_angular_velocity: Vec3::zeros(),
                 });
             }
         }

@@ -74,7 +74,11 @@ pub struct SurfaceMesh {
 }
 
 /// One particle–wall contact, as the geometry sees it.
+///
+/// Built with [`WallContact::new`] (and [`WallContact::with_angular_velocity`] for a
+/// rotating wall).
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub struct WallContact {
     /// Which wall (an index into the geometry's [`Geometry::walls`]).
     pub wall: WallId,
@@ -87,6 +91,25 @@ pub struct WallContact {
     /// Whether the wall exerts friction (the shell) or only a normal force (end plates); the
     /// same as the wall's [`Wall::frictional`].
     pub frictional: bool,
+    /// Angular velocity of the wall, rad/s (the drum's Ω ẑ for the shell; zero for a wall
+    /// that does not turn): what a rolling-resistance law measures the particle's rolling
+    /// against.
+    pub wall_angular_velocity: Vec3,
+}
+
+impl WallContact {
+    /// A contact with wall `wall`: unit normal from the wall into the particle, overlap (m),
+    /// velocity of the wall material at the contact point (m/s), whether the wall is
+    /// frictional; the wall does not turn.
+    pub fn new(wall: WallId, normal: Vec3, overlap: f64, wall_velocity: Vec3, frictional: bool) -> Self {
+        WallContact { wall, normal, overlap, wall_velocity, frictional, wall_angular_velocity: Vec3::zeros() }
+    }
+
+    /// The same contact with a wall turning at `omega` (rad/s).
+    pub fn with_angular_velocity(mut self, omega: Vec3) -> Self {
+        self.wall_angular_velocity = omega;
+        self
+    }
 }
 
 /// The form of a geometry's minimum-image convention ([`Geometry::min_image_kind`]).
@@ -135,13 +158,7 @@ pub struct Aabb {
 ///     }
 ///     fn wall_contacts(&self, x: &Vec3, r: f64, _: &WallClock, mut f: impl FnMut(WallContact)) {
 ///         if x.y < r {
-///             f(WallContact {
-///                 wall: WallId(0),
-///                 normal: vec3(0.0, 1.0, 0.0),
-///                 overlap: r - x.y,
-///                 wall_velocity: Vec3::zeros(),
-///                 frictional: true,
-///             });
+///             f(WallContact::new(WallId(0), vec3(0.0, 1.0, 0.0), r - x.y, Vec3::zeros(), true));
 ///         }
 ///     }
 ///     fn bounds(&self) -> Option<Aabb> {

@@ -8,7 +8,7 @@ use crate::error::{Error, Result, check_finite, check_positive};
 use crate::geometry::{FreeSpace, Geometry};
 use crate::integrator::{AdamsBashforth3, Integrator};
 use crate::math::Vec3;
-use crate::particles::{Fill, ParticleInit, Particles, SizeDistribution, lattice_fill};
+use crate::particles::{Fill, ParticleInit, Particles, SizeDistribution, Species, lattice_fill};
 use crate::scene::MAX_DENSITY;
 
 /// Largest axial distance a particle may cover in one time step in a periodic geometry, as
@@ -140,8 +140,9 @@ pub struct SimulationBuilder<
     law: L,
     wall_law: Option<L>,
     integrator: I,
-    density: f64,
-    sizes: SizeDistribution,
+    density: Option<f64>,
+    sizes: Option<SizeDistribution>,
+    species: Vec<Species>,
     fill: Option<Fill>,
     explicit: Vec<ParticleInit>,
     gravity: Vec3,
@@ -172,8 +173,9 @@ impl SimulationBuilder {
             law: LinearSpringDashpot::table1(),
             wall_law: None,
             integrator: AdamsBashforth3::new(),
-            density: 2500.0,
-            sizes: SizeDistribution::table1(),
+            density: None,
+            sizes: None,
+            species: Vec::new(),
             fill: None,
             explicit: Vec::new(),
             gravity: TABLE1_GRAVITY,
@@ -207,6 +209,7 @@ impl<L: ContactLaw, G: Geometry, I: Integrator + Clone> SimulationBuilder<L, G, 
             integrator: self.integrator,
             density: self.density,
             sizes: self.sizes,
+            species: self.species,
             fill: self.fill,
             explicit: self.explicit,
             gravity: self.gravity,
@@ -235,6 +238,7 @@ impl<L: ContactLaw, G: Geometry, I: Integrator + Clone> SimulationBuilder<L, G, 
             integrator: self.integrator,
             density: self.density,
             sizes: self.sizes,
+            species: self.species,
             fill: self.fill,
             explicit: self.explicit,
             gravity: self.gravity,
@@ -260,6 +264,7 @@ impl<L: ContactLaw, G: Geometry, I: Integrator + Clone> SimulationBuilder<L, G, 
             integrator,
             density: self.density,
             sizes: self.sizes,
+            species: self.species,
             fill: self.fill,
             explicit: self.explicit,
             gravity: self.gravity,
@@ -283,15 +288,26 @@ impl<L: ContactLaw, G: Geometry, I: Integrator + Clone> SimulationBuilder<L, G, 
         self.wall_law_dropped = false;
         self
     }
-    /// Particle density, kg/m³, in (0, [`crate::scene::MAX_DENSITY`]] (1e6 kg/m³, far
-    /// above any material: larger densities give masses and forces that overflow).
+    /// Particle density of a one-species scene, kg/m³, in (0, [`crate::scene::MAX_DENSITY`]]
+    /// (1e6 kg/m³, far above any material: larger densities give masses and forces that
+    /// overflow). Default 2500 kg/m³. With [`Self::species`], each species has its own and
+    /// [`Self::build`] refuses this one.
     pub fn density(mut self, rho: f64) -> Self {
-        self.density = rho;
+        self.density = Some(rho);
         self
     }
-    /// Size distribution used by [`Self::fill`].
+    /// Size distribution used by [`Self::fill`] in a one-species scene (default: Table 1's).
+    /// With [`Self::species`], each species has its own and [`Self::build`] refuses this one.
     pub fn sizes(mut self, sizes: SizeDistribution) -> Self {
-        self.sizes = sizes;
+        self.sizes = Some(sizes);
+        self
+    }
+    /// Adds a species (numbered 0, 1, … in the order added): its density, its sizes and its
+    /// share of the fill by volume ([`Species`]). Without any, the scene has one species,
+    /// of [`Self::density`] and [`Self::sizes`]. Particles added with
+    /// [`Self::add_particle`] name their species ([`ParticleInit::with_species`]).
+    pub fn species(mut self, species: Species) -> Self {
+        self.species.push(species);
         self
     }
     /// Fills the container with a lattice of particles (after any explicit particles). In a
@@ -383,14 +399,46 @@ impl<L: ContactLaw, G: Geometry, I: Integrator + Clone> SimulationBuilder<L, G, 
         self.law.validate()?;
         let wall_law = self.wall_law.clone().unwrap_or_else(|| self.law.clone());
         wall_law.validate()?;
-        check_positive("density", self.density)?;
-        if self.density > MAX_DENSITY {
-            return Err(Error::OutOfRange {
-                name: "density (kg/m³)",
-                value: self.density,
-                range: "(0, 1e6] kg/m³ (scene::MAX_DENSITY; osmium, the densest element, is 22 590 kg/m³)",
-            });
-        }
+        // The species: those given, or one of `density` and `sizes`.
+        let species = if self.species.is_empty() {
+            let density = self.density.unwrap_or(2500.0);
+            check_positive("density", density)?;
+            if density > MAX_DENSITY {
+                return Err(Error::OutOfRange {
+                    name: "density (kg/m³)",
+                    value: density,
+                    range: "(0, 1e6] kg/m³ (scene::MAX_DENSITY; osmium, the densest element, is 22 590 kg/m³)",
+                });
+            }
+            vec![Species::new("default", density, self.sizes.unwrap_or_else(SizeDistribution::table1))]
+        } else {
+            if let Some(rho) = self.density {
+                return Err(Error::OutOfLimit {
+                    name: "builder density (kg/m³)",
+                    value: rho,
+                    range: "none: with species() each species has its own density; drop density()".into(),
+                });
+            }
+            if let Some(d) = self.sizes {
+                return Err(Error::OutOfLimit {
+                    name: "builder sizes' largest diameter (m)",
+                    value: d.max_diameter,
+                    range: "none: with species() each species has its own sizes; drop sizes()".into(),
+                });
+            }
+            if self.species.len() >= usize::from(crate::contact::Kinematics::WALL_SPECIES) {
+                return Err(Error::OutOfRange {
+                    name: "number of species",
+                    value: self.species.len() as f64,
+                    range: "[1, 65534]",
+                });
+            }
+            for (k, sp) in self.species.iter().enumerate() {
+                sp.validate(k)?;
+            }
+            self.species.clone()
+        };
+        let densities: Vec<f64> = species.iter().map(|s| s.density).collect();
         check_positive("time step dt", self.dt)?;
         // In a periodic geometry, no particle may cross a set fraction of the period in one
         // step (the image counter and the minimum image assume far less).
@@ -427,21 +475,29 @@ impl<L: ContactLaw, G: Geometry, I: Integrator + Clone> SimulationBuilder<L, G, 
             return Err(Error::NoParticles);
         }
         // Explicit particles are checked first, then the geometry for the largest size.
-        let mut particles = Particles::from_inits(&self.explicit, self.density, self.geometry.period())?;
+        let mut particles = Particles::from_inits(&self.explicit, &densities, self.geometry.period())?;
         let mut r_max = particles.radii.iter().copied().fold(0.0, f64::max);
         if self.fill.is_some() {
-            self.sizes.validate()?;
-            r_max = r_max.max(0.5 * self.sizes.max_diameter);
+            for sp in &species {
+                if self.species.is_empty() {
+                    sp.sizes.validate()?;
+                }
+                r_max = r_max.max(0.5 * sp.sizes.max_diameter);
+            }
         }
         self.geometry.validate(r_max, 2.0 * r_max + self.skin)?;
         if let Some(fill) = &self.fill {
             let mut inits = self.explicit.clone();
-            inits.extend(lattice_fill(&self.geometry, fill, &self.sizes, self.density, &self.gravity, self.seed)?);
-            particles = Particles::from_inits(&inits, self.density, self.geometry.period())?;
+            inits.extend(lattice_fill(&self.geometry, fill, &species, &self.gravity, self.seed)?);
+            particles = Particles::from_inits(&inits, &densities, self.geometry.period())?;
         }
         if particles.is_empty() {
             return Err(Error::NoParticles);
         }
+        // The laws must cover every species present (a table of parameters per pair).
+        let species_count = particles.species.iter().map(|&s| usize::from(s) + 1).max().unwrap_or(1).max(species.len());
+        self.law.check_species(species_count)?;
+        wall_law.check_species(species_count)?;
         for (k, q) in self.explicit.iter().enumerate() {
             if !self.geometry.contains(&q.position) {
                 let x = q.position;

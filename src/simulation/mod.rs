@@ -345,7 +345,9 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
     /// integrator history, bytes.
     pub fn memory_bytes(&self) -> usize {
         let p = &self.particles;
-        let per_particle = 4 + 8 * 24 + 3 * 8 + 4 + 4;
+        // ids, 8 vectors (the 5 columns and 3 of the engine), 3 scalars, images, the sort key,
+        // and the species (u16).
+        let per_particle = 4 + 8 * 24 + 3 * 8 + 4 + 4 + 2;
         p.len() * per_particle + self.engine.memory_bytes() + self.integrator.memory_bytes()
     }
 }

@@ -427,7 +427,14 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
                     return Err(bad("axial velocity (m/s)", vz, range));
                 }
             }
+            if p.species[i] == crate::contact::Kinematics::WALL_SPECIES {
+                return Err(bad("species", f64::from(p.species[i]), "[0, 65534]".into()));
+            }
         }
+        // The laws must cover every species in the file.
+        let count = p.species.iter().map(|&s| usize::from(s) + 1).max().unwrap_or(1);
+        self.engine.law.check_species(count)?;
+        self.engine.wall_law.check_species(count)?;
         Ok(())
     }
 
@@ -607,6 +614,18 @@ mod tests {
     use crate::particles::Fill;
     use crate::simulation::SimulationBuilder;
 
+    /// The payload of a version-3 file of `n` particles without its species column (the last
+    /// particle column): a version-2 payload.
+    fn without_species(v3: &[u8], n: usize) -> Vec<u8> {
+        let payload = crate::checkpoint::payload(v3);
+        let fp_len = u64::from_le_bytes(payload[..8].try_into().unwrap()) as usize;
+        // Header (fingerprint, step, time, angle), then 11 length-prefixed columns of 160 bytes
+        // per particle before the species.
+        let at = 8 + fp_len + 24 + 11 * 8 + 160 * n;
+        assert_eq!(u64::from_le_bytes(payload[at..at + 8].try_into().unwrap()), n as u64);
+        [&payload[..at], &payload[at + 8 + 4 * n..]].concat()
+    }
+
     #[test]
     fn format_version_1_checkpoints_still_load() {
         // Version 1 had no shell angle after (step, time): strip it from a version-2 file,
@@ -620,7 +639,8 @@ mod tests {
         };
         let mut a = b().build().unwrap();
         a.run_steps(200).unwrap();
-        let v2 = a.checkpoint_bytes();
+        let v3 = a.checkpoint_bytes();
+        let v2 = crate::checkpoint::writer_from(&without_species(&v3, a.particles().len())).finish_as(2);
         let payload = crate::checkpoint::payload(&v2);
         let fp_len = u64::from_le_bytes(payload[..8].try_into().unwrap()) as usize;
         let at = 8 + fp_len + 16;
@@ -635,5 +655,30 @@ mod tests {
         let mut d = b().build().unwrap();
         d.restore_bytes(&v2).unwrap();
         assert_eq!(d.phase(), a.phase());
+    }
+
+    #[test]
+    fn format_version_2_checkpoints_load_with_species_0() {
+        // Version 2 had no species column (the last particle column): cut it out of a
+        // version-3 file, frame it as version 2, and restore (the campaign's checkpoints are
+        // version 2).
+        let b = || {
+            SimulationBuilder::new()
+                .geometry(Drum::periodic(0.02, 0.03, rpm(10.0)))
+                .fill(Fill::lattice(100))
+                .seed(5)
+                .threads(1)
+        };
+        let mut a = b().build().unwrap();
+        a.run_steps(150).unwrap();
+        let v3 = a.checkpoint_bytes();
+        let v2 = crate::checkpoint::writer_from(&without_species(&v3, a.particles().len())).finish_as(2);
+        let mut c = b().build().unwrap();
+        c.restore_bytes(&v2).unwrap();
+        assert_eq!(c.state_hash(), a.state_hash());
+        assert!(c.particles().species().iter().all(|&s| s == 0));
+        c.run_steps(50).unwrap();
+        a.run_steps(50).unwrap();
+        assert_eq!(c.state_hash(), a.state_hash());
     }
 }

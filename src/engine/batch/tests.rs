@@ -32,8 +32,8 @@ fn pair_state() -> impl Strategy<Value = (Body, Body, Vec3)> {
             let xj = vec3(0.01, -0.02, 0.03);
             let xi = xj + n * (ri + rj + gap);
             (
-                Body { position: xi, velocity: vi, angular_velocity: wi, radius: ri, mass: mi },
-                Body { position: xj, velocity: vj, angular_velocity: wj, radius: rj, mass: mj },
+                Body { position: xi, velocity: vi, angular_velocity: wi, radius: ri, mass: mi, species: 0 },
+                Body { position: xj, velocity: vj, angular_velocity: wj, radius: rj, mass: mj, species: 0 },
                 hist,
             )
         })
@@ -89,7 +89,7 @@ fn batched_kernels_match_the_scalar_kernels_bit_for_bit() {
                 .map(|(a, b, _)| {
                     let n = (a.position - b.position).normalize();
                     let overlap = a.radius + b.radius - (a.position - b.position).norm();
-                    WallContact { wall: WallId(0), normal: n, overlap, wall_velocity: b.velocity, frictional: true }
+                    WallContact::new(WallId(0), n, overlap, b.velocity, true)
                 })
                 .collect();
             for (l, ((a, _, h), c)) in states.iter().zip(&walls).enumerate() {

@@ -1,0 +1,157 @@
+//! The bed angle of the reference drum against the rolling friction coefficient.
+//!
+//! ```text
+//! cargo run --release --example rolling_angle -- [--mu-r 0,0.05,0.1,0.2] [--settle S]
+//!       [--measure S] [--length M] [--model cdt|epsd2] [--threads N] [--out DIR]
+//! ```
+//! A periodic slice of the reference drum (radius 0.05 m, Table 1 particles at the paper's
+//! fill level: 11 220 × length / 0.152 of them, length 0.03 m by default), Table 1's law with
+//! rolling resistance (`ConstantRollingTorque`, or `ElasticPlasticRolling` with
+//! `--model epsd2`), 10 rpm. For each μ_r it turns the drum for `--settle` seconds
+//! (default 2), then samples the bed angle every 0.01 s for `--measure` seconds (default 4)
+//! and reports the mean with its standard error by batch means (batches of 0.5 s, longer
+//! than the angle's correlation time at 10 rpm). Writes `rolling_angle.csv` and
+//! `rolling_angle.svg` to `DIR` (default `out/rolling_angle`).
+
+use std::fmt::Write;
+use std::time::Instant;
+
+use drumdem::contact::{ConstantRollingTorque, ElasticPlasticRolling};
+use drumdem::prelude::*;
+use plotters::prelude::*;
+
+struct Args {
+    mu_r: Vec<f64>,
+    settle: f64,
+    measure: f64,
+    length: f64,
+    epsd2: bool,
+    threads: usize,
+    out: std::path::PathBuf,
+}
+
+fn parse() -> Result<Args, String> {
+    let mut a = Args {
+        mu_r: vec![0.0, 0.05, 0.1, 0.2],
+        settle: 2.0,
+        measure: 4.0,
+        length: 0.03,
+        epsd2: false,
+        threads: 0,
+        out: "out/rolling_angle".into(),
+    };
+    let mut it = std::env::args().skip(1);
+    while let Some(flag) = it.next() {
+        let mut value = || it.next().ok_or(format!("{flag} needs a value"));
+        let num = |v: String, what: &str| v.parse::<f64>().map_err(|e| format!("{what}: {e}"));
+        match flag.as_str() {
+            "--mu-r" => a.mu_r = value()?.split(',').map(|x| num(x.to_string(), "--mu-r")).collect::<Result<_, _>>()?,
+            "--settle" => a.settle = num(value()?, "--settle")?,
+            "--measure" => a.measure = num(value()?, "--measure")?,
+            "--length" => a.length = num(value()?, "--length")?,
+            "--model" => {
+                a.epsd2 = match value()?.as_str() {
+                    "cdt" => false,
+                    "epsd2" => true,
+                    other => return Err(format!("--model: {other}: expected cdt or epsd2")),
+                }
+            }
+            "--threads" => a.threads = value()?.parse().map_err(|e| format!("--threads: {e}"))?,
+            "--out" => a.out = value()?.into(),
+            other => return Err(format!("unknown argument {other}")),
+        }
+    }
+    if !(a.settle >= 0.0 && a.measure >= 1.0 && a.length > 0.0) {
+        return Err("--settle must be >= 0, --measure >= 1 s (two batches of 0.5 s), --length > 0".into());
+    }
+    if let Some(m) = a.mu_r.iter().find(|m| !(m.is_finite() && **m >= 0.0)) {
+        return Err(format!("--mu-r: {m} is outside [0, inf)"));
+    }
+    Ok(a)
+}
+
+/// Mean bed angle (°) and its standard error by batch means, from samples every 0.01 s.
+fn run<L: ContactLaw>(a: &Args, law: L) -> drumdem::Result<(f64, f64, f64)> {
+    let count = (11_220.0 * a.length / 0.152).round() as usize;
+    let mut sim = SimulationBuilder::new()
+        .geometry(Drum::periodic(0.05, a.length, rpm(10.0)))
+        .law(law)
+        .fill(Fill::lattice(count))
+        .seed(1)
+        .threads(a.threads)
+        .build()?;
+    let t = Instant::now();
+    sim.run_for(a.settle)?;
+    let mut angles = Vec::new();
+    let end = sim.time() + a.measure;
+    while sim.time() < end - 1e-9 {
+        sim.run_for(0.01)?;
+        angles.push(bed_angle_degrees(sim.particles()));
+    }
+    let batch = 50; // 0.5 s
+    let means: Vec<f64> = angles.chunks_exact(batch).map(|c| c.iter().sum::<f64>() / batch as f64).collect();
+    let k = means.len() as f64;
+    let mean = means.iter().sum::<f64>() / k;
+    let var = means.iter().map(|m| (m - mean).powi(2)).sum::<f64>() / (k - 1.0);
+    Ok((mean, (var / k).sqrt(), t.elapsed().as_secs_f64()))
+}
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let a = parse().map_err(|e| {
+        eprintln!("error: {e}");
+        std::process::exit(2);
+    })?;
+    let model = if a.epsd2 { "epsd2" } else { "cdt" };
+    let mut csv = String::new();
+    writeln!(csv, "model,mu_r,bed_angle_deg,standard_error_deg,wall_s")?;
+    println!("| model | μ_r | bed angle (°) | standard error (°) | wall time (s) |");
+    println!("|---|---|---|---|---|");
+    let mut pts = Vec::new();
+    for &mu_r in &a.mu_r {
+        let law = LinearSpringDashpot::table1();
+        let (m, se, wall) = if a.epsd2 {
+            run(&a, ElasticPlasticRolling::new(law, mu_r))?
+        } else {
+            run(&a, ConstantRollingTorque::new(law, mu_r))?
+        };
+        println!("| {model} | {mu_r} | {m:.2} | {se:.2} | {wall:.0} |");
+        writeln!(csv, "{model},{mu_r},{m},{se},{wall}")?;
+        pts.push((mu_r, m, se));
+    }
+    std::fs::create_dir_all(&a.out)?;
+    drumdem::fs::write_atomic(a.out.join("rolling_angle.csv"), csv.as_bytes())?;
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (640, 420)).into_drawing_area();
+        root.fill(&WHITE)?;
+        let x_max = pts.iter().map(|p| p.0).fold(0.0, f64::max).max(0.01) * 1.1;
+        let y_lo = pts.iter().map(|p| p.1 - 2.0 * p.2).fold(f64::INFINITY, f64::min) - 1.0;
+        let y_hi = pts.iter().map(|p| p.1 + 2.0 * p.2).fold(f64::NEG_INFINITY, f64::max) + 1.0;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(
+                format!("Bed angle against rolling friction ({model}), reference drum slice, 10 rpm"),
+                ("sans-serif", 16),
+            )
+            .margin(12)
+            .x_label_area_size(42)
+            .y_label_area_size(56)
+            .build_cartesian_2d(0.0..x_max, y_lo..y_hi)?;
+        chart
+            .configure_mesh()
+            .x_desc("rolling friction coefficient μ_r")
+            .y_desc("dynamic bed angle (°)")
+            .x_label_formatter(&|x| format!("{x:.2}"))
+            .y_label_formatter(&|y| format!("{y:.0}"))
+            .draw()?;
+        chart
+            .draw_series(pts.iter().map(|&(x, y, se)| {
+                PathElement::new(vec![(x, y - 2.0 * se), (x, y + 2.0 * se)], BLACK.stroke_width(1))
+            }))?;
+        chart.draw_series(LineSeries::new(pts.iter().map(|p| (p.0, p.1)), BLUE.stroke_width(2)))?;
+        chart.draw_series(pts.iter().map(|p| Circle::new((p.0, p.1), 4, BLUE.filled())))?;
+        root.present()?;
+    }
+    drumdem::fs::write_atomic(a.out.join("rolling_angle.svg"), svg.as_bytes())?;
+    println!("error bars: ±2 standard errors (batch means of 0.5 s); wrote {}", a.out.display());
+    Ok(())
+}

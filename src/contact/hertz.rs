@@ -1,0 +1,273 @@
+//! Hertz–Mindlin with tangential history, as LIGGGHTS' `pair_style gran model hertz
+//! tangential history` defines it, and the material properties it is built from.
+
+use super::{CollisionScale, ContactLaw, Kinematics, TangentialUpdate, project_spring};
+use crate::error::{Error, Result};
+use crate::math::Vec3;
+
+/// Elastic and frictional properties of one material: a species, or the walls.
+///
+/// ```
+/// use drumdem::contact::{HertzMindlin, Material};
+/// let glass = Material::new("glass", 5e6, 0.45, 0.8, 0.5); // softened, as DEM studies do
+/// let steel = Material::new("steel", 2e8, 0.3, 0.8, 0.5);
+/// let pair = HertzMindlin::mixed(&glass, &glass)?;
+/// let wall = HertzMindlin::mixed(&glass, &steel)?;
+/// assert!(wall.effective_youngs_modulus() > pair.effective_youngs_modulus());
+/// // Bad input names the material, the parameter and its range.
+/// let bad = Material::new("rubber", 1e6, 0.7, 0.8, 0.5);
+/// let err = HertzMindlin::mixed(&bad, &steel).unwrap_err().to_string();
+/// assert!(err.contains("rubber") && err.contains("Poisson") && err.contains("(-1, 0.5)"), "{err}");
+/// # Ok::<(), drumdem::Error>(())
+/// ```
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub struct Material {
+    /// Name, for messages.
+    pub name: String,
+    /// Young's modulus E, Pa (> 0).
+    pub youngs_modulus: f64,
+    /// Poisson ratio ν, in (−1, 0.5).
+    pub poisson_ratio: f64,
+    /// Coefficient of restitution e, in (0, 1].
+    pub restitution: f64,
+    /// Coulomb friction coefficient μ (≥ 0).
+    pub friction: f64,
+}
+
+impl Material {
+    /// A material of Young's modulus `youngs_modulus` (Pa), Poisson ratio `poisson_ratio`,
+    /// restitution `restitution` and friction `friction`.
+    pub fn new(
+        name: impl Into<String>,
+        youngs_modulus: f64,
+        poisson_ratio: f64,
+        restitution: f64,
+        friction: f64,
+    ) -> Self {
+        Material { name: name.into(), youngs_modulus, poisson_ratio, restitution, friction }
+    }
+
+    /// Checks the material, naming it in errors.
+    pub fn validate(&self) -> Result<()> {
+        let bad = |field: &'static str, value: f64, range: &str| Error::InvalidPair {
+            pair: format!("material \"{}\"", self.name),
+            field,
+            value,
+            range: range.to_string(),
+        };
+        if !(self.youngs_modulus.is_finite() && self.youngs_modulus > 0.0) {
+            return Err(bad("Young's modulus E (Pa)", self.youngs_modulus, "(0, inf) Pa"));
+        }
+        if !(self.poisson_ratio > -1.0 && self.poisson_ratio < 0.5) {
+            return Err(bad("Poisson ratio", self.poisson_ratio, "(-1, 0.5)"));
+        }
+        check_restitution(&bad, self.restitution)?;
+        if !(self.friction.is_finite() && self.friction >= 0.0) {
+            return Err(bad("friction coefficient mu", self.friction, "[0, inf)"));
+        }
+        Ok(())
+    }
+}
+
+fn check_restitution<F: Fn(&'static str, f64, &str) -> Error>(bad: &F, e: f64) -> Result<()> {
+    if !(e > 0.0 && e <= 1.0) {
+        return Err(bad("coefficient of restitution e", e, "(0, 1]"));
+    }
+    Ok(())
+}
+
+/// Hertz–Mindlin with tangential history: LIGGGHTS' `pair_style gran model hertz tangential
+/// history` (with `limitForce on`: no attractive normal force).
+///
+/// With the overlap δ, R* = r_i r_j/(r_i + r_j) (r_i against a wall), m* = m_i m_j/(m_i + m_j)
+/// (m_i against a wall), and E*, G* the effective moduli of the pair:
+///
+/// * normal: F_n = max(0, k_n δ − γ_n v_n), k_n = 4/3 E* √(R* δ), γ_n = −2 √(5/6) β
+///   √(S_n m*), S_n = 2 E* √(R* δ);
+/// * tangential: a spring **δ**_t = ∫ **v**_t dt kept per contact (rotated into the tangent
+///   plane each step, like [`super::LinearSpringDashpot`]'s), stiffness
+///   k_t = S_t = 8 G* √(R* δ), damping γ_t = −2 √(5/6) β √(S_t m*); the spring force
+///   k_t |**δ**_t| is limited to μ F_n (the spring truncated to the limit, and then no
+///   damping, as LIGGGHTS does), otherwise **F**_t = −k_t **δ**_t − γ_t **v**_t;
+/// * β = ln e / √(ln² e + π²) from the coefficient of restitution e.
+///
+/// The closed forms of an undamped Hertz impact at speed v (tested in
+/// `tests/hertz.rs`): contact time 2.868 (m*²/(R* E*² v))^(1/5), largest overlap
+/// (15 m* v²/(16 E* √R*))^(2/5), peak force 4/3 E* √R* δ_max^(3/2).
+///
+/// ```
+/// use drumdem::prelude::*;
+/// use drumdem::contact::{HertzMindlin, Material};
+/// let glass = Material::new("glass", 5e6, 0.45, 0.9, 0.5);
+/// let steel = Material::new("steel", 2e8, 0.3, 0.9, 0.5);
+/// let mut sim = SimulationBuilder::new()
+///     .geometry(Drum::capped(0.03, 0.03, rpm(10.0)))
+///     .law(HertzMindlin::mixed(&glass, &glass)?)
+///     .wall_law(HertzMindlin::mixed(&glass, &steel)?)
+///     .fill(Fill::lattice(200))
+///     .threads(1)
+///     .build()?;
+/// sim.run_steps(100)?;
+/// # Ok::<(), drumdem::Error>(())
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HertzMindlin {
+    /// E*, Pa.
+    e_star: f64,
+    /// G*, Pa.
+    g_star: f64,
+    /// Coefficient of restitution e.
+    restitution: f64,
+    /// Friction coefficient μ.
+    mu: f64,
+    /// −2 √(5/6) β (≥ 0), from e.
+    damping: f64,
+    /// How the tangential spring advances.
+    tangential: TangentialUpdate,
+}
+
+impl HertzMindlin {
+    /// The law of a pair with effective Young's modulus `e_star` (Pa), effective shear
+    /// modulus `g_star` (Pa), restitution `restitution` and friction `mu`; the tangential
+    /// spring advanced by the midpoint update ([`TangentialUpdate::Midpoint`]).
+    pub fn new(e_star: f64, g_star: f64, restitution: f64, mu: f64) -> Self {
+        let l = restitution.ln();
+        let beta = l / (l * l + std::f64::consts::PI * std::f64::consts::PI).sqrt();
+        HertzMindlin {
+            e_star,
+            g_star,
+            restitution,
+            mu,
+            damping: -2.0 * (5.0f64 / 6.0).sqrt() * beta,
+            tangential: TangentialUpdate::Midpoint,
+        }
+    }
+
+    /// The law of a contact between materials `a` and `b` (a species and itself, two
+    /// species, or a species and the walls), by the mixing rules LIGGGHTS uses:
+    /// 1/E* = (1 − ν_a²)/E_a + (1 − ν_b²)/E_b, 1/G* = 2(2 − ν_a)(1 + ν_a)/E_a +
+    /// 2(2 − ν_b)(1 + ν_b)/E_b; the restitution and friction of the pair are the means of the
+    /// two materials' (LIGGGHTS takes them per pair: set them with [`HertzMindlin::new`]
+    /// where they differ). Each material is checked first ([`Material::validate`]).
+    pub fn mixed(a: &Material, b: &Material) -> Result<Self> {
+        a.validate()?;
+        b.validate()?;
+        let inv_e = |m: &Material| (1.0 - m.poisson_ratio * m.poisson_ratio) / m.youngs_modulus;
+        let inv_g = |m: &Material| 2.0 * (2.0 - m.poisson_ratio) * (1.0 + m.poisson_ratio) / m.youngs_modulus;
+        Ok(Self::new(
+            1.0 / (inv_e(a) + inv_e(b)),
+            1.0 / (inv_g(a) + inv_g(b)),
+            0.5 * (a.restitution + b.restitution),
+            0.5 * (a.friction + b.friction),
+        ))
+    }
+
+    /// The same law with the tangential spring advanced by `update` (LIGGGHTS:
+    /// [`TangentialUpdate::Explicit`]).
+    pub fn with_tangential(mut self, update: TangentialUpdate) -> Self {
+        self.tangential = update;
+        self
+    }
+
+    /// Effective Young's modulus E*, Pa.
+    pub fn effective_youngs_modulus(&self) -> f64 {
+        self.e_star
+    }
+    /// Effective shear modulus G*, Pa.
+    pub fn effective_shear_modulus(&self) -> f64 {
+        self.g_star
+    }
+    /// Coefficient of restitution e the damping is derived from.
+    pub fn restitution(&self) -> f64 {
+        self.restitution
+    }
+    /// Friction coefficient μ.
+    pub fn friction(&self) -> f64 {
+        self.mu
+    }
+
+    /// Contact time of an undamped Hertz impact of effective mass `m` (kg) and radius `r`
+    /// (m) at speed `v` (m/s): 2.868 (m²/(r E*² v))^(1/5), s.
+    pub fn hertz_contact_time(&self, m: f64, r: f64, v: f64) -> f64 {
+        2.868 * (m * m / (r * self.e_star * self.e_star * v)).powf(0.2)
+    }
+
+    /// Largest overlap of an undamped Hertz impact: (15 m v²/(16 E* √r))^(2/5), m.
+    pub fn hertz_max_overlap(&self, m: f64, r: f64, v: f64) -> f64 {
+        (15.0 * m * v * v / (16.0 * self.e_star * r.sqrt())).powf(0.4)
+    }
+
+    /// Normal force magnitude and the two stiffnesses' common factor √(R* δ).
+    #[inline(always)]
+    fn normal(&self, k: &Kinematics) -> (f64, f64) {
+        let root = (k.effective_radius() * k.overlap).sqrt();
+        let kn = 4.0 / 3.0 * self.e_star * root;
+        let gamma_n = self.damping * (2.0 * self.e_star * root * k.effective_mass).sqrt();
+        let vn = k.velocity.dot(&k.normal);
+        ((kn * k.overlap - gamma_n * vn).max(0.0), root)
+    }
+}
+
+impl ContactLaw for HertzMindlin {
+    type History = Vec3;
+
+    #[inline(always)]
+    fn force(&self, k: &Kinematics, spring: &mut Vec3, dt: f64) -> Vec3 {
+        let n = &k.normal;
+        let (fn_mag, root) = self.normal(k);
+        let vt = k.velocity - n * k.velocity.dot(n);
+        let kt = 8.0 * self.g_star * root;
+        let gamma_t = self.damping * (kt * k.effective_mass).sqrt();
+        let midpoint = self.tangential == TangentialUpdate::Midpoint;
+        let seen = if midpoint { 0.5 * dt } else { dt };
+        let s = project_spring(*spring, n) + vt * seen;
+        let limit = self.mu * fn_mag;
+        let spring_force = s * -kt;
+        let f2 = spring_force.norm_squared();
+        let ft = if f2 > limit * limit {
+            // Sliding: the spring alone at the limit, no damping.
+            let capped = spring_force * (limit / f2.sqrt());
+            *spring = capped * (-1.0 / kt);
+            capped
+        } else {
+            *spring = if midpoint { s + vt * (dt - seen) } else { s };
+            spring_force - vt * gamma_t
+        };
+        n * fn_mag + ft
+    }
+
+    #[inline(always)]
+    fn normal_force(&self, k: &Kinematics) -> f64 {
+        self.normal(k).0
+    }
+
+    fn normal_stiffness(&self, k: &Kinematics) -> f64 {
+        4.0 / 3.0 * self.e_star * (k.effective_radius() * k.overlap).sqrt()
+    }
+
+    /// The undamped Hertz contact time at the scale's impact speed (damping lengthens it).
+    fn collision_time(&self, c: &CollisionScale) -> f64 {
+        self.hertz_contact_time(c.effective_mass, c.effective_radius, c.impact_speed)
+    }
+
+    fn validate(&self) -> Result<()> {
+        let bad = |field: &'static str, value: f64, range: &str| Error::InvalidPair {
+            pair: "Hertz–Mindlin law".into(),
+            field,
+            value,
+            range: range.to_string(),
+        };
+        if !(self.e_star.is_finite() && self.e_star > 0.0) {
+            return Err(bad("effective Young's modulus E* (Pa)", self.e_star, "(0, inf) Pa"));
+        }
+        if !(self.g_star.is_finite() && self.g_star > 0.0) {
+            return Err(bad("effective shear modulus G* (Pa)", self.g_star, "(0, inf) Pa"));
+        }
+        check_restitution(&bad, self.restitution)?;
+        if !(self.mu.is_finite() && self.mu >= 0.0) {
+            return Err(bad("friction coefficient mu", self.mu, "[0, inf)"));
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,237 @@
+//! Rolling resistance: a torque against the relative rolling of two bodies, composed with any
+//! contact law (which still gives the force).
+//!
+//! The relative rolling velocity is **ω**_r = (**ω**_i − **ω**_j) with its component along
+//! the normal (twisting) removed; against a wall **ω**_j is the wall's own angular velocity
+//! (the drum shell's Ω ẑ), so a particle carried round with the shell feels none. Both
+//! models return a torque on i and the opposite on j (a wall takes its share), so the pair
+//! conserves angular momentum, and both bound the torque by μ_r R* F_n, with R* the effective
+//! radius and F_n the wrapped law's normal force.
+
+use super::{CollisionScale, ContactLaw, Kinematics, project_spring};
+use crate::error::{Error, Result};
+use crate::math::Vec3;
+
+/// The rolling part of ω_i − ω_j, rad/s.
+#[inline(always)]
+fn rolling_velocity(k: &Kinematics) -> Vec3 {
+    let w = k.angular_velocities[0] - k.angular_velocities[1];
+    w - k.normal * w.dot(&k.normal)
+}
+
+/// 1/I_i + 1/I_j of two solid spheres (I = 2/5 m r²; a wall adds nothing), 1/(kg m²).
+#[inline(always)]
+fn inverse_inertia(k: &Kinematics) -> f64 {
+    let inv = |m: f64, r: f64| if m.is_finite() { 1.0 / (0.4 * m * r * r) } else { 0.0 };
+    inv(k.masses[0], k.radii[0]) + inv(k.masses[1], k.radii[1])
+}
+
+fn check_mu_r(mu_r: f64) -> Result<()> {
+    if !(mu_r.is_finite() && mu_r >= 0.0) {
+        return Err(Error::OutOfRange { name: "rolling friction coefficient mu_r", value: mu_r, range: "[0, inf)" });
+    }
+    Ok(())
+}
+
+/// Constant directional torque (LIGGGHTS `rolling_friction cdt`): a torque of magnitude
+/// μ_r R* F_n against the relative rolling velocity, added to the law `L`.
+///
+/// A constant torque reverses with the rolling velocity, so near rest a plain implementation
+/// chatters (the torque flips sign every step) and creeps. Here the torque is also limited to
+/// a quarter of what would stop the relative rolling within one step,
+/// |τ| ≤ |**ω**_r| / (4 dt (1/I_i + 1/I_j)): near rest the torque acts as a viscous one that
+/// damps ω_r by at most a quarter per step, inside the stability limit of every integrator
+/// here (Adams–Bashforth 3 is stable for decay rates λ dt > −6/11; a limit of a whole stop per
+/// step, λ dt = −1, chatters under it and creeps). A rolling sphere then decelerates at
+/// (5/7) μ_r g on a flat wall and stays at rest (`tests/rolling.rs`).
+///
+/// ```
+/// use drumdem::prelude::*;
+/// use drumdem::contact::ConstantRollingTorque;
+/// let law = ConstantRollingTorque::new(LinearSpringDashpot::table1(), 0.1);
+/// let mut sim = SimulationBuilder::new()
+///     .geometry(Drum::capped(0.03, 0.03, rpm(10.0)))
+///     .law(law)
+///     .fill(Fill::lattice(200))
+///     .threads(1)
+///     .build()?;
+/// sim.run_steps(100)?;
+/// # Ok::<(), drumdem::Error>(())
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ConstantRollingTorque<L> {
+    /// The law that gives the force.
+    pub law: L,
+    /// Rolling friction coefficient μ_r (dimensionless, ≥ 0).
+    pub mu_r: f64,
+}
+
+impl<L: ContactLaw> ConstantRollingTorque<L> {
+    /// `law` with rolling friction coefficient `mu_r`.
+    pub fn new(law: L, mu_r: f64) -> Self {
+        ConstantRollingTorque { law, mu_r }
+    }
+}
+
+impl<L: ContactLaw> ContactLaw for ConstantRollingTorque<L> {
+    type History = L::History;
+    const NEEDS_IDS: bool = L::NEEDS_IDS;
+    const NEEDS_SPECIES: bool = L::NEEDS_SPECIES;
+    const HAS_TORQUE: bool = true;
+
+    #[inline(always)]
+    fn force(&self, k: &Kinematics, history: &mut Self::History, dt: f64) -> Vec3 {
+        self.force_and_torque(k, history, dt).0
+    }
+
+    #[inline(always)]
+    fn force_and_torque(&self, k: &Kinematics, history: &mut Self::History, dt: f64) -> (Vec3, Vec3) {
+        let (f, t) = self.law.force_and_torque(k, history, dt);
+        let fn_mag = f.dot(&k.normal).max(0.0);
+        let wr = rolling_velocity(k);
+        let w = wr.norm();
+        let mut tau = self.mu_r * k.effective_radius() * fn_mag;
+        if dt > 0.0 {
+            tau = tau.min(0.25 * w / (dt * inverse_inertia(k)));
+        }
+        let roll = if w > 0.0 { wr * (-tau / w) } else { Vec3::zeros() };
+        (f, t + roll)
+    }
+
+    #[inline(always)]
+    fn normal_force(&self, k: &Kinematics) -> f64 {
+        self.law.normal_force(k)
+    }
+
+    fn normal_stiffness(&self, k: &Kinematics) -> f64 {
+        self.law.normal_stiffness(k)
+    }
+
+    fn collision_time(&self, c: &CollisionScale) -> f64 {
+        self.law.collision_time(c)
+    }
+
+    fn validate(&self) -> Result<()> {
+        self.law.validate()?;
+        check_mu_r(self.mu_r)
+    }
+
+    fn check_species(&self, count: usize) -> Result<()> {
+        self.law.check_species(count)
+    }
+}
+
+/// Elastic–plastic spring–dashpot rolling resistance (LIGGGHTS `rolling_friction epsd2`, and
+/// with a damping ratio, `epsd`), added to the law `L`.
+///
+/// A rolling spring **M**_r kept per contact: each step it is rotated into the tangent plane
+/// and advanced by −k_r **ω**_r dt, with k_r = 2.25 k_n μ_r² R*² (k_n the law's normal
+/// stiffness, [`ContactLaw::normal_stiffness`]), then limited to |**M**_r| ≤ μ_r R* F_n (full
+/// mobilisation: the spring stays at the limit, plastic rolling). Below the limit a viscous
+/// torque −C_r **ω**_r, C_r = 2 η_r √(I_r k_r) with 1/I_r = 1/I_i + 1/I_j, is added when
+/// `damping_ratio` η_r > 0 (`epsd`; LIGGGHTS' `epsd2` has none: η_r = 0, the default).
+///
+/// ```
+/// use drumdem::prelude::*;
+/// use drumdem::contact::ElasticPlasticRolling;
+/// let law = ElasticPlasticRolling::new(LinearSpringDashpot::table1(), 0.1);
+/// let mut sim = SimulationBuilder::new()
+///     .geometry(Drum::capped(0.03, 0.03, rpm(10.0)))
+///     .law(law)
+///     .fill(Fill::lattice(200))
+///     .threads(1)
+///     .build()?;
+/// sim.run_steps(100)?;
+/// # Ok::<(), drumdem::Error>(())
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ElasticPlasticRolling<L> {
+    /// The law that gives the force.
+    pub law: L,
+    /// Rolling friction coefficient μ_r (dimensionless, ≥ 0).
+    pub mu_r: f64,
+    /// Rolling damping ratio η_r, in [0, 1) (0: LIGGGHTS' `epsd2`).
+    pub damping_ratio: f64,
+}
+
+impl<L: ContactLaw> ElasticPlasticRolling<L> {
+    /// `law` with rolling friction coefficient `mu_r`, no rolling damping (`epsd2`).
+    pub fn new(law: L, mu_r: f64) -> Self {
+        ElasticPlasticRolling { law, mu_r, damping_ratio: 0.0 }
+    }
+
+    /// The same model with rolling damping ratio `eta_r` (`epsd`).
+    pub fn with_damping_ratio(mut self, eta_r: f64) -> Self {
+        self.damping_ratio = eta_r;
+        self
+    }
+}
+
+impl<L: ContactLaw> ContactLaw for ElasticPlasticRolling<L> {
+    /// The law's history, then the rolling spring **M**_r (N m).
+    type History = (L::History, Vec3);
+    const NEEDS_IDS: bool = L::NEEDS_IDS;
+    const NEEDS_SPECIES: bool = L::NEEDS_SPECIES;
+    const HAS_TORQUE: bool = true;
+
+    #[inline(always)]
+    fn force(&self, k: &Kinematics, history: &mut Self::History, dt: f64) -> Vec3 {
+        self.force_and_torque(k, history, dt).0
+    }
+
+    #[inline(always)]
+    fn force_and_torque(&self, k: &Kinematics, history: &mut Self::History, dt: f64) -> (Vec3, Vec3) {
+        let (f, t) = self.law.force_and_torque(k, &mut history.0, dt);
+        let fn_mag = f.dot(&k.normal).max(0.0);
+        let r = k.effective_radius();
+        let wr = rolling_velocity(k);
+        let kr = 2.25 * self.law.normal_stiffness(k) * self.mu_r * self.mu_r * r * r;
+        let spring = project_spring(history.1, &k.normal) - wr * (kr * dt);
+        let limit = self.mu_r * r * fn_mag;
+        let m2 = spring.norm_squared();
+        let roll = if m2 > limit * limit {
+            let capped = spring * (limit / m2.sqrt());
+            history.1 = capped;
+            capped
+        } else {
+            history.1 = spring;
+            if self.damping_ratio > 0.0 {
+                let cr = 2.0 * self.damping_ratio * (kr / inverse_inertia(k)).sqrt();
+                spring - wr * cr
+            } else {
+                spring
+            }
+        };
+        (f, t + roll)
+    }
+
+    #[inline(always)]
+    fn normal_force(&self, k: &Kinematics) -> f64 {
+        self.law.normal_force(k)
+    }
+
+    fn normal_stiffness(&self, k: &Kinematics) -> f64 {
+        self.law.normal_stiffness(k)
+    }
+
+    fn collision_time(&self, c: &CollisionScale) -> f64 {
+        self.law.collision_time(c)
+    }
+
+    fn validate(&self) -> Result<()> {
+        self.law.validate()?;
+        check_mu_r(self.mu_r)?;
+        if !(0.0..1.0).contains(&self.damping_ratio) {
+            return Err(Error::OutOfRange {
+                name: "rolling damping ratio eta_r",
+                value: self.damping_ratio,
+                range: "[0, 1)",
+            });
+        }
+        Ok(())
+    }
+
+    fn check_species(&self, count: usize) -> Result<()> {
+        self.law.check_species(count)
+    }
+}

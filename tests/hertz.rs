@@ -1,0 +1,198 @@
+//! Hertz–Mindlin against Hertz theory: contact time, largest overlap and peak force of an
+//! undamped impact, and the restitution its damping gives against a fine-step integration of
+//! the same equation, for sphere–sphere and sphere–wall impacts at several speeds and e.
+
+use drumdem::contact::{CollisionScale, HertzMindlin, Material};
+use drumdem::prelude::*;
+
+const R: f64 = 1.5e-3;
+const RHO: f64 = 2500.0;
+
+fn mass() -> f64 {
+    RHO * 4.0 / 3.0 * std::f64::consts::PI * R.powi(3)
+}
+
+fn law(e: f64) -> HertzMindlin {
+    let m = Material::new("test glass", 1e7, 0.3, e, 0.5);
+    HertzMindlin::mixed(&m, &m).unwrap()
+}
+
+/// What one impact gave: contact time (s), largest overlap (m), peak normal force (N),
+/// restitution.
+#[derive(Debug)]
+struct Impact {
+    time: f64,
+    overlap: f64,
+    force: f64,
+    restitution: f64,
+}
+
+/// A head-on impact at closing speed `v` run by the engine at `steps_per_contact` steps per
+/// Hertz contact time: two spheres in free space, or (`wall`) one sphere against the end
+/// plate of a capped drum, without gravity.
+fn impact(l: HertzMindlin, v: f64, wall: bool, steps_per_contact: f64) -> Impact {
+    let m = mass();
+    let (m_eff, r_eff) = if wall { (m, R) } else { (0.5 * m, 0.5 * R) };
+    let tc = l.hertz_contact_time(m_eff, r_eff, v);
+    let dt = tc / steps_per_contact;
+    let gap = 3.0 * v * dt;
+    let b = SimulationBuilder::new().law(l).gravity(Vec3::zeros()).dt(dt).impact_speed(v).threads(1);
+    let mut sim: Box<dyn AnySimulation> = if wall {
+        Box::new(
+            b.geometry(Drum::capped(0.01, 0.02, 0.0))
+                .add_particle(ParticleInit::at_rest(vec3(0.0, 0.0, R + gap), R).with_velocity(vec3(0.0, 0.0, -v)))
+                .build()
+                .unwrap(),
+        )
+    } else {
+        Box::new(
+            b.add_particle(ParticleInit::at_rest(vec3(-R - gap / 2.0, 0.0, 0.0), R).with_velocity(vec3(
+                0.5 * v,
+                0.0,
+                0.0,
+            )))
+            .add_particle(ParticleInit::at_rest(vec3(R + gap / 2.0, 0.0, 0.0), R).with_velocity(vec3(
+                -0.5 * v,
+                0.0,
+                0.0,
+            )))
+            .build()
+            .unwrap(),
+        )
+    };
+    let (mut touching_steps, mut max_overlap, mut max_force) = (0u64, 0.0f64, 0.0f64);
+    for _ in 0..(10.0 * steps_per_contact) as usize {
+        sim.step().unwrap();
+        let p = sim.particles();
+        let overlap = if wall { R - p.positions()[0].z } else { 2.0 * R - (p.positions()[1].x - p.positions()[0].x) };
+        // The force stored is the one evaluated at the start of the step just taken.
+        let f = if wall { p.forces()[0].z.abs() } else { p.forces()[0].x.abs() };
+        max_force = max_force.max(f);
+        if overlap > 0.0 {
+            touching_steps += 1;
+            max_overlap = max_overlap.max(overlap);
+        }
+    }
+    let p = sim.particles();
+    let v_out = if wall { p.velocities()[0].z } else { p.velocities()[1].x - p.velocities()[0].x };
+    Impact { time: touching_steps as f64 * dt, overlap: max_overlap, force: max_force, restitution: v_out / v }
+}
+
+/// The same normal equation, m* ẍ = −F_n(δ, δ̇), integrated by RK4 at t_c/20 000: the
+/// restitution the damping gives.
+fn fine_restitution(l: HertzMindlin, wall: bool, v: f64) -> f64 {
+    let m = mass();
+    let (m_eff, r_eff) = if wall { (m, R) } else { (0.5 * m, 0.5 * R) };
+    let tc = l.hertz_contact_time(m_eff, r_eff, v);
+    let h = tc / 20_000.0;
+    // δ and its rate (approach positive).
+    let force = |d: f64, dd: f64| {
+        if d <= 0.0 {
+            return 0.0;
+        }
+        let k = Kinematics::new(vec3(1.0, 0.0, 0.0), d, vec3(-dd, 0.0, 0.0), m_eff)
+            .with_radii(R, if wall { f64::INFINITY } else { R });
+        l.normal_force(&k)
+    };
+    let (mut d, mut dd) = (0.0, v);
+    let acc = |d: f64, dd: f64| -force(d, dd) / m_eff;
+    loop {
+        let (k1x, k1v) = (dd, acc(d, dd));
+        let (k2x, k2v) = (dd + 0.5 * h * k1v, acc(d + 0.5 * h * k1x, dd + 0.5 * h * k1v));
+        let (k3x, k3v) = (dd + 0.5 * h * k2v, acc(d + 0.5 * h * k2x, dd + 0.5 * h * k2v));
+        let (k4x, k4v) = (dd + h * k3v, acc(d + h * k3x, dd + h * k3v));
+        d += h / 6.0 * (k1x + 2.0 * k2x + 2.0 * k3x + k4x);
+        dd += h / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v);
+        if d < 0.0 {
+            return -dd / v;
+        }
+    }
+}
+
+#[test]
+fn undamped_impacts_follow_hertz_theory() {
+    let l = law(1.0);
+    let m = mass();
+    for wall in [false, true] {
+        let (m_eff, r_eff) = if wall { (m, R) } else { (0.5 * m, 0.5 * R) };
+        for v in [0.1, 0.5, 2.0] {
+            let got = impact(l, v, wall, 200.0);
+            let tc = l.hertz_contact_time(m_eff, r_eff, v);
+            let dmax = l.hertz_max_overlap(m_eff, r_eff, v);
+            let fmax = 4.0 / 3.0 * l.effective_youngs_modulus() * r_eff.sqrt() * dmax.powf(1.5);
+            let what = format!("{} at {v} m/s: {got:?}", if wall { "sphere–wall" } else { "sphere–sphere" });
+            assert!((got.time / tc - 1.0).abs() < 0.015, "contact time {} against {tc}, {what}", got.time);
+            assert!((got.overlap / dmax - 1.0).abs() < 0.005, "overlap against {dmax}, {what}");
+            assert!((got.force / fmax - 1.0).abs() < 0.01, "peak force against {fmax}, {what}");
+            assert!((got.restitution - 1.0).abs() < 0.01, "elastic, {what}");
+        }
+    }
+}
+
+#[test]
+fn damped_restitution_matches_a_fine_integration_of_the_same_law() {
+    for wall in [false, true] {
+        for e in [0.5, 0.7, 0.9] {
+            for v in [0.2, 1.0] {
+                let l = law(e);
+                let reference = fine_restitution(l, wall, v);
+                let got = impact(l, v, wall, 200.0);
+                let what = format!("e = {e}, v = {v} m/s, wall {wall}: engine {got:?}, fine {reference}");
+                assert!((got.restitution - reference).abs() < 0.01 * reference, "{what}");
+                // The damping is built from e; with the no-attraction cutoff the restitution
+                // it gives lies within a few per cent of e (LIGGGHTS' formula is exact only
+                // for a linear spring).
+                assert!((reference - e).abs() < 0.06, "{what}");
+            }
+        }
+    }
+}
+
+#[test]
+fn the_time_step_check_uses_the_hertz_time_at_the_stated_impact_speed() {
+    let l = law(0.8);
+    let m = mass();
+    let build = |dt: f64, v: f64| {
+        SimulationBuilder::new()
+            .geometry(Drum::capped(0.01, 0.02, 0.0))
+            .law(l)
+            .impact_speed(v)
+            .dt(dt)
+            .add_particle(ParticleInit::at_rest(vec3(0.0, 0.0, 0.01), R))
+            .threads(1)
+            .build()
+    };
+    let t_wall = |v: f64| l.collision_time(&CollisionScale::new(m, R, v));
+    let t_pair = |v: f64| l.collision_time(&CollisionScale::new(0.5 * m, 0.5 * R, v));
+    for v in [0.5, 5.0] {
+        let tc = t_wall(v).min(t_pair(v));
+        assert!(build(0.99 * tc / 30.0, v).is_ok());
+        let err = build(1.01 * tc / 30.0, v).unwrap_err();
+        assert!(matches!(err, Error::TimeStepTooLarge { .. }), "{err}");
+    }
+    // Faster impacts are shorter: t_c ∝ v^(−1/5).
+    assert!((t_pair(0.5) / t_pair(5.0) - 10f64.powf(0.2)).abs() < 1e-12);
+}
+
+#[test]
+fn bad_materials_name_the_material_parameter_and_range() {
+    let good = Material::new("glass", 1e7, 0.3, 0.8, 0.5);
+    for (bad, field, range) in [
+        (Material::new("rubber", 1e7, 0.5, 0.8, 0.5), "Poisson", "(-1, 0.5)"),
+        (Material::new("rubber", 1e7, -1.0, 0.8, 0.5), "Poisson", "(-1, 0.5)"),
+        (Material::new("rubber", 1e7, 0.3, 0.0, 0.5), "restitution", "(0, 1]"),
+        (Material::new("rubber", 1e7, 0.3, 1.2, 0.5), "restitution", "(0, 1]"),
+        (Material::new("rubber", -1.0, 0.3, 0.8, 0.5), "Young", "(0, inf)"),
+        (Material::new("rubber", 1e7, 0.3, 0.8, -0.1), "friction", "[0, inf)"),
+    ] {
+        let err = HertzMindlin::mixed(&good, &bad).unwrap_err().to_string();
+        assert!(err.contains("rubber") && err.contains(field) && err.contains(range), "{err}");
+    }
+    let err = SimulationBuilder::new()
+        .law(HertzMindlin::new(1e7, 4e6, 1.5, 0.5))
+        .add_particle(ParticleInit::at_rest(Vec3::zeros(), R))
+        .build()
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("restitution") && err.contains("(0, 1]"), "{err}");
+}

@@ -1,0 +1,214 @@
+//! Rolling resistance: a solid sphere rolling on a flat wall decelerates at (5/7) μ_r g and
+//! stops without creeping back or oscillating; the torques conserve angular momentum, obey
+//! Newton's third law and never feed energy into the rolling (constant torque).
+
+use drumdem::contact::{ConstantRollingTorque, ElasticPlasticRolling, HertzMindlin, Material, evaluate_pair};
+use drumdem::geometry::{Aabb, Wall, WallClock, WallContact, WallId};
+use drumdem::prelude::*;
+use proptest::prelude::*;
+
+/// A frictional floor y = 0 (and nothing else).
+#[derive(Debug, Clone, Copy)]
+struct Floor;
+
+impl Geometry for Floor {
+    fn period(&self) -> Option<f64> {
+        None
+    }
+    fn walls(&self) -> Vec<Wall> {
+        vec![Wall::new("the floor", true)]
+    }
+    fn wall_contacts(&self, x: &Vec3, r: f64, _: &WallClock, mut f: impl FnMut(WallContact)) {
+        if x.y < r {
+            f(WallContact::new(WallId(0), vec3(0.0, 1.0, 0.0), r - x.y, Vec3::zeros(), true));
+        }
+    }
+    fn bounds(&self) -> Option<Aabb> {
+        Some(Aabb { min: vec3(-1.0, 0.0, -1.0), max: vec3(1.0, 1.0, 1.0) })
+    }
+    fn validate(&self, _: f64, _: f64) -> drumdem::Result<()> {
+        Ok(())
+    }
+    fn contains(&self, x: &Vec3) -> bool {
+        x.y >= 0.0
+    }
+    fn lattice_sites(&self, _: f64, _: f64, _: &Vec3) -> Option<Vec<Vec3>> {
+        None
+    }
+}
+
+const R: f64 = 1.5e-3;
+const G: f64 = 9.81;
+const V0: f64 = 0.1;
+
+/// Rolls a sphere along +x at V0 (without slip) on the floor under `law` and records
+/// (t, x, v_x) every step for `seconds`.
+fn roll<L: ContactLaw>(law: L, seconds: f64) -> Vec<(f64, f64, f64)> {
+    let m = 2500.0 * 4.0 / 3.0 * std::f64::consts::PI * R.powi(3);
+    // Start at the static overlap, so that the normal force is m g from the first step.
+    let overlap = m * G
+        / law.normal_stiffness(
+            &Kinematics::new(vec3(0.0, 1.0, 0.0), 1e-7, Vec3::zeros(), m)
+                .with_radii(R, f64::INFINITY)
+                .with_masses(m, f64::INFINITY),
+        );
+    let mut sim = SimulationBuilder::new()
+        .geometry(Floor)
+        .law(law)
+        .gravity(vec3(0.0, -G, 0.0))
+        .add_particle(
+            ParticleInit::at_rest(vec3(0.0, R - overlap, 0.0), R)
+                .with_velocity(vec3(V0, 0.0, 0.0))
+                .with_angular_velocity(vec3(0.0, 0.0, -V0 / R)),
+        )
+        .threads(1)
+        .build()
+        .unwrap();
+    let mut out = Vec::new();
+    while sim.time() < seconds {
+        sim.step().unwrap();
+        let p = sim.particles();
+        out.push((sim.time(), p.positions()[0].x, p.velocities()[0].x));
+    }
+    out
+}
+
+/// Least-squares slope of v against t over the samples with t in [a, b].
+fn slope(samples: &[(f64, f64, f64)], a: f64, b: f64) -> f64 {
+    let s: Vec<_> = samples.iter().filter(|s| s.0 >= a && s.0 <= b).collect();
+    let n = s.len() as f64;
+    let (mt, mv) = (s.iter().map(|s| s.0).sum::<f64>() / n, s.iter().map(|s| s.2).sum::<f64>() / n);
+    let num: f64 = s.iter().map(|s| (s.0 - mt) * (s.2 - mv)).sum();
+    let den: f64 = s.iter().map(|s| (s.0 - mt).powi(2)).sum();
+    num / den
+}
+
+/// The sphere decelerates at (5/7) μ_r g, stops where the closed form says, and then stays:
+/// its position never falls back from its furthest point by more than `back` (m), and from
+/// `settle` (s) after the stop its speed is below 1e-5 m/s.
+fn check_rolling_stop(samples: &[(f64, f64, f64)], mu_r: f64, back: f64, settle: f64, what: &str) {
+    let a = 5.0 / 7.0 * mu_r * G;
+    let t_stop = V0 / a;
+    let got = -slope(samples, 0.1 * t_stop, 0.8 * t_stop);
+    assert!((got / a - 1.0).abs() < 0.02, "{what}: deceleration {got} m/s², (5/7) μ_r g = {a}");
+    let x_max = samples.iter().map(|s| s.1).fold(f64::NEG_INFINITY, f64::max);
+    let x_expect = V0 * V0 / (2.0 * a);
+    assert!((x_max / x_expect - 1.0).abs() < 0.03, "{what}: stopped at {x_max} m, closed form {x_expect} m");
+    // No creeping back: the furthest point so far is never lost by more than `back`.
+    let mut furthest = f64::NEG_INFINITY;
+    for s in samples {
+        furthest = furthest.max(s.1);
+        assert!(furthest - s.1 <= back, "{what}: {} m back from the furthest point at t = {}", furthest - s.1, s.0);
+    }
+    // No oscillation once settled.
+    for s in samples.iter().filter(|s| s.0 > t_stop + settle) {
+        assert!(s.2.abs() < 1e-5, "{what}: v = {} m/s at t = {}, {settle} s after the stop", s.2, s.0);
+    }
+}
+
+#[test]
+fn constant_torque_decelerates_at_five_sevenths_mu_r_g_and_stops() {
+    for mu_r in [0.05, 0.2] {
+        let a = 5.0 / 7.0 * mu_r * G;
+        let samples = roll(ConstantRollingTorque::new(LinearSpringDashpot::table1(), mu_r), 1.6 * V0 / a);
+        // At the stop the tangential spring, which held the rolling friction m a · 2/7,
+        // relaxes: a damped contact vibration of amplitude (2/7) m a / k_t ≈ 3e-8 m that dies
+        // out within milliseconds. Nothing rolls back.
+        check_rolling_stop(&samples, mu_r, 1e-4 * R, 0.01, &format!("cdt, linear law, mu_r = {mu_r}"));
+    }
+    let glass = Material::new("glass", 1e7, 0.3, 0.8, 0.5);
+    let hm = HertzMindlin::mixed(&glass, &glass).unwrap();
+    let samples = roll(ConstantRollingTorque::new(hm, 0.1), 1.6 * V0 / (5.0 / 7.0 * 0.1 * G));
+    check_rolling_stop(&samples, 0.1, 1e-4 * R, 0.01, "cdt, Hertz–Mindlin");
+}
+
+#[test]
+fn elastic_plastic_rolling_decelerates_at_five_sevenths_mu_r_g_and_stops() {
+    for mu_r in [0.05, 0.2] {
+        let a = 5.0 / 7.0 * mu_r * G;
+        // With rolling damping (epsd), the rolling spring, loaded to μ_r R m g at the stop,
+        // unloads (the sphere turns back elastically, by less than the 2θ that would take the
+        // spring from +θ to −θ, where it would yield and roll back) and the rocking dies out.
+        let law = ElasticPlasticRolling::new(LinearSpringDashpot::table1(), mu_r).with_damping_ratio(0.5);
+        let samples = roll(law, 1.6 * V0 / a);
+        let recoil = R * elastic_angle(mu_r);
+        check_rolling_stop(&samples, mu_r, 2.0 * recoil, 0.1, &format!("epsd, linear law, mu_r = {mu_r}"));
+    }
+}
+
+#[test]
+fn undamped_elastic_plastic_rolling_stops_into_a_bounded_elastic_rocking() {
+    // LIGGGHTS' epsd2 has no rolling damping: at the stop the rolling spring, loaded to
+    // μ_r R F_n, rocks the sphere about its resting point with amplitude R θ, θ = μ_r R m g /
+    // k_r, k_r = 2.25 k_n μ_r² R² (about 3e-6 m here): bounded, and it never rolls back
+    // further.
+    let mu_r = 0.05;
+    let a = 5.0 / 7.0 * mu_r * G;
+    let samples = roll(ElasticPlasticRolling::new(LinearSpringDashpot::table1(), mu_r), 1.6 * V0 / a);
+    // Swinging from +θ to −θ about the unloaded position: at most 2 R θ back.
+    check_rolling_stop(&samples, mu_r, 2.1 * R * elastic_angle(mu_r), f64::INFINITY, "epsd2, linear law");
+}
+
+/// The rolling spring's elastic angle at full mobilisation on the floor, θ = μ_r R m g / k_r
+/// with k_r = 2.25 k_n μ_r² R² (Table 1's k_n), rad.
+fn elastic_angle(mu_r: f64) -> f64 {
+    let m = 2500.0 * 4.0 / 3.0 * std::f64::consts::PI * R.powi(3);
+    mu_r * R * m * G / (2.25 * 1000.0 * mu_r * mu_r * R * R)
+}
+
+#[test]
+fn without_rolling_resistance_the_sphere_keeps_rolling() {
+    let samples = roll(LinearSpringDashpot::table1(), 0.2);
+    let v_end = samples.last().unwrap().2;
+    assert!((v_end - V0).abs() < 1e-3 * V0, "v = {v_end}");
+}
+
+fn body(x: Vec3, v: Vec3, w: Vec3) -> Body {
+    let m = 2500.0 * 4.0 / 3.0 * std::f64::consts::PI * R.powi(3);
+    Body { position: x, velocity: v, angular_velocity: w, radius: R, mass: m, species: 0 }
+}
+
+fn v3(scale: f64) -> impl Strategy<Value = Vec3> {
+    (-scale..scale, -scale..scale, -scale..scale).prop_map(|(a, b, c)| vec3(a, b, c))
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(300))]
+
+    /// Newton's third law and angular momentum: the forces are opposite and the total
+    /// torque about the origin, r_i × F_i + τ_i + r_j × F_j + τ_j, vanishes, rolling torques
+    /// included; and the constant torque never does positive work on the relative rolling.
+    #[test]
+    fn rolling_torques_conserve_momentum_and_dissipate(
+        dir in v3(1.0), overlap in 1e-7..1e-4f64, vi in v3(0.5), vj in v3(0.5), wi in v3(300.0), wj in v3(300.0),
+        mu_r in 0.0..0.5f64, epsd in any::<bool>(),
+    ) {
+        prop_assume!(dir.norm() > 1e-3);
+        let n = dir.normalize();
+        let xi = n * (R - 0.5 * overlap);
+        let xj = -n * (R - 0.5 * overlap);
+        let (a, b) = (body(xi, vi, wi), body(xj, vj, wj));
+        let dt = 1e-5;
+        let p = if epsd {
+            let law = ElasticPlasticRolling::new(LinearSpringDashpot::table1(), mu_r);
+            let mut h = (vec3(1e-6, -2e-6, 0.5e-6), vec3(1e-7, 0.0, -1e-7));
+            evaluate_pair(&law, &a, &b, &mut h, dt)
+        } else {
+            let law = ConstantRollingTorque::new(LinearSpringDashpot::table1(), mu_r);
+            let mut h = vec3(1e-6, -2e-6, 0.5e-6);
+            let p = evaluate_pair(&law, &a, &b, &mut h, dt);
+            // Power of the rolling torque alone: the total torque minus that of the force.
+            let plain = evaluate_pair(&LinearSpringDashpot::table1(), &a, &b, &mut vec3(1e-6, -2e-6, 0.5e-6), dt);
+            let (ri, rj) = (p.torque_i - plain.torque_i, p.torque_j - plain.torque_j);
+            prop_assert!(ri.dot(&wi) + rj.dot(&wj) <= 1e-12 * (ri.norm() * (wi.norm() + wj.norm()) + 1e-30));
+            // |τ_r| ≤ μ_r R* F_n, to the rounding of F_n recomputed from the force.
+            let bound = mu_r * 0.5 * R * (p.force_i.dot(&n).max(0.0) + 1e-12 * p.force_i.norm());
+            prop_assert!(ri.norm() <= bound * (1.0 + 1e-12) + 1e-30);
+            p
+        };
+        prop_assert_eq!(p.force_i, -p.force_j);
+        let l = xi.cross(&p.force_i) + p.torque_i + xj.cross(&p.force_j) + p.torque_j;
+        let scale = p.force_i.norm() * R + p.torque_i.norm() + p.torque_j.norm() + 1e-30;
+        prop_assert!(l.norm() <= 1e-12 * scale, "angular momentum not conserved: {}", l);
+    }
+}
