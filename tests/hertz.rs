@@ -196,3 +196,83 @@ fn bad_materials_name_the_material_parameter_and_range() {
         .to_string();
     assert!(err.contains("restitution") && err.contains("(0, 1]"), "{err}");
 }
+
+mod invariants {
+    use super::*;
+    use drumdem::contact::evaluate_pair;
+    use proptest::prelude::*;
+
+    fn v3(scale: f64) -> impl Strategy<Value = Vec3> {
+        (-scale..scale, -scale..scale, -scale..scale).prop_map(|(a, b, c)| vec3(a, b, c))
+    }
+
+    fn body(x: Vec3, v: Vec3, w: Vec3) -> Body {
+        Body { position: x, velocity: v, angular_velocity: w, radius: R, mass: mass(), species: 0 }
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(200))]
+
+        /// One Hertz–Mindlin contact: opposite forces, zero total torque about the origin,
+        /// a non-negative normal force, and a stored spring whose force is within the
+        /// Coulomb limit μ F_n (the midpoint update stores the spring half a step ahead of the
+        /// one the force saw: within k_t |v_t| dt/2 more).
+        #[test]
+        fn hertz_mindlin_contact_invariants(
+            dir in v3(1.0), overlap in 1e-7..1e-4f64, vi in v3(0.5), vj in v3(0.5),
+            wi in v3(300.0), wj in v3(300.0), spring in v3(1e-5), e in 0.3..1.0f64,
+        ) {
+            prop_assume!(dir.norm() > 1e-3);
+            let n = dir.normalize();
+            let (xi, xj) = (n * (R - 0.5 * overlap), -n * (R - 0.5 * overlap));
+            let l = law(e);
+            let mut h = spring;
+            let p = evaluate_pair(&l, &body(xi, vi, wi), &body(xj, vj, wj), &mut h, 1e-5);
+            prop_assert_eq!(p.force_i, -p.force_j);
+            let total = xi.cross(&p.force_i) + p.torque_i + xj.cross(&p.force_j) + p.torque_j;
+            prop_assert!(total.norm() <= 1e-12 * (p.force_i.norm() * R + 1e-30), "{}", total);
+            let fn_mag = p.force_i.dot(&n);
+            prop_assert!(fn_mag >= -1e-12 * p.force_i.norm());
+            let kt = 8.0 * l.effective_shear_modulus() * (0.5 * R * overlap).sqrt();
+            prop_assert!(h.dot(&n).abs() <= 1e-9 * h.norm() + 1e-30, "spring off the tangent plane");
+            let a = R - 0.5 * overlap;
+            let v = (vi - vj) - (wi * a + wj * a).cross(&n);
+            let vt = v - n * v.dot(&n);
+            let ahead = kt * vt.norm() * 0.5e-5;
+            prop_assert!(kt * h.norm() <= (0.5 * fn_mag.max(0.0) + ahead) * (1.0 + 1e-9) + 1e-18);
+        }
+
+        /// A dissipative Hertz–Mindlin collision, oblique and with spin, run by the engine,
+        /// never leaves more kinetic energy (translational + rotational) than it began with.
+        #[test]
+        fn hertz_mindlin_collisions_create_no_energy(
+            vt in v3(0.5), w in v3(200.0), vn in 0.05..1.0f64, e in 0.3..0.99f64,
+        ) {
+            let l = law(e);
+            let dt = l.hertz_contact_time(0.5 * mass(), 0.5 * R, vn) / 100.0;
+            let mut sim = SimulationBuilder::new()
+                .law(l)
+                .gravity(Vec3::zeros())
+                .dt(dt)
+                .impact_speed(vn)
+                .threads(1)
+                .add_particle(
+                    ParticleInit::at_rest(vec3(-R - 2.0 * vn * dt, 0.0, 0.0), R)
+                        .with_velocity(vec3(0.5 * vn, 0.5 * vt.y, 0.5 * vt.z))
+                        .with_angular_velocity(w),
+                )
+                .add_particle(
+                    ParticleInit::at_rest(vec3(R + 2.0 * vn * dt, 0.0, 0.0), R)
+                        .with_velocity(vec3(-0.5 * vn, -0.5 * vt.y, -0.5 * vt.z)),
+                )
+                .build()
+                .unwrap();
+            let before = sim.particles().kinetic_energy();
+            sim.run_steps(600).unwrap();
+            let p = sim.particles();
+            prop_assert!((p.positions()[1] - p.positions()[0]).norm() > 2.0 * R, "still in contact");
+            let after = p.kinetic_energy();
+            prop_assert!(after <= before * (1.0 + 1e-9), "energy created: {before} -> {after}");
+        }
+    }
+}
