@@ -83,6 +83,13 @@ fn particle_frames_round_trip_every_field() {
     assert_eq!(f64s(&a["Points"]), flat(p.positions()));
     assert_eq!(f64s(&a["velocity"]), flat(p.velocities()));
     assert_eq!(f64s(&a["angular_velocity"]), flat(p.angular_velocities()));
+    // Species, mass, force and torque (the ParaView arrays of the materials issue).
+    let species: Vec<u32> = a["species"].bytes.chunks(4).map(|c| u32::from_le_bytes(c.try_into().unwrap())).collect();
+    assert_eq!(species, p.species().iter().map(|&s| u32::from(s)).collect::<Vec<_>>());
+    assert_eq!(f64s(&a["mass"]), p.masses());
+    assert_eq!(f64s(&a["force"]), flat(p.forces()));
+    assert_eq!(f64s(&a["torque"]), flat(p.torques()));
+    assert!(p.forces().iter().any(|f| f.norm() > 0.0));
     let uz: Vec<f64> = (0..n).map(|i| p.unwrapped_z(i)).collect();
     assert_eq!(f64s(&a["unwrapped_z"]), uz);
     assert_eq!(f64s(&a["TimeValue"]), vec![sim.time()]);
