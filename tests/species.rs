@@ -167,6 +167,14 @@ fn errors_name_the_species_or_pair() {
         .unwrap_err()
         .to_string();
     assert!(err.contains("species 1 – the walls") && err.contains("mu"), "{err}");
+    // A table too large to hold.
+    let err = SimulationBuilder::new()
+        .law(PairTable::new(5000, LinearSpringDashpot::table1()))
+        .add_particle(ParticleInit::at_rest(Vec3::zeros(), 1e-3))
+        .build()
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("4095"), "{err}");
     // A pair beyond the table.
     let err = SimulationBuilder::new()
         .law(PairTable::new(2, LinearSpringDashpot::table1()).pair(0, 5, LinearSpringDashpot::table1()))

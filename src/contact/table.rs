@@ -47,12 +47,17 @@ pub struct PairTable<L> {
 
 impl<L: ContactLaw> PairTable<L> {
     /// A table for species 0..`count` with every pair (and every species against the walls)
-    /// given `law`. `count` is at least 1; more than 65 534 species are refused at build.
+    /// given `law`. `count` is at least 1; more than [`PairTable::MAX_SPECIES`] species are
+    /// refused at build (the table holds (count + 1)² laws).
     pub fn new(count: usize, law: L) -> Self {
         let count = count.max(1);
         let side = count.saturating_add(1);
-        PairTable { count, laws: vec![law; side.saturating_mul(side).min(1 << 24)], beyond: None }
+        let len = if count <= Self::MAX_SPECIES { side * side } else { 1 };
+        PairTable { count, laws: vec![law; len], beyond: None }
     }
+
+    /// The most species a table covers.
+    pub const MAX_SPECIES: usize = 4095;
 
     /// A table built from one value per species (`props[k]` for species k) and the walls'
     /// (`wall`), with `mix(a, b)` giving the law of a pair (and `mix(a, wall)` of a species
@@ -70,6 +75,13 @@ impl<L: ContactLaw> PairTable<L> {
     /// ```
     pub fn from_species<P>(props: &[P], wall: &P, mix: impl Fn(&P, &P) -> Result<L>) -> Result<Self> {
         let count = props.len().max(1);
+        if count > Self::MAX_SPECIES {
+            return Err(Error::OutOfRange {
+                name: "species of the pair table",
+                value: count as f64,
+                range: "[1, 4095] (PairTable::MAX_SPECIES)",
+            });
+        }
         let side = count + 1;
         let at = |k: usize| if k < props.len() { &props[k] } else { wall };
         let mut laws = Vec::with_capacity(side * side);
@@ -174,11 +186,11 @@ impl<L: ContactLaw> ContactLaw for PairTable<L> {
     /// Checks every entry, naming the pair of the first bad one.
     fn validate(&self) -> Result<()> {
         let side = self.count + 1;
-        if self.count >= usize::from(Kinematics::WALL_SPECIES) || self.laws.len() != side * side {
+        if self.count > Self::MAX_SPECIES || self.laws.len() != side * side {
             return Err(Error::OutOfRange {
                 name: "species of the pair table",
                 value: self.count as f64,
-                range: "[1, 65534]",
+                range: "[1, 4095] (PairTable::MAX_SPECIES)",
             });
         }
         if let Some(s) = self.beyond {
@@ -204,7 +216,7 @@ impl<L: ContactLaw> ContactLaw for PairTable<L> {
                 pair: format!("species {}", count - 1),
                 field: "entry in the contact law's pair table (its species count)",
                 value: self.count as f64,
-                range: format!("[{count}, 65534]: the table covers species 0 to {}", self.count - 1),
+                range: format!("[{count}, 4095]: the table covers species 0 to {}", self.count - 1),
             });
         }
         Ok(())
