@@ -85,6 +85,9 @@ fn the_pair_table_gives_each_pair_its_law() {
         let want = evaluate_pair(&law, &a, &b, &mut Vec3::zeros(), 1e-5);
         assert_eq!(got, want, "pair {si} – {sj}");
     }
+    // The pair's own normal stiffness (what a rolling spring is scaled by), not the secant.
+    let k = Kinematics::new(vec3(1.0, 0.0, 0.0), 1e-5, vec3(-0.1, 0.0, 0.0), m).with_species(0, 1);
+    assert_eq!(table.normal_stiffness(&k), 200.0);
     // The walls' row: species 1 against a wall.
     let table = table.wall(1, soft);
     assert_eq!(*table.get_wall(1), soft);

@@ -177,6 +177,10 @@ impl<L: ContactLaw> ContactLaw for PairTable<L> {
         self.law(k).normal_force(k)
     }
 
+    fn normal_stiffness(&self, k: &Kinematics) -> f64 {
+        self.law(k).normal_stiffness(k)
+    }
+
     /// The shortest collision time of any entry at the scale `c` (the check is then as strict
     /// as the stiffest pair).
     fn collision_time(&self, c: &CollisionScale) -> f64 {
