@@ -56,7 +56,9 @@ pub mod integrator;
 pub mod io;
 pub mod math;
 pub mod measure;
+pub mod mixing;
 pub mod neighbour;
+pub mod network;
 pub mod particles;
 pub mod scene;
 pub mod simulation;
@@ -68,13 +70,14 @@ pub use contact::{
 };
 pub use error::{Error, Result};
 pub use geometry::{
-    Capped, Drum, Ends, FreeSpace, Geometry, MinImage, Periodic, SurfaceMesh, Wall, WallClock, WallContact, WallId, rpm,
+    Capped, Drum, Ends, FreeSpace, Geometry, LifterDrum, Lifters, MinImage, Periodic, SurfaceMesh, Wall, WallClock,
+    WallContact, WallId, rpm,
 };
 pub use integrator::{AdamsBashforth3, ForceField, Integrator, SymplecticEuler, VelocityVerlet};
 pub use math::{Vec3, vec3};
-pub use particles::{Fill, ParticleInit, Particles, SizeDistribution, Species};
+pub use particles::{Arrangement, Fill, ParticleInit, Particles, SizeDistribution, Species};
 pub use simulation::{
-    AnySimulation, CheckpointSource, Frame, Observer, ObserverId, Simulation, SimulationBuilder, StageTimes,
+    AnySimulation, CheckpointSource, Frame, Observer, ObserverId, Settling, Simulation, SimulationBuilder, StageTimes,
 };
 
 /// The engine's batched kernels, for the crate's own benchmarks (cargo feature `internals`).
@@ -102,7 +105,7 @@ pub mod prelude {
         Kinematics, LinearSpringDashpot, Material, PairTable, TangentialUpdate,
     };
     pub use crate::error::Error;
-    pub use crate::geometry::{Capped, Drum, FreeSpace, Geometry, Periodic, rpm};
+    pub use crate::geometry::{Capped, Drum, FreeSpace, Geometry, LifterDrum, Lifters, Periodic, rpm};
     pub use crate::integrator::{AdamsBashforth3, Integrator, SymplecticEuler, VelocityVerlet};
     pub use crate::math::{Vec3, vec3};
     pub use crate::measure::bed_angle_degrees;

@@ -400,27 +400,75 @@ fn species_cdf(species: &[Species]) -> Result<Vec<f64>> {
         .collect())
 }
 
-/// The paper's initial state: `count` particles on a regular lattice in the lower part of the
-/// container, sizes from the size distribution, random velocities with zero net momentum.
+/// How a [`Fill`] places its particles.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
+pub enum Arrangement {
+    /// The paper's regular lattice: the lowest sites of a cubic lattice of spacing
+    /// [`Fill::spacing`].
+    Lattice,
+    /// A random loose fill (random sequential addition): centres drawn uniformly in `region`
+    /// (m; `None` for the container's bounds), largest particles first, each kept only where
+    /// it touches neither a wall nor a particle already placed. Such fills reach about 30 %
+    /// solid fraction; the particles then fall and settle (a poured bed, see
+    /// [`crate::Simulation::settle`]).
+    Random {
+        /// Where centres are drawn, m; must lie within the container's bounds.
+        region: Option<crate::geometry::Aabb>,
+    },
+}
+
+/// A fill of `count` particles: the paper's lattice in the lower part of the container
+/// ([`Fill::lattice`]) or a random loose fill that falls and settles ([`Fill::poured`]);
+/// sizes from the size distribution, random velocities with zero net momentum.
+///
+/// ```
+/// use drumdem::prelude::*;
+///
+/// // 300 particles poured into a still drum, then left to settle.
+/// let mut sim = SimulationBuilder::new()
+///     .geometry(Drum::periodic(0.03, 0.012, 0.0))
+///     .fill(Fill::poured(300))
+///     .threads(1)
+///     .build()?;
+/// let settling = sim.settle(2.0, 1e-5)?;
+/// assert!(settling.settled, "{settling:?}");
+/// # Ok::<(), drumdem::Error>(())
+/// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Fill {
     /// Number of particles.
     pub count: usize,
     /// Lattice spacing, m; `None` uses 1.05 × the largest diameter (3.3 mm for Table 1).
+    /// Unused by a random fill.
     pub spacing: Option<f64>,
     /// Each velocity component is drawn uniformly in `[−speed, speed]` (m/s) before the
     /// mean momentum is removed.
     pub speed: f64,
+    /// Lattice or random.
+    pub arrangement: Arrangement,
 }
 
 impl Fill {
-    /// `count` particles, default spacing, random speeds up to 0.05 m/s per component.
+    /// `count` particles on the lattice, default spacing, random speeds up to 0.05 m/s per
+    /// component.
     pub fn lattice(count: usize) -> Self {
-        Fill { count, spacing: None, speed: 0.05 }
+        Fill { count, spacing: None, speed: 0.05, arrangement: Arrangement::Lattice }
     }
     /// Table 1: 11 220 particles.
     pub fn table1() -> Self {
         Self::lattice(11_220)
+    }
+    /// `count` particles at random, not overlapping, anywhere in the container, at rest:
+    /// they fall and settle ([`Arrangement::Random`]).
+    pub fn poured(count: usize) -> Self {
+        Fill { count, spacing: None, speed: 0.0, arrangement: Arrangement::Random { region: None } }
+    }
+    /// The same random fill drawn in `region` (m) only, which must lie within the
+    /// container's bounds (a region above the bed to pour from).
+    pub fn in_region(mut self, region: crate::geometry::Aabb) -> Self {
+        self.arrangement = Arrangement::Random { region: Some(region) };
+        self
     }
 }
 
@@ -619,9 +667,208 @@ const SITES_PER_PARTICLE: f64 = 8.0;
 /// more than this many particles is refused before anything is allocated.
 const MAX_ENUMERATED_SITES: f64 = 1e8;
 
+/// Tries per particle before a random fill gives up.
+pub const RANDOM_FILL_TRIES: usize = 20_000;
+
+/// Generates a fill's initial state: lattice sites or random places in `geometry`, sizes
+/// from the species, velocities uniform per component with zero net momentum.
+/// Deterministic in `seed`.
+pub(crate) fn fill_particles<G: Geometry>(
+    geometry: &G,
+    fill: &Fill,
+    species: &[Species],
+    gravity: &Vec3,
+    seed: u64,
+) -> Result<Vec<ParticleInit>> {
+    match fill.arrangement {
+        Arrangement::Lattice => lattice_fill(geometry, fill, species, gravity, seed),
+        Arrangement::Random { region } => random_fill(geometry, fill, species, region, seed),
+    }
+}
+
+/// The random loose fill ([`Arrangement::Random`]).
+fn random_fill<G: Geometry>(
+    geometry: &G,
+    fill: &Fill,
+    species: &[Species],
+    region: Option<crate::geometry::Aabb>,
+    seed: u64,
+) -> Result<Vec<ParticleInit>> {
+    check_speed(fill)?;
+    let bounds = geometry.bounds().ok_or_else(|| Error::FillImpossible {
+        requested: fill.count,
+        available: 0,
+        reason: "in free space (no container to fill)".into(),
+    })?;
+    let region = match region {
+        None => bounds,
+        Some(r) => {
+            let finite = r.min.iter().chain(r.max.iter()).all(|c| c.is_finite());
+            let ordered = (0..3).all(|a| r.min[a] < r.max[a]);
+            let within = (0..3).all(|a| r.min[a] >= bounds.min[a] - 1e-12 && r.max[a] <= bounds.max[a] + 1e-12);
+            if !(finite && ordered && within) {
+                return Err(Error::OutOfLimit {
+                    name: "fill region (its lowest corner's x)",
+                    value: r.min.x,
+                    range: format!(
+                        "a box with min < max on every axis within the container's bounds, from ({}, {}, {}) to ({}, \
+                         {}, {}) m; the region given runs from ({}, {}, {}) to ({}, {}, {}) m",
+                        bounds.min.x,
+                        bounds.min.y,
+                        bounds.min.z,
+                        bounds.max.x,
+                        bounds.max.y,
+                        bounds.max.z,
+                        r.min.x,
+                        r.min.y,
+                        r.min.z,
+                        r.max.x,
+                        r.max.y,
+                        r.max.z
+                    ),
+                });
+            }
+            r
+        }
+    };
+    let d_max = species.iter().map(|s| s.sizes.max_diameter).fold(0.0, f64::max);
+    // A fill far beyond what the region's volume can hold is refused before drawing: random
+    // sequential addition jams near 38 % solid fraction.
+    let extent = region.max - region.min;
+    let volume = extent.x * extent.y * extent.z;
+    let cdf = if species.len() > 1 { species_cdf(species)? } else { Vec::new() };
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut out: Vec<ParticleInit> = (0..fill.count)
+        .map(|_| {
+            let k = if cdf.is_empty() {
+                0
+            } else {
+                let u: f64 = rng.random();
+                cdf.iter().position(|&c| u < c).unwrap_or(cdf.len() - 1)
+            };
+            let d = species[k].sizes.sample(&mut rng);
+            ParticleInit::at_rest(Vec3::zeros(), 0.5 * d).with_species(k as u16)
+        })
+        .collect();
+    let solid: f64 = out.iter().map(|q| 4.0 / 3.0 * std::f64::consts::PI * q.radius.powi(3)).sum();
+    if solid.is_nan() || solid > 0.4 * volume {
+        return Err(Error::FillImpossible {
+            requested: fill.count,
+            available: 0,
+            reason: format!(
+                "at random: their volume {solid:.3e} m³ is more than 40 % of the fill region's {volume:.3e} m³ (random \
+                 loose fills jam near 38 %)"
+            ),
+        });
+    }
+    // Largest first: they are the hardest to place.
+    let mut order: Vec<usize> = (0..out.len()).collect();
+    order.sort_by(|&a, &b| out[b].radius.total_cmp(&out[a].radius).then(a.cmp(&b)));
+    // A hash grid of cell d_max over the region, for the overlap test.
+    let cell = d_max;
+    let dims: [i64; 3] = std::array::from_fn(|a| ((extent[a] / cell).floor() as i64).max(1));
+    let period = geometry.period();
+    let key = |x: &Vec3| -> [i64; 3] {
+        std::array::from_fn(|a| (((x[a] - region.min[a]) / cell).floor() as i64).clamp(0, dims[a] - 1))
+    };
+    let mut grid: std::collections::HashMap<[i64; 3], Vec<u32>> = std::collections::HashMap::new();
+    let clock = crate::geometry::WallClock::default();
+    let mut placed = 0usize;
+    for &i in &order {
+        let r = out[i].radius;
+        let mut found = None;
+        for _ in 0..RANDOM_FILL_TRIES {
+            let x = Vec3::from_fn(|a, _| rng.random_range(region.min[a]..region.max[a]));
+            if !geometry.contains(&x) {
+                continue;
+            }
+            let mut touches_wall = false;
+            geometry.wall_contacts(&x, r, &clock, |_| touches_wall = true);
+            if touches_wall {
+                continue;
+            }
+            let k = key(&x);
+            let mut free = true;
+            'cells: for dx in -1..=1 {
+                for dy in -1..=1 {
+                    for dz in -1..=1 {
+                        let mut c = [k[0] + dx, k[1] + dy, k[2] + dz];
+                        // Along a periodic axis the grid closes on itself (when the region
+                        // spans the period).
+                        if period.is_some() && (c[2] < 0 || c[2] >= dims[2]) {
+                            c[2] = c[2].rem_euclid(dims[2]);
+                        }
+                        let Some(list) = grid.get(&c) else { continue };
+                        for &j in list {
+                            let q = &out[j as usize];
+                            let d = geometry.min_image(x - q.position);
+                            if d.norm_squared() < (r + q.radius) * (r + q.radius) {
+                                free = false;
+                                break 'cells;
+                            }
+                        }
+                    }
+                }
+            }
+            if free {
+                found = Some(x);
+                break;
+            }
+        }
+        let Some(x) = found else {
+            return Err(Error::FillImpossible {
+                requested: fill.count,
+                available: placed,
+                reason: format!(
+                    "at random in the fill region: no free place for particle {placed} (diameter {} m) in {} tries; \
+                     enlarge the region or fill fewer particles",
+                    2.0 * r,
+                    RANDOM_FILL_TRIES
+                ),
+            });
+        };
+        out[i].position = x;
+        grid.entry(key(&x)).or_default().push(i as u32);
+        placed += 1;
+    }
+    if fill.speed > 0.0 {
+        for q in &mut out {
+            for c in q.velocity.iter_mut() {
+                *c = rng.random_range(-fill.speed..=fill.speed);
+            }
+        }
+    }
+    remove_mean_momentum(&mut out, species);
+    Ok(out)
+}
+
+/// Refuses a fill speed bound that is not finite or too large to sample.
+fn check_speed(fill: &Fill) -> Result<()> {
+    check_finite("fill speed", fill.speed)?;
+    // Above a quarter of f64::MAX the width of the sampling range (2 × speed) overflows.
+    if !(0.0..=f64::MAX / 4.0).contains(&fill.speed) {
+        return Err(Error::OutOfRange { name: "fill speed", value: fill.speed, range: "[0, f64::MAX / 4]" });
+    }
+    Ok(())
+}
+
+/// Removes the mean momentum exactly (mass-weighted mean velocity).
+fn remove_mean_momentum(out: &mut [ParticleInit], species: &[Species]) {
+    let (mut p, mut m) = (Vec3::zeros(), 0.0);
+    for q in out.iter() {
+        let mi = sphere_mass(species[usize::from(q.species)].density, q.radius);
+        p += q.velocity * mi;
+        m += mi;
+    }
+    let vmean = p / m;
+    for q in out.iter_mut() {
+        q.velocity -= vmean;
+    }
+}
+
 /// Generates the paper's initial state: lattice sites in `geometry`, sizes from `sizes`,
 /// velocities uniform per component with zero net momentum. Deterministic in `seed`.
-pub(crate) fn lattice_fill<G: Geometry>(
+fn lattice_fill<G: Geometry>(
     geometry: &G,
     fill: &Fill,
     species: &[Species],
@@ -632,11 +879,7 @@ pub(crate) fn lattice_fill<G: Geometry>(
     let r_max = 0.5 * d_max;
     let spacing = fill.spacing.unwrap_or(1.05 * d_max);
     check_positive("fill spacing", spacing)?;
-    check_finite("fill speed", fill.speed)?;
-    // Above a quarter of f64::MAX the width of the sampling range (2 × speed) overflows.
-    if !(0.0..=f64::MAX / 4.0).contains(&fill.speed) {
-        return Err(Error::OutOfRange { name: "fill speed", value: fill.speed, range: "[0, f64::MAX / 4]" });
-    }
+    check_speed(fill)?;
     if spacing < d_max {
         return Err(Error::OutOfRange { name: "fill spacing", value: spacing, range: "[largest diameter, inf)" });
     }
@@ -701,16 +944,6 @@ pub(crate) fn lattice_fill<G: Geometry>(
             ParticleInit::at_rest(x, 0.5 * d).with_velocity(v).with_species(k as u16)
         })
         .collect();
-    // Remove the mean momentum exactly (mass-weighted mean velocity).
-    let (mut p, mut m) = (Vec3::zeros(), 0.0);
-    for q in &out {
-        let mi = sphere_mass(species[usize::from(q.species)].density, q.radius);
-        p += q.velocity * mi;
-        m += mi;
-    }
-    let vmean = p / m;
-    for q in &mut out {
-        q.velocity -= vmean;
-    }
+    remove_mean_momentum(&mut out, species);
     Ok(out)
 }

@@ -486,7 +486,7 @@ impl Scene {
             let sizes = SizeDistribution { min_diameter: sp.diameter_min_m, max_diameter: sp.diameter_max_m };
             b = b.species(Species::new(name, sp.density_kg_m3, sizes).volume_fraction(sp.volume_fraction));
         }
-        b.fill(Fill { count: p.count, spacing: None, speed: p.initial_speed_m_s })
+        b.fill(Fill { speed: p.initial_speed_m_s, ..Fill::lattice(p.count) })
             .seed(p.seed)
             .dt(self.run.dt_s)
             .gravity(vec3(0.0, -self.run.gravity_m_s2, 0.0))

@@ -13,7 +13,9 @@ use std::path::{Path, PathBuf};
 
 use crate::error::{Error, Result};
 
-use crate::geometry::{Drum, Ends, Geometry};
+use crate::contact::ContactLaw;
+use crate::geometry::{Drum, Ends, Geometry, SurfaceMesh};
+use crate::network::ContactLine;
 use crate::particles::{Particles, VtkArray};
 use crate::simulation::{Frame, Observer};
 
@@ -29,6 +31,7 @@ fn write_polydata(
     points: &[f64],
     point_data: &[Block<'_>],
     cells: (&str, Vec<i64>, Vec<i64>),
+    cell_data: &[Block<'_>],
     field_time: Option<f64>,
 ) -> Result<()> {
     let n_points = points.len() / 3;
@@ -54,30 +57,19 @@ fn write_polydata(
             "<FieldData><DataArray type=\"Float64\" Name=\"TimeValue\" NumberOfTuples=\"1\" format=\"appended\" offset=\"{at}\"/></FieldData>"
         );
     }
-    let (nv, np) = if cell_kind == "Verts" { (n_cells, 0) } else { (0, n_cells) };
+    let count = |kind: &str| if cell_kind == kind { n_cells } else { 0 };
+    let (nv, nl, np) = (count("Verts"), count("Lines"), count("Polys"));
     let _ = writeln!(
         xml,
-        "<Piece NumberOfPoints=\"{n_points}\" NumberOfVerts=\"{nv}\" NumberOfLines=\"0\" NumberOfStrips=\"0\" NumberOfPolys=\"{np}\">"
+        "<Piece NumberOfPoints=\"{n_points}\" NumberOfVerts=\"{nv}\" NumberOfLines=\"{nl}\" NumberOfStrips=\"0\" NumberOfPolys=\"{np}\">"
     );
-    xml.push_str("<PointData>\n");
-    for b in point_data {
-        match b {
-            Block::F64(v, comps, name) => {
-                let at = push(&mut blob, &f64_bytes(v));
-                let _ = writeln!(
-                    xml,
-                    "<DataArray type=\"Float64\" Name=\"{name}\" NumberOfComponents=\"{comps}\" format=\"appended\" offset=\"{at}\"/>"
-                );
-            }
-            Block::U32(v, name) => {
-                let bytes: Vec<u8> = v.iter().flat_map(|x| x.to_le_bytes()).collect();
-                let at = push(&mut blob, &bytes);
-                let _ =
-                    writeln!(xml, "<DataArray type=\"UInt32\" Name=\"{name}\" format=\"appended\" offset=\"{at}\"/>");
-            }
+    for (tag, data) in [("PointData", point_data), ("CellData", cell_data)] {
+        if tag == "CellData" && data.is_empty() {
+            continue;
         }
+        data_arrays(&mut xml, &mut blob, tag, data);
     }
-    xml.push_str("</PointData>\n<Points>\n");
+    xml.push_str("<Points>\n");
     let at = push(&mut blob, &f64_bytes(points));
     let _ = writeln!(
         xml,
@@ -97,6 +89,36 @@ fn write_polydata(
         f.write_all(&blob)?;
         f.write_all(b"\n</AppendedData>\n</VTKFile>\n")
     })
+}
+
+/// Appends a `<tag>` section of named data arrays to `xml`, their bytes to `blob`.
+fn data_arrays(xml: &mut String, blob: &mut Vec<u8>, tag: &str, data: &[Block<'_>]) {
+    let mut push = |bytes: &[u8]| -> usize {
+        let at = blob.len();
+        blob.extend_from_slice(&(bytes.len() as u64).to_le_bytes());
+        blob.extend_from_slice(bytes);
+        at
+    };
+    let _ = writeln!(xml, "<{tag}>");
+    for b in data {
+        match b {
+            Block::F64(v, comps, name) => {
+                let bytes: Vec<u8> = v.iter().flat_map(|x| x.to_le_bytes()).collect();
+                let at = push(&bytes);
+                let _ = writeln!(
+                    xml,
+                    "<DataArray type=\"Float64\" Name=\"{name}\" NumberOfComponents=\"{comps}\" format=\"appended\" offset=\"{at}\"/>"
+                );
+            }
+            Block::U32(v, name) => {
+                let bytes: Vec<u8> = v.iter().flat_map(|x| x.to_le_bytes()).collect();
+                let at = push(&bytes);
+                let _ =
+                    writeln!(xml, "<DataArray type=\"UInt32\" Name=\"{name}\" format=\"appended\" offset=\"{at}\"/>");
+            }
+        }
+    }
+    let _ = writeln!(xml, "</{tag}>");
 }
 
 /// Writes the particles as a `.vtp` file: points at the centres (axial coordinate wrapped),
@@ -121,6 +143,7 @@ pub fn write_particles(path: impl AsRef<Path>, p: &Particles, time: f64) -> Resu
         &points,
         &blocks,
         ("Verts", (0..n as i64).collect(), (1..=n as i64).collect()),
+        &[],
         Some(time),
     )
 }
@@ -149,6 +172,11 @@ pub fn write_surface<G: Geometry>(path: impl AsRef<Path>, geometry: &G, angle: f
             range: "none",
         });
     };
+    write_mesh(path.as_ref(), &mesh, time)
+}
+
+/// Writes a surface mesh as polygons (see [`write_surface`]).
+fn write_mesh(path: &Path, mesh: &SurfaceMesh, time: f64) -> Result<()> {
     let pts: Vec<f64> = mesh.points.iter().flat_map(|p| [p.x, p.y, p.z]).collect();
     let vel: Vec<f64> = mesh.velocities.iter().flat_map(|v| [v.x, v.y, v.z]).collect();
     let (mut conn, mut offs) = (Vec::new(), Vec::new());
@@ -158,7 +186,7 @@ pub fn write_surface<G: Geometry>(path: impl AsRef<Path>, geometry: &G, angle: f
     }
     let mut blocks = vec![Block::F64(&vel, 3, "surface_velocity")];
     blocks.extend(mesh.scalars.iter().map(|(name, v)| Block::F64(v, 1, name.as_str())));
-    write_polydata(path.as_ref(), &pts, &blocks, ("Polys", conn, offs), Some(time))
+    write_polydata(path, &pts, &blocks, ("Polys", conn, offs), &[], Some(time))
 }
 
 /// Writes the drum's shell (and, for capped drums, its end plates) as polygons, with the
@@ -168,6 +196,58 @@ pub fn write_surface<G: Geometry>(path: impl AsRef<Path>, geometry: &G, angle: f
 /// ([`crate::Simulation::phase`]) after speed changes.
 pub fn write_drum<E: Ends>(path: impl AsRef<Path>, drum: &Drum<E>, t: f64) -> Result<()> {
     write_surface(path, drum, drum.omega * t, t)
+}
+
+/// Writes a contact network ([`crate::network::contact_network`]) as a `.vtp` file of lines
+/// for force-chain pictures: one line per contact between the two centres (the second end
+/// at the first's minimum image, so a line across a periodic seam leaves the cell instead
+/// of spanning it), with cell and point arrays `normal_force` (N) and `overlap` (m) and the
+/// time (s) as field data `TimeValue`. In ParaView: the *Tube* filter, radius varied by
+/// `normal_force`.
+///
+/// ```
+/// use drumdem::prelude::*;
+/// let dir = std::env::temp_dir().join(format!("drumdem-doc-contacts-{}", std::process::id()));
+/// std::fs::create_dir_all(&dir)?;
+/// let sim = SimulationBuilder::new()
+///     .geometry(FreeSpace)
+///     .add_particle(ParticleInit::at_rest(vec3(0.0, 0.0, 0.0), 1.5e-3))
+///     .add_particle(ParticleInit::at_rest(vec3(2.9e-3, 0.0, 0.0), 1.5e-3))
+///     .threads(1)
+///     .build()?;
+/// let net = drumdem::network::contact_network(sim.particles(), sim.law(), sim.geometry());
+/// drumdem::vtk::write_contacts(dir.join("contacts.vtp"), sim.particles(), &net, sim.time())?;
+/// let file = std::fs::read(dir.join("contacts.vtp"))?;
+/// assert!(String::from_utf8_lossy(&file).contains("NumberOfLines=\"1\""));
+/// # std::fs::remove_dir_all(&dir)?;
+/// # Ok::<(), drumdem::Error>(())
+/// ```
+pub fn write_contacts(
+    path: impl AsRef<Path>,
+    p: &Particles,
+    contacts: &[crate::network::ContactLine],
+    time: f64,
+) -> Result<()> {
+    let mut points = Vec::with_capacity(6 * contacts.len());
+    let (mut force, mut overlap) = (Vec::with_capacity(contacts.len()), Vec::with_capacity(contacts.len()));
+    for c in contacts {
+        let a = p.positions()[c.i as usize];
+        let b = a + c.branch;
+        points.extend([a.x, a.y, a.z, b.x, b.y, b.z]);
+        force.push(c.normal_force);
+        overlap.push(c.overlap);
+    }
+    let twice = |v: &[f64]| v.iter().flat_map(|&x| [x, x]).collect::<Vec<f64>>();
+    let (pf, po) = (twice(&force), twice(&overlap));
+    let m = contacts.len() as i64;
+    write_polydata(
+        path.as_ref(),
+        &points,
+        &[Block::F64(&pf, 1, "normal_force"), Block::F64(&po, 1, "overlap")],
+        ("Lines", (0..2 * m).collect(), (1..=m).map(|k| 2 * k).collect()),
+        &[Block::F64(&force, 1, "normal_force"), Block::F64(&overlap, 1, "overlap")],
+        Some(time),
+    )
 }
 
 /// Writes a `.pvd` collection listing `frames` as (time in s, file name relative to the
@@ -224,11 +304,30 @@ fn xml_escape(s: &str) -> String {
 /// # std::fs::remove_dir_all(&dir)?;
 /// # Ok::<(), drumdem::Error>(())
 /// ```
-#[derive(Debug)]
 pub struct VtkOutput {
     dir: PathBuf,
     frames: Vec<(f64, String)>,
     error: Option<String>,
+    surface: Option<Extra<f64, Option<SurfaceMesh>>>,
+    contacts: Option<Extra<Particles, Vec<ContactLine>>>,
+}
+
+/// A further series written with each frame: how to make it, and the frames so far.
+struct Extra<A: ?Sized, B> {
+    make: Box<dyn Fn(&A) -> B + Send>,
+    frames: Vec<(f64, String)>,
+}
+
+impl std::fmt::Debug for VtkOutput {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("VtkOutput")
+            .field("dir", &self.dir)
+            .field("frames", &self.frames.len())
+            .field("surface", &self.surface.is_some())
+            .field("contacts", &self.contacts.is_some())
+            .field("error", &self.error)
+            .finish()
+    }
 }
 
 impl VtkOutput {
@@ -236,8 +335,28 @@ impl VtkOutput {
     pub fn new(dir: impl Into<PathBuf>) -> Result<Self> {
         let dir = dir.into();
         std::fs::create_dir_all(&dir).map_err(|e| Error::io(&dir, e))?;
-        Ok(VtkOutput { dir, frames: Vec::new(), error: None })
+        Ok(VtkOutput { dir, frames: Vec::new(), error: None, surface: None, contacts: None })
     }
+
+    /// The same, also writing the geometry's surface with each frame, turned by the
+    /// frame's phase (`surface_<step>.vtp`, listed in `surface.pvd`): what shows lifters
+    /// turning with the shell.
+    pub fn with_surface<G: Geometry>(mut self, geometry: G) -> Self {
+        self.surface = Some(Extra { make: Box::new(move |angle: &f64| geometry.surface(*angle)), frames: Vec::new() });
+        self
+    }
+
+    /// The same, also writing the contact network with each frame (`contacts_<step>.vtp`,
+    /// listed in `contacts.pvd`; see [`write_contacts`]): force chains, with the normal
+    /// force of `law` (the simulation's law, [`crate::Simulation::law`]).
+    pub fn with_contacts<L: ContactLaw, G: Geometry>(mut self, law: L, geometry: G) -> Self {
+        self.contacts = Some(Extra {
+            make: Box::new(move |p: &Particles| crate::network::contact_network(p, &law, &geometry)),
+            frames: Vec::new(),
+        });
+        self
+    }
+
     /// Frames written so far: (time in s, file name).
     pub fn frames(&self) -> &[(f64, String)] {
         &self.frames
@@ -248,17 +367,37 @@ impl VtkOutput {
     }
 }
 
+/// Records `name` at `time` in `frames` (replacing an entry for the same file, after a
+/// restore) and rewrites the collection `pvd`.
+fn list_frame(dir: &Path, pvd: &str, frames: &mut Vec<(f64, String)>, time: f64, name: String) -> Result<()> {
+    match frames.iter_mut().find(|(_, f)| *f == name) {
+        Some(entry) => entry.0 = time,
+        None => frames.push((time, name)),
+    }
+    write_collection(dir.join(pvd), frames)
+}
+
 impl Observer for VtkOutput {
     fn observe(&mut self, frame: &Frame<'_>) {
+        let dir = self.dir.clone();
         let name = format!("particles_{:08}.vtp", frame.step);
-        let r = write_particles(self.dir.join(&name), frame.particles, frame.time).and_then(|()| {
-            // A frame written again for the same step (after a restore) replaces its entry.
-            match self.frames.iter_mut().find(|(_, f)| *f == name) {
-                Some(entry) => entry.0 = frame.time,
-                None => self.frames.push((frame.time, name)),
-            }
-            write_collection(self.dir.join("particles.pvd"), &self.frames)
-        });
+        let mut r = write_particles(dir.join(&name), frame.particles, frame.time)
+            .and_then(|()| list_frame(&dir, "particles.pvd", &mut self.frames, frame.time, name));
+        if let Some(extra) = &mut self.surface
+            && let Some(mesh) = (extra.make)(&frame.phase)
+        {
+            let name = format!("surface_{:08}.vtp", frame.step);
+            r = r
+                .and_then(|()| write_mesh(&dir.join(&name), &mesh, frame.time))
+                .and_then(|()| list_frame(&dir, "surface.pvd", &mut extra.frames, frame.time, name));
+        }
+        if let Some(extra) = &mut self.contacts {
+            let net = (extra.make)(frame.particles);
+            let name = format!("contacts_{:08}.vtp", frame.step);
+            r = r
+                .and_then(|()| write_contacts(dir.join(&name), frame.particles, &net, frame.time))
+                .and_then(|()| list_frame(&dir, "contacts.pvd", &mut extra.frames, frame.time, name));
+        }
         if let Err(e) = r
             && self.error.is_none()
         {

@@ -115,3 +115,30 @@ fn particle_frames_round_trip_every_field() {
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn frames_carry_the_turning_lifters_and_the_force_chains() {
+    use drumdem::geometry::{LifterDrum, Lifters};
+    let dir = std::env::temp_dir().join(format!("drumdem-vtk-chains-{}", std::process::id()));
+    let geometry = LifterDrum::new(Drum::periodic(0.03, 0.012, rpm(30.0)), Lifters::new(4, 0.006, 0.003));
+    let mut sim = SimulationBuilder::new().geometry(geometry).fill(Fill::lattice(200)).threads(1).build().unwrap();
+    let law = *sim.law();
+    let out = drumdem::vtk::VtkOutput::new(&dir).unwrap().with_surface(geometry).with_contacts(law, geometry);
+    let id = sim.attach(2000, out).unwrap();
+    sim.run_steps(4000).unwrap();
+    assert!(sim.observer::<drumdem::vtk::VtkOutput>(id).unwrap().error().is_none());
+    for pvd in ["particles.pvd", "surface.pvd", "contacts.pvd"] {
+        let s = std::fs::read_to_string(dir.join(pvd)).unwrap();
+        assert_eq!(s.matches("<DataSet").count(), 3, "{pvd}: {s}");
+    }
+    // The lifters have turned between the first surface frame and the last.
+    let first = std::fs::read(dir.join("surface_00000000.vtp")).unwrap();
+    let last = std::fs::read(dir.join("surface_00004000.vtp")).unwrap();
+    assert_ne!(first, last);
+    // The settled bed's frame has lines, as many as the network has contacts.
+    let net = drumdem::network::contact_network(sim.particles(), &law, &geometry);
+    let text = String::from_utf8_lossy(&std::fs::read(dir.join("contacts_00004000.vtp")).unwrap()).into_owned();
+    assert!(!net.is_empty() && text.contains(&format!("NumberOfLines=\"{}\"", net.len())), "{}", net.len());
+    assert!(text.contains("<CellData>") && text.contains("Name=\"normal_force\""));
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -71,7 +71,8 @@ pub(crate) struct Engine<L: ContactLaw, G: Geometry> {
     pub(crate) neighbours: NeighbourList,
     pub(crate) pair_history: Vec<L::History>,
     /// Wall histories, `wall_slots` per particle (particle-major): slot `s` of particle `i`
-    /// at `i * wall_slots + s`, one slot per frictional wall of the geometry (at least one).
+    /// at `i * wall_slots + s`, one slot per frictional wall of the geometry or per history
+    /// group of walls (at least one).
     pub(crate) wall_history: Vec<L::History>,
     /// History slots per particle.
     wall_slots: usize,
@@ -134,8 +135,8 @@ pub(crate) struct EngineSettings<L, G> {
 /// The history slot of a frictionless wall.
 const NO_SLOT: u16 = u16::MAX;
 
-/// Most frictional walls a geometry may declare (the touched slots of one particle are a
-/// 64-bit mask).
+/// Most wall-history slots a geometry may need (the touched slots of one particle are a
+/// 64-bit mask): frictional walls outside a history group, plus groups.
 pub(crate) const MAX_FRICTIONAL_WALLS: usize = 64;
 
 impl<L: ContactLaw, G: Geometry> Engine<L, G> {
@@ -143,26 +144,37 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
     /// [`MAX_FRICTIONAL_WALLS`] frictional walls.
     pub(crate) fn new(s: EngineSettings<L, G>, n: usize) -> Result<Self> {
         let walls = s.geometry.walls();
-        let frictional = walls.iter().filter(|w| w.frictional).count();
+        // One slot per frictional wall outside a group, one per group.
+        let mut groups: Vec<(u16, u16)> = Vec::new();
+        let mut next = 0u16;
+        let mut slot_of = Vec::with_capacity(walls.len());
+        for w in &walls {
+            let slot = match (w.frictional, w.history_group) {
+                (false, _) => NO_SLOT,
+                (true, None) => {
+                    next = next.saturating_add(1);
+                    next - 1
+                }
+                (true, Some(g)) => match groups.iter().find(|(k, _)| *k == g) {
+                    Some(&(_, slot)) => slot,
+                    None => {
+                        next = next.saturating_add(1);
+                        groups.push((g, next - 1));
+                        next - 1
+                    }
+                },
+            };
+            slot_of.push(slot);
+        }
+        let frictional = usize::from(next);
         if frictional > MAX_FRICTIONAL_WALLS {
             return Err(Error::OutOfRange {
-                name: "frictional walls of the geometry",
+                name: "wall-history slots of the geometry (frictional walls outside a history group, plus \
+                       groups)",
                 value: frictional as f64,
                 range: "[0, 64]",
             });
         }
-        let mut next = 0u16;
-        let slot_of: Vec<u16> = walls
-            .iter()
-            .map(|w| {
-                if w.frictional {
-                    next += 1;
-                    next - 1
-                } else {
-                    NO_SLOT
-                }
-            })
-            .collect();
         let wall_slots = frictional.max(1);
         Ok(Engine {
             geometry: s.geometry,

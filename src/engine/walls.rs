@@ -4,8 +4,9 @@
 //! evaluated together; its wall force and gravity are added when the batch is, so each
 //! particle's sum keeps its order (pairs, walls, gravity). A particle with several wall
 //! contacts, or one with a frictionless wall (an end plate), is evaluated contact by contact
-//! in the geometry's order. Each frictional wall has its own history slot per particle
-//! (`wall_slots` of them, particle-major); a slot whose wall the particle does not touch is
+//! in the geometry's order. Each frictional wall has its own history slot per particle, or
+//! shares its group's ([`crate::geometry::Wall::in_history_group`]) (`wall_slots` of them,
+//! particle-major); a slot whose wall the particle does not touch is
 //! reset, so a particle off every frictional wall holds no wall history.
 
 use super::Shared;
@@ -132,7 +133,8 @@ pub(super) fn accumulate<L: ContactLaw, G: Geometry>(
                 geometry.wall_contacts(&x[il], r, clock, |c| {
                     let mut scratch = L::History::default();
                     let h = match slot(&c) {
-                        Some(k) if c.frictional => {
+                        // A second contact in one history group gets the scratch history.
+                        Some(k) if c.frictional && touched & (1 << k) == 0 => {
                             touched |= 1 << k;
                             &mut own[k as usize]
                         }

@@ -7,8 +7,10 @@
 //! for capped drums and free space, and the end plates compile to nothing for periodic drums.
 
 mod drum;
+mod lifters;
 
 pub use drum::{Capped, Drum, Ends, Periodic, rpm};
+pub use lifters::{LifterContact, LifterDrum, LifterFeature, Lifters, MAX_LIFTERS};
 
 use crate::error::{Error, Result};
 use crate::math::Vec3;
@@ -30,12 +32,28 @@ pub struct Wall {
     /// Whether contacts with it have friction, and so a tangential history per particle.
     /// Every [`WallContact`] with this wall must carry the same flag.
     pub frictional: bool,
+    /// Frictional walls of one group share one history slot per particle
+    /// ([`Wall::in_history_group`]); `None` (the default) gives the wall a slot of its own.
+    pub history_group: Option<u16>,
 }
 
 impl Wall {
-    /// A wall named `name`, frictional or not.
+    /// A wall named `name`, frictional or not, with a history slot of its own.
     pub fn new(name: impl Into<String>, frictional: bool) -> Self {
-        Wall { name: name.into(), frictional }
+        Wall { name: name.into(), frictional, history_group: None }
+    }
+
+    /// The same wall in history group `group`: all frictional walls of a group share one
+    /// history slot per particle, which keeps memory flat when a geometry has many walls
+    /// (the faces of `N` lifters). The geometry promises that no particle touches two walls
+    /// of one group at once, and that a particle cannot pass from one wall of a group to
+    /// another between two steps without a step off both (walls of a group are more than a
+    /// particle's travel in one step apart); then each wall behaves as if it had its own
+    /// slot. A second contact within one group in one evaluation gets a fresh history that
+    /// is not kept.
+    pub fn in_history_group(mut self, group: u16) -> Self {
+        self.history_group = Some(group);
+        self
     }
 }
 

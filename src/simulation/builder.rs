@@ -8,7 +8,7 @@ use crate::error::{Error, Result, check_finite, check_positive};
 use crate::geometry::{FreeSpace, Geometry};
 use crate::integrator::{AdamsBashforth3, Integrator};
 use crate::math::Vec3;
-use crate::particles::{Fill, ParticleInit, Particles, SizeDistribution, Species, lattice_fill};
+use crate::particles::{Fill, ParticleInit, Particles, SizeDistribution, Species, fill_particles};
 use crate::scene::MAX_DENSITY;
 
 /// Largest axial distance a particle may cover in one time step in a periodic geometry, as
@@ -488,7 +488,7 @@ impl<L: ContactLaw, G: Geometry, I: Integrator + Clone> SimulationBuilder<L, G, 
         self.geometry.validate(r_max, 2.0 * r_max + self.skin)?;
         if let Some(fill) = &self.fill {
             let mut inits = self.explicit.clone();
-            inits.extend(lattice_fill(&self.geometry, fill, &species, &self.gravity, self.seed)?);
+            inits.extend(fill_particles(&self.geometry, fill, &species, &self.gravity, self.seed)?);
             particles = Particles::from_inits(&inits, &densities, self.geometry.period())?;
         }
         if particles.is_empty() {

@@ -206,6 +206,38 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
         self.run_steps(n as u64)
     }
 
+    /// Runs until the bed has settled: until the kinetic energy per unit mass (translational
+    /// plus rotational, J/kg, the mean of ½v² for a bed without spin) falls to
+    /// `energy_per_mass` or below, checked every 5 ms of simulated time (first after 5 ms,
+    /// so a fill that starts at rest is seen falling), or until
+    /// `max_seconds` have passed. Returns how long it took; a bed still moving after
+    /// `max_seconds` is reported with `settled: false`, not as an error. For a poured fill
+    /// ([`crate::Fill::poured`]) in a still drum: a turning drum's bed never settles.
+    ///
+    /// `energy_per_mass` must be finite and > 0 (1e-5 J/kg is an rms speed of 4.5 mm/s);
+    /// `max_seconds` as for [`Self::run_for`].
+    pub fn settle(&mut self, max_seconds: f64, energy_per_mass: f64) -> Result<Settling> {
+        crate::error::check_positive("settled kinetic energy per unit mass (J/kg)", energy_per_mass)?;
+        check_finite("settling time limit (s)", max_seconds)?;
+        if max_seconds < 0.0 {
+            return Err(Error::OutOfRange { name: "settling time limit (s)", value: max_seconds, range: "[0, inf)" });
+        }
+        let start = self.time;
+        let mass: f64 = self.particles().masses().iter().sum();
+        let chunk = ((0.005 / self.engine.dt).round() as u64).max(1);
+        let total = (max_seconds / self.engine.dt).round() as u64;
+        let mut taken = 0u64;
+        loop {
+            let n = chunk.min(total - taken);
+            self.run_steps(n)?;
+            taken += n;
+            let e = self.particles().kinetic_energy() / mass;
+            if e <= energy_per_mass || taken >= total {
+                return Ok(Settling { time: self.time - start, settled: e <= energy_per_mass, energy_per_mass: e });
+            }
+        }
+    }
+
     fn notify(&mut self) {
         if self.observers.is_empty() {
             return;
@@ -317,11 +349,13 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
     }
     /// Wall-contact histories: [`Self::wall_slots`] per particle, particle by particle (slot
     /// `s` of the particle at index `i` is element `i * wall_slots + s`), one slot per
-    /// frictional wall of the geometry in [`Geometry::walls`] order.
+    /// frictional wall of the geometry in [`Geometry::walls`] order, walls of one history
+    /// group ([`crate::geometry::Wall::in_history_group`]) sharing the slot of its first.
     pub fn wall_history(&self) -> &[L::History] {
         &self.engine.wall_history
     }
-    /// Wall-history slots per particle: the geometry's frictional walls (at least one).
+    /// Wall-history slots per particle: the geometry's frictional walls outside a history
+    /// group, plus its groups (at least one).
     pub fn wall_slots(&self) -> usize {
         self.engine.wall_slots()
     }
@@ -361,4 +395,16 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
         check_finite("drum angular velocity", omega)?;
         self.engine.geometry.set_angular_velocity(omega)
     }
+}
+
+/// How a bed settled ([`Simulation::settle`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
+pub struct Settling {
+    /// Simulated time it took, s (the time limit when not settled).
+    pub time: f64,
+    /// Whether the kinetic energy per unit mass fell to the threshold.
+    pub settled: bool,
+    /// The kinetic energy per unit mass at the end, J/kg.
+    pub energy_per_mass: f64,
 }
