@@ -16,6 +16,7 @@
 //!     .species(Species::new("small", 2500.0, small).volume_fraction(0.5))
 //!     .species(Species::new("large", 2500.0, large).volume_fraction(0.5))
 //!     .fill(Fill::poured(600))
+//!     .dt(5e-6) // the 2 mm spheres' collision time is 0.23 ms
 //!     .threads(1)
 //!     .build()?;
 //! // Cells of 10 mm, counting only those that hold at least 10 particles.

@@ -425,10 +425,10 @@ pub enum Arrangement {
 /// ```
 /// use drumdem::prelude::*;
 ///
-/// // 300 particles poured into a still drum, then left to settle.
+/// // 150 particles poured into a still drum, then left to settle.
 /// let mut sim = SimulationBuilder::new()
 ///     .geometry(Drum::periodic(0.03, 0.012, 0.0))
-///     .fill(Fill::poured(300))
+///     .fill(Fill::poured(150))
 ///     .threads(1)
 ///     .build()?;
 /// let settling = sim.settle(2.0, 1e-5)?;

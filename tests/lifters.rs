@@ -67,11 +67,12 @@ fn each_face_and_edge_drives_its_own_spring() {
         .threads(1)
         .build()
         .unwrap();
-    // The shell, then one slot per kind of lifter wall, however many lifters.
-    assert_eq!(sim.wall_slots(), 6);
+    // The shell, then a slot for the tip faces, one for the side faces, one for the tip
+    // edges, however many lifters.
+    assert_eq!(sim.wall_slots(), 4);
     sim.run_steps(300).unwrap();
     let h = sim.wall_history();
-    let side_cw = 1 + 2; // the shell's slot, then Tip, SideCcw, SideCw, ...
+    let side_cw = 2; // the shell's slot, the tip faces', the side faces'
     for (k, s) in h.iter().enumerate() {
         if k == side_cw {
             assert!(s.norm() > 0.0 && s.z != 0.0, "the side face's spring {s} follows the sliding");
@@ -143,4 +144,37 @@ fn bad_lifters_are_refused_by_the_builder() {
         .unwrap_err()
         .to_string();
     assert!(err.contains("lifter height"), "{err}");
+    // A particle placed inside a lifter's bar is stopped at the first step, naming the wall.
+    let mut sim = SimulationBuilder::new()
+        .geometry(still_drum())
+        .add_particle(ParticleInit::at_rest(vec3(0.046, 0.0, 0.01), R))
+        .threads(1)
+        .build()
+        .unwrap();
+    let err = sim.run_steps(1).unwrap_err().to_string();
+    assert!(err.contains("lifter 0"), "{err}");
+}
+
+#[test]
+fn a_lifter_drum_gives_the_same_bits_on_any_thread_count_and_across_a_restart() {
+    let geometry = LifterDrum::new(Drum::periodic(0.03, 0.012, rpm(30.0)), Lifters::new(4, 0.006, 0.003));
+    let build = |threads| {
+        SimulationBuilder::new().geometry(geometry).fill(Fill::lattice(260)).seed(4).threads(threads).build().unwrap()
+    };
+    let mut one = build(1);
+    one.run_steps(3000).unwrap();
+    // Particles are on the lifters by now: their slots hold springs.
+    let loaded = one.wall_history().chunks(one.wall_slots()).filter(|h| h[1..].iter().any(|s| s.norm() > 0.0)).count();
+    assert!(loaded > 0, "no particle touches a lifter");
+    let ckpt = std::env::temp_dir().join(format!("drumdem-lifters-{}.ckpt", std::process::id()));
+    one.save_checkpoint(&ckpt).unwrap();
+    one.run_steps(3000).unwrap();
+    let mut two = build(2);
+    two.run_steps(6000).unwrap();
+    assert_eq!(one.state_hash(), two.state_hash());
+    let mut again = build(2);
+    again.restore_checkpoint(&ckpt).unwrap();
+    again.run_steps(3000).unwrap();
+    assert_eq!(again.state_hash(), one.state_hash());
+    std::fs::remove_file(&ckpt).unwrap();
 }

@@ -6,10 +6,11 @@
 //! start). A sphere meets a lifter at the rectangle's point closest to its centre: on the
 //! tip face (`u = R − h`), on a side face (`w = ±t/2`) or on one of the two tip edges (the
 //! corners `u = R − h`, `w = ±t/2`, rounded by the sphere: sphere–line contact). Each face
-//! and edge is its own frictional wall with its own tangential history; the walls of one kind
-//! (every lifter's tip face, ...) share a history slot per particle
+//! and edge is its own frictional wall with its own tangential history; the tip faces, the
+//! side faces and the tip edges each share a history slot per particle
 //! ([`Wall::in_history_group`]), which is exact because [`LifterDrum::validate`] refuses
-//! lifters closer than a particle diameter, so no particle touches two lifters at once.
+//! lifters closer than a particle diameter (no particle touches two lifters at once), and a
+//! particle cannot pass from one side (or edge) of a bar to the other in one step.
 
 use super::{Aabb, Drum, Ends, Geometry, MinImage, SurfaceMesh, Wall, WallClock, WallContact, WallId};
 use crate::error::{Error, Result};
@@ -70,6 +71,18 @@ impl LifterFeature {
         }
     }
 
+    /// The history group: the tip faces; the side faces; the tip edges. Walls of one group
+    /// are never touched at consecutive steps by one particle (two lifters are more than a
+    /// diameter apart, and a lifter's two sides or two edges are the bar's thickness apart,
+    /// with the tip between), so they share a slot exactly.
+    fn group(self) -> u16 {
+        match self {
+            Self::Tip => 0,
+            Self::SideCcw | Self::SideCw => 1,
+            Self::EdgeCcw | Self::EdgeCw => 2,
+        }
+    }
+
     fn name(self) -> &'static str {
         match self {
             Self::Tip => "tip face",
@@ -119,16 +132,36 @@ pub struct LifterContact {
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LifterDrum<E: Ends> {
-    /// The drum: shell, length, speed, ends.
-    pub drum: Drum<E>,
-    /// The lifters.
-    pub lifters: Lifters,
+    drum: Drum<E>,
+    lifters: Lifters,
+    /// Directions (cos θ, sin θ) of the first [`TABLED`] lifters in the shell's frame.
+    directions: [(f64, f64); TABLED],
 }
+
+/// Lifters whose directions are tabled: with up to this many the nearest is found by dot
+/// products, beyond by the azimuth.
+const TABLED: usize = 16;
 
 impl<E: Ends> LifterDrum<E> {
     /// `drum` with `lifters`.
     pub fn new(drum: Drum<E>, lifters: Lifters) -> Self {
-        LifterDrum { drum, lifters }
+        let mut directions = [(0.0, 0.0); TABLED];
+        let n = f64::from(lifters.count.max(1));
+        for (k, d) in directions.iter_mut().enumerate().take(usize::from(lifters.count)) {
+            let (s, c) = (TAU * k as f64 / n).sin_cos();
+            *d = (c, s);
+        }
+        LifterDrum { drum, lifters, directions }
+    }
+
+    /// The drum: shell, length, speed, ends.
+    pub fn drum(&self) -> &Drum<E> {
+        &self.drum
+    }
+
+    /// The lifters.
+    pub fn lifters(&self) -> &Lifters {
+        &self.lifters
     }
 
     fn drum_walls() -> u16 {
@@ -145,6 +178,11 @@ impl<E: Ends> LifterDrum<E> {
     /// most; the lifter checked is the one nearest in azimuth.
     #[inline]
     pub fn lifter_contact(&self, x: &Vec3, r: f64, angle: f64) -> Option<LifterContact> {
+        self.contact_at(x, r, &WallClock::new(0.0, angle))
+    }
+
+    #[inline(always)]
+    fn contact_at(&self, x: &Vec3, r: f64, clock: &WallClock) -> Option<LifterContact> {
         let (big_r, h, half_t) = (self.drum.radius, self.lifters.height, 0.5 * self.lifters.thickness);
         let inner = big_r - h;
         let rho2 = x.x * x.x + x.y * x.y;
@@ -152,19 +190,36 @@ impl<E: Ends> LifterDrum<E> {
         if reach > 0.0 && rho2 < reach * reach {
             return None;
         }
-        let rho = rho2.sqrt();
-        if rho == 0.0 {
-            return None;
-        }
-        let n = f64::from(self.lifters.count);
-        let pitch = TAU / n;
-        let rel = x.y.atan2(x.x) - angle;
-        let k = (rel / pitch).round();
-        let psi = rel - k * pitch;
-        let lifter = (k as i64).rem_euclid(i64::from(self.lifters.count)) as u16;
-        let (sp, cp) = psi.sin_cos();
-        // The lifter's frame: u along the lifter (outward), w across it (counter-clockwise).
-        let (u, w) = (rho * cp, rho * sp);
+        let count = self.lifters.count;
+        // The centre in the shell's frame, then the nearest lifter, its direction (cos θ,
+        // sin θ) in the drum's frame, and the centre in the lifter's frame: u along the
+        // lifter (outward), w across it (counter-clockwise).
+        let (ca, sa) = clock.rotation();
+        let (xs, ys) = (ca * x.x + sa * x.y, ca * x.y - sa * x.x);
+        let (lifter, (ct, st), u, w) = if usize::from(count) <= TABLED {
+            let mut best = (0u16, f64::NEG_INFINITY);
+            for (k, &(dc, ds)) in self.directions[..usize::from(count)].iter().enumerate() {
+                let dot = dc * xs + ds * ys;
+                if dot > best.1 {
+                    best = (k as u16, dot);
+                }
+            }
+            let (dc, ds) = self.directions[usize::from(best.0)];
+            (best.0, (ca * dc - sa * ds, sa * dc + ca * ds), best.1, dc * ys - ds * xs)
+        } else {
+            let rho = rho2.sqrt();
+            if rho == 0.0 {
+                return None;
+            }
+            let pitch = TAU / f64::from(count);
+            let rel = x.y.atan2(x.x) - clock.angle;
+            let k = (rel / pitch).round();
+            let psi = rel - k * pitch;
+            let lifter = (k as i64).rem_euclid(i64::from(count)) as u16;
+            let (sp, cp) = psi.sin_cos();
+            let (cphi, sphi) = (x.x / rho, x.y / rho);
+            (lifter, (cphi * cp + sphi * sp, sphi * cp - cphi * sp), rho * cp, rho * sp)
+        };
         let cu = u.clamp(inner, big_r);
         let cw = w.clamp(-half_t, half_t);
         let (du, dw) = (u - cu, w - cw);
@@ -197,9 +252,7 @@ impl<E: Ends> LifterDrum<E> {
             };
             (nu, nw, r + depth, feature, pu, pw)
         };
-        // Back to the drum's frame: the lifter's azimuth θ = φ − ψ.
-        let (cphi, sphi) = (x.x / rho, x.y / rho);
-        let (ct, st) = (cphi * cp + sphi * sp, sphi * cp - cphi * sp);
+        // Back to the drum's frame.
         let rot = |a: f64, b: f64| (ct * a - st * b, st * a + ct * b);
         let (nx, ny) = rot(nu, nw);
         let (px, py) = rot(pu, pw);
@@ -236,7 +289,7 @@ impl<E: Ends> Geometry for LifterDrum<E> {
         let mut w = self.drum.walls();
         for k in 0..self.lifters.count {
             for f in LifterFeature::ALL {
-                w.push(Wall::new(format!("lifter {k}, its {}", f.name()), true).in_history_group(f.index()));
+                w.push(Wall::new(format!("lifter {k}, its {}", f.name()), true).in_history_group(f.group()));
             }
         }
         w
@@ -245,7 +298,7 @@ impl<E: Ends> Geometry for LifterDrum<E> {
     #[inline(always)]
     fn wall_contacts(&self, x: &Vec3, r: f64, clock: &WallClock, mut f: impl FnMut(WallContact)) {
         self.drum.wall_contacts(x, r, clock, &mut f);
-        if let Some(c) = self.lifter_contact(x, r, clock.angle) {
+        if let Some(c) = self.contact_at(x, r, clock) {
             let om = self.drum.omega;
             f(WallContact::new(
                 Self::lifter_wall(c.lifter, c.feature),
@@ -307,9 +360,11 @@ impl<E: Ends> Geometry for LifterDrum<E> {
         Ok(())
     }
 
+    /// Inside the shell (and between the plates): the lifters turn, and this has no clock, so
+    /// it does not look at them. Fills keep clear of the lifters where they are at the start,
+    /// and a particle placed inside one is stopped by the overlap guard at the first step.
     fn contains(&self, x: &Vec3) -> bool {
-        // With r = 0 only a centre inside a bar is a contact.
-        self.drum.contains(x) && self.lifter_contact(x, 0.0, 0.0).is_none()
+        self.drum.contains(x)
     }
 
     /// The drum's sites, less those where a sphere of radius `r_max` would touch a lifter at
@@ -386,8 +441,13 @@ mod tests {
 
     #[test]
     fn nearest_lifter_in_azimuth_is_the_only_one_touched() {
+        // Six lifters (found by dot products) and twenty (found by the azimuth).
+        nearest_lifter_is_found(drum());
+        nearest_lifter_is_found(LifterDrum::new(Drum::periodic(0.05, 0.03, 1.0), Lifters::new(20, 0.005, 0.002)));
+    }
+
+    fn nearest_lifter_is_found(d: LifterDrum<Periodic>) {
         use rand::{RngExt, SeedableRng};
-        let d = drum();
         let r = 0.0015;
         d.validate(r, 2.0 * r + 0.0005).unwrap();
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
@@ -461,12 +521,12 @@ mod tests {
         let w = d.walls();
         assert_eq!(w.len(), 3 + 15);
         assert_eq!(LifterDrum::<Capped>::lifter_wall(2, LifterFeature::EdgeCw), WallId(17));
-        assert!(w[17].name.contains("lifter 2") && w[17].frictional && w[17].history_group == Some(4));
+        assert!(w[17].name.contains("lifter 2") && w[17].frictional && w[17].history_group == Some(2));
         let m = d.surface(0.2).unwrap();
         let plain = d.drum.surface(0.2).unwrap();
         assert_eq!(m.points.len(), plain.points.len() + 24);
         assert_eq!(m.polygons.len(), plain.polygons.len() + 15);
         assert_eq!(m.scalars[0].1.len(), m.points.len());
-        assert!(d.contains(&vec3(0.0, 0.0, 0.05)) && !d.contains(&vec3(0.045, 0.0, 0.05)));
+        assert!(d.contains(&vec3(0.0, 0.0, 0.05)) && !d.contains(&vec3(0.0, 0.0, 0.2)));
     }
 }

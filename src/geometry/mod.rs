@@ -58,7 +58,7 @@ impl Wall {
 }
 
 /// The clock a geometry's walls move by, as [`Geometry::wall_contacts`] sees it.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 #[non_exhaustive]
 pub struct WallClock {
     /// Simulated time, s.
@@ -67,12 +67,28 @@ pub struct WallClock {
     /// [`Geometry::angular_velocity`] (continuous across speed changes), so walls that turn
     /// with the shell (lifters) are placed by it.
     pub angle: f64,
+    /// cos and sin of `angle`, computed once per step for the walls that turn.
+    rotation: (f64, f64),
 }
 
 impl WallClock {
     /// The clock at `time` (s) with the container turned by `angle` (rad).
     pub fn new(time: f64, angle: f64) -> Self {
-        WallClock { time, angle }
+        let (s, c) = angle.sin_cos();
+        WallClock { time, angle, rotation: (c, s) }
+    }
+
+    /// `(cos angle, sin angle)`.
+    #[inline(always)]
+    pub fn rotation(&self) -> (f64, f64) {
+        self.rotation
+    }
+}
+
+impl Default for WallClock {
+    /// Time 0, angle 0.
+    fn default() -> Self {
+        Self::new(0.0, 0.0)
     }
 }
 

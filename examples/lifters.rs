@@ -1,0 +1,218 @@
+//! The reference drum of Third et al. (2010) with lifters: Table 1's 11 220 spheres in the
+//! 100 mm × 152 mm drum, carrying `N` straight lifters along its full length.
+//!
+//! ```text
+//! cargo run --release --example lifters -- [--seconds S] [--lifters N] [--rpm R]
+//!     [--height M] [--thickness M] [--ends periodic|capped] [--threads N] [--every S]
+//!     [--vtk DIR] [--vtk-every S] [--compare K] [--warm S]
+//! ```
+//! Defaults: 0.3 s at 10 rpm, 6 lifters 10 mm high and 5 mm thick, periodic ends. Prints
+//! the kinetic energy, the bed angle, the share of particles above the axis (what the
+//! lifters carry up) and the throughput. `--vtk DIR` writes particle frames, the drum
+//! surface with its lifters turning (`surface.pvd`) and the force chains (`contacts.pvd`).
+//!
+//! `--compare K` measures the cost of the lifters instead: K alternating pairs of runs, the
+//! lifter drum and the smooth drum with the same fill, each `--warm` seconds untimed (the
+//! bed settles) then `--seconds` timed, and prints particle-steps per second of both and
+//! their ratio, pair by pair and the median.
+
+use std::time::Instant;
+
+use drumdem::geometry::{LifterDrum, Lifters};
+use drumdem::measure::bed_angle_degrees;
+use drumdem::prelude::*;
+use drumdem::{Ends, Geometry};
+
+struct Args {
+    seconds: f64,
+    lifters: u16,
+    rpm: f64,
+    height: f64,
+    thickness: f64,
+    ends: String,
+    threads: usize,
+    every: f64,
+    vtk: Option<String>,
+    vtk_every: f64,
+    compare: usize,
+    warm: f64,
+}
+
+fn parse() -> Result<Args, String> {
+    let mut a = Args {
+        seconds: 0.3,
+        lifters: 6,
+        rpm: 10.0,
+        height: 0.010,
+        thickness: 0.005,
+        ends: "periodic".into(),
+        threads: 0,
+        every: 0.05,
+        vtk: None,
+        vtk_every: 0.01,
+        compare: 0,
+        warm: 0.5,
+    };
+    let mut it = std::env::args().skip(1);
+    while let Some(flag) = it.next() {
+        let mut value = || it.next().ok_or(format!("{flag} needs a value"));
+        let num = |v: String, name: &str| v.parse::<f64>().map_err(|e| format!("{name}: {e}"));
+        match flag.as_str() {
+            "--seconds" => a.seconds = num(value()?, "--seconds")?,
+            "--lifters" => a.lifters = value()?.parse().map_err(|e| format!("--lifters: {e}"))?,
+            "--rpm" => a.rpm = num(value()?, "--rpm")?,
+            "--height" => a.height = num(value()?, "--height")?,
+            "--thickness" => a.thickness = num(value()?, "--thickness")?,
+            "--ends" => a.ends = value()?,
+            "--threads" => a.threads = value()?.parse().map_err(|e| format!("--threads: {e}"))?,
+            "--every" => a.every = num(value()?, "--every")?,
+            "--vtk" => a.vtk = Some(value()?),
+            "--vtk-every" => a.vtk_every = num(value()?, "--vtk-every")?,
+            "--compare" => a.compare = value()?.parse().map_err(|e| format!("--compare: {e}"))?,
+            "--warm" => a.warm = num(value()?, "--warm")?,
+            "-h" | "--help" => {
+                println!(
+                    "usage: lifters [--seconds S] [--lifters N] [--rpm R] [--height M] [--thickness M] [--ends periodic|capped] [--threads N] [--every S] [--vtk DIR] [--vtk-every S] [--compare K] [--warm S]"
+                );
+                std::process::exit(0);
+            }
+            other => return Err(format!("unknown argument {other}")),
+        }
+    }
+    for (name, v) in [("--seconds", a.seconds), ("--warm", a.warm)] {
+        if !(v.is_finite() && v >= 0.0) {
+            return Err(format!("{name} must be a finite number >= 0, got {v}"));
+        }
+    }
+    for (name, v) in [("--every", a.every), ("--vtk-every", a.vtk_every)] {
+        if !(v.is_finite() && v > 0.0) {
+            return Err(format!("{name} must be > 0, got {v}"));
+        }
+    }
+    if !a.rpm.is_finite() {
+        return Err(format!("--rpm must be finite, got {}", a.rpm));
+    }
+    if a.ends != "periodic" && a.ends != "capped" {
+        return Err(format!("--ends must be periodic or capped, got {}", a.ends));
+    }
+    Ok(a)
+}
+
+fn builder<G: Geometry>(a: &Args, g: G) -> SimulationBuilder<LinearSpringDashpot, G> {
+    SimulationBuilder::new().geometry(g).fill(Fill::table1()).seed(1).threads(a.threads)
+}
+
+/// Share of particles with their centre above the drum axis.
+fn lifted(p: &Particles) -> f64 {
+    p.positions().iter().filter(|x| x.y > 0.0).count() as f64 / p.len() as f64
+}
+
+fn run<E: Ends>(a: &Args, drum: Drum<E>) -> Result<(), Box<dyn std::error::Error>> {
+    let geometry = LifterDrum::new(drum, Lifters::new(a.lifters, a.height, a.thickness));
+    if a.compare > 0 {
+        return compare(a, geometry);
+    }
+    let t0 = Instant::now();
+    let mut sim = builder(a, geometry).build()?;
+    let n = sim.particles().len();
+    println!(
+        "drumdem lifter drum: {n} particles, R = {} m, L = {} m, {} ends, {} rpm, {} lifters {} m high and {} m \
+         thick, dt = {:e} s, {} threads (built in {:.2} s)",
+        drum.radius,
+        drum.length,
+        E::NAME,
+        a.rpm,
+        a.lifters,
+        a.height,
+        a.thickness,
+        sim.dt(),
+        sim.threads(),
+        t0.elapsed().as_secs_f64()
+    );
+    if let Some(dir) = &a.vtk {
+        let law = *sim.law();
+        let out = drumdem::vtk::VtkOutput::new(dir)?.with_surface(geometry).with_contacts(law, geometry);
+        let every = (a.vtk_every / sim.dt()).round().max(1.0) as u64;
+        sim.attach(every, out)?;
+        println!("writing ParaView frames every {every} steps to {dir}: particles.pvd, surface.pvd, contacts.pvd");
+    }
+    println!("{:>8} {:>12} {:>11} {:>14} {:>12}", "t [s]", "KE [J]", "angle [deg]", "above axis [%]", "p-steps/s");
+    let chunk = (a.every / sim.dt()).round().max(1.0) as u64;
+    let total = (a.seconds / sim.dt()).round() as u64;
+    let (mut done, start) = (0u64, Instant::now());
+    while done < total {
+        let k = chunk.min(total - done);
+        let t = Instant::now();
+        sim.run_steps(k)?;
+        done += k;
+        let rate = (n as u64 * k) as f64 / t.elapsed().as_secs_f64();
+        let p = sim.particles();
+        println!(
+            "{:>8.3} {:>12.4e} {:>11.2} {:>14.2} {:>12.3e}",
+            sim.time(),
+            p.kinetic_energy(),
+            bed_angle_degrees(p),
+            100.0 * lifted(p),
+            rate
+        );
+    }
+    let wall = start.elapsed().as_secs_f64();
+    println!(
+        "{done} steps of {n} particles in {wall:.1} s: {:.3e} particle-steps/s",
+        (n as u64 * done) as f64 / wall.max(1e-9)
+    );
+    Ok(())
+}
+
+/// Particle-steps per second over `--seconds` after `--warm` untimed.
+fn measure<G: Geometry>(a: &Args, g: G) -> Result<f64, Box<dyn std::error::Error>> {
+    let mut sim = builder(a, g).build()?;
+    sim.run_for(a.warm)?;
+    let steps = (a.seconds / sim.dt()).round().max(1.0) as u64;
+    let t = Instant::now();
+    sim.run_steps(steps)?;
+    Ok((sim.particles().len() as u64 * steps) as f64 / t.elapsed().as_secs_f64())
+}
+
+fn compare<E: Ends>(a: &Args, geometry: LifterDrum<E>) -> Result<(), Box<dyn std::error::Error>> {
+    println!(
+        "lifters against the smooth drum: {} lifters, {} rpm, {} ends, {} threads, {} s warm + {} s timed each, {} \
+         alternating pairs",
+        a.lifters,
+        a.rpm,
+        E::NAME,
+        a.threads,
+        a.warm,
+        a.seconds,
+        a.compare
+    );
+    println!("| pair | lifters (p-steps/s) | smooth (p-steps/s) | lifters / smooth |");
+    println!("|---|---|---|---|");
+    let mut ratios = Vec::new();
+    for k in 0..a.compare {
+        let with = measure(a, geometry)?;
+        let without = measure(a, *geometry.drum())?;
+        ratios.push(with / without);
+        println!("| {} | {with:.3e} | {without:.3e} | {:.3} |", k + 1, with / without);
+    }
+    ratios.sort_by(f64::total_cmp);
+    println!("median throughput ratio, lifters / smooth: {:.3}", ratios[ratios.len() / 2]);
+    Ok(())
+}
+
+fn main() {
+    let a = parse().unwrap_or_else(|e| {
+        eprintln!("error: {e}");
+        std::process::exit(2);
+    });
+    let omega = rpm(a.rpm);
+    let r = if a.ends == "capped" {
+        run(&a, Drum::<Capped>::table1().with_omega(omega))
+    } else {
+        run(&a, Drum::<Periodic>::table1().with_omega(omega))
+    };
+    if let Err(e) = r {
+        eprintln!("error: {e}");
+        std::process::exit(1);
+    }
+}
