@@ -21,7 +21,9 @@
 //! lattice and rotates it for one untimed second first.
 //!
 //! Prints `<rate> particle-steps/s`, neighbour rebuilds per 1000 steps, mean contacts per
-//! particle, the time per stage, and memory per particle.
+//! particle, the time per stage, and memory per particle: what the simulation holds, the
+//! peak RSS, and (on Linux) the RSS at the end and its peak while building, in the warm-up
+//! and in the timed steps.
 
 use std::time::Instant;
 
@@ -108,11 +110,24 @@ fn parse() -> std::result::Result<Args, String> {
     Ok(a)
 }
 
-fn peak_rss_bytes() -> Option<u64> {
+/// A field of `/proc/self/status` in bytes (`VmHWM`: peak RSS; `VmRSS`: current).
+fn status_bytes(field: &str) -> Option<u64> {
     let s = std::fs::read_to_string("/proc/self/status").ok()?;
-    let line = s.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let line = s.lines().find(|l| l.starts_with(field))?;
     let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
     Some(kb * 1024)
+}
+
+/// The peak RSS since the last call (bytes), then resets it (Linux: `clear_refs` 5), or
+/// `None` where that is not available.
+fn take_peak_rss() -> Option<u64> {
+    let peak = status_bytes("VmHWM:")?;
+    std::fs::write("/proc/self/clear_refs", "5").ok()?;
+    Some(peak)
+}
+
+fn peak_rss_bytes() -> Option<u64> {
+    status_bytes("VmHWM:")
 }
 
 fn run<E: Ends, L: ContactLaw>(a: &Args, law: L) -> std::result::Result<(), Box<dyn std::error::Error>>
@@ -152,12 +167,16 @@ where
         }
     };
     let n = sim.particles().len();
+    let build_peak = take_peak_rss();
     sim.run_steps(a.warm)?;
     let builds0 = sim.neighbours().builds();
     let st0 = sim.stage_times();
+    let warm_peak = take_peak_rss();
     let t = Instant::now();
     sim.run_steps(a.steps)?;
     let wall = t.elapsed().as_secs_f64();
+    let run_peak = take_peak_rss();
+    let rss_end = status_bytes("VmRSS:");
     let rate = (n as u64 * a.steps) as f64 / wall;
     let st = sim.stage_times();
     let rebuilds = sim.neighbours().builds() - builds0;
@@ -189,7 +208,20 @@ where
     println!(
         "memory: {:.0} B/particle held by the simulation (state, pair list, history, integrator); peak RSS {} B/particle",
         sim.memory_bytes() as f64 / n as f64,
-        peak_rss_bytes().map_or("n/a".to_string(), |b| format!("{:.0}", b as f64 / n as f64))
+        [build_peak, warm_peak, run_peak]
+            .into_iter()
+            .max()
+            .flatten()
+            .or_else(peak_rss_bytes)
+            .map_or("n/a".to_string(), |b| format!("{:.0}", b as f64 / n as f64))
+    );
+    let per = |b: Option<u64>| b.map_or("n/a".to_string(), |b| format!("{:.0}", b as f64 / n as f64));
+    println!(
+        "RSS: {} B/particle at the end; peak {} while building, {} in the warm-up, {} in the timed steps",
+        per(rss_end),
+        per(build_peak),
+        per(warm_peak),
+        per(run_peak)
     );
     Ok(())
 }

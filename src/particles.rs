@@ -642,19 +642,41 @@ impl Particles {
 
 /// Reorders `v` so that `v_new[k] = v_old[order[k]]` (in parallel; the result does not
 /// depend on the thread count).
-pub(crate) fn permute_vec<T: Copy + Send + Sync>(v: &mut Vec<T>, order: &[u32]) {
-    use rayon::prelude::*;
-    let old = std::mem::take(v);
-    *v = order.par_iter().with_min_len(2048).map(|&o| old[o as usize]).collect();
+pub(crate) fn permute_vec<T: Copy + Send + Sync>(v: &mut [T], order: &[u32]) {
+    permute_chunks(v, order, 1);
 }
 
 /// Reorders `v`, `chunk` values per particle, so that chunk `k` becomes the old chunk
-/// `order[k]`.
-pub(crate) fn permute_chunks<T: Copy>(v: &mut Vec<T>, order: &[u32], chunk: usize) {
-    let old = std::mem::take(v);
-    v.reserve(old.len());
-    for &o in order {
-        v.extend_from_slice(&old[o as usize * chunk..(o as usize + 1) * chunk]);
+/// `order[k]` (`order` a permutation of `0..v.len() / chunk`).
+///
+/// In place, following the permutation's cycles, with a bitmap of the chunks done: a spatial
+/// sort at every neighbour rebuild reorders every column, and a new vector per column each
+/// time leaves the allocator's heap fragmented, so that the resident memory grew to about
+/// twice what the simulation holds (1195 B against 629 B per particle at 179 520
+/// particles, `examples/throughput --scale 16`).
+pub(crate) fn permute_chunks<T: Copy>(v: &mut [T], order: &[u32], chunk: usize) {
+    let n = order.len();
+    debug_assert_eq!(v.len(), n * chunk);
+    let mut done = vec![0u64; n.div_ceil(64)];
+    let mut held: Vec<T> = Vec::with_capacity(chunk);
+    for start in 0..n {
+        if done[start / 64] & (1 << (start % 64)) != 0 {
+            continue;
+        }
+        // new[j] = old[order[j]] along the cycle through `start`; old[start] is held aside.
+        held.clear();
+        held.extend_from_slice(&v[start * chunk..(start + 1) * chunk]);
+        let mut j = start;
+        loop {
+            done[j / 64] |= 1 << (j % 64);
+            let from = order[j] as usize;
+            if from == start {
+                v[j * chunk..(j + 1) * chunk].copy_from_slice(&held);
+                break;
+            }
+            v.copy_within(from * chunk..(from + 1) * chunk, j * chunk);
+            j = from;
+        }
     }
 }
 
@@ -946,4 +968,37 @@ fn lattice_fill<G: Geometry>(
         .collect();
     remove_mean_momentum(&mut out, species);
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::permute_chunks;
+    use rand::SeedableRng;
+    use rand::seq::SliceRandom;
+
+    /// The in-place permutation equals the gather `new[k] = old[order[k]]`, for single
+    /// values and for chunks, on random permutations (and the identity, and one cycle).
+    #[test]
+    fn in_place_permutation_is_the_gather() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        for n in [0usize, 1, 2, 3, 64, 65, 1000] {
+            for chunk in [1usize, 3] {
+                let mut orders: Vec<Vec<u32>> =
+                    vec![(0..n as u32).collect(), (0..n as u32).map(|k| (k + 1) % n.max(1) as u32).collect()];
+                let mut r: Vec<u32> = (0..n as u32).collect();
+                r.shuffle(&mut rng);
+                orders.push(r);
+                for order in orders {
+                    let old: Vec<u64> = (0..(n * chunk) as u64).map(|x| x * 7 + 1).collect();
+                    let want: Vec<u64> = order
+                        .iter()
+                        .flat_map(|&o| old[o as usize * chunk..(o as usize + 1) * chunk].to_vec())
+                        .collect();
+                    let mut v = old.clone();
+                    permute_chunks(&mut v, &order, chunk);
+                    assert_eq!(v, want, "n {n}, chunk {chunk}");
+                }
+            }
+        }
+    }
 }

@@ -70,6 +70,8 @@ pub(crate) struct Engine<L: ContactLaw, G: Geometry> {
     pub(crate) max_overlap_fraction: f64,
     pub(crate) neighbours: NeighbourList,
     pub(crate) pair_history: Vec<L::History>,
+    /// The pair history before the last rebuild: storage for the next one.
+    pair_history_spare: Vec<L::History>,
     /// Wall histories, `wall_slots` per particle (particle-major): slot `s` of particle `i`
     /// at `i * wall_slots + s`, one slot per frictional wall of the geometry or per history
     /// group of walls (at least one).
@@ -185,6 +187,7 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
             max_overlap_fraction: s.max_overlap_fraction,
             neighbours: NeighbourList::new(s.skin),
             pair_history: Vec::new(),
+            pair_history_spare: Vec::new(),
             wall_history: vec![L::History::default(); n * wall_slots],
             wall_slots,
             slot_of,
@@ -216,7 +219,7 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
     pub(crate) fn memory_bytes(&self) -> usize {
         let h = std::mem::size_of::<L::History>();
         self.neighbours.memory_bytes()
-            + self.pair_history.capacity() * h
+            + (self.pair_history.capacity() + self.pair_history_spare.capacity()) * h
             + self.wall_history.capacity() * h
             + self.boundary_results.capacity() * std::mem::size_of::<PairResult>()
             + 4 * (self.boundary.capacity() + self.incoming.capacity() + self.incoming_start.capacity())
@@ -280,6 +283,7 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
             &self.unwrapped,
             &p.radii,
             &mut self.pair_history,
+            &mut self.pair_history_spare,
             previous,
         );
         self.plan_blocks(p.len());

@@ -37,6 +37,9 @@ pub struct NeighbourList {
     cell_of: Vec<u32>,
     cell_start: Vec<u32>,
     sorted: Vec<u32>,
+    // The rows of the list before the last rebuild, storage for the next one.
+    spare_row_start: Vec<u32>,
+    spare_second: Vec<u32>,
 }
 
 /// The grid of a cell list.
@@ -227,11 +230,15 @@ impl NeighbourList {
         radii: &[f64],
         history: &mut Vec<H>,
     ) {
-        self.rebuild_reordered(geometry, positions, unwrapped, radii, history, None)
+        self.rebuild_reordered(geometry, positions, unwrapped, radii, history, &mut Vec::new(), None)
     }
 
     /// As [`Self::rebuild`], after the particles were reordered: `previous[i]` is the index
-    /// that particle `i` had when the list was last built.
+    /// that particle `i` had when the list was last built. `spare` is storage for the history
+    /// kept from one rebuild to the next (the new history is built in it, and it receives the
+    /// old one's), like the list's own spare rows: a rebuild then allocates nothing once the
+    /// list has reached its size, which keeps the allocator's heap from fragmenting.
+    #[allow(clippy::too_many_arguments)]
     pub(crate) fn rebuild_reordered<G: Geometry, H: Copy + Default + Send + Sync>(
         &mut self,
         geometry: &G,
@@ -239,6 +246,7 @@ impl NeighbourList {
         unwrapped: &[Vec3],
         radii: &[f64],
         history: &mut Vec<H>,
+        spare: &mut Vec<H>,
         previous: Option<&[u32]>,
     ) {
         let n = positions.len();
@@ -328,9 +336,9 @@ impl NeighbourList {
 
         // Assemble the CSR arrays in parallel over the chunks (each writes its own slices at
         // offsets fixed by the chunk sizes), carrying each surviving pair's history over.
-        let old_row_start = std::mem::take(&mut self.row_start);
-        let old_second = std::mem::take(&mut self.second);
-        let old_history = std::mem::take(history);
+        let old_row_start = std::mem::replace(&mut self.row_start, std::mem::take(&mut self.spare_row_start));
+        let old_second = std::mem::replace(&mut self.second, std::mem::take(&mut self.spare_second));
+        let old_history = std::mem::replace(history, std::mem::take(spare));
         let old_n = old_row_start.len().saturating_sub(1);
         let mut offsets = Vec::with_capacity(chunks.len() + 1);
         offsets.push(0usize);
@@ -338,10 +346,13 @@ impl NeighbourList {
             offsets.push(offsets[offsets.len() - 1] + c.1.len());
         }
         let total = offsets[chunks.len()];
+        self.row_start.clear();
         self.row_start.resize(n + 1, 0);
         self.first.clear();
         self.first.resize(total, 0);
+        self.second.clear();
         self.second.resize(total, 0);
+        history.clear();
         history.resize(total, H::default());
         // History of the pair (i, j) (new indices) from the previous list.
         let lookup = |i: usize, j: u32, merge_at: &mut usize, row_end: usize| -> H {
@@ -409,6 +420,8 @@ impl NeighbourList {
         self.reference.clear();
         self.reference.extend_from_slice(unwrapped);
         self.builds += 1;
+        // The old rows and history become the spares of the next rebuild.
+        (self.spare_row_start, self.spare_second, *spare) = (old_row_start, old_second, old_history);
     }
 
     /// Writes the list (skin, pairs, reference positions, build count) to a checkpoint.
@@ -449,7 +462,9 @@ impl NeighbourList {
             + self.second.capacity()
             + self.cell_of.capacity()
             + self.cell_start.capacity()
-            + self.sorted.capacity())
+            + self.sorted.capacity()
+            + self.spare_row_start.capacity()
+            + self.spare_second.capacity())
             + 24 * self.reference.capacity()
     }
 }
