@@ -126,10 +126,6 @@ fn take_peak_rss() -> Option<u64> {
     Some(peak)
 }
 
-fn peak_rss_bytes() -> Option<u64> {
-    status_bytes("VmHWM:")
-}
-
 fn run<E: Ends, L: ContactLaw>(a: &Args, law: L) -> std::result::Result<(), Box<dyn std::error::Error>>
 where
     Drum<E>: Geometry,
@@ -212,7 +208,7 @@ where
             .into_iter()
             .max()
             .flatten()
-            .or_else(peak_rss_bytes)
+            .or_else(|| status_bytes("VmHWM:"))
             .map_or("n/a".to_string(), |b| format!("{:.0}", b as f64 / n as f64))
     );
     let per = |b: Option<u64>| b.map_or("n/a".to_string(), |b| format!("{:.0}", b as f64 / n as f64));

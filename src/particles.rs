@@ -717,11 +717,7 @@ fn random_fill<G: Geometry>(
     seed: u64,
 ) -> Result<Vec<ParticleInit>> {
     check_speed(fill)?;
-    let bounds = geometry.bounds().ok_or_else(|| Error::FillImpossible {
-        requested: fill.count,
-        available: 0,
-        reason: "in free space (no container to fill)".into(),
-    })?;
+    let bounds = geometry.bounds().ok_or_else(|| in_free_space(fill))?;
     let region = match region {
         None => bounds,
         Some(r) => {
@@ -753,7 +749,7 @@ fn random_fill<G: Geometry>(
             r
         }
     };
-    let d_max = species.iter().map(|s| s.sizes.max_diameter).fold(0.0, f64::max);
+    let d_max = max_diameter(species);
     // A fill far beyond what the region's volume can hold is refused before drawing: random
     // sequential addition jams near 38 % solid fraction.
     let extent = region.max - region.min;
@@ -762,14 +758,8 @@ fn random_fill<G: Geometry>(
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut out: Vec<ParticleInit> = (0..fill.count)
         .map(|_| {
-            let k = if cdf.is_empty() {
-                0
-            } else {
-                let u: f64 = rng.random();
-                cdf.iter().position(|&c| u < c).unwrap_or(cdf.len() - 1)
-            };
-            let d = species[k].sizes.sample(&mut rng);
-            ParticleInit::at_rest(Vec3::zeros(), 0.5 * d).with_species(k as u16)
+            let (k, d) = draw_species_and_size(&cdf, species, &mut rng);
+            ParticleInit::at_rest(Vec3::zeros(), 0.5 * d).with_species(k)
         })
         .collect();
     let solid: f64 = out.iter().map(|q| 4.0 / 3.0 * std::f64::consts::PI * q.radius.powi(3)).sum();
@@ -853,15 +843,46 @@ fn random_fill<G: Geometry>(
         grid.entry(key(&x)).or_default().push(i as u32);
         placed += 1;
     }
-    if fill.speed > 0.0 {
-        for q in &mut out {
-            for c in q.velocity.iter_mut() {
-                *c = rng.random_range(-fill.speed..=fill.speed);
-            }
-        }
+    for q in &mut out {
+        q.velocity = draw_velocity(fill.speed, &mut rng);
     }
     remove_mean_momentum(&mut out, species);
     Ok(out)
+}
+
+/// The largest diameter any species draws, m.
+fn max_diameter(species: &[Species]) -> f64 {
+    species.iter().map(|s| s.sizes.max_diameter).fold(0.0, f64::max)
+}
+
+/// A fill refused for want of a container.
+fn in_free_space(fill: &Fill) -> Error {
+    Error::FillImpossible { requested: fill.count, available: 0, reason: "in free space (no container to fill)".into() }
+}
+
+/// One particle's species and diameter (m): the species from `cdf` (empty for one species,
+/// which draws nothing, so a one-species fill's stream is that of drumdem before species),
+/// then the diameter from its size distribution.
+fn draw_species_and_size(cdf: &[f64], species: &[Species], rng: &mut ChaCha8Rng) -> (u16, f64) {
+    let k = if cdf.is_empty() {
+        0
+    } else {
+        let u: f64 = rng.random();
+        cdf.iter().position(|&c| u < c).unwrap_or(cdf.len() - 1)
+    };
+    (k as u16, species[k].sizes.sample(rng))
+}
+
+/// A velocity with each component uniform in `[−speed, speed]` (m/s); zero, drawing nothing,
+/// for `speed` 0.
+fn draw_velocity(speed: f64, rng: &mut ChaCha8Rng) -> Vec3 {
+    let mut v = Vec3::zeros();
+    if speed > 0.0 {
+        for c in v.iter_mut() {
+            *c = rng.random_range(-speed..=speed);
+        }
+    }
+    v
 }
 
 /// Refuses a fill speed bound that is not finite or too large to sample.
@@ -897,7 +918,7 @@ fn lattice_fill<G: Geometry>(
     gravity: &Vec3,
     seed: u64,
 ) -> Result<Vec<ParticleInit>> {
-    let d_max = species.iter().map(|s| s.sizes.max_diameter).fold(0.0, f64::max);
+    let d_max = max_diameter(species);
     let r_max = 0.5 * d_max;
     let spacing = fill.spacing.unwrap_or(1.05 * d_max);
     check_positive("fill spacing", spacing)?;
@@ -931,11 +952,7 @@ fn lattice_fill<G: Geometry>(
             });
         }
     }
-    let sites = geometry.lattice_sites(spacing, r_max, gravity).ok_or_else(|| Error::FillImpossible {
-        requested: fill.count,
-        available: 0,
-        reason: "in free space (no container to fill)".into(),
-    })?;
+    let sites = geometry.lattice_sites(spacing, r_max, gravity).ok_or_else(|| in_free_space(fill))?;
     if sites.len() < fill.count {
         return Err(Error::FillImpossible {
             requested: fill.count,
@@ -950,20 +967,9 @@ fn lattice_fill<G: Geometry>(
     let mut out: Vec<ParticleInit> = sites[..fill.count]
         .iter()
         .map(|&x| {
-            let k = if cdf.is_empty() {
-                0
-            } else {
-                let u: f64 = rng.random();
-                cdf.iter().position(|&c| u < c).unwrap_or(cdf.len() - 1)
-            };
-            let d = species[k].sizes.sample(&mut rng);
-            let mut v = Vec3::zeros();
-            if fill.speed > 0.0 {
-                for c in v.iter_mut() {
-                    *c = rng.random_range(-fill.speed..=fill.speed);
-                }
-            }
-            ParticleInit::at_rest(x, 0.5 * d).with_velocity(v).with_species(k as u16)
+            let (k, d) = draw_species_and_size(&cdf, species, &mut rng);
+            let v = draw_velocity(fill.speed, &mut rng);
+            ParticleInit::at_rest(x, 0.5 * d).with_velocity(v).with_species(k)
         })
         .collect();
     remove_mean_momentum(&mut out, species);

@@ -39,19 +39,12 @@ fn write_polydata(
     let n_cells = offsets.len();
     let mut xml = String::new();
     let mut blob: Vec<u8> = Vec::new();
-    let push = |blob: &mut Vec<u8>, bytes: &[u8]| -> usize {
-        let at = blob.len();
-        blob.extend_from_slice(&(bytes.len() as u64).to_le_bytes());
-        blob.extend_from_slice(bytes);
-        at
-    };
-    let f64_bytes = |v: &[f64]| v.iter().flat_map(|x| x.to_le_bytes()).collect::<Vec<u8>>();
     xml.push_str("<?xml version=\"1.0\"?>\n");
     xml.push_str(
         "<VTKFile type=\"PolyData\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n<PolyData>\n",
     );
     if let Some(t) = field_time {
-        let at = push(&mut blob, &t.to_le_bytes());
+        let at = append(&mut blob, &t.to_le_bytes());
         let _ = writeln!(
             xml,
             "<FieldData><DataArray type=\"Float64\" Name=\"TimeValue\" NumberOfTuples=\"1\" format=\"appended\" offset=\"{at}\"/></FieldData>"
@@ -70,17 +63,17 @@ fn write_polydata(
         data_arrays(&mut xml, &mut blob, tag, data);
     }
     xml.push_str("<Points>\n");
-    let at = push(&mut blob, &f64_bytes(points));
+    let at = append(&mut blob, &f64_bytes(points));
     let _ = writeln!(
         xml,
         "<DataArray type=\"Float64\" Name=\"Points\" NumberOfComponents=\"3\" format=\"appended\" offset=\"{at}\"/>"
     );
     let _ = writeln!(xml, "</Points>\n<{cell_kind}>");
     let conn: Vec<u8> = connectivity.iter().flat_map(|x| x.to_le_bytes()).collect();
-    let at = push(&mut blob, &conn);
+    let at = append(&mut blob, &conn);
     let _ = writeln!(xml, "<DataArray type=\"Int64\" Name=\"connectivity\" format=\"appended\" offset=\"{at}\"/>");
     let offs: Vec<u8> = offsets.iter().flat_map(|x| x.to_le_bytes()).collect();
-    let at = push(&mut blob, &offs);
+    let at = append(&mut blob, &offs);
     let _ = writeln!(xml, "<DataArray type=\"Int64\" Name=\"offsets\" format=\"appended\" offset=\"{at}\"/>");
     let _ = writeln!(xml, "</{cell_kind}>\n</Piece>\n</PolyData>\n<AppendedData encoding=\"raw\">");
     crate::fs::write_atomic_with(path, |f| {
@@ -91,20 +84,26 @@ fn write_polydata(
     })
 }
 
+/// Appends one block of the appended-data section to `blob` (a UInt64 byte count, then the
+/// bytes) and returns its offset.
+fn append(blob: &mut Vec<u8>, bytes: &[u8]) -> usize {
+    let at = blob.len();
+    blob.extend_from_slice(&(bytes.len() as u64).to_le_bytes());
+    blob.extend_from_slice(bytes);
+    at
+}
+
+fn f64_bytes(v: &[f64]) -> Vec<u8> {
+    v.iter().flat_map(|x| x.to_le_bytes()).collect()
+}
+
 /// Appends a `<tag>` section of named data arrays to `xml`, their bytes to `blob`.
 fn data_arrays(xml: &mut String, blob: &mut Vec<u8>, tag: &str, data: &[Block<'_>]) {
-    let mut push = |bytes: &[u8]| -> usize {
-        let at = blob.len();
-        blob.extend_from_slice(&(bytes.len() as u64).to_le_bytes());
-        blob.extend_from_slice(bytes);
-        at
-    };
     let _ = writeln!(xml, "<{tag}>");
     for b in data {
         match b {
             Block::F64(v, comps, name) => {
-                let bytes: Vec<u8> = v.iter().flat_map(|x| x.to_le_bytes()).collect();
-                let at = push(&bytes);
+                let at = append(blob, &f64_bytes(v));
                 let _ = writeln!(
                     xml,
                     "<DataArray type=\"Float64\" Name=\"{name}\" NumberOfComponents=\"{comps}\" format=\"appended\" offset=\"{at}\"/>"
@@ -112,7 +111,7 @@ fn data_arrays(xml: &mut String, blob: &mut Vec<u8>, tag: &str, data: &[Block<'_
             }
             Block::U32(v, name) => {
                 let bytes: Vec<u8> = v.iter().flat_map(|x| x.to_le_bytes()).collect();
-                let at = push(&bytes);
+                let at = append(blob, &bytes);
                 let _ =
                     writeln!(xml, "<DataArray type=\"UInt32\" Name=\"{name}\" format=\"appended\" offset=\"{at}\"/>");
             }
@@ -379,29 +378,29 @@ fn list_frame(dir: &Path, pvd: &str, frames: &mut Vec<(f64, String)>, time: f64,
 
 impl Observer for VtkOutput {
     fn observe(&mut self, frame: &Frame<'_>) {
-        let dir = self.dir.clone();
+        let VtkOutput { dir, frames, error, surface, contacts } = self;
         let name = format!("particles_{:08}.vtp", frame.step);
         let mut r = write_particles(dir.join(&name), frame.particles, frame.time)
-            .and_then(|()| list_frame(&dir, "particles.pvd", &mut self.frames, frame.time, name));
-        if let Some(extra) = &mut self.surface
+            .and_then(|()| list_frame(dir, "particles.pvd", frames, frame.time, name));
+        if let Some(extra) = surface
             && let Some(mesh) = (extra.make)(&frame.phase)
         {
             let name = format!("surface_{:08}.vtp", frame.step);
             r = r
                 .and_then(|()| write_mesh(&dir.join(&name), &mesh, frame.time))
-                .and_then(|()| list_frame(&dir, "surface.pvd", &mut extra.frames, frame.time, name));
+                .and_then(|()| list_frame(dir, "surface.pvd", &mut extra.frames, frame.time, name));
         }
-        if let Some(extra) = &mut self.contacts {
+        if let Some(extra) = contacts {
             let net = (extra.make)(frame.particles);
             let name = format!("contacts_{:08}.vtp", frame.step);
             r = r
                 .and_then(|()| write_contacts(dir.join(&name), frame.particles, &net, frame.time))
-                .and_then(|()| list_frame(&dir, "contacts.pvd", &mut extra.frames, frame.time, name));
+                .and_then(|()| list_frame(dir, "contacts.pvd", &mut extra.frames, frame.time, name));
         }
         if let Err(e) = r
-            && self.error.is_none()
+            && error.is_none()
         {
-            self.error = Some(e.to_string());
+            *error = Some(e.to_string());
         }
     }
 }

@@ -65,12 +65,15 @@ fn poured_particles_never_start_overlapping() {
 fn a_poured_bed_settles_and_says_how_long_it_took() {
     // Poured from the upper half of a still drum.
     let region = Aabb { min: vec3(-0.03, 0.0, 0.0), max: vec3(0.03, 0.03, 0.012) };
-    let mut sim = SimulationBuilder::new()
-        .geometry(Drum::periodic(0.03, 0.012, 0.0))
-        .fill(Fill::poured(250).in_region(region))
-        .threads(1)
-        .build()
-        .unwrap();
+    let poured = || {
+        SimulationBuilder::new()
+            .geometry(Drum::periodic(0.03, 0.012, 0.0))
+            .fill(Fill::poured(250).in_region(region))
+            .threads(1)
+            .build()
+            .unwrap()
+    };
+    let mut sim = poured();
     assert!(sim.particles().positions().iter().all(|x| x.y > 0.0));
     let s = sim.settle(3.0, 1e-5).unwrap();
     assert!(s.settled && s.energy_per_mass <= 1e-5, "{s:?}");
@@ -79,12 +82,7 @@ fn a_poured_bed_settles_and_says_how_long_it_took() {
     let mean_y = sim.particles().positions().iter().map(|x| x.y).sum::<f64>() / 250.0;
     assert!(mean_y < -0.015, "the bed lies at the bottom: mean height {mean_y}");
     // A time limit too short: reported, not an error.
-    let mut again = SimulationBuilder::new()
-        .geometry(Drum::periodic(0.03, 0.012, 0.0))
-        .fill(Fill::poured(250).in_region(region))
-        .threads(1)
-        .build()
-        .unwrap();
+    let mut again = poured();
     let s = again.settle(0.01, 1e-5).unwrap();
     assert!(!s.settled && (s.time - 0.01).abs() < 1e-9, "{s:?}");
     assert!(again.settle(1.0, 0.0).unwrap_err().to_string().contains("kinetic energy"));

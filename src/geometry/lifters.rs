@@ -258,12 +258,6 @@ impl<E: Ends> LifterDrum<E> {
         let (px, py) = rot(pu, pw);
         Some(LifterContact { lifter, feature, normal: vec3(nx, ny, 0.0), overlap, point: vec3(px, py, x.z) })
     }
-
-    /// Whether a sphere of radius `r` (m) at `x` would touch a lifter with the shell at
-    /// `angle` (rad).
-    pub fn touches_lifter(&self, x: &Vec3, r: f64, angle: f64) -> bool {
-        self.lifter_contact(x, r, angle).is_some()
-    }
 }
 
 impl<E: Ends> Geometry for LifterDrum<E> {
