@@ -4,8 +4,13 @@
 //! ```text
 //! cargo run --release --example drum -- [--ends periodic|capped] [--seconds S] [--seed N]
 //!                                       [--threads N] [--every S] [--vtk DIR] [--vtk-every S]
-//!                                       [--scene FILE] [--quiet]
+//!                                       [--scene FILE] [--quiet] [--hash]
+//! mpirun -np P target/release/examples/drum [same arguments]   # built with --features mpi
 //! ```
+//! `--hash` prints `state hash <16 hex digits>` after the run: the same for any thread and
+//! rank count. Built with `--features mpi` and run under `mpirun` with more than one rank,
+//! the drum is split into slabs along its axis (`drumdem::mpi`); rank 0 prints the rows
+//! from the gathered state and writes the ParaView frames.
 //! `--scene FILE` reads the scene from a TOML file (`examples/table1.toml` is Table 1; see
 //! `drumdem::scene`); `--ends`, `--seed` and `--threads`, when given, override it.
 //! A progress bar shows simulated time, rate and the remaining wall time; `--quiet` prints
@@ -33,6 +38,7 @@ struct Args {
     vtk_every: f64,
     scene: Option<String>,
     quiet: bool,
+    hash: bool,
     ends_given: bool,
     seed_given: bool,
     threads_given: bool,
@@ -49,6 +55,7 @@ fn parse() -> std::result::Result<Args, String> {
         vtk_every: 0.01,
         scene: None,
         quiet: false,
+        hash: false,
         ends_given: false,
         seed_given: false,
         threads_given: false,
@@ -63,6 +70,7 @@ fn parse() -> std::result::Result<Args, String> {
             }
             "--scene" => a.scene = Some(value()?),
             "--quiet" => a.quiet = true,
+            "--hash" => a.hash = true,
             "--seconds" => a.seconds = value()?.parse().map_err(|e| format!("--seconds: {e}"))?,
             "--seed" => {
                 a.seed = value()?.parse().map_err(|e| format!("--seed: {e}"))?;
@@ -77,7 +85,7 @@ fn parse() -> std::result::Result<Args, String> {
             "--vtk-every" => a.vtk_every = value()?.parse().map_err(|e| format!("--vtk-every: {e}"))?,
             "-h" | "--help" => {
                 println!(
-                    "usage: drum [--ends periodic|capped] [--seconds S] [--seed N] [--threads N] [--every S] [--vtk DIR] [--vtk-every S] [--scene FILE] [--quiet]"
+                    "usage: drum [--ends periodic|capped] [--seconds S] [--seed N] [--threads N] [--every S] [--vtk DIR] [--vtk-every S] [--scene FILE] [--quiet] [--hash]"
                 );
                 std::process::exit(0);
             }
@@ -96,15 +104,30 @@ fn parse() -> std::result::Result<Args, String> {
     Ok(a)
 }
 
+/// The communicator the run is split over (a single process without the `mpi` feature).
+#[cfg(feature = "mpi")]
+type World = drumdem::mpi::SimpleCommunicator;
+#[cfg(not(feature = "mpi"))]
+type World = ();
+
 fn run<E: Ends>(
     args: &Args,
     builder: SimulationBuilder<LinearSpringDashpot, Drum<E>>,
+    world: &World,
 ) -> std::result::Result<(), Box<dyn std::error::Error>>
 where
     Drum<E>: Geometry,
 {
     let t0 = Instant::now();
     let mut sim = builder.build()?;
+    #[cfg(feature = "mpi")]
+    {
+        use drumdem::mpi::traits::Communicator;
+        if world.size() > 1 {
+            return run_ranks(args, sim, world);
+        }
+    }
+    let _ = world;
     let drum = *sim.geometry();
     let n = sim.particles().len();
     println!(
@@ -199,6 +222,85 @@ where
         pct(st.wrap),
         pct(st.other)
     );
+    if args.hash {
+        println!("state hash {:016x}", sim.state_hash());
+    }
+    Ok(())
+}
+
+/// The run split over the ranks of `world`: rows from the state gathered on rank 0.
+#[cfg(feature = "mpi")]
+fn run_ranks<E: Ends>(
+    args: &Args,
+    sim: Simulation<LinearSpringDashpot, Drum<E>>,
+    world: &World,
+) -> std::result::Result<(), Box<dyn std::error::Error>>
+where
+    Drum<E>: Geometry,
+{
+    let n = sim.particles().len();
+    let (dt, threads) = (sim.dt(), sim.threads());
+    let z0: Vec<f64> = (0..n).map(|i| sim.particles().unwrapped_z(i)).collect();
+    let mut d = drumdem::mpi::Domain::new(sim, world)?;
+    let root = d.rank() == 0;
+    if root {
+        println!("drumdem reference drum: {n} particles, {} ends, {} ranks of {threads} threads", E::NAME, d.size());
+    }
+    let vtk = match &args.vtk {
+        Some(dir) => {
+            let every = (args.vtk_every / dt).round().max(1.0) as u64;
+            let out = drumdem::vtk::VtkOutput::new(dir)?;
+            d.attach(every, out)?
+        }
+        None => None,
+    };
+    if root && !args.quiet {
+        println!("{:>8} {:>12} {:>10} {:>14} {:>14}", "t [s]", "KE [J]", "angle[deg]", "<dz> [m]", "p-steps/s");
+    }
+    let chunk = (args.every / dt).round().max(1.0) as u64;
+    let total = (args.seconds / dt).round() as u64;
+    let start = Instant::now();
+    let mut done = 0;
+    while done < total {
+        let k = chunk.min(total - done);
+        let t = Instant::now();
+        d.run_steps(k)?;
+        done += k;
+        let rate = (n as u64 * k) as f64 / t.elapsed().as_secs_f64();
+        if let Some(view) = d.gather()?.filter(|_| !args.quiet) {
+            let p = view.particles();
+            println!(
+                "{:>8.3} {:>12.4e} {:>10.1} {:>14.3e} {:>14.3e}",
+                view.time(),
+                p.kinetic_energy(),
+                bed_angle_degrees(p),
+                mean_axial_displacement(p, &z0),
+                rate
+            );
+        }
+    }
+    let wall = start.elapsed().as_secs_f64();
+    let hash = if args.hash { Some(d.state_hash()?) } else { None };
+    if root {
+        let s = d.stats();
+        println!(
+            "done: {total} steps of {n} particles in {wall:.1} s: {:.3e} particle-steps/s; rank 0: {} owned, {} ghosts, {} rebuilds",
+            (n as u64 * total) as f64 / wall,
+            s.owned,
+            s.ghosts,
+            s.rebuilds
+        );
+        if let Some(id) = vtk {
+            let out = d.observer::<drumdem::vtk::VtkOutput>(id).expect("vtk observer");
+            if let Some(e) = out.error() {
+                eprintln!("warning: ParaView output failed: {e}");
+            }
+            println!("wrote {} ParaView frames", out.frames().len());
+        }
+        if let Some(h) = hash {
+            println!("state hash {h:016x}");
+        }
+    }
     Ok(())
 }
 
@@ -210,6 +312,18 @@ fn main() {
             std::process::exit(2);
         }
     };
+    #[cfg(feature = "mpi")]
+    let universe = match drumdem::mpi::init() {
+        Ok(u) => u,
+        Err(e) => {
+            eprintln!("error: {e}");
+            std::process::exit(1);
+        }
+    };
+    #[cfg(feature = "mpi")]
+    let world = universe.world();
+    #[cfg(not(feature = "mpi"))]
+    let world = ();
     let r = (|| -> std::result::Result<(), Box<dyn std::error::Error>> {
         let mut scene = match &args.scene {
             Some(f) => Scene::from_file(f)?,
@@ -229,8 +343,8 @@ fn main() {
             scene.run.threads = args.threads;
         }
         match scene.drum.ends {
-            EndsKind::Periodic => run(&args, scene.periodic_builder()?),
-            EndsKind::Capped => run(&args, scene.capped_builder()?),
+            EndsKind::Periodic => run(&args, scene.periodic_builder()?, &world),
+            EndsKind::Capped => run(&args, scene.capped_builder()?, &world),
         }
     })();
     if let Err(e) = r {

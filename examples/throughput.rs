@@ -3,8 +3,13 @@
 //! ```text
 //! cargo run --release --example throughput -- [--threads N] [--steps N] [--warm N]
 //!       [--state FILE | --lattice | --scale F] [--ends periodic|capped] [--skin M] [--frictionless]
-//!       [--tangential explicit|midpoint] [--law linear|hertz]
+//!       [--tangential explicit|midpoint] [--law linear|hertz] [--long K] [--hash]
+//! mpirun -np P target/release/examples/throughput [same arguments]   # built with --features mpi
 //! ```
+//! `--long K` makes the drum K times longer with K × 11 220 particles (same radius), from the
+//! lattice. `--hash` prints `state hash <16 hex digits>` after the run: the same for any
+//! thread and rank count. Built with `--features mpi` and run under `mpirun` with more than one
+//! rank, the run is split into slabs (`drumdem::mpi`) and each rank's halo is reported.
 //! The Table 1 law with the explicit tangential update (`LinearSpringDashpot::table1_explicit`,
 //! the scheme of LIGGGHTS and LAMMPS, so the side-by-side comparison runs the same model);
 //! `--tangential midpoint` runs the crate's default, second-order update. `--law hertz` runs
@@ -46,6 +51,10 @@ struct Args {
     hertz: bool,
     /// Particle count relative to the reference scene; the drum is scaled to keep the fill.
     scale: Option<f64>,
+    /// Drum length and particle count relative to the reference scene (radius kept).
+    long: Option<f64>,
+    /// Print the state hash after the run.
+    hash: bool,
 }
 
 fn parse() -> std::result::Result<Args, String> {
@@ -60,6 +69,8 @@ fn parse() -> std::result::Result<Args, String> {
         midpoint: false,
         hertz: false,
         scale: None,
+        long: None,
+        hash: false,
     };
     let mut lattice = false;
     let mut it = std::env::args().skip(1);
@@ -92,8 +103,19 @@ fn parse() -> std::result::Result<Args, String> {
                 a.scale = Some(value()?.parse().map_err(|e| format!("--scale: {e}"))?);
                 lattice = true;
             }
+            "--long" => {
+                a.long = Some(value()?.parse().map_err(|e| format!("--long: {e}"))?);
+                lattice = true;
+            }
+            "--hash" => a.hash = true,
             other => return Err(format!("unknown argument {other}")),
         }
+    }
+    if a.scale.is_some() && a.long.is_some() {
+        return Err("--scale and --long are alternatives".into());
+    }
+    if let Some(f) = a.scale.or(a.long).filter(|f| !(f.is_finite() && *f > 0.0)) {
+        return Err(format!("--scale/--long must be a positive number, got {f}"));
     }
     if a.steps == 0 {
         return Err("--steps must be at least 1".into());
@@ -126,20 +148,30 @@ fn take_peak_rss() -> Option<u64> {
     Some(peak)
 }
 
-fn run<E: Ends, L: ContactLaw>(a: &Args, law: L) -> std::result::Result<(), Box<dyn std::error::Error>>
+/// The communicator the run is split over (a single process without the `mpi` feature).
+#[cfg(feature = "mpi")]
+type World = drumdem::mpi::SimpleCommunicator;
+#[cfg(not(feature = "mpi"))]
+type World = ();
+
+fn run<E: Ends, L: ContactLaw>(a: &Args, law: L, world: &World) -> std::result::Result<(), Box<dyn std::error::Error>>
 where
     Drum<E>: Geometry,
 {
     let mut drum = Drum::<E>::table1();
-    let count = match a.scale {
-        Some(f) => {
+    let count = match (a.scale, a.long) {
+        (Some(f), _) => {
             // Same fill level: scale both drum dimensions by f^(1/3).
             let s = f.cbrt();
             drum.radius *= s;
             drum.length *= s;
             (11_220.0 * f).round() as usize
         }
-        None => 11_220,
+        (None, Some(f)) => {
+            drum.length *= f;
+            (11_220.0 * f).round() as usize
+        }
+        (None, None) => 11_220,
     };
     let builder = SimulationBuilder::new().law(law).geometry(drum).threads(a.threads).skin(a.skin);
     let (mut sim, origin) = match &a.state {
@@ -152,7 +184,7 @@ where
             let inits = atoms.iter().map(|x| x.init);
             (builder.density(density).add_particles(inits).build()?, path.clone())
         }
-        None if a.scale.is_some() => {
+        None if a.scale.is_some() || a.long.is_some() => {
             let sim = builder.fill(Fill::lattice(count)).seed(1).build()?;
             (sim, format!("lattice, drum scaled to R = {:.4} m, L = {:.4} m", drum.radius, drum.length))
         }
@@ -162,6 +194,14 @@ where
             (sim, "lattice + 1 s rotation".to_string())
         }
     };
+    #[cfg(feature = "mpi")]
+    {
+        use drumdem::mpi::traits::Communicator;
+        if world.size() > 1 {
+            return run_ranks(a, sim, &origin, world);
+        }
+    }
+    let _ = world;
     let n = sim.particles().len();
     let build_peak = take_peak_rss();
     sim.run_steps(a.warm)?;
@@ -219,6 +259,76 @@ where
         per(warm_peak),
         per(run_peak)
     );
+    if a.hash {
+        println!("state hash {:016x}", sim.state_hash());
+    }
+    Ok(())
+}
+
+/// The run split over the ranks of `world` (`mpirun -np P`, built with `--features mpi`):
+/// the rate of the whole run, and per rank what it owns, its ghosts, the bytes of its halo
+/// per step and its time in the exchanges.
+#[cfg(feature = "mpi")]
+fn run_ranks<E: Ends, L: ContactLaw>(
+    a: &Args,
+    sim: Simulation<L, Drum<E>, AdamsBashforth3>,
+    origin: &str,
+    world: &World,
+) -> std::result::Result<(), Box<dyn std::error::Error>>
+where
+    Drum<E>: Geometry,
+{
+    use drumdem::mpi::traits::*;
+    let (n, threads) = (sim.particles().len(), sim.threads());
+    let mut d = drumdem::mpi::Domain::new(sim, world)?;
+    d.run_steps(a.warm)?;
+    let s0 = d.stats();
+    world.barrier();
+    let t = Instant::now();
+    d.run_steps(a.steps)?;
+    world.barrier();
+    let wall = t.elapsed().as_secs_f64();
+    let s = d.stats();
+    let steps = a.steps as f64;
+    let mine = [
+        s.owned as f64,
+        s.ghosts as f64,
+        (s.halo_bytes_sent - s0.halo_bytes_sent) as f64 / steps,
+        (s.exchange_seconds - s0.exchange_seconds) / wall,
+        (s.rebuild_seconds - s0.rebuild_seconds) / wall,
+        (s.rebuilds - s0.rebuilds) as f64,
+        (s.migrated_in - s0.migrated_in) as f64,
+    ];
+    let mut all = vec![0.0f64; mine.len() * d.size()];
+    world.all_gather_into(&mine[..], &mut all[..]);
+    let hash = if a.hash { Some(d.state_hash()?) } else { None };
+    if d.rank() == 0 {
+        println!(
+            "scene: {n} particles, {} ends, start {origin}, {} ranks of {threads} threads, skin {} m",
+            E::NAME,
+            d.size(),
+            a.skin
+        );
+        println!("timed: {} steps after {} untimed, {wall:.2} s", a.steps, a.warm);
+        println!("{:.4e} particle-steps/s", n as f64 * steps / wall);
+        println!("ms per step: {:.4}", 1e3 * wall / steps);
+        println!("neighbour rebuilds per 1000 steps: {:.1}", 1000.0 * mine[5] / steps);
+        for (r, x) in all.chunks(mine.len()).enumerate() {
+            println!(
+                "rank {r}: {} owned, {} ghosts ({:.1} %), halo {:.0} B sent per step, exchanges {:.1} % and rebuilds {:.1} % of the time, {} particles migrated in",
+                x[0],
+                x[1],
+                100.0 * x[1] / x[0].max(1.0),
+                x[2],
+                100.0 * x[3],
+                100.0 * x[4],
+                x[6]
+            );
+        }
+        if let Some(h) = hash {
+            println!("state hash {h:016x}");
+        }
+    }
     Ok(())
 }
 
@@ -234,13 +344,26 @@ fn main() {
     let update = if a.midpoint { TangentialUpdate::Midpoint } else { TangentialUpdate::Explicit };
     let glass = Material::new("soft glass (peers/liggghts/props_hertz.in)", 5e6, 0.3, 0.6, 0.7);
     let hertz = HertzMindlin::mixed(&glass, &glass).expect("valid material").with_tangential(update);
+    #[cfg(feature = "mpi")]
+    let universe = match drumdem::mpi::init() {
+        Ok(u) => u,
+        Err(e) => {
+            eprintln!("error: {e}");
+            std::process::exit(1);
+        }
+    };
+    #[cfg(feature = "mpi")]
+    let world = universe.world();
+    #[cfg(not(feature = "mpi"))]
+    let world = ();
+    let w = &world;
     let r = match (a.ends.as_str(), a.frictionless, a.hertz) {
-        ("periodic", false, false) => run::<Periodic, _>(&a, law),
-        ("capped", false, false) => run::<Capped, _>(&a, law),
-        ("periodic", true, false) => run::<Periodic, _>(&a, Frictionless(law)),
-        ("capped", true, false) => run::<Capped, _>(&a, Frictionless(law)),
-        ("periodic", false, true) => run::<Periodic, _>(&a, hertz),
-        ("capped", false, true) => run::<Capped, _>(&a, hertz),
+        ("periodic", false, false) => run::<Periodic, _>(&a, law, w),
+        ("capped", false, false) => run::<Capped, _>(&a, law, w),
+        ("periodic", true, false) => run::<Periodic, _>(&a, Frictionless(law), w),
+        ("capped", true, false) => run::<Capped, _>(&a, Frictionless(law), w),
+        ("periodic", false, true) => run::<Periodic, _>(&a, hertz, w),
+        ("capped", false, true) => run::<Capped, _>(&a, hertz, w),
         (_, true, true) => {
             eprintln!("error: --frictionless is a variant of the linear law, not of --law hertz");
             std::process::exit(2);

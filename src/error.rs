@@ -223,6 +223,13 @@ pub enum Error {
         /// rayon's message.
         reason: String,
     },
+    /// The `mpi` domain could not start or go on (its settings, or a step that failed on
+    /// another rank).
+    #[error("MPI domain: {message}")]
+    Distributed {
+        /// What happened.
+        message: String,
+    },
     /// A particle's state became NaN or infinite during the run.
     #[error("particle {id} has a non-finite {what} at step {step}")]
     NonFiniteState {

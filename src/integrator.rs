@@ -130,6 +130,23 @@ pub trait Integrator: Clone + Send + Sync + std::fmt::Debug + 'static {
     fn save(&self, w: &mut StateWriter<'_>);
     /// Reads what [`Integrator::save`] wrote, for `n` particles.
     fn load(&mut self, r: &mut StateReader<'_, '_>, n: usize) -> Result<()>;
+    /// Values of per-particle history kept per particle (for moving particles between the
+    /// processes of the `mpi` feature's domain). The default, 0, is right for a scheme with
+    /// no per-particle history (velocity Verlet, symplectic Euler); a scheme that keeps one
+    /// must implement this and the two methods below to run under `mpi`.
+    fn particle_state_len(&self) -> usize {
+        0
+    }
+    /// Appends [`Self::particle_state_len`] values for each of the `n` particles, in
+    /// particle order (zeros for a history not started yet).
+    fn particle_state(&self, n: usize, out: &mut Vec<f64>) {
+        let _ = (n, out);
+    }
+    /// Replaces the per-particle history by `values`, as [`Self::particle_state`] wrote
+    /// them, for `n` particles (the scheme's other state, such as its order, is kept).
+    fn set_particle_state(&mut self, values: &[f64], n: usize) {
+        let _ = (values, n);
+    }
 }
 
 /// A sum that is finite exactly when every component of x, v and w is finite (NaN and
@@ -266,6 +283,31 @@ impl Integrator for AdamsBashforth3 {
 
     fn memory_bytes(&self) -> usize {
         self.history.capacity() * std::mem::size_of::<[Vec3; 6]>()
+    }
+
+    fn particle_state_len(&self) -> usize {
+        18
+    }
+
+    fn particle_state(&self, n: usize, out: &mut Vec<f64>) {
+        if self.history.len() != n {
+            out.resize(out.len() + 18 * n, 0.0);
+            return;
+        }
+        // The canonical order of `save`.
+        let (p1, p2) = (self.newer as usize, 1 - self.newer as usize);
+        for h in &self.history {
+            for v in [h[p1], h[p2], h[2 + p1], h[2 + p2], h[4 + p1], h[4 + p2]] {
+                out.extend_from_slice(v.as_slice());
+            }
+        }
+    }
+
+    fn set_particle_state(&mut self, values: &[f64], n: usize) {
+        debug_assert_eq!(values.len(), 18 * n);
+        let v = |k: usize| Vec3::new(values[k], values[k + 1], values[k + 2]);
+        self.history = (0..n).map(|i| std::array::from_fn(|s| v(18 * i + 3 * s))).collect();
+        self.newer = 0;
     }
 
     fn save(&self, w: &mut StateWriter<'_>) {

@@ -57,6 +57,8 @@ pub mod io;
 pub mod math;
 pub mod measure;
 pub mod mixing;
+#[cfg(feature = "mpi")]
+pub mod mpi;
 pub mod neighbour;
 pub mod network;
 pub mod particles;

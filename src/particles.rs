@@ -57,6 +57,18 @@ macro_rules! particle_columns {
                 $(permute_vec(&mut self.$name, order);)*
             }
 
+            /// The particles at `idx`, in that order (every column).
+            #[cfg_attr(not(feature = "mpi"), allow(dead_code))]
+            pub(crate) fn select(&self, idx: &[u32]) -> Self {
+                Particles { $($name: idx.iter().map(|&i| self.$name[i as usize]).collect(),)* period: self.period }
+            }
+
+            /// Appends `other`'s particles (every column).
+            #[cfg_attr(not(feature = "mpi"), allow(dead_code))]
+            pub(crate) fn append(&mut self, other: &Self) {
+                $(self.$name.extend_from_slice(&other.$name);)*
+            }
+
             /// Writes every column, in declaration order.
             pub(crate) fn save_columns(&self, w: &mut crate::checkpoint::Writer) {
                 $(Column::save(&self.$name, w);)*

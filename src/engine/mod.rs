@@ -120,6 +120,9 @@ pub(crate) struct Engine<L: ContactLaw, G: Geometry> {
     pub(crate) completed_on_error: bool,
     /// Spinning threads for the step's parallel regions, while `run_steps` runs.
     pub(crate) team: Option<raw::team::Team>,
+    /// The particles this process owns and moves, `[lo, hi)`; `None`: all of them. Set only
+    /// by the `mpi` domain, whose other particles are ghosts.
+    pub(crate) owned: Option<(usize, usize)>,
 }
 
 /// The settings an engine is built from (validated by the builder).
@@ -212,7 +215,32 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
             pending_displacement: None,
             completed_on_error: false,
             team: None,
+            owned: None,
         })
+    }
+
+    /// A copy of the engine's settings and state (pair list, histories, clock) for `n`
+    /// particles, with no block plan or team.
+    #[cfg_attr(not(feature = "mpi"), allow(dead_code))]
+    pub(crate) fn twin(&self, n: usize) -> Result<Self> {
+        let mut e = Engine::new(
+            EngineSettings {
+                geometry: self.geometry.clone(),
+                law: self.law.clone(),
+                wall_law: self.wall_law.clone(),
+                gravity: self.gravity,
+                dt: self.dt,
+                max_overlap_fraction: self.max_overlap_fraction,
+                skin: self.neighbours.skin(),
+                spatial_sort: self.spatial_sort,
+            },
+            n,
+        )?;
+        e.neighbours = self.neighbours.clone();
+        e.pair_history = self.pair_history.clone();
+        e.wall_history = self.wall_history.clone();
+        (e.step, e.time, e.angle) = (self.step, self.time, self.angle);
+        Ok(e)
     }
 
     /// Heap bytes held by the engine's arrays (pair list, histories, block plan, scratch).
@@ -225,6 +253,12 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
             + 4 * (self.boundary.capacity() + self.incoming.capacity() + self.incoming_start.capacity())
             + 4 * (self.pair_lists.iter().chain(&self.previous_lists)).map(Vec::capacity).sum::<usize>()
             + 8 * (self.block_busy.capacity() + self.block_weight.capacity())
+    }
+
+    /// Whether particles are reordered by cell at each rebuild.
+    #[cfg_attr(not(feature = "mpi"), allow(dead_code))]
+    pub(crate) fn spatial_sort(&self) -> bool {
+        self.spatial_sort
     }
 
     /// Wall-history slots per particle (one per frictional wall, at least one).
@@ -245,7 +279,7 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
 
     /// Wraps positions into the periodic cell and returns the largest squared displacement
     /// since the last neighbour build.
-    fn wrap_and_displacement(&mut self, p: &mut Particles) -> f64 {
+    pub(crate) fn wrap_and_displacement(&mut self, p: &mut Particles) -> f64 {
         let geometry = &self.geometry;
         let period = geometry.period().unwrap_or(0.0);
         match self.neighbours.reference() {
@@ -274,7 +308,7 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
         }
     }
 
-    fn rebuild(&mut self, p: &Particles, previous: Option<&[u32]>) {
+    pub(crate) fn rebuild(&mut self, p: &Particles, previous: Option<&[u32]>) {
         self.unwrapped.clear();
         self.unwrapped.extend((0..p.len()).map(|i| p.unwrapped_position(i)));
         self.neighbours.rebuild_reordered(

@@ -96,6 +96,7 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
             inv_inertias: &p.inv_inertias,
             // Stays false if the pass panics half way.
             lists_valid: std::mem::take(&mut self.lists_valid),
+            owned: self.owned.unwrap_or((0, p.positions.len())),
         };
         let (mut e_rest, update) = match update {
             Some((e, u)) => {
@@ -200,6 +201,8 @@ pub(super) struct Phase2<'a, L, G> {
     pub(super) inv_masses: &'a [f64],
     pub(super) inv_inertias: &'a [f64],
     pub(super) lists_valid: bool,
+    /// The particles the update moves, `[lo, hi)` (every particle but under `mpi`).
+    pub(super) owned: (usize, usize),
 }
 
 impl<L: ContactLaw, G: Geometry> Phase2<'_, L, G> {

@@ -37,7 +37,12 @@ where
     let (v, o, f, tq, e, im) = (&mut v[..n_b], &mut o[..n_b], &f[..n_b], &tq[..n_b], &mut e[..n_b], &mut im[..n_b]);
     let (imb, iib) = (&p2.inv_masses[lo..lo + n_b], &p2.inv_inertias[lo..lo + n_b]);
     let refb = p2.reference.map(|r| &r[lo..lo + n_b]);
-    for il in 0..n_b {
+    // Only the particles this process owns move (all of them but under `mpi`, where the
+    // others are ghosts, overwritten by their owners' states after the step).
+    let (own_lo, own_hi) = p2.owned;
+    let first = own_lo.saturating_sub(lo).min(n_b);
+    let last = own_hi.saturating_sub(lo).min(n_b).max(first);
+    for il in first..last {
         finite &= update(
             ParticleUpdate {
                 position: &mut x[il],

@@ -40,6 +40,10 @@ pub struct NeighbourList {
     // The rows of the list before the last rebuild, storage for the next one.
     spare_row_start: Vec<u32>,
     spare_second: Vec<u32>,
+    /// The particle count and largest radius the grid is sized for, when they are not this
+    /// list's own (a process of the `mpi` domain holds a part of the particles but must
+    /// sort them on the whole run's grid).
+    grid_hint: Option<(usize, f64)>,
 }
 
 /// The grid of a cell list.
@@ -177,6 +181,7 @@ impl NeighbourList {
     fn sort_into_cells<G: Geometry>(&mut self, geometry: &G, positions: &[Vec3], radii: &[f64]) -> Grid {
         let n = positions.len();
         let r_max = radii.iter().copied().fold(0.0, f64::max);
+        let (n_grid, r_max) = self.grid_hint.unwrap_or((n, r_max));
         let cutoff = 2.0 * r_max + self.skin;
         let bounds = geometry.bounds().unwrap_or_else(|| {
             let mut b = Aabb { min: Vec3::repeat(f64::INFINITY), max: Vec3::repeat(f64::NEG_INFINITY) };
@@ -189,7 +194,7 @@ impl NeighbourList {
             }
             b
         });
-        let grid = Grid::new(bounds, cutoff, geometry.period().is_some(), 4 * n + 64);
+        let grid = Grid::new(bounds, cutoff, geometry.period().is_some(), 4 * n_grid + 64);
         let ncell = grid.dims.iter().product::<usize>();
         self.cell_of.clear();
         self.cell_of.par_extend(positions.par_iter().with_min_len(1024).map(|x| grid.index(grid.coords(x)) as u32));
@@ -422,6 +427,51 @@ impl NeighbourList {
         self.builds += 1;
         // The old rows and history become the spares of the next rebuild.
         (self.spare_row_start, self.spare_second, *spare) = (old_row_start, old_second, old_history);
+    }
+
+    /// Sizes the cell grid for `n` particles of largest radius `r_max` instead of the
+    /// particles given to each build (see [`Self::cell_layers`]).
+    #[cfg_attr(not(feature = "mpi"), allow(dead_code))]
+    pub(crate) fn set_grid_hint(&mut self, n: usize, r_max: f64) {
+        self.grid_hint = Some((n, r_max));
+    }
+
+    /// The cell grid's layers along z as the builds use them: `(layers, cells per layer)`,
+    /// for `n` particles of largest radius `r_max` (or the grid hint) in `geometry` (which
+    /// must have bounds). Layer `k` holds the cells `k · per_layer .. (k + 1) · per_layer`,
+    /// so particles sorted by cell are sorted by layer.
+    #[cfg_attr(not(feature = "mpi"), allow(dead_code))]
+    pub(crate) fn cell_layers<G: Geometry>(&self, geometry: &G, n: usize, r_max: f64) -> Option<(usize, usize)> {
+        let (n, r_max) = self.grid_hint.unwrap_or((n, r_max));
+        let bounds = geometry.bounds()?;
+        let grid = Grid::new(bounds, 2.0 * r_max + self.skin, geometry.period().is_some(), 4 * n + 64);
+        Some((grid.dims[2], grid.dims[0] * grid.dims[1]))
+    }
+
+    /// The cell index of each position on the grid of the last [`Self::cell_order`] or build.
+    #[cfg_attr(not(feature = "mpi"), allow(dead_code))]
+    pub(crate) fn cells(&self) -> &[u32] {
+        &self.cell_of
+    }
+
+    /// A list from its parts (pairs in CSR form, `i < j`, rows sorted; reference positions),
+    /// as [`Self::load`] would read them.
+    #[cfg_attr(not(feature = "mpi"), allow(dead_code))]
+    pub(crate) fn from_parts(
+        skin: f64,
+        builds: u64,
+        row_start: Vec<u32>,
+        first: Vec<u32>,
+        second: Vec<u32>,
+        reference: Vec<Vec3>,
+    ) -> Self {
+        NeighbourList { skin, row_start, first, second, reference, builds, ..Default::default() }
+    }
+
+    /// The grid hint, if any (see [`Self::set_grid_hint`]).
+    #[cfg_attr(not(feature = "mpi"), allow(dead_code))]
+    pub(crate) fn grid_hint(&self) -> Option<(usize, f64)> {
+        self.grid_hint
     }
 
     /// Writes the list (skin, pairs, reference positions, build count) to a checkpoint.

@@ -94,15 +94,15 @@ pub struct ContactInfo {
 /// [`Simulation::run_steps`] or [`Simulation::run_for`], and read the state through
 /// [`Simulation::particles`].
 pub struct Simulation<L: ContactLaw = LinearSpringDashpot, G: Geometry = FreeSpace, I: Integrator = AdamsBashforth3> {
-    particles: Particles,
-    engine: Engine<L, G>,
-    integrator: I,
-    time: f64,
-    step: u64,
+    pub(crate) particles: Particles,
+    pub(crate) engine: Engine<L, G>,
+    pub(crate) integrator: I,
+    pub(crate) time: f64,
+    pub(crate) step: u64,
     /// Rotation angle of the shell, rad (integrated, so speed changes keep it continuous).
-    phase: f64,
+    pub(crate) phase: f64,
     pool: std::sync::Arc<rayon::ThreadPool>,
-    observers: Vec<Option<(u64, Box<dyn Observer>)>>,
+    pub(crate) observers: Vec<Option<(u64, Box<dyn Observer>)>>,
 }
 
 impl<L: ContactLaw, G: Geometry, I: Integrator> std::fmt::Debug for Simulation<L, G, I> {
@@ -134,6 +134,17 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
     /// Advances by `n` steps (inside one entry into the thread pool, so prefer this to
     /// calling [`Self::step`] in a loop).
     pub fn run_steps(&mut self, n: u64) -> Result<()> {
+        self.run_steps_with(n, |_, r| r.unwrap_or(Ok(())))
+    }
+
+    /// [`Self::run_steps`] with `hook` called before each step (with `None`) and after it
+    /// (with the step's result), inside the thread pool (on the team's calling thread), for
+    /// the `mpi` domain's exchanges. A step's error is what the hook returns after it.
+    pub(crate) fn run_steps_with(
+        &mut self,
+        n: u64,
+        mut hook: impl FnMut(&mut Self, Option<Result<()>>) -> Result<()> + Send,
+    ) -> Result<()> {
         let pool = std::sync::Arc::clone(&self.pool);
         pool.install(|| {
             if n > 1 && crate::engine::raw::team::Team::worthwhile() {
@@ -142,8 +153,13 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
             }
             // The team ends (its threads return to the pool) however the steps end, a panic
             // (in an observer, a user's law or integrator) included.
-            let r =
-                std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| (0..n).try_for_each(|_| self.step_in_pool())));
+            let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                (0..n).try_for_each(|_| {
+                    hook(self, None)?;
+                    let r = self.step_in_pool();
+                    hook(self, Some(r))
+                })
+            }));
             if self.engine.team.take().is_some() {
                 self.engine.replan(self.particles.len());
             }
@@ -238,7 +254,7 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
         }
     }
 
-    fn notify(&mut self) {
+    pub(crate) fn notify(&mut self) {
         if self.observers.is_empty() {
             return;
         }
@@ -276,6 +292,30 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
         boxed.observe(&frame);
         self.observers.push(Some((interval, boxed)));
         Ok(ObserverId(self.observers.len() - 1))
+    }
+
+    /// A copy of this simulation's state and settings on the same thread pool, without its
+    /// observers.
+    #[cfg_attr(not(feature = "mpi"), allow(dead_code))]
+    pub(crate) fn twin(&self) -> Result<Self> {
+        Ok(Simulation {
+            particles: self.particles.clone(),
+            engine: self.engine.twin(self.particles.len())?,
+            integrator: self.integrator.clone(),
+            time: self.time,
+            step: self.step,
+            phase: self.phase,
+            pool: std::sync::Arc::clone(&self.pool),
+            observers: Vec::new(),
+        })
+    }
+
+    /// Re-plans the force blocks on the simulation's pool (after its particles changed).
+    #[cfg_attr(not(feature = "mpi"), allow(dead_code))]
+    pub(crate) fn replan(&mut self) {
+        let pool = std::sync::Arc::clone(&self.pool);
+        let n = self.particles.len();
+        pool.install(|| self.engine.replan(n));
     }
 
     /// The attached observer `id`, if it is of type `T`.
