@@ -442,6 +442,15 @@ fn split(counts: &[u64], parts: usize) -> Vec<(usize, usize)> {
     (0..parts).map(|k| (bounds[k], bounds[k + 1])).collect()
 }
 
+/// The rows `idx` of `src`, `k` items per row.
+fn rows<T: Copy>(src: &[T], idx: &[u32], k: usize) -> Vec<T> {
+    let mut out = Vec::with_capacity(idx.len() * k);
+    for &i in idx {
+        out.extend_from_slice(&src[i as usize * k..(i as usize + 1) * k]);
+    }
+    out
+}
+
 /// Prefix sums of `counts` (MPI displacements).
 fn displacements(counts: &[i32]) -> Vec<i32> {
     let mut at = 0;
@@ -609,12 +618,8 @@ impl Halo {
         let k = sim.integrator.particle_state_len();
         let mut state = Vec::new();
         sim.integrator.particle_state(n, &mut state);
-        let new_state: Vec<f64> =
-            local.iter().flat_map(|&g| state[g as usize * k..(g as usize + 1) * k].to_vec()).collect();
-        let wall: Vec<L::History> = local
-            .iter()
-            .flat_map(|&g| sim.engine.wall_history[g as usize * slots..(g as usize + 1) * slots].to_vec())
-            .collect();
+        let new_state: Vec<f64> = rows(&state, &local, k);
+        let wall: Vec<L::History> = rows(&sim.engine.wall_history, &local, slots);
         if builds > 0 {
             let nl = &sim.engine.neighbours;
             let (mut row_start, mut first, mut second, mut hist) = (vec![0u32], Vec::new(), Vec::new(), Vec::new());
@@ -820,7 +825,7 @@ impl Halo {
                 sim.engine.wall_history[i * slots..(i + 1) * slots].iter().for_each(|h| h.store(&mut v));
             }
             w.f64s(&v);
-            w.f64s(&out.iter().flat_map(|&i| state[i as usize * k..(i as usize + 1) * k].to_vec()).collect::<Vec<_>>());
+            w.f64s(&rows(&state, &out, k));
             w.u32s(&attach[q].0);
             w.u32s(&attach[q].1);
             w.f64s(&attach[q].2);
@@ -834,15 +839,13 @@ impl Halo {
         let mut own = sim.particles.select(&stay);
         let mut keys: Vec<(u32, u32)> = stay.iter().map(|&i| (cells[i as usize - lo], self.gidx[i as usize])).collect();
         let mut old_local: Vec<u32> = stay.clone();
-        let mut wall: Vec<L::History> = stay
-            .iter()
-            .flat_map(|&i| sim.engine.wall_history[i as usize * slots..(i as usize + 1) * slots].to_vec())
-            .collect();
-        let mut istate: Vec<f64> =
-            stay.iter().flat_map(|&i| state[i as usize * k..(i as usize + 1) * k].to_vec()).collect();
+        let mut wall: Vec<L::History> = rows(&sim.engine.wall_history, &stay, slots);
+        let mut istate: Vec<f64> = rows(&state, &stay, k);
         let mut springs: HashMap<(u32, u32), L::History> = HashMap::new();
-        let old_index: HashMap<u32, u32> =
-            sim.particles.ids.iter().enumerate().map(|(i, &id)| (id, i as u32)).collect();
+        // (id, old local index), sorted by id: the old index of a particle by its id.
+        let mut by_id: Vec<(u32, u32)> = sim.particles.ids.iter().enumerate().map(|(i, &id)| (id, i as u32)).collect();
+        by_id.sort_unstable();
+        let old_index = |id: u32| by_id.binary_search_by_key(&id, |&(k, _)| k).map_or(NONE, |at| by_id[at].1);
         for (q, bytes) in got.iter().enumerate() {
             if q == me {
                 continue;
@@ -870,25 +873,22 @@ impl Halo {
             keys.extend(c.iter().copied().zip(g.iter().copied()));
             // A migrant that was a ghost here keeps its old index: its pairs with particles
             // owned here carry their springs from this rank's list.
-            old_local.extend(p.ids.iter().map(|id| old_index.get(id).copied().unwrap_or(NONE)));
+            old_local.extend(p.ids.iter().map(|&id| old_index(id)));
             own.append(&p);
         }
         let mut order: Vec<u32> = (0..keys.len() as u32).collect();
         order.sort_unstable_by_key(|&i| keys[i as usize]);
-        let own = own.select(&order);
+        own.permute(&order);
         let own_cells: Vec<u32> = order.iter().map(|&i| keys[i as usize].0).collect();
         let own_old: Vec<u32> = order.iter().map(|&i| old_local[i as usize]).collect();
-        let own_wall: Vec<L::History> =
-            order.iter().flat_map(|&i| wall[i as usize * slots..(i as usize + 1) * slots].to_vec()).collect();
-        let own_state: Vec<f64> =
-            order.iter().flat_map(|&i| istate[i as usize * k..(i as usize + 1) * k].to_vec()).collect();
+        let own_wall: Vec<L::History> = rows(&wall, &order, slots);
+        let own_state: Vec<f64> = rows(&istate, &order, k);
         let m = own.len();
 
         // Global indices: the owned runs follow each other in rank order.
         let mut all_counts = vec![0u64; self.size];
         self.comm().all_gather_into(&(m as u64), &mut all_counts[..]);
         let offset: u64 = all_counts[..me].iter().sum();
-
         // The halo: owned particles in a layer another rank holds as ghosts.
         let needs = self.needs_of_layers(&slabs);
         let mut ghost_out: Vec<Vec<u32>> = vec![Vec::new(); self.size];
@@ -937,7 +937,7 @@ impl Halo {
         let ghost_local = |t: usize| if t < lower { t } else { own_lo + m + (t - lower) };
         let mut previous = Vec::with_capacity(p.len());
         let mut gidx = Vec::with_capacity(p.len());
-        let old_of = |t: usize| old_index.get(&gall.ids[ghosts[t].3 as usize]).copied().unwrap_or(NONE);
+        let old_of = |t: usize| old_index(gall.ids[ghosts[t].3 as usize]);
         previous.extend((0..lower).map(old_of));
         previous.extend_from_slice(&own_old);
         previous.extend((lower..ghosts.len()).map(old_of));
