@@ -4,11 +4,18 @@
 //! cargo run --release --example throughput -- [--threads N] [--steps N] [--warm N]
 //!       [--state FILE | --lattice | --scale F] [--ends periodic|capped] [--skin M] [--frictionless]
 //!       [--tangential explicit|midpoint] [--law linear|hertz] [--long K] [--hash]
+//!       [--warm-checkpoint FILE] [--write-data FILE]
 //! mpirun -np P target/release/examples/throughput [same arguments]   # built with --features mpi
 //! ```
 //! `--long K` makes the drum K times longer with K × 11 220 particles (same radius), from the
 //! lattice. `--hash` prints `state hash <16 hex digits>` after the run: the same for any
-//! thread and rank count. Built with `--features mpi` and run under `mpirun` with more than one
+//! thread and rank count. `--warm-checkpoint FILE` saves the state after the `--warm` steps
+//! to FILE, or, where FILE exists, restores it instead of running them: the timed steps then
+//! start from the same bits (the run is deterministic and a checkpoint restores exactly), so
+//! repeated timings of a large drum need not repeat its warm-up. The checkpoint must come
+//! from the same arguments; its step count is checked against `--warm`. `--write-data FILE`
+//! writes the state after the warm-up as a LAMMPS data file (`drumdem::io::write_lammps_data`),
+//! for LIGGGHTS to start from the same bed (`scripts/bench_scale_liggghts.sh`). Built with `--features mpi` and run under `mpirun` with more than one
 //! rank, the run is split into slabs (`drumdem::mpi`) and each rank's halo is reported.
 //! The Table 1 law with the explicit tangential update (`LinearSpringDashpot::table1_explicit`,
 //! the scheme of LIGGGHTS and LAMMPS, so the side-by-side comparison runs the same model);
@@ -55,6 +62,10 @@ struct Args {
     long: Option<f64>,
     /// Print the state hash after the run.
     hash: bool,
+    /// Save the warmed state here, or restore it from here instead of running the warm-up.
+    warm_checkpoint: Option<String>,
+    /// Write the state after the warm-up here as a LAMMPS data file.
+    write_data: Option<String>,
 }
 
 fn parse() -> std::result::Result<Args, String> {
@@ -71,6 +82,8 @@ fn parse() -> std::result::Result<Args, String> {
         scale: None,
         long: None,
         hash: false,
+        warm_checkpoint: None,
+        write_data: None,
     };
     let mut lattice = false;
     let mut it = std::env::args().skip(1);
@@ -108,6 +121,8 @@ fn parse() -> std::result::Result<Args, String> {
                 lattice = true;
             }
             "--hash" => a.hash = true,
+            "--warm-checkpoint" => a.warm_checkpoint = Some(value()?),
+            "--write-data" => a.write_data = Some(value()?),
             other => return Err(format!("unknown argument {other}")),
         }
     }
@@ -194,17 +209,47 @@ where
             (sim, "lattice + 1 s rotation".to_string())
         }
     };
+    // The warm-up: run (and saved where asked), or restored from a saved one.
+    let build_peak = take_peak_rss();
+    let mut warm = a.warm;
+    if let Some(path) = &a.warm_checkpoint {
+        let expected = sim.steps() + a.warm;
+        if std::path::Path::new(path).exists() {
+            sim.restore_checkpoint(path)?;
+            if sim.steps() != expected {
+                return Err(format!(
+                    "{path}: saved at step {}, not at step {expected} (--warm {} from this start)",
+                    sim.steps(),
+                    a.warm
+                )
+                .into());
+            }
+            println!("restored the state after the warm-up from {path}");
+            warm = 0;
+        } else {
+            sim.run_steps(a.warm)?;
+            sim.save_checkpoint(path)?;
+            println!("saved the state after {} warm-up steps to {path}", a.warm);
+            warm = 0;
+        }
+    }
+    if let Some(path) = &a.write_data {
+        sim.run_steps(warm)?;
+        warm = 0;
+        let (r, l) = (drum.radius, drum.length);
+        drumdem::io::write_lammps_data(path, sim.particles(), vec3(-r, -r, 0.0), vec3(r, r, l))?;
+        println!("wrote the state after the warm-up to {path}");
+    }
     #[cfg(feature = "mpi")]
     {
         use drumdem::mpi::traits::Communicator;
         if world.size() > 1 {
-            return run_ranks(a, sim, &origin, world);
+            return run_ranks(a, warm, sim, &origin, world);
         }
     }
     let _ = world;
     let n = sim.particles().len();
-    let build_peak = take_peak_rss();
-    sim.run_steps(a.warm)?;
+    sim.run_steps(warm)?;
     let builds0 = sim.neighbours().builds();
     let st0 = sim.stage_times();
     let warm_peak = take_peak_rss();
@@ -271,6 +316,7 @@ where
 #[cfg(feature = "mpi")]
 fn run_ranks<E: Ends, L: ContactLaw>(
     a: &Args,
+    warm: u64,
     sim: Simulation<L, Drum<E>, AdamsBashforth3>,
     origin: &str,
     world: &World,
@@ -281,7 +327,7 @@ where
     use drumdem::mpi::traits::*;
     let (n, threads) = (sim.particles().len(), sim.threads());
     let mut d = drumdem::mpi::Domain::new(sim, world)?;
-    d.run_steps(a.warm)?;
+    d.run_steps(warm)?;
     let s0 = d.stats();
     world.barrier();
     let t = Instant::now();

@@ -3,7 +3,9 @@
 //! [`read_lammps_data`] reads a LAMMPS / LIGGGHTS data file of spheres (`atom_style sphere`
 //! or `granular`: `id type diameter density x y z` in the Atoms section, `id vx vy vz ωx ωy
 //! ωz` in the Velocities section), so a state prepared with those codes (for example the
-//! spun-up drums of `peers/data/`) can be continued here.
+//! spun-up drums of `peers/data/`) can be continued here. [`write_lammps_data`] writes the
+//! same format (atom type = species + 1), so a state prepared here can be continued there, or
+//! given to both codes for a side-by-side run.
 //!
 //! ```
 //! use drumdem::prelude::*;
@@ -31,7 +33,7 @@ use std::path::Path;
 
 use crate::error::{Error, Result};
 use crate::math::vec3;
-use crate::particles::ParticleInit;
+use crate::particles::{ParticleInit, Particles};
 
 /// One sphere read from a data file.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -197,6 +199,83 @@ fn parse(text: &str, path: &Path) -> Result<Vec<DataAtom>> {
     Ok(atoms.into_values().collect())
 }
 
+/// Writes `particles` as a LAMMPS / LIGGGHTS data file (`atom_style granular` / `sphere`:
+/// `id type diameter density x y z` in the Atoms section, `id vx vy vz ωx ωy ωz` in the
+/// Velocities section; SI units) with the box `lo`–`hi` (m). Atom ids are the particle ids
+/// plus 1; the atom type is the species plus 1, as [`read_lammps_data`] reads them; numbers
+/// are written in Rust's shortest round-trip form, so reading the file back gives the same
+/// positions, velocities, angular velocities and radii, bit for bit (the density is the mass
+/// over the sphere's volume: it may differ from the scene's in the last bit). The file is written to a temporary file and renamed ([`crate::fs::write_atomic_with`]):
+/// it is complete or absent.
+///
+/// Errors: [`Error::NotFinite`] / [`Error::OutOfRange`] for a box that is not finite or
+/// whose `lo` is not below `hi`; [`Error::ParticleOutside`] for a particle centre outside
+/// it (LAMMPS would drop it); [`Error::Io`] when the file cannot be written.
+///
+/// ```
+/// use drumdem::prelude::*;
+/// let drum = Drum::periodic(0.05, 0.152, rpm(10.0));
+/// let sim = SimulationBuilder::new().geometry(drum).fill(Fill::lattice(100)).seed(1).threads(1).build()?;
+/// let path = std::env::temp_dir().join(format!("drumdem_doc_{}.data", std::process::id()));
+/// drumdem::io::write_lammps_data(&path, sim.particles(), vec3(-0.05, -0.05, 0.0), vec3(0.05, 0.05, 0.152))?;
+/// let atoms = drumdem::io::read_lammps_data(&path)?;
+/// assert_eq!(atoms[7].init.position, sim.particles().positions()[7]);
+/// # std::fs::remove_file(&path).ok();
+/// # Ok::<(), drumdem::Error>(())
+/// ```
+pub fn write_lammps_data(
+    path: impl AsRef<Path>,
+    particles: &Particles,
+    lo: crate::Vec3,
+    hi: crate::Vec3,
+) -> Result<()> {
+    for (name, v) in [("box lo", lo), ("box hi", hi)] {
+        if let Some(&value) = v.iter().find(|x| !x.is_finite()) {
+            return Err(Error::NotFinite { name, value });
+        }
+    }
+    if let Some(k) = (0..3).find(|&k| lo[k] >= hi[k]) {
+        return Err(Error::OutOfRange { name: "box hi − lo", value: hi[k] - lo[k], range: "(0, ∞) on each axis" });
+    }
+    let (ids, x, v, w) =
+        (particles.ids(), particles.positions(), particles.velocities(), particles.angular_velocities());
+    if let Some(i) = (0..particles.len()).find(|&i| (0..3).any(|k| x[i][k] < lo[k] || x[i][k] > hi[k])) {
+        return Err(Error::ParticleOutside { id: ids[i], x: x[i].x, y: x[i].y, z: x[i].z });
+    }
+    // Written in id order, as LAMMPS writes its own.
+    let mut order: Vec<usize> = (0..particles.len()).collect();
+    order.sort_unstable_by_key(|&i| ids[i]);
+    let types = particles.species().iter().map(|&s| u32::from(s) + 1).max().unwrap_or(1);
+    crate::fs::write_atomic_with(path, |f| {
+        use std::io::Write;
+        writeln!(f, "LAMMPS data file written by drumdem {}\n", env!("CARGO_PKG_VERSION"))?;
+        writeln!(f, "{} atoms\n{types} atom types\n", particles.len())?;
+        writeln!(f, "{:e} {:e} xlo xhi\n{:e} {:e} ylo yhi\n{:e} {:e} zlo zhi\n", lo.x, hi.x, lo.y, hi.y, lo.z, hi.z)?;
+        writeln!(f, "Atoms # granular\n")?;
+        for &i in &order {
+            let r = particles.radii()[i];
+            let density = particles.masses()[i] / (4.0 / 3.0 * std::f64::consts::PI * r * r * r);
+            let t = u32::from(particles.species()[i]) + 1;
+            writeln!(
+                f,
+                "{} {t} {:e} {:e} {:e} {:e} {:e}",
+                u64::from(ids[i]) + 1,
+                2.0 * r,
+                density,
+                x[i].x,
+                x[i].y,
+                x[i].z
+            )?;
+        }
+        writeln!(f, "\nVelocities\n")?;
+        for &i in &order {
+            let (v, w) = (v[i], w[i]);
+            writeln!(f, "{} {:e} {:e} {:e} {:e} {:e} {:e}", u64::from(ids[i]) + 1, v.x, v.y, v.z, w.x, w.y, w.z)?;
+        }
+        Ok(())
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -212,6 +291,42 @@ mod tests {
         assert_eq!(a[1].init.position, vec3(0.1, 0.2, 0.3));
         assert!(parse_lammps_data("t\n\nAtoms\n\n1 1 x 2500 0 0 0\n").is_err());
         assert!(parse_lammps_data("t\n3 atoms\nAtoms\n\n1 1 1 2500 0 0 0\n").is_err());
+    }
+
+    #[test]
+    fn written_data_reads_back_the_same_bits() {
+        use crate::prelude::*;
+        let drum = Drum::periodic(0.05, 0.152, rpm(10.0));
+        let mut sim =
+            SimulationBuilder::new().geometry(drum).fill(Fill::lattice(300)).seed(3).threads(1).build().unwrap();
+        sim.run_steps(200).unwrap(); // velocities and spins that are not zero
+        let dir = std::env::temp_dir().join(format!("drumdem_io_{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("state.data");
+        let (lo, hi) = (vec3(-0.05, -0.05, 0.0), vec3(0.05, 0.05, 0.152));
+        write_lammps_data(&path, sim.particles(), lo, hi).unwrap();
+        let atoms = read_lammps_data(&path).unwrap();
+        let p = sim.particles();
+        assert_eq!(atoms.len(), p.len());
+        for a in &atoms {
+            let i = p.index_of((a.id - 1) as u32).unwrap();
+            assert_eq!(a.init.position, p.positions()[i]);
+            assert_eq!(a.init.velocity, p.velocities()[i]);
+            assert_eq!(a.init.angular_velocity, p.angular_velocities()[i]);
+            assert_eq!(a.init.radius, p.radii()[i]);
+            assert_eq!(a.kind, u32::from(p.species()[i]) + 1);
+            approx::assert_relative_eq!(a.density, 2500.0, max_relative = 1e-14);
+        }
+        assert!(p.velocities().iter().any(|v| v.norm() > 0.0));
+        // A box that does not hold every centre, or is empty or not finite, is refused and
+        // leaves the file as it was.
+        let before = std::fs::read(&path).unwrap();
+        let small = write_lammps_data(&path, p, lo, vec3(0.05, 0.05, 0.1)).unwrap_err();
+        assert!(matches!(small, Error::ParticleOutside { .. }), "{small}");
+        assert!(matches!(write_lammps_data(&path, p, hi, lo), Err(Error::OutOfRange { .. })));
+        assert!(matches!(write_lammps_data(&path, p, lo, vec3(f64::NAN, 0.05, 0.152)), Err(Error::NotFinite { .. })));
+        assert_eq!(std::fs::read(&path).unwrap(), before);
+        std::fs::remove_dir_all(&dir).ok();
     }
 
     #[test]
