@@ -117,13 +117,20 @@ impl Writer {
         self.finish_as(VERSION)
     }
     /// Frames the payload under another format version (for compatibility tests).
+    ///
+    /// The frame is added around the payload in place (the payload is not copied into a
+    /// second buffer), so writing a checkpoint of a large simulation holds the file's bytes
+    /// once.
     pub(crate) fn finish_as(self, version: u32) -> Vec<u8> {
-        let mut out = Vec::with_capacity(self.buf.len() + 28);
-        out.extend_from_slice(MAGIC);
-        out.extend_from_slice(&version.to_le_bytes());
-        out.extend_from_slice(&(self.buf.len() as u64).to_le_bytes());
-        out.extend_from_slice(&self.buf);
-        out.extend_from_slice(&fnv1a(&self.buf).to_le_bytes());
+        let mut out = self.buf;
+        let (len, hash) = (out.len() as u64, fnv1a(&out));
+        out.reserve_exact(28);
+        let mut head = [0u8; 20];
+        head[..8].copy_from_slice(MAGIC);
+        head[8..12].copy_from_slice(&version.to_le_bytes());
+        head[12..].copy_from_slice(&len.to_le_bytes());
+        out.splice(0..0, head);
+        out.extend_from_slice(&hash.to_le_bytes());
         out
     }
 }
