@@ -8,10 +8,14 @@
 //! [`Team::work`] instead: they spin on an epoch counter, run each region's job for their
 //! index as soon as it is posted, and between regions keep executing rayon's pending work
 //! (`rayon::yield_now`), so the rayon-parallel stages (the neighbour rebuild) still use
-//! every thread. After 20 µs without a region they also yield the core to the OS on every
-//! round (`std::thread::yield_now`), so that with more runnable threads than cores (several
-//! simulations at once) the thread with work runs, and a long serial stretch (an observer
-//! writing a file) does not starve other processes.
+//! every thread. After 20 µs without a region they also give the core away on every round,
+//! so that with more runnable threads than cores (several simulations at once) the thread
+//! with work runs, and a long serial stretch (an observer writing a file) does not starve
+//! other processes: they yield to the OS (`std::thread::yield_now`), and once a yield has
+//! lost the core for more than 1 ms (another process ran) they sleep instead (parked, woken
+//! as soon as a region is posted or a member finishes), because a woken thread takes its core
+//! back at once from lower-priority work where a yielded one waits for the scheduler's tick
+//! (`docs/performance.md`: 2–2.5× beside a niced background run, the same on idle cores).
 //!
 //! The assignment of jobs to threads does not affect results: each region's job writes
 //! disjoint data and the reductions are combined in a fixed order by the caller.
@@ -34,6 +38,13 @@ struct Shared {
     /// the member count, and only read in that window.
     job: Mutex<Option<JobPtr>>,
     stop: AtomicBool,
+    /// The members' threads as they join, woken when a region is posted (they may be
+    /// parked); frozen into `woken` once all have joined.
+    joining: Mutex<Vec<std::thread::Thread>>,
+    /// Every member's thread, set once all have joined (read without a lock per region).
+    woken: std::sync::OnceLock<Box<[std::thread::Thread]>>,
+    /// The driver's thread, woken when a member finishes (it may be parked).
+    driver: std::sync::OnceLock<std::thread::Thread>,
     /// The first panic of a member in the current region, re-raised on the driver.
     panic: Mutex<Option<Box<dyn std::any::Any + Send>>>,
 }
@@ -73,6 +84,7 @@ impl Team {
         let size = rayon::current_num_threads();
         let driver = rayon::current_thread_index().expect("Team::start inside the pool");
         let shared = Arc::new(Shared::default());
+        shared.driver.set(std::thread::current()).expect("a new team");
         let s = Arc::clone(&shared);
         rayon::spawn_broadcast(move |ctx| {
             let i = ctx.index();
@@ -97,6 +109,12 @@ impl Team {
         *s.job.lock().unwrap_or_else(|e| e.into_inner()) = Some(JobPtr(erased));
         s.done.store(0, Ordering::Relaxed);
         s.epoch.fetch_add(1, Ordering::Release);
+        // A member that waited long may be parked: wake it (an unpark of a thread that is
+        // not parked only leaves a token, so the next park returns at once).
+        match s.woken.get() {
+            Some(all) => all.iter().for_each(|t| t.unpark()),
+            None => s.joining.lock().unwrap_or_else(|e| e.into_inner()).iter().for_each(|t| t.unpark()),
+        }
         // Waits for the members even if `job(0)` unwinds, so none outlives the borrow.
         let wait = WaitForMembers { s, members: self.size - 1 };
         job(0);
@@ -131,6 +149,13 @@ impl Team {
     fn work(s: &Shared, member: usize) {
         // Epoch 0 is the team's start: a member that joins late still sees the first region.
         let mut seen = 0;
+        {
+            let mut joining = s.joining.lock().unwrap_or_else(|e| e.into_inner());
+            joining.push(std::thread::current());
+            if joining.len() + 1 == rayon::current_num_threads() {
+                let _ = s.woken.set(joining.clone().into_boxed_slice());
+            }
+        }
         loop {
             let mut wait = Backoff::new();
             loop {
@@ -155,12 +180,17 @@ impl Team {
                 }
             }
             s.done.fetch_add(1, Ordering::Release);
+            if let Some(t) = s.driver.get() {
+                t.unpark();
+            }
         }
     }
 }
 
 /// How long a waiting thread spins before it starts giving its core away.
 const SPIN: Duration = Duration::from_micros(20);
+/// The longest a patient waiter sleeps before it looks for rayon work again.
+const PARK: Duration = Duration::from_micros(50);
 
 /// Waiting without sleeping: spin for [`SPIN`] (the gap between a step's regions is a few
 /// microseconds), then on every round run a piece of pending rayon work or, if there is
@@ -187,11 +217,45 @@ impl Backoff {
             }
             self.patient = self.since.elapsed() > SPIN;
         }
-        // Help with rayon work (the rebuild) while waiting.
+        // Help with rayon work (the rebuild) while waiting; with none, sleep until woken
+        // (a region posted, a member done) or for at most `PARK`, to look for rayon work
+        // again. Sleeping rather than yielding lets a woken thread take its core back at
+        // once from lower-priority work, which a yield does not.
         if matches!(rayon::yield_now(), Some(rayon::Yield::Idle)) && self.patient {
-            std::thread::yield_now();
+            give_way();
         }
     }
+}
+
+thread_local! {
+    /// Patient rounds this thread still sleeps instead of yielding (see [`give_way`]).
+    static SLEEP_ROUNDS: std::cell::Cell<u32> = const { std::cell::Cell::new(0) };
+}
+
+/// A yield that took longer than this gave the core to another process.
+const LOST_CORE: Duration = Duration::from_micros(1000);
+/// Patient rounds spent sleeping after a yield lost the core, before yielding is tried again.
+const SLEEP_FOR: u32 = 1000;
+
+/// Gives the core away for a patient waiter. With nothing else to run on the core, a yield
+/// returns at once and costs nothing, so the thread yields. When a yield loses the core to
+/// another process for longer than [`LOST_CORE`], the thread sleeps instead (parked, woken
+/// when a region is posted or a member finishes, or after [`PARK`] to look for rayon work)
+/// for the next [`SLEEP_FOR`] patient rounds: a woken thread takes its core back at once
+/// from lower-priority work, where a yielded one waits for the scheduler's next tick.
+fn give_way() {
+    SLEEP_ROUNDS.with(|left| {
+        if left.get() > 0 {
+            left.set(left.get() - 1);
+            std::thread::park_timeout(PARK);
+            return;
+        }
+        let t = Instant::now();
+        std::thread::yield_now();
+        if t.elapsed() > LOST_CORE {
+            left.set(SLEEP_FOR);
+        }
+    });
 }
 
 /// Waits until every member has finished the current region, then withdraws the job.
