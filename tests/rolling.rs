@@ -200,10 +200,14 @@ proptest! {
             // Power of the rolling torque alone: the total torque minus that of the force.
             let plain = evaluate_pair(&LinearSpringDashpot::table1(), &a, &b, &mut vec3(1e-6, -2e-6, 0.5e-6), dt);
             let (ri, rj) = (p.torque_i - plain.torque_i, p.torque_j - plain.torque_j);
-            prop_assert!(ri.dot(&wi) + rj.dot(&wj) <= 1e-12 * (ri.norm() * (wi.norm() + wj.norm()) + 1e-30));
+            // To rounding: ri and rj are differences of torques of the size of the plain
+            // law's, so their rounding error scales with those (with F_n = 0 the rolling
+            // torque is zero and ri, rj are that rounding alone).
+            let noise = ri.norm() + plain.torque_i.norm() + plain.torque_j.norm();
+            prop_assert!(ri.dot(&wi) + rj.dot(&wj) <= 1e-12 * (noise * (wi.norm() + wj.norm()) + 1e-30));
             // |τ_r| ≤ μ_r R* F_n, to the rounding of F_n recomputed from the force.
             let bound = mu_r * 0.5 * R * (p.force_i.dot(&n).max(0.0) + 1e-12 * p.force_i.norm());
-            prop_assert!(ri.norm() <= bound * (1.0 + 1e-12) + 1e-30);
+            prop_assert!(ri.norm() <= bound * (1.0 + 1e-12) + 1e-12 * noise + 1e-30);
             p
         };
         prop_assert_eq!(p.force_i, -p.force_j);
