@@ -20,18 +20,12 @@ THREADS=${THREADS:-2}
 SCALES=${SCALES:-"1 32"}
 WARM=${WARM:-12000}
 STEPS=${STEPS:-3000}
-DIR=target/bench_scale
-BIN=${BIN:-target/bench/throughput}
-mkdir -p "$DIR"
-if [[ ! -x $BIN || ${BUILD:-1} == 1 ]]; then
-    cargo build --release --example throughput
-    mkdir -p "$(dirname "$BIN")"
-    cp -f target/release/examples/throughput "$BIN.new"
-    mv -f "$BIN.new" "$BIN"
-fi
+# shellcheck source=scripts/bench_lib.sh
+source scripts/bench_lib.sh
+bench_binary
 scale() { echo "${1%%:*}"; }
 skin() { if [[ $1 == *:* ]]; then echo "${1#*:}"; else echo 3e-4; fi; }
-ckpt() { echo "$DIR/warm_F$(scale "$1")_w${WARM}$([[ $(skin "$1") == 3e-4 ]] || echo "_skin$(skin "$1")").ckpt"; }
+ckpt() { warm_ckpt "$(scale "$1")" "$(skin "$1")" "$WARM"; }
 for f in $SCALES; do
     if [[ ! -f $(ckpt "$f") ]]; then
         echo "# warm-up of F = $f ($WARM steps, untimed), saved to $(ckpt "$f")"

@@ -19,23 +19,17 @@ REPS=${REPS:-1}
 WARM=${WARM:-2000}
 STEPS=${STEPS:-3000}
 SETTLE=${SETTLE:-12000}
-BIN=${BIN:-target/bench/throughput}
-DIR=target/bench_scale
 command -v liggghts >/dev/null || { echo "liggghts not found: apt-get install -y liggghts" >&2; exit 1; }
-if [[ ! -x $BIN || ${BUILD:-1} == 1 ]]; then
-    cargo build --release --example throughput
-    mkdir -p "$(dirname "$BIN")"
-    cp -f target/release/examples/throughput "$BIN.new"
-    mv -f "$BIN.new" "$BIN"
-fi
-mkdir -p "$DIR"
+# shellcheck source=scripts/bench_lib.sh
+source scripts/bench_lib.sh
+bench_binary
 work=$(mktemp -d)
 [[ -n ${KEEP:-} ]] || trap 'rm -rf "$work"' EXIT; echo "work dir $work"
 cp -r peers/. "$work/"
 chmod -R u+w "$work"
 data="$work/data/state_F${F}.data"
 "$BIN" --threads "$RANKS" --scale "$F" --warm "$SETTLE" --steps 1 \
-    --warm-checkpoint "$DIR/warm_F${F}_w${SETTLE}.ckpt" --write-data "$data.raw" >/dev/null
+    --warm-checkpoint "$(warm_ckpt "$F" 3e-4 "$SETTLE")" --write-data "$data.raw" >/dev/null
 # The LIGGGHTS deck's types: size bins 1..10 (peers/scripts/params.py), 12 types in all; the
 # scene's density exactly (the file's is mass over volume, which can differ in the last bit).
 python3 - "$data.raw" "$data" <<'EOF'

@@ -254,7 +254,7 @@ pub fn write_lammps_data(
         writeln!(f, "Atoms # granular\n")?;
         for &i in &order {
             let r = particles.radii()[i];
-            let density = particles.masses()[i] / (4.0 / 3.0 * std::f64::consts::PI * r * r * r);
+            let density = particles.masses()[i] / crate::particles::sphere_mass(1.0, r);
             let t = u32::from(particles.species()[i]) + 1;
             writeln!(
                 f,

@@ -111,10 +111,10 @@ where
     }
 }
 
-/// Runs `case` on `np` ranks; returns (hash, rebuilds, migrated particles).
-fn mpirun(np: usize, case: &str) -> (u64, u64, u64) {
+/// Runs the ignored `rank` test for `case` on `np` ranks under mpirun; returns its output.
+fn launch(np: usize, case: &str) -> std::process::Output {
     let exe = std::env::current_exe().unwrap();
-    let out = Command::new("mpirun")
+    Command::new("mpirun")
         .args(["--oversubscribe", "--bind-to", "none", "-np", &np.to_string()])
         .arg(exe)
         .args(["--ignored", "--exact", "rank", "--nocapture", "--test-threads", "1"])
@@ -122,7 +122,12 @@ fn mpirun(np: usize, case: &str) -> (u64, u64, u64) {
         .env("OMPI_ALLOW_RUN_AS_ROOT", "1")
         .env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
         .output()
-        .expect("mpirun (Open MPI) on the PATH");
+        .expect("mpirun (Open MPI) on the PATH")
+}
+
+/// Runs `case` on `np` ranks; returns (hash, rebuilds, migrated particles).
+fn mpirun(np: usize, case: &str) -> (u64, u64, u64) {
+    let out = launch(np, case);
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(
         out.status.success(),
@@ -186,16 +191,7 @@ fn capped_drum_on_1_2_and_3_ranks_has_the_bits_of_one_process() {
 
 #[test]
 fn the_domain_refuses_what_it_cannot_run_with_a_reason() {
-    let exe = std::env::current_exe().unwrap();
-    let out = Command::new("mpirun")
-        .args(["--oversubscribe", "--bind-to", "none", "-np", "3"])
-        .arg(exe)
-        .args(["--ignored", "--exact", "rank", "--nocapture", "--test-threads", "1"])
-        .env("DRUMDEM_MPI_CASE", "ends=errors")
-        .env("OMPI_ALLOW_RUN_AS_ROOT", "1")
-        .env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
-        .output()
-        .expect("mpirun (Open MPI) on the PATH");
+    let out = launch(3, "ends=errors");
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(
         out.status.success() && stdout.contains("RESULT refusals ok"),
