@@ -54,7 +54,11 @@ const MAGIC: &[u8; 8] = b"DRUMDEM\0";
 
 /// FNV-1a, 64 bit.
 fn fnv1a(bytes: &[u8]) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    fnv1a_continue(0xcbf2_9ce4_8422_2325, bytes)
+}
+
+/// FNV-1a from the state `h` (of the bytes before `bytes`).
+fn fnv1a_continue(mut h: u64, bytes: &[u8]) -> u64 {
     for &b in bytes {
         h ^= b as u64;
         h = h.wrapping_mul(0x0000_0100_0000_01b3);
@@ -62,57 +66,154 @@ fn fnv1a(bytes: &[u8]) -> u64 {
     h
 }
 
-/// Little-endian writer of the payload.
+/// Bytes of the frame before the payload: magic, version, payload length.
+const HEAD: usize = 20;
+/// A spilling writer passes its bytes on to the file in pieces of about this size.
+const SPILL_AT: usize = 1 << 20;
+
+/// Little-endian writer of the payload: into memory ([`Writer::default`], framed by
+/// [`Writer::finish`]), or through a buffer of about a mebibyte into a file
+/// ([`Writer::spilling`], framed by [`Writer::finish_file`]), so that saving a large
+/// simulation holds no copy of the file. Both give the same bytes.
 #[derive(Debug, Default)]
 pub(crate) struct Writer {
     buf: Vec<u8>,
+    spill: Option<Spill>,
+}
+
+/// Where a spilling [`Writer`] stands: its file, the payload written to it so far (length
+/// and running hash) and the first I/O error, reported by [`Writer::finish_file`].
+#[derive(Debug)]
+struct Spill {
+    file: std::fs::File,
+    len: u64,
+    hash: u64,
+    error: Option<std::io::Error>,
 }
 
 impl Writer {
+    /// A writer that streams the framed file into `file`, which must be empty and at
+    /// offset 0 (the frame's head is written last, over the room left for it at the start).
+    pub(crate) fn spilling(mut file: std::fs::File) -> std::io::Result<Writer> {
+        use std::io::Write;
+        file.write_all(&[0u8; HEAD])?;
+        let spill = Spill { file, len: 0, hash: fnv1a(&[]), error: None };
+        Ok(Writer { buf: Vec::with_capacity(SPILL_AT + 4096), spill: Some(spill) })
+    }
+    /// Passes the buffer on to the file once it holds a piece's worth (spilling only).
+    #[inline]
+    fn spill_if_full(&mut self) {
+        if self.buf.len() >= SPILL_AT {
+            self.spill_now();
+        }
+    }
+    fn spill_now(&mut self) {
+        use std::io::Write;
+        if let Some(sp) = self.spill.as_mut() {
+            sp.len += self.buf.len() as u64;
+            sp.hash = fnv1a_continue(sp.hash, &self.buf);
+            if sp.error.is_none()
+                && let Err(e) = sp.file.write_all(&self.buf)
+            {
+                sp.error = Some(e);
+            }
+            self.buf.clear();
+        }
+    }
     /// Appends a `u64`.
     pub(crate) fn u64(&mut self, v: u64) {
         self.buf.extend_from_slice(&v.to_le_bytes());
+        self.spill_if_full();
     }
     /// Appends an `f64` (bit pattern preserved).
     pub(crate) fn f64(&mut self, v: f64) {
         self.buf.extend_from_slice(&v.to_le_bytes());
+        self.spill_if_full();
     }
     /// Appends a length-prefixed slice of `f64`.
     pub(crate) fn f64s(&mut self, v: &[f64]) {
         self.u64(v.len() as u64);
-        for &x in v {
-            self.f64(x);
+        for x in v.chunks(4096) {
+            x.iter().for_each(|x| self.buf.extend_from_slice(&x.to_le_bytes()));
+            self.spill_if_full();
         }
     }
     /// Appends a length-prefixed slice of vectors.
     pub(crate) fn vecs(&mut self, v: &[Vec3]) {
-        self.u64(v.len() as u64);
-        for x in v {
-            self.f64(x.x);
-            self.f64(x.y);
-            self.f64(x.z);
+        self.vecs_from(v.len(), v.iter().copied());
+    }
+    /// Appends `len` vectors from `items` with their length, as [`Self::vecs`] of them
+    /// collected would (without collecting them). Panics if `items` yields another number.
+    pub(crate) fn vecs_from(&mut self, len: usize, items: impl Iterator<Item = Vec3>) {
+        self.u64(len as u64);
+        let mut count = 0;
+        for x in items {
+            for c in [x.x, x.y, x.z] {
+                self.buf.extend_from_slice(&c.to_le_bytes());
+            }
+            count += 1;
+            if count % 4096 == 0 {
+                self.spill_if_full();
+            }
         }
+        assert_eq!(count, len, "vecs_from: the length given and the items differ");
+        self.spill_if_full();
+    }
+    /// Appends the contact histories `items` as one length-prefixed slice of `f64`, as
+    /// [`Self::f64s`] of their values stored one after another would (without storing
+    /// them all first).
+    pub(crate) fn histories<H: HistoryData>(&mut self, items: &[H]) {
+        self.u64((items.len() * H::LEN) as u64);
+        let mut one = Vec::with_capacity(H::LEN);
+        for (k, h) in items.iter().enumerate() {
+            one.clear();
+            h.store(&mut one);
+            debug_assert_eq!(one.len(), H::LEN, "HistoryData::store wrote other than LEN values");
+            one.iter().for_each(|x| self.buf.extend_from_slice(&x.to_le_bytes()));
+            if k % 4096 == 4095 {
+                self.spill_if_full();
+            }
+        }
+        self.spill_if_full();
     }
     /// Appends a length-prefixed slice of `u32`.
     pub(crate) fn u32s(&mut self, v: &[u32]) {
-        self.u64(v.len() as u64);
-        for &x in v {
+        self.u32s_from(v.len(), v.iter().copied());
+    }
+    /// Appends `len` values from `items` with their length, as [`Self::u32s`] of them
+    /// collected would. Panics if `items` yields another number.
+    pub(crate) fn u32s_from(&mut self, len: usize, items: impl Iterator<Item = u32>) {
+        self.u64(len as u64);
+        let mut count = 0;
+        for x in items {
             self.buf.extend_from_slice(&x.to_le_bytes());
+            count += 1;
+            if count % 8192 == 0 {
+                self.spill_if_full();
+            }
         }
+        assert_eq!(count, len, "u32s_from: the length given and the items differ");
+        self.spill_if_full();
     }
     /// Appends a length-prefixed slice of `i32`.
     pub(crate) fn i32s(&mut self, v: &[i32]) {
         self.u64(v.len() as u64);
-        for &x in v {
-            self.buf.extend_from_slice(&x.to_le_bytes());
+        for x in v.chunks(8192) {
+            x.iter().for_each(|x| self.buf.extend_from_slice(&x.to_le_bytes()));
+            self.spill_if_full();
         }
     }
     /// Appends a length-prefixed byte string.
     pub(crate) fn bytes(&mut self, v: &[u8]) {
         self.u64(v.len() as u64);
-        self.buf.extend_from_slice(v);
+        for x in v.chunks(SPILL_AT) {
+            self.buf.extend_from_slice(x);
+            self.spill_if_full();
+        }
     }
     /// The framed file contents: magic, version, length, payload, hash.
+    ///
+    /// Panics on a spilling writer (use [`Self::finish_file`]).
     pub(crate) fn finish(self) -> Vec<u8> {
         self.finish_as(VERSION)
     }
@@ -122,17 +223,39 @@ impl Writer {
     /// second buffer), so writing a checkpoint of a large simulation holds the file's bytes
     /// once.
     pub(crate) fn finish_as(self, version: u32) -> Vec<u8> {
+        assert!(self.spill.is_none(), "a spilling writer is finished with finish_file");
         let mut out = self.buf;
         let (len, hash) = (out.len() as u64, fnv1a(&out));
-        out.reserve_exact(28);
-        let mut head = [0u8; 20];
-        head[..8].copy_from_slice(MAGIC);
-        head[8..12].copy_from_slice(&version.to_le_bytes());
-        head[12..].copy_from_slice(&len.to_le_bytes());
-        out.splice(0..0, head);
+        out.reserve_exact(HEAD + 8);
+        out.splice(0..0, head(version, len));
         out.extend_from_slice(&hash.to_le_bytes());
         out
     }
+    /// Ends a spilling writer: the rest of the payload and its hash, then the frame's head
+    /// over the room left at the start. Returns the file (positioned at its end) or the
+    /// first I/O error.
+    pub(crate) fn finish_file(mut self) -> std::io::Result<std::fs::File> {
+        use std::io::{Seek, SeekFrom, Write};
+        self.spill_now();
+        let Spill { mut file, len, hash, error } = self.spill.take().expect("finish_file of a spilling writer");
+        if let Some(e) = error {
+            return Err(e);
+        }
+        file.write_all(&hash.to_le_bytes())?;
+        file.seek(SeekFrom::Start(0))?;
+        file.write_all(&head(VERSION, len))?;
+        file.seek(SeekFrom::End(0))?;
+        Ok(file)
+    }
+}
+
+/// The frame's head: magic, format version, payload length.
+fn head(version: u32, len: u64) -> [u8; HEAD] {
+    let mut head = [0u8; HEAD];
+    head[..8].copy_from_slice(MAGIC);
+    head[8..12].copy_from_slice(&version.to_le_bytes());
+    head[12..].copy_from_slice(&len.to_le_bytes());
+    head
 }
 
 fn bad(reason: impl Into<String>) -> Error {
@@ -148,7 +271,7 @@ pub(crate) fn payload(file: &[u8]) -> &[u8] {
 /// Wraps raw payload bytes in a [`Writer`] (for compatibility tests).
 #[cfg(test)]
 pub(crate) fn writer_from(payload: &[u8]) -> Writer {
-    Writer { buf: payload.to_vec() }
+    Writer { buf: payload.to_vec(), spill: None }
 }
 
 /// Little-endian reader of a verified payload.
@@ -352,5 +475,61 @@ mod tests {
         let mut version = file.clone();
         version[8] = 9;
         assert!(Reader::open(&version).unwrap_err().to_string().contains("version 9,"));
+    }
+
+    /// Writes the same mixed payload with `w` (several spill pieces' worth).
+    fn fill(w: &mut Writer) {
+        let n = 70_000;
+        w.bytes(b"fingerprint");
+        w.u64(7);
+        w.f64(-0.0);
+        let v: Vec<Vec3> = (0..n).map(|k| Vec3::new(k as f64, -(k as f64) * 0.5, 1.0 / (k + 1) as f64)).collect();
+        w.vecs(&v);
+        w.vecs_from(2 * n, v.iter().flat_map(|x| [*x, -*x]));
+        w.f64s(&(0..n).map(|k| (k as f64).sqrt()).collect::<Vec<_>>());
+        w.u32s(&(0..n as u32).collect::<Vec<_>>());
+        w.u32s_from(n, (0..n as u32).map(|k| k ^ 0x55));
+        w.i32s(&(0..n as i32).map(|k| -k).collect::<Vec<_>>());
+        w.histories(&v);
+        w.histories(&[(); 5]);
+        w.bytes(&vec![0xab; 3 * SPILL_AT + 17]);
+    }
+
+    #[test]
+    fn a_spilled_file_has_the_bytes_of_one_built_in_memory() {
+        let mut mem = Writer::default();
+        fill(&mut mem);
+        let mem = mem.finish();
+        assert!(mem.len() > 4 * SPILL_AT, "the payload spans several pieces");
+        let path = std::env::temp_dir().join(format!("drumdem-spill-{}.bin", std::process::id()));
+        let file = std::fs::OpenOptions::new().read(true).write(true).create(true).truncate(true).open(&path).unwrap();
+        let mut w = Writer::spilling(file).unwrap();
+        fill(&mut w);
+        assert!(w.buf.len() < SPILL_AT, "the spilling writer holds less than a piece");
+        drop(w.finish_file().unwrap());
+        let spilled = std::fs::read(&path).unwrap();
+        std::fs::remove_file(&path).unwrap();
+        assert!(spilled == mem, "spilled file differs from the in-memory one");
+        Reader::open(&spilled).unwrap();
+    }
+
+    #[test]
+    fn histories_are_the_stored_values_in_order() {
+        let h = [Vec3::new(1.0, 2.0, 3.0), Vec3::new(4.0, 5.0, 6.0)];
+        let (mut a, mut b) = (Writer::default(), Writer::default());
+        a.histories(&h);
+        let mut flat = Vec::new();
+        h.iter().for_each(|x| x.store(&mut flat));
+        b.f64s(&flat);
+        assert_eq!(a.finish(), b.finish());
+    }
+
+    #[test]
+    fn a_file_that_cannot_be_written_is_an_error_not_a_panic() {
+        let path = std::env::temp_dir().join(format!("drumdem-spill-ro-{}.bin", std::process::id()));
+        std::fs::write(&path, b"").unwrap();
+        let read_only = std::fs::File::open(&path).unwrap();
+        assert!(Writer::spilling(read_only).is_err());
+        std::fs::remove_file(&path).unwrap();
     }
 }

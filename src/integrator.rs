@@ -314,9 +314,8 @@ impl Integrator for AdamsBashforth3 {
         w.u64(self.level as u64);
         // Canonical order [a_{n−1}, a_{n−2}, v_{n−1}, v_{n−2}, α_{n−1}, α_{n−2}].
         let (p1, p2) = (self.newer as usize, 1 - self.newer as usize);
-        let flat: Vec<Vec3> =
-            self.history.iter().flat_map(|h| [h[p1], h[p2], h[2 + p1], h[2 + p2], h[4 + p1], h[4 + p2]]).collect();
-        w.vecs(&flat);
+        let flat = self.history.iter().flat_map(|h| [h[p1], h[p2], h[2 + p1], h[2 + p2], h[4 + p1], h[4 + p2]]);
+        w.0.vecs_from(6 * self.history.len(), flat);
     }
 
     fn load(&mut self, r: &mut StateReader<'_, '_>, n: usize) -> Result<()> {

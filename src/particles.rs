@@ -186,8 +186,7 @@ impl Column for u32 {
 
 impl Column for u16 {
     fn save(v: &[Self], w: &mut crate::checkpoint::Writer) {
-        let wide: Vec<u32> = v.iter().map(|&x| u32::from(x)).collect();
-        w.u32s(&wide)
+        w.u32s_from(v.len(), v.iter().map(|&x| u32::from(x)))
     }
     fn load(r: &mut crate::checkpoint::Reader<'_>, n: usize, what: &str) -> Result<Vec<Self>> {
         r.u32s(Some(n), what)?

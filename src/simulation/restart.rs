@@ -11,21 +11,22 @@ use crate::neighbour::NeighbourList;
 impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
     /// Everything the run needs to continue, as checkpoint bytes (see [`crate::checkpoint`]).
     pub fn checkpoint_bytes(&self) -> Vec<u8> {
-        use crate::checkpoint::HistoryData;
         let mut w = crate::checkpoint::Writer::default();
+        self.write_checkpoint(&mut w);
+        w.finish()
+    }
+
+    /// The checkpoint's payload into `w` (in memory, or streamed into a file).
+    fn write_checkpoint(&self, w: &mut crate::checkpoint::Writer) {
         w.bytes(self.fingerprint().as_bytes());
         w.u64(self.step);
         w.f64(self.time);
         w.f64(self.phase);
-        self.particles.save_columns(&mut w);
-        self.engine.neighbours.save(&mut w);
-        let mut h = Vec::new();
-        self.engine.pair_history.iter().for_each(|x| x.store(&mut h));
-        w.f64s(&h);
-        h.clear();
-        self.engine.wall_history.iter().for_each(|x| x.store(&mut h));
-        w.f64s(&h);
-        self.integrator.save(&mut crate::checkpoint::StateWriter(&mut w));
+        self.particles.save_columns(w);
+        self.engine.neighbours.save(w);
+        w.histories(&self.engine.pair_history);
+        w.histories(&self.engine.wall_history);
+        self.integrator.save(&mut crate::checkpoint::StateWriter(w));
         w.u64(self.observers.len() as u64);
         for o in &self.observers {
             match o.as_ref().and_then(|(_, o)| o.save()) {
@@ -36,7 +37,6 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
                 None => w.u64(0),
             }
         }
-        w.finish()
     }
 
     /// A 64-bit FNV-1a hash of the dynamic state, bit for bit: the step count and time, then
@@ -114,7 +114,13 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
     pub fn save_checkpoint(&self, path: impl AsRef<std::path::Path>) -> Result<()> {
         // A unique temporary file, fsync of file and folder, no leftover on failure; an
         // I/O failure is `Error::Io` with its `io::ErrorKind` (see `crate::fs`).
-        crate::fs::write_atomic(path, &self.checkpoint_bytes())
+        // The file is streamed (through a buffer of about a mebibyte): saving holds no copy
+        // of it, so a large simulation's peak memory does not grow when it checkpoints.
+        crate::fs::write_atomic_with(path, |f| {
+            let mut w = crate::checkpoint::Writer::spilling(f.get_ref().try_clone()?)?;
+            self.write_checkpoint(&mut w);
+            w.finish_file().map(drop)
+        })
     }
 
     /// Restores a checkpoint written by [`Self::save_checkpoint`] into this simulation,
@@ -624,6 +630,27 @@ mod tests {
         let at = 8 + fp_len + 24 + 11 * 8 + 160 * n;
         assert_eq!(u64::from_le_bytes(payload[at..at + 8].try_into().unwrap()), n as u64);
         [&payload[..at], &payload[at + 8 + 4 * n..]].concat()
+    }
+
+    #[test]
+    fn a_saved_checkpoint_is_streamed_with_the_bytes_of_checkpoint_bytes() {
+        // 3 000 particles: a file of about 1.5 MB, more than one spill piece (1 MiB).
+        let mut sim = SimulationBuilder::new()
+            .geometry(Drum::periodic(0.04, 0.03, rpm(10.0)))
+            .fill(Fill::lattice(3000))
+            .seed(5)
+            .threads(1)
+            .build()
+            .unwrap();
+        sim.attach(10, crate::dispersion::AxialSampler::new(crate::dispersion::Tracked::All, 3, 4)).unwrap();
+        sim.run_steps(120).unwrap();
+        let path = std::env::temp_dir().join(format!("drumdem-stream-{}.ckpt", std::process::id()));
+        sim.save_checkpoint(&path).unwrap();
+        let file = std::fs::read(&path).unwrap();
+        std::fs::remove_file(&path).unwrap();
+        let bytes = sim.checkpoint_bytes();
+        assert!(bytes.len() > 1 << 20, "{} bytes", bytes.len());
+        assert!(file == bytes, "the saved file differs from checkpoint_bytes");
     }
 
     #[test]
