@@ -274,56 +274,159 @@ pub(crate) fn writer_from(payload: &[u8]) -> Writer {
     Writer { buf: payload.to_vec(), spill: None }
 }
 
-/// Little-endian reader of a verified payload.
+/// Little-endian reader of a verified payload: in memory ([`Reader::open`]), or streamed
+/// from a file ([`Reader::open_file`]) so that restoring a large simulation holds no copy of
+/// the file. Both check the whole frame (magic, version, length, hash) before the first
+/// value is read.
 #[derive(Debug)]
 pub(crate) struct Reader<'a> {
-    buf: &'a [u8],
+    src: Source<'a>,
+    /// Payload bytes, and those read so far.
+    len: usize,
     at: usize,
     version: u32,
+}
+
+#[derive(Debug)]
+enum Source<'a> {
+    Slice(&'a [u8]),
+    /// A file read a second time (the first read verified its hash), the payload's hash
+    /// and that of the bytes read so far (compared by [`Reader::done`]: the file must not
+    /// change between the two reads).
+    File {
+        file: std::io::BufReader<std::fs::File>,
+        path: std::path::PathBuf,
+        hash: u64,
+        running: u64,
+    },
+}
+
+/// Bytes a streaming [`Reader`] reads at a time.
+const READ_PIECE: usize = 1 << 16;
+
+/// Checks the frame's head: magic, a readable version, a payload length matching the file
+/// size. Returns (version, payload length).
+fn check_head(head: &[u8], file_len: u64) -> Result<(u32, usize)> {
+    if file_len < (HEAD + 8) as u64 || &head[..8] != MAGIC {
+        return Err(bad("not a drumdem checkpoint (bad magic)"));
+    }
+    let version = u32::from_le_bytes(head[8..12].try_into().expect("4 bytes"));
+    if !(OLDEST_READABLE..=VERSION).contains(&version) {
+        return Err(bad(format!("format version {version}, this build reads versions {OLDEST_READABLE} to {VERSION}")));
+    }
+    let len = u64::from_le_bytes(head[12..20].try_into().expect("8 bytes"));
+    if len.checked_add((HEAD + 8) as u64) != Some(file_len) {
+        return Err(bad(format!("truncated or padded: payload of {len} bytes in a file of {file_len} bytes")));
+    }
+    let len = usize::try_from(len).map_err(|_| bad(format!("payload of {len} bytes")))?;
+    Ok((version, len))
 }
 
 impl<'a> Reader<'a> {
     /// Checks the framing (magic, version, length, hash) and returns a reader of the payload.
     pub(crate) fn open(file: &'a [u8]) -> Result<Self> {
-        if file.len() < 28 || &file[..8] != MAGIC {
-            return Err(bad("not a drumdem checkpoint (bad magic)"));
-        }
-        let version = u32::from_le_bytes(file[8..12].try_into().expect("4 bytes"));
-        if !(OLDEST_READABLE..=VERSION).contains(&version) {
-            return Err(bad(format!(
-                "format version {version}, this build reads versions {OLDEST_READABLE} to {VERSION}"
-            )));
-        }
-        let len = u64::from_le_bytes(file[12..20].try_into().expect("8 bytes")) as usize;
-        if len.checked_add(28) != Some(file.len()) {
-            return Err(bad(format!("truncated or padded: payload of {len} bytes in a file of {} bytes", file.len())));
-        }
-        let payload = &file[20..20 + len];
-        let hash = u64::from_le_bytes(file[20 + len..].try_into().expect("8 bytes"));
+        let (version, len) = check_head(&file[..file.len().min(HEAD)], file.len() as u64)?;
+        let payload = &file[HEAD..HEAD + len];
+        let hash = u64::from_le_bytes(file[HEAD + len..].try_into().expect("8 bytes"));
         if fnv1a(payload) != hash {
             return Err(bad("corrupted: the payload hash does not match"));
         }
-        Ok(Reader { buf: payload, at: 0, version })
+        Ok(Reader { src: Source::Slice(payload), len, at: 0, version })
     }
+}
+
+impl Reader<'static> {
+    /// As [`Reader::open`] for the file at `path`, read twice through a small buffer: once
+    /// to check its frame and hash, then value by value (the second read is hashed too,
+    /// and [`Self::done`] fails if the file changed in between).
+    pub(crate) fn open_file(path: &std::path::Path) -> Result<Self> {
+        use std::io::{Read, Seek, SeekFrom};
+        let io = |e| Error::io(path, e);
+        let mut file = std::fs::File::open(path).map_err(io)?;
+        let file_len = file.metadata().map_err(io)?.len();
+        let mut head = [0u8; HEAD];
+        let got = read_full(&mut file, &mut head).map_err(io)?;
+        let (version, len) = check_head(&head[..got], file_len)?;
+        let mut r = std::io::BufReader::with_capacity(READ_PIECE, file);
+        let (mut h, mut left, mut piece) = (fnv1a(&[]), len, vec![0u8; READ_PIECE]);
+        while left > 0 {
+            let k = left.min(READ_PIECE);
+            r.read_exact(&mut piece[..k]).map_err(io)?;
+            h = fnv1a_continue(h, &piece[..k]);
+            left -= k;
+        }
+        let mut tail = [0u8; 8];
+        r.read_exact(&mut tail).map_err(io)?;
+        if h != u64::from_le_bytes(tail) {
+            return Err(bad("corrupted: the payload hash does not match"));
+        }
+        r.seek(SeekFrom::Start(HEAD as u64)).map_err(io)?;
+        let src = Source::File { file: r, path: path.to_path_buf(), hash: h, running: fnv1a(&[]) };
+        Ok(Reader { src, len, at: 0, version })
+    }
+}
+
+/// Reads into `buf` until it is full or the file ends; returns the bytes read.
+fn read_full(f: &mut impl std::io::Read, buf: &mut [u8]) -> std::io::Result<usize> {
+    let mut got = 0;
+    while got < buf.len() {
+        match f.read(&mut buf[got..]) {
+            Ok(0) => break,
+            Ok(k) => got += k,
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+            Err(e) => return Err(e),
+        }
+    }
+    Ok(got)
+}
+
+impl Reader<'_> {
     /// The format version of the file being read.
     pub(crate) fn version(&self) -> u32 {
         self.version
     }
-    fn take(&mut self, n: usize) -> Result<&'a [u8]> {
-        if self.at + n > self.buf.len() {
+    /// Fills `out` with the next payload bytes.
+    fn fill(&mut self, out: &mut [u8]) -> Result<()> {
+        let n = out.len();
+        if n > self.len - self.at {
             return Err(bad("payload ends early"));
         }
-        let s = &self.buf[self.at..self.at + n];
+        match &mut self.src {
+            Source::Slice(buf) => out.copy_from_slice(&buf[self.at..self.at + n]),
+            Source::File { file, path, running, .. } => {
+                std::io::Read::read_exact(file, out).map_err(|e| Error::io(path.as_path(), e))?;
+                *running = fnv1a_continue(*running, out);
+            }
+        }
         self.at += n;
-        Ok(s)
+        Ok(())
+    }
+    /// `n` values of `W` bytes each, decoded by `f`, read a piece at a time.
+    fn array<T, const W: usize>(&mut self, n: usize, f: impl Fn([u8; W]) -> T) -> Result<Vec<T>> {
+        if n.checked_mul(W).is_none_or(|b| b > self.len - self.at) {
+            return Err(bad("payload ends early"));
+        }
+        let mut out = Vec::with_capacity(n);
+        let mut piece = vec![0u8; READ_PIECE.min(n * W).max(W)];
+        let per = piece.len() / W;
+        let mut left = n;
+        while left > 0 {
+            let k = left.min(per);
+            self.fill(&mut piece[..k * W])?;
+            out.extend(piece[..k * W].chunks_exact(W).map(|c| f(c.try_into().expect("W bytes"))));
+            left -= k;
+        }
+        Ok(out)
     }
     /// Reads a `u64`.
     pub(crate) fn u64(&mut self) -> Result<u64> {
-        Ok(u64::from_le_bytes(self.take(8)?.try_into().expect("8 bytes")))
+        let mut b = [0u8; 8];
+        self.fill(&mut b)?;
+        Ok(u64::from_le_bytes(b))
     }
     /// Reads an `f64`.
     pub(crate) fn f64(&mut self) -> Result<f64> {
-        Ok(f64::from_le_bytes(self.take(8)?.try_into().expect("8 bytes")))
+        Ok(f64::from_bits(self.u64()?))
     }
     fn len(&mut self, expect: Option<usize>, what: &str) -> Result<usize> {
         let n = self.u64()? as usize;
@@ -332,7 +435,7 @@ impl<'a> Reader<'a> {
         {
             return Err(bad(format!("{what}: {n} entries, the simulation has {e}")));
         }
-        if n > self.buf.len() {
+        if n > self.len {
             return Err(bad(format!("{what}: impossible length {n}")));
         }
         Ok(n)
@@ -340,31 +443,41 @@ impl<'a> Reader<'a> {
     /// Reads a length-prefixed `f64` slice, checking its length when `expect` is given.
     pub(crate) fn f64s(&mut self, expect: Option<usize>, what: &str) -> Result<Vec<f64>> {
         let n = self.len(expect, what)?;
-        (0..n).map(|_| self.f64()).collect()
+        self.array(n, f64::from_le_bytes)
     }
     /// Reads a length-prefixed vector slice.
     pub(crate) fn vecs(&mut self, expect: Option<usize>, what: &str) -> Result<Vec<Vec3>> {
         let n = self.len(expect, what)?;
-        (0..n).map(|_| Ok(Vec3::new(self.f64()?, self.f64()?, self.f64()?))).collect()
+        let c = |b: &[u8]| f64::from_le_bytes(b.try_into().expect("8 bytes"));
+        self.array(n, |b: [u8; 24]| Vec3::new(c(&b[..8]), c(&b[8..16]), c(&b[16..])))
     }
     /// Reads a length-prefixed `u32` slice.
     pub(crate) fn u32s(&mut self, expect: Option<usize>, what: &str) -> Result<Vec<u32>> {
         let n = self.len(expect, what)?;
-        (0..n).map(|_| Ok(u32::from_le_bytes(self.take(4)?.try_into().expect("4 bytes")))).collect()
+        self.array(n, u32::from_le_bytes)
     }
     /// Reads a length-prefixed `i32` slice.
     pub(crate) fn i32s(&mut self, expect: Option<usize>, what: &str) -> Result<Vec<i32>> {
         let n = self.len(expect, what)?;
-        (0..n).map(|_| Ok(i32::from_le_bytes(self.take(4)?.try_into().expect("4 bytes")))).collect()
+        self.array(n, i32::from_le_bytes)
     }
     /// Reads a length-prefixed byte string.
     pub(crate) fn bytes(&mut self) -> Result<Vec<u8>> {
         let n = self.len(None, "bytes")?;
-        Ok(self.take(n)?.to_vec())
+        self.array(n, |b: [u8; 1]| b[0])
     }
-    /// Fails unless the whole payload was read.
+    /// Fails unless the whole payload was read (and, from a file, unless the bytes read are
+    /// those whose hash was checked when it was opened).
     pub(crate) fn done(&self) -> Result<()> {
-        if self.at == self.buf.len() { Ok(()) } else { Err(bad("payload has trailing data")) }
+        if self.at != self.len {
+            return Err(bad("payload has trailing data"));
+        }
+        match &self.src {
+            Source::File { hash, running, .. } if hash != running => {
+                Err(bad("the file changed while it was being read"))
+            }
+            _ => Ok(()),
+        }
     }
 }
 
@@ -531,5 +644,53 @@ mod tests {
         let read_only = std::fs::File::open(&path).unwrap();
         assert!(Writer::spilling(read_only).is_err());
         std::fs::remove_file(&path).unwrap();
+    }
+
+    /// Reads back what [`fill`] wrote, checking every value.
+    fn check(r: &mut Reader<'_>) {
+        let n = 70_000;
+        assert_eq!(r.bytes().unwrap(), b"fingerprint");
+        assert_eq!(r.u64().unwrap(), 7);
+        assert_eq!(r.f64().unwrap().to_bits(), (-0.0f64).to_bits());
+        let v: Vec<Vec3> = (0..n).map(|k| Vec3::new(k as f64, -(k as f64) * 0.5, 1.0 / (k + 1) as f64)).collect();
+        assert_eq!(r.vecs(Some(n), "v").unwrap(), v);
+        let pm: Vec<Vec3> = v.iter().flat_map(|x| [*x, -*x]).collect();
+        assert_eq!(r.vecs(None, "pm").unwrap(), pm);
+        assert_eq!(r.f64s(Some(n), "f").unwrap(), (0..n).map(|k| (k as f64).sqrt()).collect::<Vec<_>>());
+        assert_eq!(r.u32s(Some(n), "u").unwrap(), (0..n as u32).collect::<Vec<_>>());
+        assert_eq!(r.u32s(Some(n), "u").unwrap(), (0..n as u32).map(|k| k ^ 0x55).collect::<Vec<_>>());
+        assert_eq!(r.i32s(Some(n), "i").unwrap(), (0..n as i32).map(|k| -k).collect::<Vec<_>>());
+        let flat: Vec<f64> = v.iter().flat_map(|x| [x.x, x.y, x.z]).collect();
+        assert_eq!(r.f64s(Some(3 * n), "h").unwrap(), flat);
+        assert_eq!(r.f64s(Some(0), "unit").unwrap(), Vec::<f64>::new());
+        assert_eq!(r.bytes().unwrap(), vec![0xab; 3 * SPILL_AT + 17]);
+        r.done().unwrap();
+    }
+
+    #[test]
+    fn a_file_read_as_a_stream_gives_the_values_written_and_refuses_damage() {
+        let mut mem = Writer::default();
+        fill(&mut mem);
+        let mem = mem.finish();
+        check(&mut Reader::open(&mem).unwrap());
+        let path = std::env::temp_dir().join(format!("drumdem-stream-read-{}.bin", std::process::id()));
+        std::fs::write(&path, &mem).unwrap();
+        let mut r = Reader::open_file(&path).unwrap();
+        check(&mut r);
+        let damaged = |bytes: &[u8]| {
+            std::fs::write(&path, bytes).unwrap();
+            Reader::open_file(&path).unwrap_err().to_string()
+        };
+        let mut flipped = mem.clone();
+        flipped[mem.len() / 2] ^= 1;
+        assert!(damaged(&flipped).contains("corrupted"));
+        assert!(damaged(&mem[..mem.len() - 1]).contains("truncated"));
+        assert!(damaged(&mem[..10]).contains("bad magic"));
+        let mut version = mem.clone();
+        version[8] = 9;
+        assert!(damaged(&version).contains("version 9,"));
+        std::fs::remove_file(&path).unwrap();
+        let missing = Reader::open_file(&path).unwrap_err();
+        assert_eq!(missing.io_kind(), Some(std::io::ErrorKind::NotFound));
     }
 }

@@ -139,9 +139,9 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
     /// [`Observer::save`]: crate::Observer::save
     /// [`Observer::load`]: crate::Observer::load
     pub fn restore_checkpoint(&mut self, path: impl AsRef<std::path::Path>) -> Result<()> {
-        let path = path.as_ref();
-        let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
-        self.restore_bytes(&bytes)
+        // Streamed: the file is read twice through a small buffer (its hash checked first),
+        // so restoring holds no copy of it.
+        self.restore_from(crate::checkpoint::Reader::open_file(path.as_ref())?)
     }
 
     /// Restores checkpoint bytes (see [`Self::restore_checkpoint`]).
@@ -155,7 +155,12 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
     /// axial speed of at most [`super::MAX_AXIAL_STEP_FRACTION`] × period / dt; a finite time
     /// and shell angle; `time = step · dt` (to rounding); `step` below [`super::MAX_STEPS`].
     pub fn restore_bytes(&mut self, bytes: &[u8]) -> Result<()> {
-        let c = self.read_checkpoint(bytes, false)?;
+        self.restore_from(crate::checkpoint::Reader::open(bytes)?)
+    }
+
+    /// [`Self::restore_bytes`] from an opened (verified) checkpoint.
+    fn restore_from(&mut self, r: crate::checkpoint::Reader<'_>) -> Result<()> {
+        let c = self.read_checkpoint(r, false)?;
         // Everything read and checked. The observers check their own states as they load
         // them: if one refuses, those already loaded (and the one that refused) get back the
         // state they saved just before, and nothing else has been changed.
@@ -241,15 +246,11 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
     /// # Ok::<(), drumdem::Error>(())
     /// ```
     pub fn restore_state_from<'a>(&mut self, source: impl Into<CheckpointSource<'a>>) -> Result<()> {
-        let owned;
-        let bytes: &[u8] = match source.into() {
-            CheckpointSource::Bytes(b) => b,
-            CheckpointSource::Path(path) => {
-                owned = std::fs::read(path).map_err(|e| Error::io(path, e))?;
-                &owned
-            }
+        let r = match source.into() {
+            CheckpointSource::Bytes(b) => crate::checkpoint::Reader::open(b)?,
+            CheckpointSource::Path(path) => crate::checkpoint::Reader::open_file(path)?,
         };
-        let mut c = self.read_checkpoint(bytes, true)?;
+        let mut c = self.read_checkpoint(r, true)?;
         let dt = self.engine.dt;
         let (mut step, mut time) = (c.step, c.time);
         if c.dt != dt {
@@ -289,9 +290,8 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
 
     /// Reads and checks a whole checkpoint without changing anything. `continuing`: the
     /// settings may differ (see [`Self::restore_state_from`]); otherwise they must match.
-    fn read_checkpoint(&self, bytes: &[u8], continuing: bool) -> Result<Loaded<L::History, I>> {
+    fn read_checkpoint(&self, mut r: crate::checkpoint::Reader<'_>, continuing: bool) -> Result<Loaded<L::History, I>> {
         use crate::checkpoint::HistoryData;
-        let mut r = crate::checkpoint::Reader::open(bytes)?;
         let fp = r.bytes()?;
         let fp = String::from_utf8_lossy(&fp);
         let ours = self.fingerprint();
@@ -651,6 +651,29 @@ mod tests {
         let bytes = sim.checkpoint_bytes();
         assert!(bytes.len() > 1 << 20, "{} bytes", bytes.len());
         assert!(file == bytes, "the saved file differs from checkpoint_bytes");
+        // Restored from the file (streamed) and from the bytes: the same run.
+        let fresh = || {
+            let mut s = SimulationBuilder::new()
+                .geometry(Drum::periodic(0.04, 0.03, rpm(10.0)))
+                .fill(Fill::lattice(3000))
+                .seed(5)
+                .threads(1)
+                .build()
+                .unwrap();
+            s.attach(10, crate::dispersion::AxialSampler::new(crate::dispersion::Tracked::All, 3, 4)).unwrap();
+            s
+        };
+        let (mut a, mut b) = (fresh(), fresh());
+        std::fs::write(&path, &file).unwrap();
+        a.restore_checkpoint(&path).unwrap();
+        std::fs::remove_file(&path).unwrap();
+        b.restore_bytes(&bytes).unwrap();
+        assert_eq!(a.checkpoint_bytes(), bytes);
+        for s in [&mut a, &mut b, &mut sim] {
+            s.run_steps(50).unwrap();
+        }
+        assert_eq!(a.state_hash(), sim.state_hash());
+        assert_eq!(b.state_hash(), sim.state_hash());
     }
 
     #[test]
