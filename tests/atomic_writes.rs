@@ -159,3 +159,30 @@ fn csv_series_are_written_atomically() {
     assert_eq!(entries(&dir), ["before", "series.csv"]);
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// An observer whose saved state cannot be produced: its `save` panics.
+struct PanicsOnSave;
+
+impl Observer for PanicsOnSave {
+    fn observe(&mut self, _: &Frame<'_>) {}
+    fn save(&self) -> Option<Vec<u8>> {
+        panic!("this observer cannot save")
+    }
+}
+
+#[test]
+fn an_observer_that_panics_while_saving_leaves_no_file_behind() {
+    // The checkpoint is streamed into its temporary file; the observers' states are taken
+    // before that file is opened, so a panic in one leaves nothing half-written.
+    let dir = scratch("panic");
+    let target = dir.join("run.ckpt");
+    let mut sim = small();
+    sim.save_checkpoint(&target).unwrap();
+    let good = std::fs::read(&target).unwrap();
+    sim.attach(1, PanicsOnSave).unwrap();
+    let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| sim.save_checkpoint(&target)));
+    assert!(r.is_err(), "the observer's panic reaches the caller");
+    assert_eq!(entries(&dir), ["run.ckpt"], "no temporary file is left");
+    assert_eq!(std::fs::read(&target).unwrap(), good, "the old checkpoint is kept");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

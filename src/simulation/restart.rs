@@ -12,12 +12,21 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
     /// Everything the run needs to continue, as checkpoint bytes (see [`crate::checkpoint`]).
     pub fn checkpoint_bytes(&self) -> Vec<u8> {
         let mut w = crate::checkpoint::Writer::default();
-        self.write_checkpoint(&mut w);
+        self.write_checkpoint(&mut w, &self.observer_states());
         w.finish()
     }
 
-    /// The checkpoint's payload into `w` (in memory, or streamed into a file).
-    fn write_checkpoint(&self, w: &mut crate::checkpoint::Writer) {
+    /// Each attached observer's saved state ([`Observer::save`]), taken before a file is
+    /// opened (an observer's code runs while no file is half-written).
+    ///
+    /// [`Observer::save`]: crate::Observer::save
+    fn observer_states(&self) -> Vec<Option<Vec<u8>>> {
+        self.observers.iter().map(|o| o.as_ref().and_then(|(_, o)| o.save())).collect()
+    }
+
+    /// The checkpoint's payload into `w` (in memory, or streamed into a file), with the
+    /// observers' states `observers`.
+    fn write_checkpoint(&self, w: &mut crate::checkpoint::Writer, observers: &[Option<Vec<u8>>]) {
         w.bytes(self.fingerprint().as_bytes());
         w.u64(self.step);
         w.f64(self.time);
@@ -27,12 +36,12 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
         w.histories(&self.engine.pair_history);
         w.histories(&self.engine.wall_history);
         self.integrator.save(&mut crate::checkpoint::StateWriter(w));
-        w.u64(self.observers.len() as u64);
-        for o in &self.observers {
-            match o.as_ref().and_then(|(_, o)| o.save()) {
+        w.u64(observers.len() as u64);
+        for o in observers {
+            match o {
                 Some(b) => {
                     w.u64(1);
-                    w.bytes(&b);
+                    w.bytes(b);
                 }
                 None => w.u64(0),
             }
@@ -116,9 +125,10 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
         // I/O failure is `Error::Io` with its `io::ErrorKind` (see `crate::fs`).
         // The file is streamed (through a buffer of about a mebibyte): saving holds no copy
         // of it, so a large simulation's peak memory does not grow when it checkpoints.
+        let observers = self.observer_states();
         crate::fs::write_atomic_with(path, |f| {
             let mut w = crate::checkpoint::Writer::spilling(f.get_ref().try_clone()?)?;
-            self.write_checkpoint(&mut w);
+            self.write_checkpoint(&mut w, &observers);
             w.finish_file().map(drop)
         })
     }
