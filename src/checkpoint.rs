@@ -5,7 +5,10 @@
 //! payload length (`u64`), the payload, and an FNV-1a 64-bit hash of the payload (`u64`).
 //! A file with another magic or version, a length that does not match, or a hash that does
 //! not match is refused before anything is loaded, so a truncated or corrupted checkpoint is
-//! never half-loaded.
+//! never half-loaded. [`crate::Simulation::save_checkpoint`] streams the file (through a
+//! temporary file and a rename) and [`crate::Simulation::restore_checkpoint`] reads it back
+//! as a stream, checking its hash before loading anything, so neither holds a copy of the
+//! file in memory.
 //!
 //! The payload holds the clock, the particles (every per-particle array, in storage order),
 //! the neighbour list (pair order and reference positions, so the force sums keep their
