@@ -133,13 +133,24 @@ impl Writer {
         self.buf.extend_from_slice(&v.to_le_bytes());
         self.spill_if_full();
     }
+    /// Appends each of `items` with `put`, passing the buffer on to the file every 1024
+    /// items (when spilling); returns how many there were.
+    fn put_all<T>(&mut self, items: impl IntoIterator<Item = T>, mut put: impl FnMut(&mut Vec<u8>, T)) -> usize {
+        let mut count = 0;
+        for x in items {
+            put(&mut self.buf, x);
+            count += 1;
+            if count % 1024 == 0 {
+                self.spill_if_full();
+            }
+        }
+        self.spill_if_full();
+        count
+    }
     /// Appends a length-prefixed slice of `f64`.
     pub(crate) fn f64s(&mut self, v: &[f64]) {
         self.u64(v.len() as u64);
-        for x in v.chunks(4096) {
-            x.iter().for_each(|x| self.buf.extend_from_slice(&x.to_le_bytes()));
-            self.spill_if_full();
-        }
+        self.put_all(v, |b, x| b.extend_from_slice(&x.to_le_bytes()));
     }
     /// Appends a length-prefixed slice of vectors.
     pub(crate) fn vecs(&mut self, v: &[Vec3]) {
@@ -149,18 +160,9 @@ impl Writer {
     /// collected would (without collecting them). Panics if `items` yields another number.
     pub(crate) fn vecs_from(&mut self, len: usize, items: impl Iterator<Item = Vec3>) {
         self.u64(len as u64);
-        let mut count = 0;
-        for x in items {
-            for c in [x.x, x.y, x.z] {
-                self.buf.extend_from_slice(&c.to_le_bytes());
-            }
-            count += 1;
-            if count % 4096 == 0 {
-                self.spill_if_full();
-            }
-        }
+        let count =
+            self.put_all(items, |b, x| [x.x, x.y, x.z].iter().for_each(|c| b.extend_from_slice(&c.to_le_bytes())));
         assert_eq!(count, len, "vecs_from: the length given and the items differ");
-        self.spill_if_full();
     }
     /// Appends the contact histories `items` as one length-prefixed slice of `f64`, as
     /// [`Self::f64s`] of their values stored one after another would (without storing
@@ -168,16 +170,12 @@ impl Writer {
     pub(crate) fn histories<H: HistoryData>(&mut self, items: &[H]) {
         self.u64((items.len() * H::LEN) as u64);
         let mut one = Vec::with_capacity(H::LEN);
-        for (k, h) in items.iter().enumerate() {
+        self.put_all(items, |b, h| {
             one.clear();
             h.store(&mut one);
             debug_assert_eq!(one.len(), H::LEN, "HistoryData::store wrote other than LEN values");
-            one.iter().for_each(|x| self.buf.extend_from_slice(&x.to_le_bytes()));
-            if k % 4096 == 4095 {
-                self.spill_if_full();
-            }
-        }
-        self.spill_if_full();
+            one.iter().for_each(|x| b.extend_from_slice(&x.to_le_bytes()));
+        });
     }
     /// Appends a length-prefixed slice of `u32`.
     pub(crate) fn u32s(&mut self, v: &[u32]) {
@@ -187,24 +185,13 @@ impl Writer {
     /// collected would. Panics if `items` yields another number.
     pub(crate) fn u32s_from(&mut self, len: usize, items: impl Iterator<Item = u32>) {
         self.u64(len as u64);
-        let mut count = 0;
-        for x in items {
-            self.buf.extend_from_slice(&x.to_le_bytes());
-            count += 1;
-            if count % 8192 == 0 {
-                self.spill_if_full();
-            }
-        }
+        let count = self.put_all(items, |b, x| b.extend_from_slice(&x.to_le_bytes()));
         assert_eq!(count, len, "u32s_from: the length given and the items differ");
-        self.spill_if_full();
     }
     /// Appends a length-prefixed slice of `i32`.
     pub(crate) fn i32s(&mut self, v: &[i32]) {
         self.u64(v.len() as u64);
-        for x in v.chunks(8192) {
-            x.iter().for_each(|x| self.buf.extend_from_slice(&x.to_le_bytes()));
-            self.spill_if_full();
-        }
+        self.put_all(v, |b, x| b.extend_from_slice(&x.to_le_bytes()));
     }
     /// Appends a length-prefixed byte string.
     pub(crate) fn bytes(&mut self, v: &[u8]) {
@@ -235,9 +222,8 @@ impl Writer {
         out
     }
     /// Ends a spilling writer: the rest of the payload and its hash, then the frame's head
-    /// over the room left at the start. Returns the file (positioned at its end) or the
-    /// first I/O error.
-    pub(crate) fn finish_file(mut self) -> std::io::Result<std::fs::File> {
+    /// over the room left at the start. Returns the first I/O error, if any.
+    pub(crate) fn finish_file(mut self) -> std::io::Result<()> {
         use std::io::{Seek, SeekFrom, Write};
         self.spill_now();
         let Spill { mut file, len, hash, error } = self.spill.take().expect("finish_file of a spilling writer");
@@ -246,9 +232,7 @@ impl Writer {
         }
         file.write_all(&hash.to_le_bytes())?;
         file.seek(SeekFrom::Start(0))?;
-        file.write_all(&head(VERSION, len))?;
-        file.seek(SeekFrom::End(0))?;
-        Ok(file)
+        file.write_all(&head(VERSION, len))
     }
 }
 
@@ -622,7 +606,7 @@ mod tests {
         let mut w = Writer::spilling(file).unwrap();
         fill(&mut w);
         assert!(w.buf.len() < SPILL_AT, "the spilling writer holds less than a piece");
-        drop(w.finish_file().unwrap());
+        w.finish_file().unwrap();
         let spilled = std::fs::read(&path).unwrap();
         std::fs::remove_file(&path).unwrap();
         assert!(spilled == mem, "spilled file differs from the in-memory one");

@@ -129,7 +129,7 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
         crate::fs::write_atomic_with(path, |f| {
             let mut w = crate::checkpoint::Writer::spilling(f.get_ref().try_clone()?)?;
             self.write_checkpoint(&mut w, &observers);
-            w.finish_file().map(drop)
+            w.finish_file()
         })
     }
 
@@ -645,23 +645,6 @@ mod tests {
     #[test]
     fn a_saved_checkpoint_is_streamed_with_the_bytes_of_checkpoint_bytes() {
         // 3 000 particles: a file of about 1.5 MB, more than one spill piece (1 MiB).
-        let mut sim = SimulationBuilder::new()
-            .geometry(Drum::periodic(0.04, 0.03, rpm(10.0)))
-            .fill(Fill::lattice(3000))
-            .seed(5)
-            .threads(1)
-            .build()
-            .unwrap();
-        sim.attach(10, crate::dispersion::AxialSampler::new(crate::dispersion::Tracked::All, 3, 4)).unwrap();
-        sim.run_steps(120).unwrap();
-        let path = std::env::temp_dir().join(format!("drumdem-stream-{}.ckpt", std::process::id()));
-        sim.save_checkpoint(&path).unwrap();
-        let file = std::fs::read(&path).unwrap();
-        std::fs::remove_file(&path).unwrap();
-        let bytes = sim.checkpoint_bytes();
-        assert!(bytes.len() > 1 << 20, "{} bytes", bytes.len());
-        assert!(file == bytes, "the saved file differs from checkpoint_bytes");
-        // Restored from the file (streamed) and from the bytes: the same run.
         let fresh = || {
             let mut s = SimulationBuilder::new()
                 .geometry(Drum::periodic(0.04, 0.03, rpm(10.0)))
@@ -673,8 +656,16 @@ mod tests {
             s.attach(10, crate::dispersion::AxialSampler::new(crate::dispersion::Tracked::All, 3, 4)).unwrap();
             s
         };
+        let mut sim = fresh();
+        sim.run_steps(120).unwrap();
+        let path = std::env::temp_dir().join(format!("drumdem-stream-{}.ckpt", std::process::id()));
+        sim.save_checkpoint(&path).unwrap();
+        let file = std::fs::read(&path).unwrap();
+        let bytes = sim.checkpoint_bytes();
+        assert!(bytes.len() > 1 << 20, "{} bytes", bytes.len());
+        assert!(file == bytes, "the saved file differs from checkpoint_bytes");
+        // Restored from the file (streamed) and from the bytes: the same run.
         let (mut a, mut b) = (fresh(), fresh());
-        std::fs::write(&path, &file).unwrap();
         a.restore_checkpoint(&path).unwrap();
         std::fs::remove_file(&path).unwrap();
         b.restore_bytes(&bytes).unwrap();
