@@ -9,7 +9,8 @@
 #                                 the figures, advancing nothing
 #   scripts/campaign.sh pause     SIGSTOP the runs (while measuring throughput)
 #   scripts/campaign.sh cont      SIGCONT them
-#   scripts/campaign.sh stop      end the runs (their last checkpoint stays; start resumes)
+#   scripts/campaign.sh stop      end the runs (their last checkpoint stays; start resumes),
+#                                 first copying back any log replaced in the tree meanwhile
 #
 # Only the processes this script started (their pids are in runs/third2010/<label>.pid) are
 # signalled. The binary is copied to target/campaign/ so that rebuilding the crate while the
@@ -26,6 +27,17 @@ RUNS="capped:1 periodic:1 periodic:2 periodic:3"
 label() { echo "${1}_seed${2}"; }
 pidfile() { echo "$ROOT/$(label "$1" "$2").pid"; }
 alive() { [[ -f $1 ]] && kill -0 "$(cat "$1")" 2>/dev/null; }
+# A run appends to its log through the file descriptor it was started with. If the log was
+# replaced meanwhile (a `git checkout` or `git stash` of runs/ while the runs go on), that
+# descriptor points to the old, deleted file and the lines written since are not in the tree:
+# copy the run's view of its log back (through a temporary file and a rename).
+recover_log() { # pid log
+    local fd=/proc/$1/fd/1
+    if [[ -e $fd && $(readlink "$fd") == *" (deleted)" ]]; then
+        cat "$fd" >"$2.tmp" && mv -f "$2.tmp" "$2"
+        echo "$2: recovered from the run's open file (the log in the tree had been replaced)"
+    fi
+}
 
 build() {
     cargo build --release --example reproduce_third2010
@@ -58,6 +70,9 @@ status)
         e=${r%:*} s=${r#*:} pf=$(pidfile "$e" "$s") l=$(label "$e" "$s")
         state=stopped
         alive "$pf" && state="running (pid $(cat "$pf"))"
+        if alive "$pf" && [[ $(readlink "/proc/$(cat "$pf")/fd/1" 2>/dev/null) == *" (deleted)" ]]; then
+            state="$state, log replaced in the tree (stop recovers it)"
+        fi
         ck="$ROOT/$e/$l/run.ckpt"
         # Simulated time from the checkpoint's header (framing in src/checkpoint.rs: 20 bytes,
         # then the scene fingerprint with its u64 length, the step u64 and the time f64).
@@ -84,6 +99,7 @@ pause | cont | stop)
     for r in $RUNS; do
         e=${r%:*} s=${r#*:} pf=$(pidfile "$e" "$s")
         if alive "$pf"; then
+            [[ $sig == TERM ]] && recover_log "$(cat "$pf")" "$ROOT/$(label "$e" "$s").log"
             kill -s "$sig" "$(cat "$pf")"
             [[ $sig == TERM ]] && kill -s CONT "$(cat "$pf")" 2>/dev/null || true
             echo "$(label "$e" "$s"): SIG$sig sent to $(cat "$pf")"
