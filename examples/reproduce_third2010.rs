@@ -4,7 +4,7 @@
 //! ```text
 //! cargo run --release --example reproduce_third2010 -- [--warm S] [--measure S] [--full]
 //!       [--seeds 1,2,3] [--threads N] [--dir DIR] [--checkpoint-every S] [--only capped|periodic]
-//!       [--quiet] [--report-only] [--origin-every S] [--tangential explicit|midpoint]
+//!       [--quiet] [--log] [--report-only] [--origin-every S] [--tangential explicit|midpoint]
 //! ```
 //! `--tangential` picks the law's tangential-spring update ([`TangentialUpdate`]): `explicit`
 //! (the default here: LAMMPS' first-order update, the one the campaign's checkpoints began
@@ -17,7 +17,12 @@
 //! `--report-only` restores each run's checkpoint and reports what has been measured so far,
 //! without advancing it (for long runs in progress).
 //! On a terminal a progress bar shows the simulated time, the rate and the remaining wall
-//! time; `--quiet` prints only the results.
+//! time; `--quiet` prints only the results, and `--log` adds one line per checkpoint (the
+//! simulated time, and the wall and CPU seconds of this invocation) even with `--quiet`.
+//! The report adds, for the periodic seeds, the drift at 100, 200 and 300 s, the mean bed
+//! velocity over 120–124 s, how often the drift changed sense, the mean of their corrected
+//! D_ax, and the drift read as a random walk (`drift_increments.csv`; see
+//! `drumdem::dispersion::fit_drift_walk`).
 //! Defaults (0.2 s + 0.3 s) show the pipeline in a few minutes; `--full` runs the paper's
 //! 20 s + 300 s. Each run lives in `DIR/<ends>_seed<k>/`: it writes `run.ckpt` every
 //! `--checkpoint-every` simulated seconds (default 1 s) and, when started again, resumes from
@@ -32,7 +37,10 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use drumdem::contact::TangentialUpdate;
-use drumdem::dispersion::{AxialSampler, Sample, Tracked, confined_msd, fit_confined, write_csv};
+use drumdem::dispersion::{
+    AxialSampler, DriftIncrements, Sample, Tracked, confined_msd, drift_increments, drift_sense, fit_confined,
+    fit_drift_walk, write_csv,
+};
 use drumdem::prelude::*;
 use drumdem::{Ends, Geometry, Observer};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -70,6 +78,8 @@ struct Opts {
     every: f64,
     only: Option<String>,
     quiet: bool,
+    /// Print one line per checkpoint (time, wall and CPU seconds), even with `quiet`.
+    log: bool,
     report_only: bool,
     /// Spacing of the time origins (s); `None`: a tenth of the measurement.
     origin_every: Option<f64>,
@@ -134,13 +144,14 @@ where
         }
         sim.save_checkpoint(&ckpt)?;
         let line = format!(
-            "{label}: t = {:.2} / {total:.2} s, bed angle {:.1} deg, {:.0} s wall so far, checkpoint saved",
+            "{label}: t = {:.2} / {total:.2} s, bed angle {:.1} deg, {:.0} s wall and {} CPU so far, checkpoint saved",
             sim.time(),
             drumdem::measure::bed_angle_degrees(sim.particles()),
-            t0.elapsed().as_secs_f64()
+            t0.elapsed().as_secs_f64(),
+            cpu_seconds().map_or("n/a s".into(), |c| format!("{c:.0} s")),
         );
         if bar.is_hidden() {
-            if !o.quiet {
+            if !o.quiet || o.log {
                 println!("{line}");
             }
         } else {
@@ -199,6 +210,128 @@ fn draw_chart(
     Ok(())
 }
 
+/// CPU time of this process so far, s: the sum over its threads of the time on a CPU
+/// (`/proc/self/task/*/schedstat`, nanoseconds; Linux only, `None` elsewhere).
+fn cpu_seconds() -> Option<f64> {
+    let mut ns = 0u64;
+    for t in std::fs::read_dir("/proc/self/task").ok()? {
+        let stat = std::fs::read_to_string(t.ok()?.path().join("schedstat")).ok()?;
+        ns += stat.split_whitespace().next()?.parse::<u64>().ok()?;
+    }
+    Some(ns as f64 * 1e-9)
+}
+
+/// The complementary error function (Numerical Recipes' Chebyshev fit, relative error
+/// below 1.2e-7), for the chance of a drift as large as the paper's.
+fn erfc(x: f64) -> f64 {
+    let z = x.abs();
+    let t = 1.0 / (1.0 + 0.5 * z);
+    let c = [
+        -1.26551223,
+        1.00002368,
+        0.37409196,
+        0.09678418,
+        -0.18628806,
+        0.27886807,
+        -1.13520398,
+        1.48851587,
+        -0.82215223,
+        0.17087277,
+    ];
+    let poly = c.iter().rev().fold(0.0, |acc, &k| acc * t + k);
+    let r = t * (-z * z + poly).exp();
+    if x >= 0.0 { r } else { 2.0 - r }
+}
+
+/// The sample of a series nearest to `t`, if the series reaches `t` (to half a sample).
+fn sample_at(series: &[Sample], t: f64) -> Option<Sample> {
+    let last = series.last()?;
+    if last.t + 0.005 < t {
+        return None;
+    }
+    series.iter().min_by(|a, b| (a.t - t).abs().total_cmp(&(b.t - t).abs())).copied()
+}
+
+/// Windows of the drift's increment variance (s).
+const DRIFT_WINDOWS: [f64; 7] = [0.1, 0.3, 1.0, 3.0, 10.0, 30.0, 100.0];
+/// Hysteresis for counting the drift's changes of sense: a third of a particle diameter, m.
+const SENSE_H: f64 = 1e-3;
+
+/// The "what drives the drift" part of the report: the drift ⟨Δz⟩(t) of each periodic seed
+/// read as a random walk (increments over windows, pooled over the seeds and per time half),
+/// the chance of the paper's 0.04 m at 300 s, and the MSD inflation it predicts.
+fn drift_report(periodic: &[Outcome], d_ax: Option<f64>, dir: &Path) -> Result<String, Box<dyn std::error::Error>> {
+    let mut r = String::new();
+    let all: Vec<&[Sample]> = periodic.iter().map(|p| p.series.as_slice()).collect();
+    if all.iter().all(|s| s.is_empty()) {
+        return Ok(r);
+    }
+    let lengths: Vec<String> = all.iter().map(|s| format!("{:.0} s", s.last().map_or(0.0, |l| l.t))).collect();
+    let curve = |series: &[&[Sample]]| -> Vec<DriftIncrements> {
+        DRIFT_WINDOWS.iter().filter_map(|&w| drift_increments(series, w)).filter(|v| v.count >= 2).collect()
+    };
+    let pooled = curve(&all);
+    let mut csv = String::from("window_s,mean_square_m2,windows,d_window_m2_per_s\n");
+    for v in &pooled {
+        csv.push_str(&format!("{},{:e},{},{:e}\n", v.window, v.mean_square, v.count, v.mean_square / (2.0 * v.window)));
+    }
+    drumdem::fs::write_atomic(dir.join("drift_increments.csv"), csv.as_bytes())?;
+    r.push_str(&format!(
+        "drift as a random walk ({} periodic seeds, {} of measurement; V(w) = <(X(t+w) - X(t))²> of X = <dz> over consecutive windows, pooled): {}\n",
+        periodic.len(),
+        lengths.join(", "),
+        pooled
+            .iter()
+            .map(|v| format!("w = {} s: V/(2w) = {:.2e} m²/s ({} windows)", v.window, v.mean_square / (2.0 * v.window), v.count))
+            .collect::<Vec<_>>()
+            .join("; ")
+    ));
+    let describe = |name: &str, pts: &[DriftIncrements]| match fit_drift_walk(pts) {
+        Some(f) => format!(
+            "{name}: D_bulk = {:.2e} m²/s, velocity autocorrelation time {:.2} s{} (rms relative residual {:.2}; fast part {:.1e}, slow part {:.1e} m²/s)",
+            f.d,
+            f.tau,
+            if f.tau_resolved { "" } else { " (not resolved by these windows)" },
+            f.rms_relative_residual,
+            f.d_fast,
+            f.d_slow
+        ),
+        None => format!("{name}: n/a"),
+    };
+    let mut parts = vec![describe("all seeds", &pooled)];
+    for p in periodic {
+        parts.push(describe(&p.label, &curve(&[p.series.as_slice()])));
+    }
+    // Time windows: the first and the second half of every run, each its own series.
+    let halves: [Vec<&[Sample]>; 2] = [0, 1].map(|h| {
+        all.iter()
+            .map(|s| {
+                let cut = s.partition_point(|x| x.t < 0.5 * s.last().map_or(0.0, |l| l.t));
+                if h == 0 { &s[..cut] } else { &s[cut..] }
+            })
+            .collect()
+    });
+    parts.push(describe("first halves", &curve(&halves[0])));
+    parts.push(describe("second halves", &curve(&halves[1])));
+    r.push_str(&format!("drift walk fits: {}\n", parts.join("; ")));
+    if let (Some(f), Some(d_ax)) = (fit_drift_walk(&pooled), d_ax) {
+        let t = 300.0;
+        let var = 2.0 * f.d * (t - f.tau * (1.0 - (-t / f.tau).exp()));
+        let p_paper = erfc(0.04 / (2.0 * var).sqrt());
+        let inflation = |q: f64| 1.0 + q * var / (2.0 * d_ax * t);
+        r.push_str(&format!(
+            "prediction at 300 s from D_bulk = {:.2e} m²/s: rms drift {:.1} mm; chance of |<dz>| >= 0.04 m (the paper's seed) {:.1e}; MSD / corrected variance expected {:.3}, 10–90 % range over seeds {:.3}–{:.3} (with D_ax = {d_ax:.3e})\n",
+            f.d,
+            var.sqrt() * 1e3,
+            p_paper,
+            inflation(1.0),
+            inflation(0.0158),
+            inflation(2.706),
+        ));
+    }
+    Ok(r)
+}
+
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut o = Opts {
         warm: 0.2,
@@ -209,6 +342,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         every: 1.0,
         only: None,
         quiet: false,
+        log: false,
         report_only: false,
         origin_every: None,
         tangential: TangentialUpdate::Explicit,
@@ -229,6 +363,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             "--checkpoint-every" => o.every = v()?.parse()?,
             "--only" => o.only = Some(v()?),
             "--quiet" => o.quiet = true,
+            "--log" => o.log = true,
             "--report-only" => o.report_only = true,
             "--origin-every" => {
                 let s: f64 = v()?.parse()?;
@@ -326,7 +461,48 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             p.surface_speed.max,
             wall(p),
         ));
+        let at = |t: f64| match sample_at(&p.series, t) {
+            Some(s) => format!(
+                "{t:.0} s: <dz> = {:.2} mm, MSD / corrected {:.3}",
+                s.mean * 1e3,
+                s.msd / s.corrected.max(f64::MIN_POSITIVE)
+            ),
+            None => format!("{t:.0} s: not reached"),
+        };
+        let sense = drift_sense(&p.series, SENSE_H);
+        report.push_str(&format!(
+            "{}: drift at {}; {}; mean bed velocity over 120–124 s = {}; changes of sense (hysteresis {} mm): {} reversals, {} changes of sign\n",
+            p.label,
+            at(100.0),
+            [at(200.0), at(300.0)].join("; "),
+            if m >= 124.0 { p.sampler.mean_velocity(120.0, 124.0).map_or("n/a".into(), |v| format!("{v:.2e} m/s")) } else { "not reached".into() },
+            SENSE_H * 1e3,
+            sense.reversals,
+            sense.sign_changes,
+        ));
     }
+    // The periodic seeds' corrected D_ax: mean and spread, against the capped pulse's.
+    let corrected: Vec<f64> =
+        periodic.iter().filter_map(|p| p.sampler.diffusion(true, 0.0, measured(p) / 3.0)).map(|d| d.d).collect();
+    let capped_d = capped_fit.as_ref().and_then(|c| c.2);
+    if corrected.len() > 1 {
+        let n = corrected.len() as f64;
+        let mean = corrected.iter().sum::<f64>() / n;
+        let sd = (corrected.iter().map(|d| (d - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
+        report.push_str(&format!(
+            "periodic seeds, corrected D_ax: mean {mean:.3e} m²/s, spread (sd) {sd:.1e} over {} seeds{}\n",
+            corrected.len(),
+            capped_d.map_or(String::new(), |c| format!(
+                "; capped {c:.3e} m²/s, {:.1} sd from the mean; against the paper's 1.8e-6: capped {:+.1} %, periodic mean {:+.1} %",
+                (c - mean).abs() / sd.max(f64::MIN_POSITIVE),
+                100.0 * (c / D_PAPER - 1.0),
+                100.0 * (mean / D_PAPER - 1.0)
+            )),
+        ));
+    }
+    let d_ax =
+        capped_d.or_else(|| (!corrected.is_empty()).then(|| corrected.iter().sum::<f64>() / corrected.len() as f64));
+    report.push_str(&drift_report(&periodic, d_ax, &o.dir)?);
     print!("{report}");
     drumdem::fs::write_atomic(o.dir.join("results.txt"), report.as_bytes())?;
 

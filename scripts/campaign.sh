@@ -48,7 +48,7 @@ build() {
 
 args() { # ends seed
     echo --warm $WARM --measure $MEASURE --origin-every $ORIGINS --only "$1" --seeds "$2" \
-        --threads 1 --quiet --dir "$ROOT/$1"
+        --threads 1 --quiet --log --dir "$ROOT/$1"
 }
 
 case "${1:-status}" in
@@ -78,6 +78,16 @@ status)
         # then the scene fingerprint with its u64 length, the step u64 and the time f64).
         t=$(python3 -c "import struct,sys; b=open(sys.argv[1],'rb').read(4096); n=struct.unpack_from('<Q',b,20)[0]; print('%.2f' % struct.unpack_from('<d',b,28+n+8)[0])" "$ck" 2>/dev/null || echo none)
         echo "$l: $state; checkpoint at t = $t s of $((WARM + MEASURE)) s, saved $(date -u -r "$ck" +%FT%TZ 2>/dev/null || echo never)"
+        # Wall and CPU time logged by the runs started with --log (one line per checkpoint;
+        # each start begins a new segment, whose last line holds its totals).
+        log="$ROOT/$l.log"
+        [[ -f $log ]] && awk -v l="$l" '
+            /^# .* start at commit/ { wall += w; cpu += c; w = 0; c = 0; segs++ }
+            / s wall and [0-9.]+ s CPU so far/ {
+                for (i = 1; i <= NF; i++) { if ($i == "wall") w = $(i - 2); if ($i == "CPU") c = $(i - 2) }
+                logged = 1
+            }
+            END { wall += w; cpu += c; if (logged) printf "%s: logged %.2f h wall, %.2f core-hours (segments started with --log)\n", l, wall / 3600, cpu / 3600 }' "$log"
     done
     ;;
 report)

@@ -147,3 +147,130 @@ fn nothing_tracked_or_nothing_to_fit_gives_none() {
     assert!(fit_confined(&pts, a, b, l, 1e-4, 1e-3).is_none(), "the minimum below the bracket");
     assert!(fit_confined(&[(1.0, f64::NAN)], a, b, l, 1e-9, 1e-3).is_none(), "a NaN point");
 }
+
+mod drift_walk {
+    //! The bed's drift read as a random walk: synthetic drifts with a known diffusion
+    //! coefficient and velocity autocorrelation time, a steady drift, and the counting of
+    //! its changes of sense.
+
+    use drumdem::dispersion::{DriftIncrements, Sample, drift_increments, drift_sense, fit_drift_walk};
+    use rand::SeedableRng;
+    use rand_chacha::ChaCha8Rng;
+    use rand_distr::{Distribution, Normal};
+
+    const WINDOWS: [f64; 8] = [0.02, 0.05, 0.1, 0.3, 1.0, 3.0, 10.0, 30.0];
+
+    /// ⟨Δz⟩ sampled every `dt` for `t_end`, its velocity an Ornstein–Uhlenbeck process with
+    /// autocorrelation time `tau` and ⟨U²⟩ = d / tau (exact update), positions by the
+    /// trapezoidal rule.
+    fn ou_drift(d: f64, tau: f64, dt: f64, t_end: f64, seed: u64) -> Vec<Sample> {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let sigma = (d / tau).sqrt();
+        let a = (-dt / tau).exp();
+        let kick = Normal::new(0.0, sigma * (1.0 - a * a).sqrt()).unwrap();
+        let mut u = Normal::new(0.0, sigma).unwrap().sample(&mut rng);
+        let mut x = 0.0;
+        let n = (t_end / dt).round() as usize;
+        let mut out = Vec::with_capacity(n + 1);
+        for k in 0..=n {
+            out.push(Sample { t: k as f64 * dt, mean: x, msd: 0.0, corrected: 0.0 });
+            let u_next = a * u + kick.sample(&mut rng);
+            x += 0.5 * (u + u_next) * dt;
+            u = u_next;
+        }
+        out
+    }
+
+    fn curve(series: &[&[Sample]]) -> Vec<DriftIncrements> {
+        WINDOWS.iter().filter_map(|&w| drift_increments(series, w)).collect()
+    }
+
+    #[test]
+    fn an_ou_drift_gives_back_its_diffusion_coefficient_and_correlation_time() {
+        // Three "seeds" of 1000 s each, sampled every 0.01 s as the reproduction samples.
+        let (d, tau) = (1.0e-6, 0.5);
+        for base in [1u64, 10, 20] {
+            let runs: Vec<Vec<Sample>> = (0..3).map(|k| ou_drift(d, tau, 0.01, 1000.0, base + k)).collect();
+            let refs: Vec<&[Sample]> = runs.iter().map(Vec::as_slice).collect();
+            let fit = fit_drift_walk(&curve(&refs)).expect("a fit");
+            println!("seeds {base}..: D = {:.3e}, tau = {:.3} s, resolved {}", fit.d, fit.tau, fit.tau_resolved);
+            assert!((fit.d / d - 1.0).abs() < 0.15, "D {:.3e} against {d:.1e}", fit.d);
+            assert!((fit.tau / tau - 1.0).abs() < 0.3, "tau {:.3} against {tau}", fit.tau);
+            assert!(fit.tau_resolved);
+            assert!(fit.d_fast < 0.1 * d, "no fast part was put in: {:.2e}", fit.d_fast);
+            assert!(fit.rms_relative_residual < 0.2);
+        }
+    }
+
+    #[test]
+    fn fast_rattle_and_slow_drift_are_told_apart() {
+        // A fast, white part (D 3e-8) and a slow OU part (D 1.5e-7, tau 3 s), three runs
+        // of 3000 s: the parts and tau come back, and D at the longest windows is their sum.
+        let (d_fast, d_slow, tau) = (3e-8, 1.5e-7, 3.0);
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        let white = Normal::new(0.0, (2.0 * d_fast * 0.01f64).sqrt()).unwrap();
+        let runs: Vec<Vec<Sample>> = (0..3)
+            .map(|k| {
+                let mut s = ou_drift(d_slow, tau, 0.01, 3000.0, 100 + k);
+                let mut x = 0.0;
+                for p in &mut s {
+                    p.mean += x;
+                    x += white.sample(&mut rng);
+                }
+                s
+            })
+            .collect();
+        let refs: Vec<&[Sample]> = runs.iter().map(Vec::as_slice).collect();
+        let fit = fit_drift_walk(&curve(&refs)).expect("a fit");
+        println!("{fit:?}");
+        assert!((fit.d / (d_fast + d_slow) - 1.0).abs() < 0.15, "D {:.3e}", fit.d);
+        assert!((fit.d_fast / d_fast - 1.0).abs() < 0.25, "D_fast {:.3e}", fit.d_fast);
+        assert!((fit.tau / tau - 1.0).abs() < 0.3, "tau {:.3}", fit.tau);
+        assert!(fit.tau_resolved);
+    }
+
+    #[test]
+    fn a_steady_drift_is_not_a_random_walk() {
+        // X = u t: V(w) = u² w² exactly, and the fit puts τ beyond every window.
+        let u = 2e-4;
+        let s: Vec<Sample> = (0..=30_000)
+            .map(|k| Sample { t: k as f64 * 0.01, mean: u * k as f64 * 0.01, ..Default::default() })
+            .collect();
+        let v = drift_increments(&[&s], 10.0).unwrap();
+        assert_eq!(v.count, 30);
+        assert!((v.mean_square / (u * u * 100.0) - 1.0).abs() < 1e-9);
+        let fit = fit_drift_walk(&curve(&[&s])).unwrap();
+        assert!(!fit.tau_resolved, "tau {} s", fit.tau);
+        assert!(fit.tau > 30.0);
+    }
+
+    #[test]
+    fn windows_that_do_not_fit_give_none() {
+        let s: Vec<Sample> = (0..=100).map(|k| Sample { t: k as f64 * 0.01, ..Default::default() }).collect();
+        assert!(drift_increments(&[&s], 2.0).is_none());
+        assert!(drift_increments(&[&s], 0.0).is_none());
+        assert!(drift_increments(&[&s], f64::NAN).is_none());
+        assert!(drift_increments(&[], 0.1).is_none());
+        // A flat drift has V = 0 everywhere: nothing to fit.
+        assert!(fit_drift_walk(&curve(&[&s])).is_none());
+    }
+
+    #[test]
+    fn changes_of_sense_are_counted_with_hysteresis() {
+        // Three periods of a 5 mm sine, with 0.2 mm of fast jitter on top: six turning
+        // points and five changes of sign at h = 1 mm; the jitter counts nothing.
+        let s: Vec<Sample> = (0..=30_000)
+            .map(|k| {
+                let t = k as f64 * 0.01;
+                let x = 5e-3 * (2.0 * std::f64::consts::PI * t / 100.0).sin() + 2e-4 * (7.3 * t).sin();
+                Sample { t, mean: x, ..Default::default() }
+            })
+            .collect();
+        let c = drift_sense(&s, 1e-3);
+        assert_eq!((c.reversals, c.sign_changes), (6, 5));
+        // With h below the jitter, the jitter's own turns count too.
+        assert!(drift_sense(&s, 1e-5).reversals > 100);
+        assert_eq!(drift_sense(&s, 0.0).reversals, 0);
+        assert_eq!(drift_sense(&s, f64::NAN).sign_changes, 0);
+    }
+}
