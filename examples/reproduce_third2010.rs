@@ -254,6 +254,8 @@ fn sample_at(series: &[Sample], t: f64) -> Option<Sample> {
 
 /// Windows of the drift's increment variance (s).
 const DRIFT_WINDOWS: [f64; 7] = [0.1, 0.3, 1.0, 3.0, 10.0, 30.0, 100.0];
+/// Fewest windows for a point of V(w) (its relative error is about √(2/count): 63 % at 5).
+const MIN_WINDOWS: usize = 5;
 /// Hysteresis for counting the drift's changes of sense: a third of a particle diameter, m.
 const SENSE_H: f64 = 1e-3;
 
@@ -268,7 +270,7 @@ fn drift_report(periodic: &[Outcome], d_ax: Option<f64>, dir: &Path) -> Result<S
     }
     let lengths: Vec<String> = all.iter().map(|s| format!("{:.0} s", s.last().map_or(0.0, |l| l.t))).collect();
     let curve = |series: &[&[Sample]]| -> Vec<DriftIncrements> {
-        DRIFT_WINDOWS.iter().filter_map(|&w| drift_increments(series, w)).filter(|v| v.count >= 2).collect()
+        DRIFT_WINDOWS.iter().filter_map(|&w| drift_increments(series, w)).filter(|v| v.count >= MIN_WINDOWS).collect()
     };
     let pooled = curve(&all);
     let mut csv = String::from("window_s,mean_square_m2,windows,d_window_m2_per_s\n");

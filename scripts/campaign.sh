@@ -91,7 +91,10 @@ status)
     done
     ;;
 report)
-    [[ -x $BIN ]] || build
+    # The report comes from the current build (its analysis may be newer than the runs'
+    # binary; restoring and reporting advances nothing, so the bits of the runs do not
+    # depend on it).
+    cargo build --release --example reproduce_third2010
     out=out/campaign-report
     rm -rf "$out"
     mkdir -p "$out"
@@ -99,8 +102,8 @@ report)
         e=${r%:*} s=${r#*:}
         ln -sfn "$PWD/$ROOT/$e/$(label "$e" "$s")" "$out/"
     done
-    "$BIN" --warm $WARM --measure $MEASURE --origin-every $ORIGINS --seeds 1,2,3 --quiet --dir "$out" \
-        --report-only
+    target/release/examples/reproduce_third2010 --warm $WARM --measure $MEASURE --origin-every $ORIGINS \
+        --seeds 1,2,3 --quiet --dir "$out" --report-only
     ;;
 pause | cont | stop)
     sig=STOP
