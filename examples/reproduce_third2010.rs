@@ -38,8 +38,8 @@ use std::time::Instant;
 
 use drumdem::contact::TangentialUpdate;
 use drumdem::dispersion::{
-    AxialSampler, DriftIncrements, Sample, Tracked, confined_msd, drift_increments, drift_sense, fit_confined,
-    fit_drift_walk, write_csv,
+    AxialSampler, DriftIncrements, DriftWalk, Sample, Tracked, confined_msd, drift_increments, drift_sense,
+    fit_confined, fit_drift_walk, write_csv,
 };
 use drumdem::prelude::*;
 use drumdem::{Ends, Geometry, Observer};
@@ -288,10 +288,10 @@ fn drift_report(periodic: &[Outcome], d_ax: Option<f64>, dir: &Path) -> Result<S
             .collect::<Vec<_>>()
             .join("; ")
     ));
-    let describe = |name: &str, pts: &[DriftIncrements]| match fit_drift_walk(pts) {
+    let describe = |name: &str, fit: Option<DriftWalk>| match fit {
         Some(f) => format!(
             "{name}: D_bulk = {:.2e} m²/s, velocity autocorrelation time {:.2} s{} (rms relative residual {:.2}; fast part {:.1e}, slow part {:.1e} m²/s)",
-            f.d,
+            f.d(),
             f.tau,
             if f.tau_resolved { "" } else { " (not resolved by these windows)" },
             f.rms_relative_residual,
@@ -300,9 +300,10 @@ fn drift_report(periodic: &[Outcome], d_ax: Option<f64>, dir: &Path) -> Result<S
         ),
         None => format!("{name}: n/a"),
     };
-    let mut parts = vec![describe("all seeds", &pooled)];
+    let pooled_fit = fit_drift_walk(&pooled);
+    let mut parts = vec![describe("all seeds", pooled_fit)];
     for p in periodic {
-        parts.push(describe(&p.label, &curve(&[p.series.as_slice()])));
+        parts.push(describe(&p.label, fit_drift_walk(&curve(&[p.series.as_slice()]))));
     }
     // Time windows: the first and the second half of every run, each its own series.
     let halves: [Vec<&[Sample]>; 2] = [0, 1].map(|h| {
@@ -313,17 +314,17 @@ fn drift_report(periodic: &[Outcome], d_ax: Option<f64>, dir: &Path) -> Result<S
             })
             .collect()
     });
-    parts.push(describe("first halves", &curve(&halves[0])));
-    parts.push(describe("second halves", &curve(&halves[1])));
+    parts.push(describe("first halves", fit_drift_walk(&curve(&halves[0]))));
+    parts.push(describe("second halves", fit_drift_walk(&curve(&halves[1]))));
     r.push_str(&format!("drift walk fits: {}\n", parts.join("; ")));
-    if let (Some(f), Some(d_ax)) = (fit_drift_walk(&pooled), d_ax) {
+    if let (Some(f), Some(d_ax)) = (pooled_fit, d_ax) {
         let t = 300.0;
-        let var = 2.0 * f.d * (t - f.tau * (1.0 - (-t / f.tau).exp()));
+        let var = f.variance(t);
         let p_paper = erfc(0.04 / (2.0 * var).sqrt());
         let inflation = |q: f64| 1.0 + q * var / (2.0 * d_ax * t);
         r.push_str(&format!(
             "prediction at 300 s from D_bulk = {:.2e} m²/s: rms drift {:.1} mm; chance of |<dz>| >= 0.04 m (the paper's seed) {:.1e}; MSD / corrected variance expected {:.3}, 10–90 % range over seeds {:.3}–{:.3} (with D_ax = {d_ax:.3e})\n",
-            f.d,
+            f.d(),
             var.sqrt() * 1e3,
             p_paper,
             inflation(1.0),
@@ -440,9 +441,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             wall(c),
         ));
     }
+    // The periodic seeds' corrected D_ax, for their mean and spread below.
+    let mut corrected = Vec::new();
     for p in &periodic {
         let m = measured(p);
         let corr = p.sampler.diffusion(true, 0.0, m / 3.0);
+        corrected.extend(corr.map(|d| d.d));
         let raw = p.sampler.diffusion(false, 0.0, m / 3.0);
         let last = p.series.last().copied().unwrap_or_default();
         let w = 4.0f64.min(m);
@@ -484,8 +488,6 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         ));
     }
     // The periodic seeds' corrected D_ax: mean and spread, against the capped pulse's.
-    let corrected: Vec<f64> =
-        periodic.iter().filter_map(|p| p.sampler.diffusion(true, 0.0, measured(p) / 3.0)).map(|d| d.d).collect();
     let capped_d = capped_fit.as_ref().and_then(|c| c.2);
     if corrected.len() > 1 {
         let n = corrected.len() as f64;

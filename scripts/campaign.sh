@@ -31,10 +31,10 @@ alive() { [[ -f $1 ]] && kill -0 "$(cat "$1")" 2>/dev/null; }
 # replaced meanwhile (a `git checkout` or `git stash` of runs/ while the runs go on), that
 # descriptor points to the old, deleted file and the lines written since are not in the tree:
 # copy the run's view of its log back (through a temporary file and a rename).
+log_replaced() { [[ $(readlink "/proc/$1/fd/1" 2>/dev/null) == *" (deleted)" ]]; } # pid
 recover_log() { # pid log
-    local fd=/proc/$1/fd/1
-    if [[ -e $fd && $(readlink "$fd") == *" (deleted)" ]]; then
-        cat "$fd" >"$2.tmp" && mv -f "$2.tmp" "$2"
+    if log_replaced "$1"; then
+        cat "/proc/$1/fd/1" >"$2.tmp" && mv -f "$2.tmp" "$2"
         echo "$2: recovered from the run's open file (the log in the tree had been replaced)"
     fi
 }
@@ -70,7 +70,7 @@ status)
         e=${r%:*} s=${r#*:} pf=$(pidfile "$e" "$s") l=$(label "$e" "$s")
         state=stopped
         alive "$pf" && state="running (pid $(cat "$pf"))"
-        if alive "$pf" && [[ $(readlink "/proc/$(cat "$pf")/fd/1" 2>/dev/null) == *" (deleted)" ]]; then
+        if alive "$pf" && log_replaced "$(cat "$pf")"; then
             state="$state, log replaced in the tree (stop recovers it)"
         fi
         ck="$ROOT/$e/$l/run.ckpt"

@@ -36,7 +36,7 @@
 //! let v: Vec<_> = [0.1, 1.0, 10.0].iter().filter_map(|&w| drift_increments(&[&s], w)).collect();
 //! assert_eq!(v[2].count, 12);
 //! let walk = fit_drift_walk(&v).expect("three windows");
-//! assert!(walk.d > 0.0);
+//! assert!(walk.d() > 0.0);
 //! ```
 //!
 //! Results are plain data; [`write_csv`] writes a series as CSV.
@@ -403,32 +403,38 @@ pub fn fit_confined(points: &[(f64, f64)], a: f64, b: f64, l: f64, d_lo: f64, d_
     if !cost(d_lo).is_finite() || !cost(d_hi).is_finite() {
         return None;
     }
-    let g = 0.5 * (5f64.sqrt() - 1.0);
     let (lo0, hi0) = (d_lo.ln(), d_hi.ln());
-    let (mut lo, mut hi) = (lo0, hi0);
-    let mut x1 = hi - g * (hi - lo);
-    let mut x2 = lo + g * (hi - lo);
-    let (mut f1, mut f2) = (cost(x1.exp()), cost(x2.exp()));
-    for _ in 0..40 {
-        if f1 < f2 {
-            hi = x2;
-            x2 = x1;
-            f2 = f1;
-            x1 = hi - g * (hi - lo);
-            f1 = cost(x1.exp());
-        } else {
-            lo = x1;
-            x1 = x2;
-            f1 = f2;
-            x2 = lo + g * (hi - lo);
-            f2 = cost(x2.exp());
-        }
-    }
+    let (lo, hi, f1, f2) = golden_section(|x| cost(x.exp()), lo0, hi0, 40);
     let best = 0.5 * (lo + hi);
     // 40 golden-section steps shrink the bracket to 0.618^40 ≈ 4e-9 of its width: a best fit
     // within 1e-6 of an end means the minimum was not inside.
     let edge = 1e-6 * (hi0 - lo0);
     (best - lo0 > edge && hi0 - best > edge && f1.is_finite() && f2.is_finite()).then(|| best.exp())
+}
+
+/// Golden-section search for a minimum of `f` in `[lo, hi]`, `iters` steps (each one new
+/// evaluation): the final bracket and the values at its two inner points.
+fn golden_section(f: impl Fn(f64) -> f64, mut lo: f64, mut hi: f64, iters: usize) -> (f64, f64, f64, f64) {
+    let g = 0.5 * (5f64.sqrt() - 1.0);
+    let mut x1 = hi - g * (hi - lo);
+    let mut x2 = lo + g * (hi - lo);
+    let (mut f1, mut f2) = (f(x1), f(x2));
+    for _ in 0..iters {
+        if f1 < f2 {
+            hi = x2;
+            x2 = x1;
+            f2 = f1;
+            x1 = hi - g * (hi - lo);
+            f1 = f(x1);
+        } else {
+            lo = x1;
+            x1 = x2;
+            f1 = f2;
+            x2 = lo + g * (hi - lo);
+            f2 = f(x2);
+        }
+    }
+    (lo, hi, f1, f2)
 }
 
 /// The mean square change of the bed's mean displacement ⟨Δz⟩ over windows of one length,
@@ -451,9 +457,10 @@ fn mean_at(series: &[Sample], t: f64) -> Option<f64> {
     if !(t >= first.t && t <= last.t) {
         return None;
     }
+    // k ≥ 1, since t ≥ the first sample's time.
     let k = series.partition_point(|s| s.t <= t);
-    if k == 0 || k >= series.len() {
-        return Some(if k == 0 { first.mean } else { last.mean });
+    if k >= series.len() {
+        return Some(last.mean);
     }
     let (a, b) = (&series[k - 1], &series[k]);
     let f = if b.t > a.t { (t - a.t) / (b.t - a.t) } else { 0.0 };
@@ -494,9 +501,6 @@ pub fn drift_increments(series: &[&[Sample]], window: f64) -> Option<DriftIncrem
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[non_exhaustive]
 pub struct DriftWalk {
-    /// Effective (long-time) diffusion coefficient of the bed's mean position, D_fast +
-    /// D_slow, m²/s.
-    pub d: f64,
     /// The fast, uncorrelated part, m²/s.
     pub d_fast: f64,
     /// The slow, correlated part, m²/s.
@@ -513,6 +517,26 @@ pub struct DriftWalk {
     pub rms_relative_residual: f64,
 }
 
+impl DriftWalk {
+    /// Effective (long-time) diffusion coefficient of the bed's mean position, D_fast +
+    /// D_slow, m²/s.
+    pub fn d(&self) -> f64 {
+        self.d_fast + self.d_slow
+    }
+
+    /// The model's V(w) (m²) for a window `w` (s): also the expected ⟨Δz⟩² at time `w`
+    /// after an origin.
+    pub fn variance(&self, w: f64) -> f64 {
+        2.0 * self.d_fast * w + 2.0 * self.d_slow * ou_g(w, self.tau)
+    }
+}
+
+/// g(w, τ) = w − τ (1 − e^{−w/τ}) of [`DriftWalk`], written to keep its digits for w ≪ τ.
+fn ou_g(w: f64, tau: f64) -> f64 {
+    let x = w / tau;
+    if x < 1e-3 { w * x * (0.5 - x / 6.0 + x * x / 24.0) } else { w + tau * (-x).exp_m1() }
+}
+
 /// Fits [`DriftWalk`] to measured points of V(w) by weighted least squares on the relative
 /// residuals (each point weighted by its number of windows: its relative error is about
 /// √(2/count)). For each τ, D_fast and D_slow (both ≥ 0) solve a linear problem exactly; τ
@@ -525,17 +549,12 @@ pub fn fit_drift_walk(points: &[DriftIncrements]) -> Option<DriftWalk> {
     if p.len() < 3 || w_max <= w_min {
         return None;
     }
-    // g(w, τ) = w − τ (1 − e^{−w/τ}), written to keep its digits for w ≪ τ.
-    let g = |w: f64, tau: f64| {
-        let x = w / tau;
-        if x < 1e-3 { w * x * (0.5 - x / 6.0 + x * x / 24.0) } else { w + tau * (-x).exp_m1() }
-    };
     // For τ: the best (D_fast, D_slow) ≥ 0 and the weighted mean square relative residual.
     // With u = 2w/V and s = 2g/V, minimise Σ n (1 − a u − b s)².
     let fit = |tau: f64| {
         let (mut uu, mut us, mut ss, mut u1, mut s1, mut n1) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
         for q in &p {
-            let (n, u, s) = (q.count as f64, 2.0 * q.window / q.mean_square, 2.0 * g(q.window, tau) / q.mean_square);
+            let (n, u, s) = (q.count as f64, 2.0 * q.window / q.mean_square, 2.0 * ou_g(q.window, tau) / q.mean_square);
             (uu, us, ss, u1, s1, n1) = (uu + n * u * u, us + n * u * s, ss + n * s * s, u1 + n * u, s1 + n * s, n1 + n);
         }
         let cost = |a: f64, b: f64| (n1 - 2.0 * (a * u1 + b * s1) + a * a * uu + 2.0 * a * b * us + b * b * ss) / n1;
@@ -553,18 +572,12 @@ pub fn fit_drift_walk(points: &[DriftIncrements]) -> Option<DriftWalk> {
     let (lo, hi) = ((0.1 * w_min).ln(), (10.0 * w_max).ln());
     let n = 200;
     let at = |k: usize| lo + (hi - lo) * k as f64 / n as f64;
-    let best = (0..=n).min_by(|&a, &b| fit(at(a).exp()).2.total_cmp(&fit(at(b).exp()).2))?;
+    let best = (0..=n).map(|k| (k, fit(at(k).exp()).2)).min_by(|x, y| x.1.total_cmp(&y.1))?.0;
     // Golden section between the neighbours of the best grid point.
-    let (mut a, mut b) = (at(best.saturating_sub(1)), at((best + 1).min(n)));
-    let gr = 0.5 * (5f64.sqrt() - 1.0);
-    for _ in 0..60 {
-        let (x1, x2) = (b - gr * (b - a), a + gr * (b - a));
-        if fit(x1.exp()).2 < fit(x2.exp()).2 { b = x2 } else { a = x1 }
-    }
+    let (a, b, _, _) = golden_section(|x| fit(x.exp()).2, at(best.saturating_sub(1)), at((best + 1).min(n)), 60);
     let tau = (0.5 * (a + b)).exp();
     let (d_fast, d_slow, cost) = fit(tau);
     (d_fast.is_finite() && d_slow.is_finite() && cost.is_finite()).then_some(DriftWalk {
-        d: d_fast + d_slow,
         d_fast,
         d_slow,
         tau,
@@ -592,13 +605,13 @@ pub fn drift_sense(series: &[Sample], h: f64) -> DriftSense {
     if !(h.is_finite() && h > 0.0) {
         return out;
     }
-    // Direction of travel: +1, −1 or 0 (not yet moved by h); `ext` its furthest point.
-    let (mut dir, mut ext, mut start) = (0i8, 0.0f64, None::<f64>);
+    let Some(x0) = series.first().map(|s| s.mean) else { return out };
+    // Direction of travel: +1, −1 or 0 (not yet moved by h from x0); `ext` its furthest point.
+    let (mut dir, mut ext) = (0i8, x0);
     // Sign of ⟨Δz⟩ once it left the band (−h, h).
     let mut sign = 0i8;
     for s in series {
         let x = s.mean;
-        let x0 = *start.get_or_insert(x);
         match dir {
             0 if (x - x0).abs() > h => (dir, ext) = (if x > x0 { 1 } else { -1 }, x),
             0 => {}

@@ -193,8 +193,8 @@ mod drift_walk {
             let runs: Vec<Vec<Sample>> = (0..3).map(|k| ou_drift(d, tau, 0.01, 1000.0, base + k)).collect();
             let refs: Vec<&[Sample]> = runs.iter().map(Vec::as_slice).collect();
             let fit = fit_drift_walk(&curve(&refs)).expect("a fit");
-            println!("seeds {base}..: D = {:.3e}, tau = {:.3} s, resolved {}", fit.d, fit.tau, fit.tau_resolved);
-            assert!((fit.d / d - 1.0).abs() < 0.15, "D {:.3e} against {d:.1e}", fit.d);
+            println!("seeds {base}..: D = {:.3e}, tau = {:.3} s, resolved {}", fit.d(), fit.tau, fit.tau_resolved);
+            assert!((fit.d() / d - 1.0).abs() < 0.15, "D {:.3e} against {d:.1e}", fit.d());
             assert!((fit.tau / tau - 1.0).abs() < 0.3, "tau {:.3} against {tau}", fit.tau);
             assert!(fit.tau_resolved);
             assert!(fit.d_fast < 0.1 * d, "no fast part was put in: {:.2e}", fit.d_fast);
@@ -223,7 +223,7 @@ mod drift_walk {
         let refs: Vec<&[Sample]> = runs.iter().map(Vec::as_slice).collect();
         let fit = fit_drift_walk(&curve(&refs)).expect("a fit");
         println!("{fit:?}");
-        assert!((fit.d / (d_fast + d_slow) - 1.0).abs() < 0.15, "D {:.3e}", fit.d);
+        assert!((fit.d() / (d_fast + d_slow) - 1.0).abs() < 0.15, "D {:.3e}", fit.d());
         assert!((fit.d_fast / d_fast - 1.0).abs() < 0.25, "D_fast {:.3e}", fit.d_fast);
         assert!((fit.tau / tau - 1.0).abs() < 0.3, "tau {:.3}", fit.tau);
         assert!(fit.tau_resolved);
