@@ -12,15 +12,8 @@ use std::hint::black_box;
 
 fn contact(c: &mut Criterion) {
     let law = LinearSpringDashpot::table1();
-    let a = Body {
-        position: vec3(0.0, 0.0, 2.99e-3),
-        velocity: vec3(0.01, 0.02, -0.1),
-        angular_velocity: vec3(3.0, -2.0, 1.0),
-        radius: 1.5e-3,
-        mass: 3.5e-5,
-        species: 0,
-    };
-    let b = Body { position: Vec3::zeros(), velocity: Vec3::zeros(), angular_velocity: Vec3::zeros(), ..a };
+    let a = Body::new(vec3(0.0, 0.0, 2.99e-3), vec3(0.01, 0.02, -0.1), vec3(3.0, -2.0, 1.0), 1.5e-3, 3.5e-5);
+    let b = Body::new(Vec3::zeros(), Vec3::zeros(), Vec3::zeros(), a.radius, a.mass);
     let mut h = vec3(1e-6, 0.0, 0.0);
     c.bench_function("contact/evaluate_pair", |bch| {
         bch.iter(|| evaluate_pair(black_box(&law), black_box(&a), black_box(&b), &mut h, 1e-5))

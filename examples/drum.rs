@@ -20,6 +20,7 @@
 //! (`DIR/particles.pvd`, one `.vtp` per `--vtk-every` seconds, default 0.01 s) and the drum
 //! surface (`DIR/drum.vtp`); see `drumdem::vtk` for rendering spheres by radius.
 
+use std::io::IsTerminal;
 use std::time::Instant;
 
 use drumdem::measure::{bed_angle_degrees, mean_axial_displacement};
@@ -156,10 +157,12 @@ where
     bar.set_style(
         ProgressStyle::with_template("{bar:30} {msg}  {per_sec:>12} steps  ETA {eta}").expect("valid template"),
     );
-    // Rows go above the bar on a terminal, to stdout otherwise (a hidden bar prints nothing).
+    // Rows go to stdout; above the bar (which draws on stderr) only when stdout is that
+    // terminal, so `drum > angle.txt` gets every row while the bar stays on the screen.
+    let rows_to_stdout = bar.is_hidden() || !std::io::stdout().is_terminal();
     let say = |line: String| {
         if args.quiet {
-        } else if bar.is_hidden() {
+        } else if rows_to_stdout {
             println!("{line}");
         } else {
             bar.println(line);

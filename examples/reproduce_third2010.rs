@@ -124,6 +124,20 @@ where
         println!("{label}: resumed from {} at t = {:.3} s", ckpt.display(), sim.time());
     }
     let total = o.warm + o.measure;
+    // A checkpoint past this run's end would be reported as if it were this run (and its
+    // series written over the longer one): refuse it, naming what would fit.
+    if sim.time() > total + 0.5 * sim.dt() {
+        return Err(format!(
+            "{label}: the checkpoint {} is at t = {:.3} s, past this run's end (warm-up {} s + measurement {} s = {total} s); \
+             pass --measure {} or more, or another --dir",
+            ckpt.display(),
+            sim.time(),
+            o.warm,
+            o.measure,
+            sim.time() - o.warm
+        )
+        .into());
+    }
     let t0 = Instant::now();
     let steps = |t: f64| (t / 1e-5).round() as u64;
     let bar = if o.quiet { ProgressBar::hidden() } else { ProgressBar::new(steps(total)) };

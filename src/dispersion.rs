@@ -77,6 +77,7 @@ pub struct Sample {
 
 /// A straight-line fit y = a + b t.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub struct LineFit {
     /// Intercept.
     pub intercept: f64,
@@ -110,6 +111,7 @@ pub fn fit_line(points: impl IntoIterator<Item = (f64, f64)>, lo: f64, hi: f64) 
 
 /// A dispersion coefficient with its error and fit window.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub struct Diffusion {
     /// D_ax, m²/s.
     pub d: f64,
@@ -470,15 +472,22 @@ fn mean_at(series: &[Sample], t: f64) -> Option<f64> {
 /// V(w) of the drift ⟨Δz⟩ (the `mean` of each sample) over consecutive, non-overlapping
 /// windows of length `window` (s) from the start of each series, the windows of all the
 /// series pooled (independent runs, or time windows of one run, each its own series).
-/// `None` when `window` is not finite and positive or no series holds a whole window.
+/// A series contributes no window shorter than its mean sampling interval (an increment
+/// between interpolated points inside one interval says nothing about the walk), so a
+/// series of n samples gives at most n − 1 windows. `None` when `window` is not finite and
+/// positive or no series holds a whole window.
 pub fn drift_increments(series: &[&[Sample]], window: f64) -> Option<DriftIncrements> {
     if !(window.is_finite() && window > 0.0) {
         return None;
     }
     let (mut sum, mut count) = (0.0, 0usize);
     for s in series {
-        let Some(t0) = s.first().map(|x| x.t) else { continue };
-        for k in 0.. {
+        let (Some(first), Some(last)) = (s.first(), s.last()) else { continue };
+        let t0 = first.t;
+        if s.len() < 2 || window * ((s.len() - 1) as f64) < last.t - t0 {
+            continue;
+        }
+        for k in 0..s.len() as u64 {
             let (a, b) = (t0 + k as f64 * window, t0 + (k + 1) as f64 * window);
             let (Some(xa), Some(xb)) = (mean_at(s, a), mean_at(s, b)) else { break };
             sum += (xb - xa).powi(2);

@@ -37,6 +37,7 @@ use crate::particles::{ParticleInit, Particles};
 
 /// One sphere read from a data file.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub struct DataAtom {
     /// The file's atom id.
     pub id: u64,

@@ -20,11 +20,16 @@
 //!   [`SymplecticEuler`].
 //! * [`simulation`]: [`SimulationBuilder`] → [`Simulation`], observers.
 //! * [`measure`]: bed angle, surface speed and other bulk read-outs.
-//! * [`dispersion`]: axial MSD, drift-corrected variance and D_ax (Eqs. 3–4).
+//! * [`dispersion`]: axial MSD, drift-corrected variance and D_ax (Eqs. 3–4); the drift of a
+//!   periodic bed read as a random walk.
+//! * [`mixing`]: Lacey index, radial segregation and axial profiles of a species mix.
+//! * [`network`]: the contact network (force chains), found from the particles alone.
 //! * [`checkpoint`]: versioned checkpoints; a restart is bitwise identical.
 //! * [`vtk`]: ParaView output. [`scene`]: TOML scene files. [`io`]: LAMMPS/LIGGGHTS data files.
 //! * [`fs`]: atomic file writes (every file this crate writes is complete or absent).
-//! * [`error`]: the one [`Error`] type.
+//! * [`error`]: the one [`Error`] type. [`math`]: the nalgebra aliases (`Vec3`).
+//! * `mpi` (with the `mpi` cargo feature): slabs along z over MPI ranks, the same bits as
+//!   one process.
 //!
 //! ## Example
 //! ```

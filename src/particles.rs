@@ -447,6 +447,7 @@ pub enum Arrangement {
 /// # Ok::<(), drumdem::Error>(())
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub struct Fill {
     /// Number of particles.
     pub count: usize,
@@ -474,6 +475,16 @@ impl Fill {
     /// they fall and settle ([`Arrangement::Random`]).
     pub fn poured(count: usize) -> Self {
         Fill { count, spacing: None, speed: 0.0, arrangement: Arrangement::Random { region: None } }
+    }
+    /// The same fill with each velocity component drawn in `[−speed, speed]` (m/s).
+    pub fn with_speed(mut self, speed: f64) -> Self {
+        self.speed = speed;
+        self
+    }
+    /// The same fill on a lattice of `spacing` (m) instead of 1.05 × the largest diameter.
+    pub fn with_spacing(mut self, spacing: f64) -> Self {
+        self.spacing = Some(spacing);
+        self
     }
     /// The same random fill drawn in `region` (m) only, which must lie within the
     /// container's bounds (a region above the bed to pour from).
@@ -766,6 +777,20 @@ fn random_fill<G: Geometry>(
     let extent = region.max - region.min;
     let volume = extent.x * extent.y * extent.z;
     let cdf = if species.len() > 1 { species_cdf(species)? } else { Vec::new() };
+    // Even spheres of the smallest diameter of any species could not fit: refused before
+    // anything is drawn or allocated (a count of 1e12 would otherwise ask for terabytes).
+    let d_min = species.iter().map(|s| s.sizes.min_diameter).fold(f64::INFINITY, f64::min);
+    let least = fill.count as f64 * std::f64::consts::PI / 6.0 * d_min.powi(3);
+    if least.is_nan() || least > 0.4 * volume {
+        return Err(Error::FillImpossible {
+            requested: fill.count,
+            available: 0,
+            reason: format!(
+                "at random: even at the smallest diameter ({d_min:.3e} m) their volume {least:.3e} m³ is more than \
+                 40 % of the fill region's {volume:.3e} m³ (random loose fills jam near 38 %)"
+            ),
+        });
+    }
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut out: Vec<ParticleInit> = (0..fill.count)
         .map(|_| {

@@ -89,6 +89,7 @@ pub enum EndsKind {
 /// `[drum]`.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(default, deny_unknown_fields)]
+#[non_exhaustive]
 pub struct DrumSpec {
     /// Shell radius, m.
     pub radius_m: f64,
@@ -109,6 +110,7 @@ impl Default for DrumSpec {
 /// `[particles]`.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(default, deny_unknown_fields)]
+#[non_exhaustive]
 pub struct ParticleSpec {
     /// Number of particles.
     pub count: usize,
@@ -141,6 +143,7 @@ impl Default for ParticleSpec {
 /// fill's volume. With species, `[particles]` gives only the count, speed and seed.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(default, deny_unknown_fields)]
+#[non_exhaustive]
 pub struct SpeciesSpec {
     /// Name.
     pub name: String,
@@ -181,6 +184,7 @@ pub enum CapKind {
 /// `[contact]`.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(default, deny_unknown_fields)]
+#[non_exhaustive]
 pub struct ContactSpec {
     /// Normal stiffness, N/m.
     pub kn_n_per_m: f64,
@@ -213,6 +217,7 @@ impl Default for ContactSpec {
 /// `[run]`.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(default, deny_unknown_fields)]
+#[non_exhaustive]
 pub struct RunSpec {
     /// Time step, s.
     pub dt_s: f64,
@@ -233,6 +238,7 @@ impl Default for RunSpec {
 /// A whole scene file.
 #[derive(Debug, Clone, PartialEq, Deserialize, Default)]
 #[serde(default, deny_unknown_fields)]
+#[non_exhaustive]
 pub struct Scene {
     /// `[drum]`.
     pub drum: DrumSpec,
@@ -416,12 +422,14 @@ impl Scene {
         at_most("particles.density_kg_m3", p.density_kg_m3, 0.0, MAX_DENSITY, "kg/m³", "denser than any material")?;
         let r = &self.run;
         positive("run.dt_s", r.dt_s)?;
-        let v_max = MAX_STEP_FRACTION * p.diameter_min_m / r.dt_s;
-        let why = "at most 0.1 × particles.diameter_min_m per run.dt_s";
-        at_most("particles.initial_speed_m_s", p.initial_speed_m_s, 0.0, v_max, "m/s", why)?;
-        let rpm_max = v_max / (rpm(1.0) * d.radius_m);
-        let why = "a rim speed of at most 0.1 × particles.diameter_min_m per run.dt_s";
-        at_most("drum.speed_rpm", d.speed_rpm, -rpm_max, rpm_max, "rpm", why)?;
+        if self.species.is_empty() {
+            let v_max = MAX_STEP_FRACTION * p.diameter_min_m / r.dt_s;
+            let why = "at most 0.1 × particles.diameter_min_m per run.dt_s";
+            at_most("particles.initial_speed_m_s", p.initial_speed_m_s, 0.0, v_max, "m/s", why)?;
+            let rpm_max = v_max / (rpm(1.0) * d.radius_m);
+            let why = "a rim speed of at most 0.1 × particles.diameter_min_m per run.dt_s";
+            at_most("drum.speed_rpm", d.speed_rpm, -rpm_max, rpm_max, "rpm", why)?;
+        }
         let c = &self.contact;
         positive("contact.kn_n_per_m", c.kn_n_per_m)?;
         positive("contact.kt_n_per_m", c.kt_n_per_m)?;
@@ -446,9 +454,17 @@ impl Scene {
             positive(&key("density_kg_m3"), sp.density_kg_m3)?;
             at_most(&key("density_kg_m3"), sp.density_kg_m3, 0.0, MAX_DENSITY, "kg/m³", "denser than any material")?;
             in_range(&key("volume_fraction"), sp.volume_fraction, 0.0, f64::INFINITY, "[0, inf)")?;
-            let v_max = MAX_STEP_FRACTION * sp.diameter_min_m / r.dt_s;
+        }
+        if !self.species.is_empty() {
+            // With species, the smallest of their diameters bounds the speeds (the
+            // [particles] diameters are not used).
+            let d_min = self.species.iter().map(|sp| sp.diameter_min_m).fold(f64::INFINITY, f64::min);
+            let v_max = MAX_STEP_FRACTION * d_min / r.dt_s;
             let why = "at most 0.1 × the smallest diameter per run.dt_s";
             at_most("particles.initial_speed_m_s", p.initial_speed_m_s, 0.0, v_max, "m/s", why)?;
+            let rpm_max = v_max / (rpm(1.0) * d.radius_m);
+            let why = "a rim speed of at most 0.1 × the smallest species diameter per run.dt_s";
+            at_most("drum.speed_rpm", d.speed_rpm, -rpm_max, rpm_max, "rpm", why)?;
         }
         if !self.species.is_empty() && self.species.iter().all(|s| s.volume_fraction == 0.0) {
             return Err(key_err("species", "at least one species needs a volume_fraction > 0".into()));
@@ -641,5 +657,20 @@ mod tests {
         let err =
             Scene::from_toml(&text.replace("diameter_max_m = 4e-3", "diameter_max_m = 1e-3")).unwrap_err().to_string();
         assert!(err.contains("species[1].diameter_max_m") && err.contains("0.004"), "{err}");
+        // The rim speed is bounded by the species' smallest diameter, not by [particles]'
+        // default 2.85 mm: 0.1 × 2 mm per 5 µs is 40 m/s, 9 549 rpm at R = 0.04 m.
+        let fast = text.replace("radius_m = 0.04", "radius_m = 0.04\nspeed_rpm = 9000.0");
+        assert!(Scene::from_toml(&fast).is_ok());
+        let too_fast = text.replace("radius_m = 0.04", "radius_m = 0.04\nspeed_rpm = 10000.0");
+        let err = Scene::from_toml(&too_fast).unwrap_err().to_string();
+        assert!(err.contains("drum.speed_rpm") && err.contains("smallest species diameter"), "{err}");
+        let err = Scene::from_toml(
+            &text
+                .replace("diameter_min_m = 2e-3\ndiameter_max_m = 2e-3", "diameter_min_m = 2e-4\ndiameter_max_m = 2e-3")
+                .replace("radius_m = 0.04", "radius_m = 0.04\nspeed_rpm = 2000.0"),
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(err.contains("drum.speed_rpm"), "{err}");
     }
 }

@@ -113,7 +113,7 @@ fn speeds_that_cross_the_period_in_one_step_are_refused() {
     one(vec3(0.0, 0.0, -201.0)).unwrap_err();
     one(vec3(0.0, 0.0, 199.0)).unwrap();
     one(vec3(1e3, 0.0, 0.0)).unwrap(); // only the axial component can cross the period
-    let err = builder().fill(Fill { speed: 1e15, ..Fill::lattice(40) }).build().unwrap_err();
+    let err = builder().fill(Fill::lattice(40).with_speed(1e15)).build().unwrap_err();
     assert!(matches!(err, Error::OutOfLimit { name: "fill speed (m/s)", .. }), "{err:?}");
     assert!(err.to_string().contains("[0, 2.000e2] m/s"), "{err}");
 }

@@ -32,11 +32,7 @@ fn pair_state() -> impl Strategy<Value = (Body, Body, Vec3)> {
             let n = dir.normalize();
             let xj = vec3(0.01, -0.02, 0.03);
             let xi = xj + n * (ri + rj + gap);
-            (
-                Body { position: xi, velocity: vi, angular_velocity: wi, radius: ri, mass: mi, species: 0 },
-                Body { position: xj, velocity: vj, angular_velocity: wj, radius: rj, mass: mj, species: 0 },
-                hist,
-            )
+            (Body::new(xi, vi, wi, ri, mi), Body::new(xj, vj, wj, rj, mj), hist)
         })
 }
 
@@ -110,11 +106,9 @@ proptest! {
         shift in v3(1.0),
     ) {
         let rot = Rotation3::from_axis_angle(&Unit::new_normalize(axis), angle);
-        let tr = |q: &Body| Body {
-            position: rot * q.position + shift,
-            velocity: rot * q.velocity,
-            angular_velocity: rot * q.angular_velocity,
-            ..*q
+        let tr = |q: &Body| {
+            Body::new(rot * q.position + shift, rot * q.velocity, rot * q.angular_velocity, q.radius, q.mass)
+                .with_species(q.species)
         };
         let (mut h1, mut h2) = (h, rot * h);
         let f1 = evaluate_pair(&law(), &a, &b, &mut h1, 1e-5);

@@ -251,6 +251,11 @@ mod drift_walk {
         assert!(drift_increments(&[&s], 0.0).is_none());
         assert!(drift_increments(&[&s], f64::NAN).is_none());
         assert!(drift_increments(&[], 0.1).is_none());
+        // Windows finer than the samples are refused at once (1e-10 s ran 2^31 windows and
+        // wrapped the counter); one window per sampling interval is the finest.
+        assert!(drift_increments(&[&s], 1e-10).is_none());
+        assert!(drift_increments(&[&s], 0.009).is_none());
+        assert_eq!(drift_increments(&[&s], 0.01).map(|v| v.count), Some(100));
         // A flat drift has V = 0 everywhere: nothing to fit.
         assert!(fit_drift_walk(&curve(&[&s])).is_none());
     }

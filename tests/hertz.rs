@@ -207,7 +207,7 @@ mod invariants {
     }
 
     fn body(x: Vec3, v: Vec3, w: Vec3) -> Body {
-        Body { position: x, velocity: v, angular_velocity: w, radius: R, mass: mass(), species: 0 }
+        Body::new(x, v, w, R, mass())
     }
 
     proptest! {

@@ -135,14 +135,7 @@ impl ContactLaw for Couple {
 
 #[test]
 fn a_law_torque_acts_on_both_bodies_oppositely() {
-    let body = |x: f64, w: f64| Body {
-        position: vec3(x, 0.0, 0.0),
-        velocity: Vec3::zeros(),
-        angular_velocity: vec3(0.0, 0.0, w),
-        radius: 1.5e-3,
-        mass: 3.5e-5,
-        species: 0,
-    };
+    let body = |x: f64, w: f64| Body::new(vec3(x, 0.0, 0.0), Vec3::zeros(), vec3(0.0, 0.0, w), 1.5e-3, 3.5e-5);
     let (a, b) = (body(0.0, 5.0), body(2.9e-3, -1.0));
     let plain = evaluate_pair(&LinearSpringDashpot::table1(), &a, &b, &mut Vec3::zeros(), 1e-5);
     let with = evaluate_pair(&Couple(1e-6), &a, &b, &mut Vec3::zeros(), 1e-5);

@@ -153,6 +153,16 @@ fn bad_lifters_are_refused_by_the_builder() {
         .unwrap();
     let err = sim.run_steps(1).unwrap_err().to_string();
     assert!(err.contains("lifter 0"), "{err}");
+    // The geometry's own methods, called on lifters that were never validated, answer
+    // without panicking (f64::clamp panicked on a negative thickness or a lifter higher
+    // than the radius; the wall number overflowed u16).
+    for lifters in [Lifters::new(4, 0.008, -0.004), Lifters::new(4, 0.08, 0.004), Lifters::new(4, f64::NAN, 0.004)] {
+        let d = LifterDrum::new(Drum::capped(0.05, 0.1, 0.0), lifters);
+        let _ = d.lifter_contact(&vec3(0.045, 0.0, 0.05), 0.0015, 0.0);
+    }
+    assert_eq!(LifterDrum::<Periodic>::lifter_wall(13_106, LifterFeature::EdgeCw).0, 65_535);
+    assert_eq!(LifterDrum::<Periodic>::lifter_wall(13_107, LifterFeature::Tip).0, u16::MAX);
+    assert_eq!(LifterDrum::<Periodic>::lifter_wall(u16::MAX, LifterFeature::EdgeCw).0, u16::MAX);
 }
 
 #[test]

@@ -87,6 +87,8 @@ fn a_poured_bed_settles_and_says_how_long_it_took() {
     assert!(!s.settled && (s.time - 0.01).abs() < 1e-9, "{s:?}");
     assert!(again.settle(1.0, 0.0).unwrap_err().to_string().contains("kinetic energy"));
     assert!(again.settle(f64::NAN, 1e-5).is_err());
+    // A limit of more than 2^53 steps is refused at once (it saturated and never returned).
+    assert!(again.settle(1e300, 1e-5).unwrap_err().to_string().contains("2^53"));
 }
 
 #[test]
@@ -101,6 +103,12 @@ fn bad_poured_fills_name_the_parameter() {
     // Far more than a random fill can hold.
     let e = SimulationBuilder::new().geometry(drum).fill(Fill::poured(20_000)).build().unwrap_err();
     assert!(matches!(e, Error::FillImpossible { .. }), "{e}");
+    // Counts no memory could hold are refused before anything is drawn or allocated (they
+    // panicked on capacity overflow or aborted on a failed allocation).
+    for count in [usize::MAX, 1 << 40, 100_000_000] {
+        let e = SimulationBuilder::new().geometry(drum).fill(Fill::poured(count)).build().unwrap_err();
+        assert!(matches!(e, Error::FillImpossible { .. }) && e.to_string().contains("smallest diameter"), "{e}");
+    }
     // Free space has nothing to fill.
     let e = SimulationBuilder::new().geometry(FreeSpace).fill(Fill::poured(10)).build().unwrap_err();
     assert!(matches!(e, Error::FillImpossible { .. }), "{e}");

@@ -211,8 +211,12 @@ fn a_settled_bed_continues_at_another_speed_and_friction() {
     assert_eq!(sim.geometry().omega, rpm(10.0));
     sim.step().unwrap();
     // The first step starts from the saved positions: the same as continuing the settled
-    // run for one step would give, up to the changed friction and shell speed.
-    let moved = sim.particles().positions().iter().zip(settle.particles().positions()).map(|(a, b)| (a - b).norm());
+    // run for one step would give, up to the changed friction and shell speed. (The changed
+    // geometry rebuilds the pair list at that step, which may reorder the particles: match
+    // them by id.)
+    let (p, q) = (sim.particles(), settle.particles());
+    let at = |id: u32| q.ids().iter().position(|&i| i == id).unwrap();
+    let moved = p.ids().iter().zip(p.positions()).map(|(&id, a)| (a - q.positions()[at(id)]).norm());
     assert!(moved.fold(0.0, f64::max) < 1e-4);
     sim.run_steps(500).unwrap();
     assert_eq!(sim.steps(), 3501);
@@ -256,4 +260,84 @@ fn a_settled_bed_continues_at_another_speed_and_friction() {
         let err = narrow.restore_state_from(&saved).unwrap_err();
         assert!(matches!(err, Error::CheckpointValue { id: Some(_), .. }), "{err:?}");
     }
+}
+
+#[test]
+fn a_state_continued_in_a_shorter_period_finds_the_pairs_across_the_new_seam() {
+    // Two spheres 11.5 mm apart along the axis: apart in a 20 mm period, 0.1 mm into each
+    // other across the seam of a 14.4 mm one. The pair list in the checkpoint was built for
+    // 20 mm; continuing in 14.4 mm must list (and push apart) the pair at the first step.
+    let r = 1.5e-3;
+    let two = |length: f64| {
+        SimulationBuilder::new()
+            .geometry(Drum::periodic(0.02, length, 0.0))
+            .gravity(Vec3::zeros())
+            .add_particle(ParticleInit::at_rest(vec3(0.0, 0.0, 0.001), r))
+            .add_particle(ParticleInit::at_rest(vec3(0.0, 0.0, 0.0125), r))
+            .threads(1)
+            .build()
+            .unwrap()
+    };
+    let mut long = two(0.02);
+    long.run_steps(3).unwrap();
+    assert!(long.particles().velocities().iter().all(|v| v.norm() == 0.0), "apart in 20 mm");
+    let mut short = two(0.0144);
+    short.restore_state_from(long.checkpoint_bytes().as_slice()).unwrap();
+    short.run_steps(1).unwrap();
+    let p = short.particles();
+    let v = |id: u32| p.velocities()[p.ids().iter().position(|&i| i == id).unwrap()];
+    // The first sphere is pushed towards +z (away from the image of the second below it).
+    assert!(v(0).z > 0.0 && v(1).z < 0.0, "no contact across the new seam: {:?} {:?}", v(0), v(1));
+}
+
+#[test]
+fn restore_refuses_a_pair_list_whose_rows_do_not_hold_their_pairs() {
+    // Several force blocks (2 threads, 400 particles), so that a pair moved to another row
+    // reached a block that does not hold its first particle (a panic at the first step).
+    let b = || {
+        SimulationBuilder::new()
+            .geometry(Drum::periodic(0.03, 0.03, rpm(10.0)))
+            .fill(Fill::lattice(400))
+            .seed(5)
+            .threads(2)
+    };
+    let mut a = b().build().unwrap();
+    a.run_steps(50).unwrap();
+    let good = a.checkpoint_bytes();
+    let n = a.particles().len();
+    let nl = a.neighbours();
+    let m = nl.first().len();
+    assert!(m > 100, "{m} listed pairs");
+    let l = layout(&good[20..good.len() - 8], n);
+    // After the torques: the species column, then the list's skin, build count and rows.
+    let rows = l.torques + 24 * n + 8 + 4 * n + 8 + 8 + 8;
+    let pairs = rows + 4 * (n + 1) + 8;
+    let seconds = pairs + 4 * m + 8;
+    let u = |x: u32| x.to_le_bytes().to_vec();
+    let payload = &good[20..good.len() - 8];
+    let read = |at: usize| u32::from_le_bytes(payload[at..at + 4].try_into().unwrap());
+    // The offsets are those of the list (checked against the list itself).
+    assert_eq!((read(rows), read(rows + 4)), (0, nl.row_start(1) as u32));
+    assert_eq!((read(pairs + 4 * (m - 1)), read(seconds + 4 * (m - 1))), (nl.first()[m - 1], nl.second()[m - 1]));
+    // The rows starting after slot 0: the first row with pairs (and the empty ones before
+    // it) start at slot 1, so slot 0's pair is in no row (in no block: never evaluated).
+    let i0 = (0..n).find(|&i| nl.row_start(i + 1) > nl.row_start(i)).unwrap();
+    let late: Vec<u8> = (0..=i0).flat_map(|_| u(1)).collect();
+    let row_with_two = (0..n).find(|&i| nl.row_start(i + 1) - nl.row_start(i) >= 2).unwrap();
+    let k = nl.row_start(row_with_two);
+    let cases: Vec<(&str, usize, Vec<u8>)> = vec![
+        ("rows starting after slot 0", rows, late),
+        ("the last pair's first particle in row 0", pairs + 4 * (m - 1), u(0)),
+        ("a row's partners out of order", seconds + 4 * k, u(nl.second()[k + 1])),
+    ];
+    for (what, at, bytes) in cases {
+        let mut c = b().build().unwrap();
+        let before = c.state_hash();
+        let err = c.restore_bytes(&mutated(&good, at, &bytes)).expect_err(what).to_string();
+        assert!(err.contains("pair list"), "{what}: {err}");
+        assert_eq!(c.state_hash(), before, "{what}: changed the simulation");
+        c.run_steps(5).unwrap();
+    }
+    // The untouched checkpoint restores.
+    b().build().unwrap().restore_bytes(&good).unwrap();
 }

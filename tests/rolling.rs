@@ -165,7 +165,7 @@ fn without_rolling_resistance_the_sphere_keeps_rolling() {
 
 fn body(x: Vec3, v: Vec3, w: Vec3) -> Body {
     let m = 2500.0 * 4.0 / 3.0 * std::f64::consts::PI * R.powi(3);
-    Body { position: x, velocity: v, angular_velocity: w, radius: R, mass: m, species: 0 }
+    Body::new(x, v, w, R, m)
 }
 
 fn v3(scale: f64) -> impl Strategy<Value = Vec3> {

@@ -71,14 +71,8 @@ fn the_pair_table_gives_each_pair_its_law() {
     let table = PairTable::new(2, base).pair(0, 1, soft);
     let m = 3.5e-5;
     let r = 1.5e-3;
-    let body = |x: f64, v: f64, s: u16| Body {
-        position: vec3(x, 0.0, 0.0),
-        velocity: vec3(v, 0.0, 0.0),
-        angular_velocity: Vec3::zeros(),
-        radius: r,
-        mass: m,
-        species: s,
-    };
+    let body =
+        |x: f64, v: f64, s: u16| Body::new(vec3(x, 0.0, 0.0), vec3(v, 0.0, 0.0), Vec3::zeros(), r, m).with_species(s);
     for (si, sj, law) in [(0, 0, base), (0, 1, soft), (1, 0, soft), (1, 1, base)] {
         let (a, b) = (body(-r + 1e-5, 0.1, si), body(r - 1e-5, -0.1, sj));
         let got = evaluate_pair(&table, &a, &b, &mut Vec3::zeros(), 1e-5);
@@ -170,9 +164,15 @@ fn errors_name_the_species_or_pair() {
         .unwrap_err()
         .to_string();
     assert!(err.contains("species 1 – the walls") && err.contains("mu"), "{err}");
-    // A table too large to hold.
+    // A table too large to hold: setting and reading it does not panic (it indexed past its
+    // one law), and the build refuses it.
+    let big = PairTable::new(5000, LinearSpringDashpot::table1())
+        .pair(0, 1, LinearSpringDashpot { mu: 0.1, ..LinearSpringDashpot::table1() })
+        .wall(4999, LinearSpringDashpot::table1());
+    assert_eq!(big.get(0, 1).mu, LinearSpringDashpot::table1().mu);
+    assert_eq!(big.get_wall(4999).mu, LinearSpringDashpot::table1().mu);
     let err = SimulationBuilder::new()
-        .law(PairTable::new(5000, LinearSpringDashpot::table1()))
+        .law(big)
         .add_particle(ParticleInit::at_rest(Vec3::zeros(), 1e-3))
         .build()
         .unwrap_err()

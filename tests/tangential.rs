@@ -84,14 +84,7 @@ fn release(update: TangentialUpdate, dt: f64, periods: f64, order: usize) -> Vec
     let m = mass();
     let inertia = 0.4 * m * R * R;
     let wall = WallContact::new(WallId(0), vec3(0.0, 1.0, 0.0), OVERLAP, Vec3::zeros(), true);
-    let mut body = Body {
-        position: vec3(0.0, R - OVERLAP, 0.0),
-        velocity: Vec3::zeros(),
-        angular_velocity: Vec3::zeros(),
-        radius: R,
-        mass: m,
-        species: 0,
-    };
+    let mut body = Body::new(vec3(0.0, R - OVERLAP, 0.0), Vec3::zeros(), Vec3::zeros(), R, m);
     let mut spring = vec3(1e-6, 0.0, 0.0);
     let (mut acc, mut alpha) = ([Vec3::zeros(); 4], [Vec3::zeros(); 4]);
     let steps = (periods * closed_form().0 / dt).ceil() as usize;
@@ -229,16 +222,8 @@ fn pair_state() -> impl Strategy<Value = (Body, Body, Vec3, f64)> {
     (1e-7f64..3e-5, v(), v(), w(), w(), s, prop_oneof![Just(1e-5), Just(2.5e-6), 1e-7f64..2e-5]).prop_map(
         |(overlap, va, vb, wa, wb, spring, dt)| {
             let m = mass();
-            let a = Body {
-                position: vec3(2.0 * R - overlap, 0.0, 0.0),
-                velocity: va,
-                angular_velocity: wa,
-                radius: R,
-                mass: m,
-                species: 0,
-            };
-            let b =
-                Body { position: Vec3::zeros(), velocity: vb, angular_velocity: wb, radius: R, mass: m, species: 0 };
+            let a = Body::new(vec3(2.0 * R - overlap, 0.0, 0.0), va, wa, R, m);
+            let b = Body::new(Vec3::zeros(), vb, wb, R, m);
             (a, b, spring, dt)
         },
     )

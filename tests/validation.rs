@@ -119,14 +119,14 @@ fn bad_settings_are_refused_with_named_errors() {
             "huge fill speed",
             SimulationBuilder::new()
                 .geometry(Drum::capped(0.02, 0.03, 1.0))
-                .fill(Fill { speed: 1e308, ..Fill::lattice(50) })
+                .fill(Fill::lattice(50).with_speed(1e308))
                 .build()
                 .map(|_| ()),
             "is outside the allowed range [0, f64::MAX / 4]",
         ),
         (
             "fill speed that crosses the period",
-            drum().fill(Fill { speed: 1e308, ..Fill::lattice(50) }).build().map(|_| ()),
+            drum().fill(Fill::lattice(50).with_speed(1e308)).build().map(|_| ()),
             "is outside the allowed range [0, 3.000e2] m/s (0.1 × period 0.03 m / dt 0.00001 s)",
         ),
         (

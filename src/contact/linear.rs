@@ -7,6 +7,7 @@ use crate::math::Vec3;
 
 /// Which normal force bounds the tangential force in [`LinearSpringDashpot`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[non_exhaustive]
 pub enum CoulombCap {
     /// The paper's Eq. 2: |F_t| ≤ μ k_n δ_n (the elastic part of the normal force).
     #[default]

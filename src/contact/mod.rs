@@ -281,6 +281,7 @@ pub trait ContactLaw: Clone + Send + Sync + std::fmt::Debug + 'static {
 
 /// One rigid sphere's state, for evaluating a single contact outside a simulation.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub struct Body {
     /// Centre, m.
     pub position: Vec3,
@@ -294,6 +295,30 @@ pub struct Body {
     pub mass: f64,
     /// Species (0 in a one-species scene); what a [`PairTable`] reads.
     pub species: u16,
+}
+
+impl Body {
+    /// A sphere of `radius` (m) and `mass` (kg) at `position` (m), moving at `velocity`
+    /// (m/s) and spinning at `angular_velocity` (rad/s), of species 0.
+    ///
+    /// ```
+    /// use drumdem::contact::{Body, evaluate_pair};
+    /// use drumdem::prelude::*;
+    /// let a = Body::new(vec3(0.0, 0.0, 0.0), vec3(0.1, 0.0, 0.0), Vec3::zeros(), 1.5e-3, 3.5e-5);
+    /// let b = Body::new(vec3(2.9e-3, 0.0, 0.0), Vec3::zeros(), Vec3::zeros(), 1.5e-3, 3.5e-5).with_species(1);
+    /// assert_eq!(b.species, 1);
+    /// let mut spring = Vec3::zeros();
+    /// let f = evaluate_pair(&LinearSpringDashpot::table1(), &a, &b, &mut spring, 1e-5);
+    /// assert!(f.force_i.x < 0.0, "pushed back");
+    /// ```
+    pub fn new(position: Vec3, velocity: Vec3, angular_velocity: Vec3, radius: f64, mass: f64) -> Self {
+        Body { position, velocity, angular_velocity, radius, mass, species: 0 }
+    }
+    /// The same sphere of species `species`.
+    pub fn with_species(mut self, species: u16) -> Self {
+        self.species = species;
+        self
+    }
 }
 
 /// Forces and torques of one pair contact.

@@ -59,6 +59,7 @@ fn check_mu_r(mu_r: f64) -> Result<()> {
 /// # Ok::<(), drumdem::Error>(())
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub struct ConstantRollingTorque<L> {
     /// The law that gives the force.
     pub law: L,
@@ -145,6 +146,7 @@ impl<L: ContactLaw> ContactLaw for ConstantRollingTorque<L> {
 /// # Ok::<(), drumdem::Error>(())
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub struct ElasticPlasticRolling<L> {
     /// The law that gives the force.
     pub law: L,

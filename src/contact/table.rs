@@ -48,7 +48,8 @@ pub struct PairTable<L> {
 impl<L: ContactLaw> PairTable<L> {
     /// A table for species 0..`count` with every pair (and every species against the walls)
     /// given `law`. `count` is at least 1; more than [`PairTable::MAX_SPECIES`] species are
-    /// refused at build (the table holds (count + 1)² laws).
+    /// refused at build (the table holds (count + 1)² laws): such a table holds `law` alone,
+    /// which [`get`](Self::get) returns for every pair, and ignores `pair` and `wall`.
     pub fn new(count: usize, law: L) -> Self {
         let count = count.max(1);
         let side = count.saturating_add(1);
@@ -102,8 +103,10 @@ impl<L: ContactLaw> PairTable<L> {
     /// species beyond the table is refused at build.
     pub fn pair(mut self, a: u16, b: u16, law: L) -> Self {
         let (a, b) = (usize::from(a), usize::from(b));
-        if a < self.count && b < self.count {
-            let side = self.count + 1;
+        let side = self.count + 1;
+        if self.laws.len() != side * side {
+            // Over MAX_SPECIES: refused at build whatever is set.
+        } else if a < self.count && b < self.count {
             self.laws[a * side + b] = law.clone();
             self.laws[b * side + a] = law;
         } else {
@@ -115,8 +118,10 @@ impl<L: ContactLaw> PairTable<L> {
     /// The same table with the law of species `a` against every wall set to `law`.
     pub fn wall(mut self, a: u16, law: L) -> Self {
         let a = usize::from(a);
-        if a < self.count {
-            let side = self.count + 1;
+        let side = self.count + 1;
+        if self.laws.len() != side * side {
+            // Over MAX_SPECIES: refused at build whatever is set.
+        } else if a < self.count {
             self.laws[a * side + self.count] = law.clone();
             self.laws[self.count * side + a] = law;
         } else {
@@ -141,7 +146,8 @@ impl<L: ContactLaw> PairTable<L> {
     fn index(&self, a: u16, b: u16) -> usize {
         let n = self.count;
         let (a, b) = (usize::from(a).min(n), usize::from(b).min(n));
-        a * (n + 1) + b
+        // Within the laws for any table (one law only when over MAX_SPECIES).
+        (a * (n + 1) + b).min(self.laws.len() - 1)
     }
 
     /// The law of the contact `k`.

@@ -115,6 +115,9 @@ pub(crate) struct Engine<L: ContactLaw, G: Geometry> {
     /// Largest squared displacement since the last build, measured by the last fused
     /// force-and-update pass (positions not moved since); `prepare` uses it instead of a pass.
     pub(crate) pending_displacement: Option<f64>,
+    /// The pair list was built for other settings (a restore into a changed geometry): the
+    /// next step rebuilds it whatever the displacement.
+    pub(crate) stale_list: bool,
     /// An evaluation of the current step reported an excessive overlap after applying the
     /// update (cleared at the start of every step).
     pub(crate) completed_on_error: bool,
@@ -213,6 +216,7 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
             spatial_sort: s.spatial_sort,
             prepared: false,
             pending_displacement: None,
+            stale_list: false,
             completed_on_error: false,
             team: None,
             owned: None,
@@ -333,7 +337,7 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
         };
         let t1 = Instant::now();
         self.times.wrap += (t1 - t0).as_secs_f64();
-        if self.neighbours.needs_rebuild(disp2) {
+        if std::mem::take(&mut self.stale_list) || self.neighbours.needs_rebuild(disp2) {
             if self.spatial_sort {
                 let order = self.neighbours.cell_order(&self.geometry, &p.positions, &p.radii);
                 p.permute(&order);
@@ -373,7 +377,7 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
             let disp2 = self.wrap_and_displacement(p);
             let t1 = Instant::now();
             self.times.wrap += (t1 - t0).as_secs_f64();
-            if self.neighbours.needs_rebuild(disp2) {
+            if std::mem::take(&mut self.stale_list) || self.neighbours.needs_rebuild(disp2) {
                 self.rebuild(p, None);
             }
             self.times.rebuild += t1.elapsed().as_secs_f64();

@@ -96,6 +96,7 @@ impl LifterFeature {
 
 /// One sphere–lifter contact, as [`LifterDrum::lifter_contact`] finds it.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub struct LifterContact {
     /// Which lifter, `0..N`.
     pub lifter: u16,
@@ -168,9 +169,12 @@ impl<E: Ends> LifterDrum<E> {
         if E::PERIODIC { 1 } else { 3 }
     }
 
-    /// The wall of lifter `lifter`'s `feature`.
+    /// The wall of lifter `lifter`'s `feature`. A validated drum has at most 1 000 lifters;
+    /// for a lifter number whose wall would not fit in a [`WallId`] (13 107 or more) this is
+    /// `WallId(u16::MAX)`, which names no wall.
     pub fn lifter_wall(lifter: u16, feature: LifterFeature) -> WallId {
-        WallId(Self::drum_walls() + 5 * lifter + feature.index())
+        let id = u32::from(Self::drum_walls()) + 5 * u32::from(lifter) + u32::from(feature.index());
+        WallId(u16::try_from(id).unwrap_or(u16::MAX))
     }
 
     /// The contact of a sphere of radius `r` (m) centred at `x` with the lifters, the shell
@@ -220,8 +224,14 @@ impl<E: Ends> LifterDrum<E> {
             let (cphi, sphi) = (x.x / rho, x.y / rho);
             (lifter, (cphi * cp + sphi * sp, sphi * cp - cphi * sp), rho * cp, rho * sp)
         };
-        let cu = u.clamp(inner, big_r);
-        let cw = w.clamp(-half_t, half_t);
+        // `f64::clamp`'s arithmetic, without its panic for bounds out of order (a lifter
+        // higher than the drum's radius, or of negative thickness, that was never validated).
+        let clamp = |x: f64, lo: f64, hi: f64| {
+            let x = if x < lo { lo } else { x };
+            if x > hi { hi } else { x }
+        };
+        let cu = clamp(u, inner, big_r);
+        let cw = clamp(w, -half_t, half_t);
         let (du, dw) = (u - cu, w - cw);
         let d2 = du * du + dw * dw;
         let (nu, nw, overlap, feature, pu, pw) = if d2 > 0.0 {

@@ -64,7 +64,9 @@ impl Grid {
             for a in 0..3 {
                 dims[a] = ((extent[a] / size).floor() as usize).max(1);
             }
-            let total = dims[0] * dims[1] * dims[2];
+            // Saturating: a huge container's first tries would overflow (and could wrap to
+            // a small total that passes).
+            let total = dims[0].saturating_mul(dims[1]).saturating_mul(dims[2]);
             if total <= max_cells.max(27) || (dims[0] == 1 && dims[1] == 1 && dims[2] == 1) {
                 let inv_size = vec3(
                     dims[0] as f64 / extent.x.max(f64::MIN_POSITIVE),
@@ -495,9 +497,18 @@ impl NeighbourList {
         let first = r.u32s(None, "pairs")?;
         let second = r.u32s(Some(first.len()), "pairs")?;
         let reference = if builds == 0 { r.vecs(None, "reference")? } else { r.vecs(Some(n), "reference")? };
+        // CSR as the builds make it: rows from slot 0 to the last pair, each slot in the row
+        // of its first particle, each row's partners strictly increasing (the carry-over of
+        // springs merges sorted rows). A list that broke any of these lost contacts silently
+        // or panicked in the force pass.
         let ok = first.iter().zip(&second).all(|(&i, &j)| i < j && (j as usize) < n)
+            && row_start.first().is_none_or(|&s| s == 0)
             && row_start.windows(2).all(|w| w[0] <= w[1])
-            && row_start.last().is_none_or(|&e| e as usize == first.len());
+            && row_start.last().map_or(first.is_empty(), |&e| e as usize == first.len())
+            && row_start.windows(2).enumerate().all(|(i, w)| {
+                let row = w[0] as usize..w[1] as usize;
+                first[row.clone()].iter().all(|&f| f as usize == i) && second[row].windows(2).all(|p| p[0] < p[1])
+            });
         if !ok {
             return Err(crate::Error::checkpoint("inconsistent pair list"));
         }

@@ -345,3 +345,13 @@ fn touching_pairs_refuse_a_second_particle_before_the_block_scalar() {
     second[6] = 60;
     kept_pairs(&drum, &first, &second, 10, &x, &r);
 }
+
+#[test]
+fn a_huge_container_gets_a_grid_within_the_cell_budget() {
+    // 2e4 m across in 3 mm cells: the first tries' cell counts overflow usize (in debug
+    // builds a panic, in release a wrap that could pass as a small grid).
+    let bounds = crate::geometry::Aabb { min: vec3(-1e4, -1e4, 0.0), max: vec3(1e4, 1e4, 1e4) };
+    let g = super::Grid::new(bounds, 3e-3, false, 1000);
+    let total = g.dims.iter().try_fold(1usize, |a, &d| a.checked_mul(d));
+    assert!(total.is_some_and(|t| (1..=1000).contains(&t)), "{:?}", g.dims);
+}

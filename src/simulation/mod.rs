@@ -238,6 +238,19 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
         if max_seconds < 0.0 {
             return Err(Error::OutOfRange { name: "settling time limit (s)", value: max_seconds, range: "[0, inf)" });
         }
+        // As `run_for`: a limit beyond 2^53 steps saturated to u64::MAX steps (a turning
+        // drum never settles, so it never returned).
+        if (max_seconds / self.engine.dt).round() > MAX_STEPS as f64 {
+            return Err(Error::OutOfLimit {
+                name: "settling time limit (s)",
+                value: max_seconds,
+                range: format!(
+                    "[0, {:.3e}] s (at most 2^53 steps of dt = {} s)",
+                    MAX_STEPS as f64 * self.engine.dt,
+                    self.engine.dt
+                ),
+            });
+        }
         let start = self.time;
         let mass: f64 = self.particles().masses().iter().sum();
         let chunk = ((0.005 / self.engine.dt).round() as u64).max(1);

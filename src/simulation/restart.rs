@@ -278,7 +278,11 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
             time = step as f64 * dt;
         }
         let phase = c.phase;
+        let stale = c.geometry_changed;
         self.install(c, step, time, phase);
+        // Pairs that touch across a moved seam or wall were never listed: rebuild (the
+        // springs of the pairs that remain are carried over as at any rebuild).
+        self.engine.stale_list = stale;
         Ok(())
     }
 
@@ -293,6 +297,7 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
         self.time = time;
         self.phase = phase;
         self.engine.invalidate();
+        self.engine.stale_list = false;
         let pool = std::sync::Arc::clone(&self.pool);
         let n = self.particles.len();
         pool.install(|| self.engine.replan(n));
@@ -306,6 +311,11 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
         let fp = String::from_utf8_lossy(&fp);
         let ours = self.fingerprint();
         let dt_written = if fp == ours { self.engine.dt } else { compare_scenes(&fp, &ours, continuing)? };
+        let geometry_changed = fp != ours
+            && match (scene_fields(&fp), scene_fields(&ours)) {
+                (Some(a), Some(b)) => a.iter().zip(&b).any(|((f, x), (_, y))| *f == "geometry" && x != y),
+                _ => true,
+            };
         let n = self.particles.len();
         let step = r.u64()?;
         let time = r.f64()?;
@@ -356,6 +366,7 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
             wall_history: unpack(&wh, n * slots),
             integrator,
             observers,
+            geometry_changed,
         })
     }
 
@@ -486,12 +497,16 @@ struct Loaded<H, I> {
     integrator: I,
     /// The observers' states (empty when continuing under changed settings).
     observers: Vec<Option<Vec<u8>>>,
+    /// The checkpoint's geometry differs from this simulation's (in its numbers): its pair
+    /// list was built for the other one.
+    geometry_changed: bool,
 }
 
 /// Where [`Simulation::restore_state_from`] reads a checkpoint: a file, or bytes from
 /// [`Simulation::checkpoint_bytes`]. Made by `From` from a path (`&Path`, `&PathBuf`,
 /// `&str`, `&String`) or a byte slice (`&[u8]`, `&Vec<u8>`).
 #[derive(Debug, Clone, Copy)]
+#[non_exhaustive]
 pub enum CheckpointSource<'a> {
     /// A checkpoint file.
     Path(&'a std::path::Path),
