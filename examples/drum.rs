@@ -152,8 +152,7 @@ where
         }
         None => None,
     };
-    let bar =
-        if args.quiet { ProgressBar::hidden() } else { ProgressBar::new((args.seconds / sim.dt()).round() as u64) };
+    let bar = if args.quiet { ProgressBar::hidden() } else { ProgressBar::new(steps_in(args.seconds, sim.dt())?) };
     bar.set_style(
         ProgressStyle::with_template("{bar:30} {msg}  {per_sec:>12} steps  ETA {eta}").expect("valid template"),
     );
@@ -173,7 +172,7 @@ where
         "t [s]", "KE [J]", "angle[deg]", "<dz> [m]", "rebuilds", "p-steps/s"
     ));
     let chunk = (args.every / sim.dt()).round().max(1.0) as u64;
-    let total = (args.seconds / sim.dt()).round() as u64;
+    let total = steps_in(args.seconds, sim.dt())?;
     let start = Instant::now();
     let mut done = 0;
     while done < total {
@@ -261,7 +260,7 @@ where
         println!("{:>8} {:>12} {:>10} {:>14} {:>14}", "t [s]", "KE [J]", "angle[deg]", "<dz> [m]", "p-steps/s");
     }
     let chunk = (args.every / dt).round().max(1.0) as u64;
-    let total = (args.seconds / dt).round() as u64;
+    let total = steps_in(args.seconds, dt)?;
     let start = Instant::now();
     let mut done = 0;
     while done < total {
@@ -354,4 +353,14 @@ fn main() {
         eprintln!("error: {e}");
         std::process::exit(1);
     }
+}
+
+/// Steps of `dt` in `seconds`, refused beyond the library's 2^53 steps (a float cast would
+/// saturate a huge duration to u64::MAX steps: a run that never ends).
+fn steps_in(seconds: f64, dt: f64) -> Result<u64, String> {
+    let n = (seconds / dt).round();
+    if n > drumdem::simulation::MAX_STEPS as f64 {
+        return Err(format!("--seconds {seconds:e}: more than 2^53 steps of dt = {dt:e} s"));
+    }
+    Ok(n as u64)
 }

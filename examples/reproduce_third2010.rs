@@ -122,6 +122,9 @@ where
     if ckpt.exists() {
         sim.restore_checkpoint(&ckpt)?;
         println!("{label}: resumed from {} at t = {:.3} s", ckpt.display(), sim.time());
+    } else if o.report_only {
+        // A report of nothing would write empty series and "n/a" results over any there.
+        return Err(format!("{label}: --report-only, but there is no checkpoint {}", ckpt.display()).into());
     }
     let total = o.warm + o.measure;
     // A checkpoint past this run's end would be reported as if it were this run (and its
@@ -378,7 +381,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             "--threads" => o.threads = v()?.parse()?,
             "--dir" => o.dir = v()?.into(),
             "--checkpoint-every" => o.every = v()?.parse()?,
-            "--only" => o.only = Some(v()?),
+            "--only" => {
+                let w = v()?;
+                if w != "capped" && w != "periodic" {
+                    return Err(format!("--only must be capped or periodic, not {w}").into());
+                }
+                o.only = Some(w);
+            }
             "--quiet" => o.quiet = true,
             "--log" => o.log = true,
             "--report-only" => o.report_only = true,
@@ -398,6 +407,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             }
             other => return Err(format!("unknown argument {other}").into()),
         }
+    }
+    // Each seed has its own run directory: a seed given twice would resume the first one's
+    // checkpoint and count the same run twice in the spread.
+    let mut seen = std::collections::HashSet::new();
+    if let Some(s) = o.seeds.iter().find(|&&s| !seen.insert(s)) {
+        return Err(format!("--seeds: seed {s} is given twice").into());
+    }
+    if o.seeds.is_empty() {
+        return Err("--seeds: at least one seed".into());
     }
     if !(o.warm >= 0.0 && o.measure > 0.0 && o.warm.is_finite() && o.measure.is_finite()) {
         return Err("--warm must be finite and >= 0, --measure finite and > 0 (seconds)".into());

@@ -61,8 +61,9 @@ fn parse() -> Result<Args, String> {
             other => return Err(format!("unknown argument {other}")),
         }
     }
-    if !(a.settle >= 0.0 && a.measure >= 1.0 && a.length > 0.0) {
-        return Err("--settle must be >= 0, --measure >= 1 s (two batches of 0.5 s), --length > 0".into());
+    let finite = a.settle.is_finite() && a.measure.is_finite() && a.length.is_finite();
+    if !(finite && a.settle >= 0.0 && a.measure >= 1.0 && a.length > 0.0) {
+        return Err("--settle must be finite and >= 0, --measure finite and >= 1 s (two batches of 0.5 s), --length finite and > 0".into());
     }
     if let Some(m) = a.mu_r.iter().find(|m| !(m.is_finite() && **m >= 0.0)) {
         return Err(format!("--mu-r: {m} is outside [0, inf)"));

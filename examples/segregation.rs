@@ -155,7 +155,7 @@ fn run<E: Ends>(a: &Args, drum: Drum<E>) -> Result<(), Box<dyn std::error::Error
     println!("{:>8} {:>8} {:>7} {:>12} {:>12}", "t [s]", "Lacey", "cells", "radial small", "radial large");
     let t_rot = Instant::now();
     let start = sim.time();
-    let total = (a.seconds / sim.dt()).round() as u64;
+    let total = steps_in(a.seconds, sim.dt())?;
     let mut done = 0;
     let mut printed = 0;
     while done < total {
@@ -298,4 +298,14 @@ fn main() {
         eprintln!("error: {e}");
         std::process::exit(1);
     }
+}
+
+/// Steps of `dt` in `seconds`, refused beyond the library's 2^53 steps (a float cast would
+/// saturate a huge duration to u64::MAX steps: a run that never ends).
+fn steps_in(seconds: f64, dt: f64) -> Result<u64, String> {
+    let n = (seconds / dt).round();
+    if n > drumdem::simulation::MAX_STEPS as f64 {
+        return Err(format!("--seconds {seconds:e}: more than 2^53 steps of dt = {dt:e} s"));
+    }
+    Ok(n as u64)
 }

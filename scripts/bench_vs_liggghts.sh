@@ -60,7 +60,10 @@ for rep in $(seq "$REPS"); do
     R[dd_$p]="${R[dd_$p]:-} $(drumdem_rate $p target)"
     R[dp_$p]="${R[dp_$p]:-} $(drumdem_rate $p target/portable)"
     if [ -n "${BASELINE:-}" ]; then
-      R[db_$p]="${R[db_$p]:-} $("$BASELINE" ${BASELINE_ARGS:-} --threads "$p" --steps "$STEPS" --warm 2000 --state "$state" \
+      # The baseline runs the same law (an older build without --law knows only the linear one).
+      law_arg=()
+      [ "$LAW" != linear ] && law_arg=(--law "$LAW")
+      R[db_$p]="${R[db_$p]:-} $("$BASELINE" ${BASELINE_ARGS:-} "${law_arg[@]}" --threads "$p" --steps "$STEPS" --warm 2000 --state "$state" \
         | awk '/particle-steps\/s/ {print $1}')"
     fi
   done

@@ -12,8 +12,8 @@
 #   scripts/campaign.sh stop      end the runs (their last checkpoint stays; start resumes),
 #                                 first copying back any log replaced in the tree meanwhile
 #
-# Only the processes this script started (their pids are in runs/third2010/<label>.pid) are
-# signalled. The binary is copied to target/campaign/ so that rebuilding the crate while the
+# Only the processes this script started (their pids are in runs/third2010/<label>.pid, and
+# the process's command line must still be that run's) are signalled. The binary is copied to target/campaign/ so that rebuilding the crate while the
 # runs go on does not touch it; `start` records the commit it was built from in the run's log.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -26,7 +26,17 @@ RUNS="capped:1 periodic:1 periodic:2 periodic:3"
 
 label() { echo "${1}_seed${2}"; }
 pidfile() { echo "$ROOT/$(label "$1" "$2").pid"; }
-alive() { [[ -f $1 ]] && kill -0 "$(cat "$1")" 2>/dev/null; }
+# Alive: the pid in the file is a process of this campaign's binary running this very run
+# (a pid reused by another process after the run ended is never taken for it, nor signalled).
+alive() { # pidfile
+    local pid
+    [[ -f $1 ]] && pid=$(cat "$1") && [[ $pid =~ ^[0-9]+$ ]] || return 1
+    local cmd
+    cmd=$(tr '\0' ' ' <"/proc/$pid/cmdline" 2>/dev/null) || return 1
+    local l
+    l=$(basename "$1" .pid)
+    [[ $cmd == *reproduce_third2010* && $cmd == *"--only ${l%_seed*} --seeds ${l##*_seed} "* ]]
+}
 # A run appends to its log through the file descriptor it was started with. If the log was
 # replaced meanwhile (a `git checkout` or `git stash` of runs/ while the runs go on), that
 # descriptor points to the old, deleted file and the lines written since are not in the tree:
@@ -34,8 +44,12 @@ alive() { [[ -f $1 ]] && kill -0 "$(cat "$1")" 2>/dev/null; }
 log_replaced() { [[ $(readlink "/proc/$1/fd/1" 2>/dev/null) == *" (deleted)" ]]; } # pid
 recover_log() { # pid log
     if log_replaced "$1"; then
-        cat "/proc/$1/fd/1" >"$2.tmp" && mv -f "$2.tmp" "$2"
-        echo "$2: recovered from the run's open file (the log in the tree had been replaced)"
+        if cat "/proc/$1/fd/1" >"$2.tmp" && mv -f "$2.tmp" "$2"; then
+            echo "$2: recovered from the run's open file (the log in the tree had been replaced)"
+        else
+            rm -f "$2.tmp"
+            echo "$2: the log in the tree was replaced and could not be recovered" >&2
+        fi
     fi
 }
 
@@ -58,10 +72,10 @@ start)
         e=${r%:*} s=${r#*:} pf=$(pidfile "$e" "$s")
         if alive "$pf"; then echo "$(label "$e" "$s"): running (pid $(cat "$pf"))"; continue; fi
         log="$ROOT/$(label "$e" "$s").log"
-        echo "# $(date -u +%FT%TZ) start at commit $(git rev-parse --short HEAD): $BIN $(args "$e" "$s")" >>"$log"
+        echo "# $(date -u +%FT%TZ) start at commit $(git describe --always --dirty): $BIN $(args "$e" "$s")" >>"$log"
         # shellcheck disable=SC2046
         nohup nice -n 19 "$BIN" $(args "$e" "$s") >>"$log" 2>&1 </dev/null &
-        echo $! >"$pf"
+        echo $! >"$pf.tmp" && mv -f "$pf.tmp" "$pf"
         echo "$(label "$e" "$s"): started (pid $!), log $log"
     done
     ;;
@@ -81,7 +95,8 @@ status)
         # Wall and CPU time logged by the runs started with --log (one line per checkpoint;
         # each start begins a new segment, whose last line holds its totals).
         log="$ROOT/$l.log"
-        [[ -f $log ]] && awk -v l="$l" '
+        [[ -f $log ]] || continue
+        awk -v l="$l" '
             /^# .* start at commit/ { wall += w; cpu += c; w = 0; c = 0; segs++ }
             / s wall and [0-9.]+ s CPU so far/ {
                 for (i = 1; i <= NF; i++) { if ($i == "wall") w = $(i - 2); if ($i == "CPU") c = $(i - 2) }
@@ -112,10 +127,15 @@ pause | cont | stop)
     for r in $RUNS; do
         e=${r%:*} s=${r#*:} pf=$(pidfile "$e" "$s")
         if alive "$pf"; then
-            [[ $sig == TERM ]] && recover_log "$(cat "$pf")" "$ROOT/$(label "$e" "$s").log"
-            kill -s "$sig" "$(cat "$pf")"
-            [[ $sig == TERM ]] && kill -s CONT "$(cat "$pf")" 2>/dev/null || true
-            echo "$(label "$e" "$s"): SIG$sig sent to $(cat "$pf")"
+            if [[ $sig == TERM ]]; then recover_log "$(cat "$pf")" "$ROOT/$(label "$e" "$s").log"; fi
+            # A run that ended since the check is not an error; the others still get theirs.
+            if kill -s "$sig" "$(cat "$pf")" 2>/dev/null; then
+                if [[ $sig == TERM ]]; then kill -s CONT "$(cat "$pf")" 2>/dev/null || true; fi
+                echo "$(label "$e" "$s"): SIG$sig sent to $(cat "$pf")"
+            else
+                echo "$(label "$e" "$s"): had ended"
+            fi
+            if [[ $sig == TERM ]]; then rm -f "$pf"; fi
         fi
     done
     ;;

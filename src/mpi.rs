@@ -274,7 +274,7 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Domain<L, G, I> {
     pub fn run_for(&mut self, seconds: f64) -> Result<()> {
         crate::error::check_finite("run duration (s)", seconds)?;
         let n = (seconds / self.local.dt()).round();
-        if !(0.0..=crate::simulation::MAX_STEPS as f64).contains(&n) {
+        if seconds < 0.0 || !(0.0..=crate::simulation::MAX_STEPS as f64).contains(&n) {
             return Err(Error::OutOfRange { name: "run duration (s)", value: seconds, range: "[0, 2^53 dt]" });
         }
         self.run_steps(n as u64)

@@ -55,12 +55,18 @@ fn run_collision<G: Geometry>(
 /// Head-on collision of two 3 mm spheres closing at 0.5 m/s. Contact begins a fraction
 /// `phase` of a step before step 4, so the first overlap seen is `phase · v · dt`.
 fn pair_collision(dt: f64, phase: f64) -> Measured {
+    pair_collision_with(LinearSpringDashpot::table1(), dt, phase)
+}
+
+/// As [`pair_collision`], under `law`.
+fn pair_collision_with(law: LinearSpringDashpot, dt: f64, phase: f64) -> Measured {
     let v = 0.25;
     let gap = 0.5 * 2.0 * v * dt * (4.0 - phase);
     let sim = SimulationBuilder::new()
         .gravity(Vec3::zeros())
         .dt(dt)
         .threads(1)
+        .law(law)
         .add_particle(ParticleInit::at_rest(vec3(-R - gap, 0.0, 0.0), R).with_velocity(vec3(v, 0.0, 0.0)))
         .add_particle(ParticleInit::at_rest(vec3(R + gap, 0.0, 0.0), R).with_velocity(vec3(-v, 0.0, 0.0)))
         .build()
@@ -155,6 +161,31 @@ fn head_on_pair_restitution_and_contact_time() {
             assert!((m.restitution / e0 - 1.0).abs() < tol, "dt={dt}: e={} vs {e0}", m.restitution);
             assert!((m.force_time - 3.677e-4).abs() <= 2.0 * dt, "dt={dt}: force time {}", m.force_time);
             assert!((m.overlap_time - 4.261e-4).abs() <= 2.0 * dt, "dt={dt}: overlap time {}", m.overlap_time);
+        }
+    }
+}
+
+/// The engine's head-on pair collision against the closed form with the cutoff, for damping
+/// ratios from none to heavy, on both sides of 1/√2 (where the closed form changes branch):
+/// within 2e-3 of e at dt = 1e-6 s and within 5e-4 at 2.5e-7 s (first order in dt; 1.1e-3
+/// and 2.7e-4 measured at the worst contact phase), the
+/// force lasting the closed form's time to two steps.
+#[test]
+fn pair_restitution_follows_the_closed_form_for_any_damping_ratio() {
+    let m = 2500.0 * 4.0 / 3.0 * std::f64::consts::PI * R.powi(3);
+    for eta in [0.0, 0.5, 0.72, 0.9] {
+        let law = LinearSpringDashpot { eta_n: eta, ..LinearSpringDashpot::table1() };
+        let (tc, e) = drumdem::contact::cutoff_collision(law.kn, eta, m / 2.0);
+        for (dt, tol) in [(1e-6, 2e-3), (2.5e-7, 5e-4)] {
+            for phase in PHASES {
+                let got = pair_collision_with(law, dt, phase);
+                println!(
+                    "eta {eta} dt {dt:e} phase {phase}: e {:.5} (closed form {e:.5}), force time {:.4e} ({tc:.4e})",
+                    got.restitution, got.force_time
+                );
+                assert!((got.restitution - e).abs() < tol, "eta {eta}, dt {dt}: e = {} against {e}", got.restitution);
+                assert!((got.force_time - tc).abs() <= 2.0 * dt, "eta {eta}, dt {dt}: force time {}", got.force_time);
+            }
         }
     }
 }

@@ -137,14 +137,16 @@ proptest! {
         rj in 1.4e-3..1.6e-3f64,
     ) {
         // A full oblique collision with spin, integrated with the engine (no gravity): total
-        // kinetic energy after the contact is never above its value before.
+        // kinetic energy after the contact is never above its value before. The spheres
+        // start 20 µm apart along n and approach along n at `speed` while sliding past each
+        // other along t at `offset` × 2 speed (up to 63° off the line of centres).
         let n = dir.normalize();
         let side = if n.x.abs() < 0.9 { Vec3::x() } else { Vec3::y() };
         let t = n.cross(&side).normalize();
         let gap = 2e-5;
-        let xi = n * (ri + rj + gap) * 0.5 + t * offset * (ri + rj) * 0.5;
+        let xi = n * (ri + rj + gap) * 0.5;
         let xj = -xi;
-        let rel = -(xi - xj).normalize() * speed;
+        let rel = -n * speed + t * (2.0 * offset * speed);
         let mut sim = SimulationBuilder::new()
             .gravity(Vec3::zeros())
             .dt(1e-6)
@@ -157,6 +159,10 @@ proptest! {
         sim.run_steps(2000).unwrap();
         let e1 = sim.particles().kinetic_energy();
         prop_assert!(e1 <= e0 * (1.0 + 1e-9), "KE grew from {} to {}", e0, e1);
+        // The contact happened (the normal dashpot took energy) and is over.
+        prop_assert!(e1 < e0, "no contact: KE {} before and after", e0);
+        let x = sim.particles().positions();
+        prop_assert!((x[0] - x[1]).norm() > ri + rj, "still in contact after 2 ms");
     }
 
     #[test]
@@ -174,4 +180,88 @@ proptest! {
         prop_assert!((t + n.cross(&f) * arm).norm() <= 1e-12 * (t.norm() + 1e-20));
         prop_assert!(hist.dot(&n).abs() <= 1e-12 * hist.norm() + 1e-30);
     }
+}
+
+/// A cloud of 512 spheres in free space, pressed together and moving at random, on two
+/// threads (so that pairs cross the force blocks): no gravity and no walls, so the total
+/// momentum stays what it was, to rounding, through thousands of contacts.
+#[test]
+fn an_engine_run_conserves_linear_momentum() {
+    use rand::{RngExt, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+    let mut b = SimulationBuilder::new().gravity(Vec3::zeros()).threads(2);
+    for i in 0..8 {
+        for j in 0..8 {
+            for k in 0..8 {
+                let x = vec3(i as f64, j as f64, k as f64) * 2.9e-3;
+                let v = vec3(rng.random_range(-0.2..0.2), rng.random_range(-0.2..0.2), rng.random_range(-0.2..0.2));
+                let w = vec3(rng.random_range(-50.0..50.0), rng.random_range(-50.0..50.0), 0.0);
+                b = b.add_particle(
+                    ParticleInit::at_rest(x, rng.random_range(1.4e-3..1.6e-3))
+                        .with_velocity(v)
+                        .with_angular_velocity(w),
+                );
+            }
+        }
+    }
+    let mut sim = b.build().unwrap();
+    let p0 = sim.particles().momentum();
+    let scale: f64 = sim.particles().masses().iter().zip(sim.particles().velocities()).map(|(m, v)| m * v.norm()).sum();
+    sim.run_steps(50).unwrap();
+    let touching = sim.pair_history().iter().filter(|h| h.norm() > 0.0).count();
+    assert!(touching > 500, "only {touching} contacts with springs");
+    sim.run_steps(2950).unwrap();
+    let drift = (sim.particles().momentum() - p0).norm();
+    println!("momentum change {drift:.3e} against sum m|v| {scale:.3e}");
+    assert!(drift <= 1e-12 * scale, "momentum changed by {drift:e} (scale {scale:e})");
+}
+
+/// An off-centre, frictional impact of unequal spinning spheres in free space: the angular
+/// momentum about an arbitrary point, Σ m (x − p) × v + I ω, is what it was, while the
+/// friction moves a large share of it between spin and orbit (a wrong lever arm in the
+/// contact torque would break the balance by δ/(2r) of that share, about 1e-3).
+#[test]
+fn an_engine_run_conserves_angular_momentum_through_a_frictional_impact() {
+    let (ri, rj) = (1.5e-3, 1.1e-3);
+    let mut sim = SimulationBuilder::new()
+        .gravity(Vec3::zeros())
+        .dt(1e-7)
+        .threads(1)
+        .add_particle(
+            ParticleInit::at_rest(vec3(-1.4e-3, 0.0, 0.0), ri)
+                .with_velocity(vec3(0.3, 0.05, -0.02))
+                .with_angular_velocity(vec3(40.0, -120.0, 300.0)),
+        )
+        .add_particle(
+            ParticleInit::at_rest(vec3(1.3e-3, 1.2e-3, 0.3e-3), rj)
+                .with_velocity(vec3(-0.2, 0.0, 0.01))
+                .with_angular_velocity(vec3(-90.0, 60.0, -200.0)),
+        )
+        .build()
+        .unwrap();
+    let point = vec3(0.01, -0.02, 0.03);
+    let angular = |sim: &Simulation<LinearSpringDashpot, FreeSpace>| {
+        let p = sim.particles();
+        let (mut orbit, mut spin) = (Vec3::zeros(), Vec3::zeros());
+        for i in 0..p.len() {
+            orbit += p.masses()[i] * (p.positions()[i] - point).cross(&p.velocities()[i]);
+            spin += p.inertia(i) * p.angular_velocities()[i];
+        }
+        (orbit, spin)
+    };
+    let (o0, s0) = angular(&sim);
+    // 2 ms at 1e-7 s: the spheres meet, slide while in contact and separate.
+    let mut touched = false;
+    for _ in 0..200 {
+        sim.run_steps(100).unwrap();
+        touched |= sim.pair_history().iter().any(|h| h.norm() > 0.0);
+    }
+    let x = sim.particles().positions();
+    assert!(touched && (x[0] - x[1]).norm() > ri + rj, "the impact happened and ended");
+    let (o1, s1) = angular(&sim);
+    let moved = (s1 - s0).norm();
+    let error = ((o1 + s1) - (o0 + s0)).norm();
+    println!("spin changed by {moved:.3e}, total by {error:.3e} kg m²/s");
+    assert!(moved > 0.01 * s0.norm(), "friction barely acted: {moved:e} of {:e}", s0.norm());
+    assert!(error < 1e-6 * moved, "angular momentum changed by {error:e} (spin moved {moved:e})");
 }

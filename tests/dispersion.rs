@@ -75,8 +75,16 @@ fn a_common_drift_inflates_the_msd_but_not_the_corrected_variance() {
     println!("corrected D = {:.3e} ± {:.1e}; raw MSD gives {:.3e}", corrected.d, corrected.se, raw.d);
     assert!((corrected.d - D).abs() < 3.0 * corrected.se + 0.01 * D);
     assert!(raw.d > 5.0 * D, "the drift must show in the raw MSD");
-    // The mean velocity over a window is the slope of <dz>.
-    assert!(s.mean_velocity(0.0, 100.0).unwrap().is_finite());
+    // The mean velocity over a window is the least-squares slope of <dz> (from the first
+    // origin) over that window.
+    let first = s.origin_series(0).unwrap();
+    let pts: Vec<(f64, f64)> = first.iter().filter(|x| x.t <= 10.0).map(|x| (x.t, x.mean)).collect();
+    let n = pts.len() as f64;
+    let (mt, mx) = (pts.iter().map(|p| p.0).sum::<f64>() / n, pts.iter().map(|p| p.1).sum::<f64>() / n);
+    let slope =
+        pts.iter().map(|p| (p.0 - mt) * (p.1 - mx)).sum::<f64>() / pts.iter().map(|p| (p.0 - mt).powi(2)).sum::<f64>();
+    let u = s.mean_velocity(0.0, 10.0).unwrap();
+    assert!(slope != 0.0 && (u / slope - 1.0).abs() < 1e-9, "mean velocity {u:e}, slope of <dz> {slope:e}");
 }
 
 #[test]

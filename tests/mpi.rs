@@ -121,6 +121,9 @@ fn launch(np: usize, case: &str) -> std::process::Output {
         .env("DRUMDEM_MPI_CASE", case)
         .env("OMPI_ALLOW_RUN_AS_ROOT", "1")
         .env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
+        // Containers whose seccomp profile forbids cross-memory attach break Open MPI's
+        // shared-memory transport on messages above a few KiB; copy through the segment.
+        .env("OMPI_MCA_btl_vader_single_copy_mechanism", "none")
         .output()
         .expect("mpirun (Open MPI) on the PATH")
 }

@@ -255,11 +255,9 @@ fn a_settled_bed_continues_at_another_speed_and_friction() {
     let err = verlet.restore_state_from(&saved).unwrap_err();
     assert!(matches!(err, Error::CheckpointMismatch { field: "integrator", .. }), "{err:?}");
     // A narrower drum that leaves particles outside is refused by the value checks.
-    let mut narrow = at_rest().geometry(Drum::periodic(0.012, 0.02, 0.0)).fill(Fill::lattice(150)).build();
-    if let Ok(narrow) = narrow.as_mut() {
-        let err = narrow.restore_state_from(&saved).unwrap_err();
-        assert!(matches!(err, Error::CheckpointValue { id: Some(_), .. }), "{err:?}");
-    }
+    let mut narrow = at_rest().geometry(Drum::periodic(0.012, 0.02, 0.0)).fill(Fill::lattice(150)).build().unwrap();
+    let err = narrow.restore_state_from(&saved).unwrap_err();
+    assert!(matches!(err, Error::CheckpointValue { id: Some(_), .. }), "{err:?}");
 }
 
 #[test]

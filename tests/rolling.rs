@@ -2,7 +2,9 @@
 //! stops without creeping back or oscillating; the torques conserve angular momentum, obey
 //! Newton's third law and never feed energy into the rolling (constant torque).
 
-use drumdem::contact::{ConstantRollingTorque, ElasticPlasticRolling, HertzMindlin, Material, evaluate_pair};
+use drumdem::contact::{
+    ConstantRollingTorque, CoulombCap, ElasticPlasticRolling, HertzMindlin, Material, evaluate_pair,
+};
 use drumdem::geometry::{Aabb, Wall, WallClock, WallContact, WallId};
 use drumdem::prelude::*;
 use proptest::prelude::*;
@@ -100,7 +102,11 @@ fn check_rolling_stop(samples: &[(f64, f64, f64)], mu_r: f64, back: f64, settle:
         furthest = furthest.max(s.1);
         assert!(furthest - s.1 <= back, "{what}: {} m back from the furthest point at t = {}", furthest - s.1, s.0);
     }
-    // No oscillation once settled.
+    // No oscillation once settled (and the run reaches past the settling time).
+    if settle.is_finite() {
+        let after = samples.iter().filter(|s| s.0 > t_stop + settle).count();
+        assert!(after >= 1000, "{what}: only {after} samples after the settling time");
+    }
     for s in samples.iter().filter(|s| s.0 > t_stop + settle) {
         assert!(s.2.abs() < 1e-5, "{what}: v = {} m/s at t = {}, {settle} s after the stop", s.2, s.0);
     }
@@ -130,7 +136,8 @@ fn elastic_plastic_rolling_decelerates_at_five_sevenths_mu_r_g_and_stops() {
         // unloads (the sphere turns back elastically, by less than the 2θ that would take the
         // spring from +θ to −θ, where it would yield and roll back) and the rocking dies out.
         let law = ElasticPlasticRolling::new(LinearSpringDashpot::table1(), mu_r).with_damping_ratio(0.5);
-        let samples = roll(law, 1.6 * V0 / a);
+        // Long enough to see the rocking die out: 0.1 s after the stop, and 0.05 s more.
+        let samples = roll(law, (1.6 * V0 / a).max(V0 / a + 0.15));
         let recoil = R * elastic_angle(mu_r);
         check_rolling_stop(&samples, mu_r, 2.0 * recoil, 0.1, &format!("epsd, linear law, mu_r = {mu_r}"));
     }
@@ -154,6 +161,79 @@ fn undamped_elastic_plastic_rolling_stops_into_a_bounded_elastic_rocking() {
 fn elastic_angle(mu_r: f64) -> f64 {
     let m = 2500.0 * 4.0 / 3.0 * std::f64::consts::PI * R.powi(3);
     mu_r * R * m * G / (2.25 * 1000.0 * mu_r * mu_r * R * R)
+}
+
+/// Launches a sphere sliding along +x at V0 without spin on the floor under `law` and
+/// records (t, v_x, ω_z) every step for `seconds`.
+fn slide<L: ContactLaw>(law: L, seconds: f64) -> Vec<(f64, f64, f64)> {
+    let m = 2500.0 * 4.0 / 3.0 * std::f64::consts::PI * R.powi(3);
+    // The static overlap, where the law's normal force at rest is m g (bisection: Hertz's
+    // stiffness depends on the overlap). A bouncing start would let the Coulomb limit run
+    // ahead of the spring and lower the mean friction.
+    let force = |overlap: f64| {
+        law.normal_force(
+            &Kinematics::new(vec3(0.0, 1.0, 0.0), overlap, Vec3::zeros(), m)
+                .with_radii(R, f64::INFINITY)
+                .with_masses(m, f64::INFINITY),
+        )
+    };
+    let (mut lo, mut hi) = (0.0, 0.1 * R);
+    for _ in 0..100 {
+        let mid = 0.5 * (lo + hi);
+        if force(mid) < m * G { lo = mid } else { hi = mid }
+    }
+    let overlap = 0.5 * (lo + hi);
+    let mut sim = SimulationBuilder::new()
+        .geometry(Floor)
+        .law(law)
+        .gravity(vec3(0.0, -G, 0.0))
+        .add_particle(ParticleInit::at_rest(vec3(0.0, R - overlap, 0.0), R).with_velocity(vec3(V0, 0.0, 0.0)))
+        .threads(1)
+        .build()
+        .unwrap();
+    let mut out = Vec::new();
+    while sim.time() < seconds {
+        sim.step().unwrap();
+        let p = sim.particles();
+        out.push((sim.time(), p.velocities()[0].x, p.angular_velocities()[0].z));
+    }
+    out
+}
+
+/// Sliding friction μ m g decelerates the sphere at μ g and spins it up at 5 μ g / (2 R)
+/// until it rolls, at t = 2 V0 / (7 μ g), with v = 5/7 V0 (Coulomb sliding, then sticking;
+/// the closed form of a sphere launched without spin on a rough plane), and it then rolls
+/// on without slip.
+fn check_slide_to_roll(samples: &[(f64, f64, f64)], mu: f64, what: &str) {
+    let t_roll = 2.0 * V0 / (7.0 * mu * G);
+    // `slope` fits the third column against the first.
+    let v: Vec<(f64, f64, f64)> = samples.iter().map(|s| (s.0, 0.0, s.1)).collect();
+    let decel = -slope(&v, 0.1 * t_roll, 0.8 * t_roll);
+    assert!((decel / (mu * G) - 1.0).abs() < 0.02, "{what}: deceleration {decel} m/s², μ g = {}", mu * G);
+    let w: Vec<(f64, f64, f64)> = samples.iter().map(|s| (s.0, 0.0, -s.2)).collect();
+    let spin_up = slope(&w, 0.1 * t_roll, 0.8 * t_roll);
+    assert!((spin_up / (2.5 * mu * G / R) - 1.0).abs() < 0.02, "{what}: spin-up {spin_up} rad/s²");
+    // Still sliding just before t_roll, rolling after it.
+    let at = |t: f64| samples.iter().find(|s| s.0 >= t).copied().unwrap();
+    let before = at(0.9 * t_roll);
+    assert!(before.1 + before.2 * R > 0.05 * V0, "{what}: no slip left at 0.9 t_roll: {before:?}");
+    for s in samples.iter().filter(|s| s.0 > 3.0 * t_roll) {
+        assert!((s.1 / (5.0 / 7.0 * V0) - 1.0).abs() < 0.005, "{what}: v = {} at t = {}", s.1, s.0);
+        assert!((s.1 + s.2 * R).abs() < 2e-3 * V0, "{what}: slip {} m/s at t = {}", s.1 + s.2 * R, s.0);
+    }
+}
+
+#[test]
+fn a_sphere_launched_without_spin_slides_then_rolls_at_five_sevenths() {
+    for cap in [CoulombCap::Elastic, CoulombCap::TotalNormal] {
+        let law = LinearSpringDashpot { cap, ..LinearSpringDashpot::table1() };
+        let t_roll = 2.0 * V0 / (7.0 * law.mu * G);
+        check_slide_to_roll(&slide(law, 6.0 * t_roll), law.mu, &format!("linear law, {cap:?}"));
+    }
+    let glass = Material::new("glass", 1e7, 0.3, 0.8, 0.5);
+    let hm = HertzMindlin::mixed(&glass, &glass).unwrap();
+    let t_roll = 2.0 * V0 / (7.0 * 0.5 * G);
+    check_slide_to_roll(&slide(hm, 6.0 * t_roll), 0.5, "Hertz–Mindlin");
 }
 
 #[test]
