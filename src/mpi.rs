@@ -121,6 +121,10 @@ pub struct Domain<L: ContactLaw, G: Geometry, I: Integrator> {
     halo: Halo,
     /// Rank 0: the whole state, gathered on demand, and the observers.
     view: Option<Simulation<L, G, I>>,
+    /// A step failed (on every rank, by construction): the ranks' states may disagree (a
+    /// rank whose own step failed did not advance its clock), so nothing collective may
+    /// follow.
+    poisoned: bool,
 }
 
 impl<L: ContactLaw, G: Geometry, I: Integrator> std::fmt::Debug for Domain<L, G, I> {
@@ -161,7 +165,9 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Domain<L, G, I> {
     /// from the same settings and seed, or restored from the same checkpoint), with the
     /// same observers attached; rank 0 keeps the observers, the others drop theirs.
     ///
-    /// Refused ([`Error::Distributed`]): MPI below `Threading::Serialized`; an integrator
+    /// Refused ([`Error::Distributed`], on every rank alike): ranks given different
+    /// simulations (particle count or state hash) or different observer intervals (an
+    /// observer attached on rank 0 only, say); MPI below `Threading::Serialized`; an integrator
     /// that moves particles outside the force pass (velocity Verlet); a simulation without
     /// spatial sorting; a geometry without bounds; a drum with fewer cell layers along its
     /// axis than there are ranks.
@@ -169,6 +175,11 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Domain<L, G, I> {
         if !matches!(mpi::environment::threading_support(), Threading::Serialized | Threading::Multiple) {
             return Err(distributed("MPI must be initialised with Threading::Serialized (drumdem::mpi::init)"));
         }
+        // First of all, on every rank: was every rank given the same simulation and the same
+        // observer intervals? (Everything below is then decided alike on every rank; a rank
+        // deciding otherwise would leave the others waiting in a collective.)
+        let intervals: Vec<u64> = sim.observers.iter().flatten().map(|(k, _)| *k).collect();
+        agree(comm, &[sim.particles.len() as u64, sim.state_hash(), intervals.len() as u64], &intervals)?;
         if !(I::UPDATE_ENDS_STEP && I::FORCES_BEFORE_MOVING) {
             return Err(distributed(format!(
                 "integrator {} moves particles outside the force pass; the domain runs Adams-Bashforth 3 \
@@ -197,14 +208,19 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Domain<L, G, I> {
                  per rank at least)"
             )));
         }
-        let intervals: Vec<u64> = sim.observers.iter().flatten().map(|(k, _)| *k).collect();
         let observers = std::mem::take(&mut sim.observers);
-        let view = if rank == 0 {
-            let mut v = sim.twin()?;
-            v.observers = observers;
-            Some(v)
-        } else {
-            None
+        let view = if rank == 0 { Some(sim.twin()) } else { None };
+        // Rank 0's twin may fail: every rank learns it before the scatter's collectives.
+        let mut failed = u8::from(matches!(view, Some(Err(_))));
+        comm.process_at_rank(0).broadcast_into(&mut failed);
+        let view = match view {
+            Some(v) => {
+                let mut v = v?;
+                v.observers = observers;
+                Some(v)
+            }
+            None if failed == 1 => return Err(distributed("rank 0 could not set up the gathered view")),
+            None => None,
         };
         let mut halo = Halo {
             comm: Serialized::new(comm.duplicate()),
@@ -223,7 +239,7 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Domain<L, G, I> {
             stats: DomainStats::default(),
         };
         halo.scatter(&mut sim);
-        Ok(Domain { local: sim, halo, view })
+        Ok(Domain { local: sim, halo, view, poisoned: false })
     }
 
     /// This rank.
@@ -262,12 +278,28 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Domain<L, G, I> {
 
     /// Advances by `n` steps (collective). A step that fails on any rank fails on every
     /// rank: with its own error where it failed, [`Error::Distributed`] elsewhere.
+    ///
+    /// After a failed step the domain refuses every further collective call (the ranks'
+    /// states may disagree); restore it from a checkpoint saved before.
     pub fn run_steps(&mut self, n: u64) -> Result<()> {
-        let Domain { local, halo, view } = self;
-        local.run_steps_with(n, |sim, r| match r {
+        self.check_usable()?;
+        let Domain { local, halo, view, .. } = self;
+        let r = local.run_steps_with(n, |sim, r| match r {
             None => halo.before_step(sim),
             Some(r) => halo.after_step(sim, r, view.as_mut()),
-        })
+        });
+        self.poisoned = r.is_err();
+        r
+    }
+
+    fn check_usable(&self) -> Result<()> {
+        if self.poisoned {
+            return Err(distributed(
+                "a step failed on some rank, so the ranks' states may disagree: build the domain again \
+                 (from a checkpoint saved before the failure)",
+            ));
+        }
+        Ok(())
     }
 
     /// Advances by `seconds` of simulated time (collective; as [`Simulation::run_for`]).
@@ -284,6 +316,7 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Domain<L, G, I> {
     /// (collective: every rank calls it, with the same interval; the observer given on other
     /// ranks is dropped). Returns its id on rank 0, `None` elsewhere.
     pub fn attach(&mut self, interval: u64, observer: impl Observer) -> Result<Option<ObserverId>> {
+        self.check_usable()?;
         if interval == 0 {
             return Err(Error::OutOfRange { name: "observer interval (steps)", value: 0.0, range: "[1, 2^64)" });
         }
@@ -303,6 +336,7 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Domain<L, G, I> {
     /// Gathers the whole state (collective) and returns it on rank 0, laid out as one
     /// process's simulation: particles, pair list, histories, integrator, clock, observers.
     pub fn gather(&mut self) -> Result<Option<&Simulation<L, G, I>>> {
+        self.check_usable()?;
         self.gather_all()?;
         Ok(self.view.as_ref())
     }
@@ -310,18 +344,26 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Domain<L, G, I> {
     /// The state hash of the whole simulation (collective), equal to
     /// [`Simulation::state_hash`] of one process run from the same start, on every rank.
     pub fn state_hash(&mut self) -> Result<u64> {
-        self.gather_all()?;
-        let mut h = self.view.as_ref().map_or(0, |v| v.state_hash());
-        self.halo.comm.get().process_at_rank(0).broadcast_into(&mut h);
-        Ok(h)
+        self.check_usable()?;
+        let g = self.gather_all();
+        // Rank 0 says whether its gather worked, with the hash: no rank waits on one that
+        // returned early.
+        let mut h = [self.view.as_ref().filter(|_| g.is_ok()).map_or(0, |v| v.state_hash()), u64::from(g.is_err())];
+        self.halo.comm.get().process_at_rank(0).broadcast_into(&mut h[..]);
+        g?;
+        if h[1] == 1 {
+            return Err(distributed("rank 0 could not gather the state"));
+        }
+        Ok(h[0])
     }
 
     /// Writes one checkpoint of the whole simulation from rank 0 (collective), in the format
     /// of [`Simulation::save_checkpoint`]: it restores on any rank count or on one process.
     /// An I/O error on rank 0 is returned on every rank.
     pub fn save_checkpoint(&mut self, path: impl AsRef<std::path::Path>) -> Result<()> {
-        self.gather_all()?;
-        let r = self.view.as_ref().map(|v| v.save_checkpoint(path));
+        self.check_usable()?;
+        let g = self.gather_all();
+        let r = self.view.as_ref().map(|v| g.and_then(|()| v.save_checkpoint(path)));
         let mut failed = u8::from(matches!(r, Some(Err(_))));
         self.halo.comm.get().process_at_rank(0).broadcast_into(&mut failed);
         match r {
@@ -464,6 +506,30 @@ fn displacements(counts: &[i32]) -> Vec<i32> {
         .collect()
 }
 
+/// Rank 0's `head` and `list` broadcast and compared on every rank; every rank returns the
+/// same answer (an error when any rank's differ from rank 0's).
+fn agree(comm: &SimpleCommunicator, head: &[u64; 3], list: &[u64]) -> Result<()> {
+    let root = comm.process_at_rank(0);
+    let mut theirs = *head;
+    root.broadcast_into(&mut theirs[..]);
+    // Lists of rank 0's length (a rank with another length differs anyway).
+    let mut their_list = vec![0u64; theirs[2] as usize];
+    if comm.rank() == 0 {
+        their_list.copy_from_slice(list);
+    }
+    root.broadcast_into(&mut their_list[..]);
+    let differs = u8::from(theirs != *head || their_list != list);
+    let mut any = 0u8;
+    comm.all_reduce_into(&differs, &mut any, SystemOperation::max());
+    if any == 1 {
+        return Err(distributed(
+            "the ranks were given different simulations (particle count or state hash) or different \
+             observer intervals: every rank must pass the same simulation with the same observers",
+        ));
+    }
+    Ok(())
+}
+
 impl Halo {
     fn comm(&self) -> &SimpleCommunicator {
         self.comm.get()
@@ -476,19 +542,30 @@ impl Halo {
         send: &[Vec<T>],
         expect: Option<&[i32]>,
     ) -> Result<Vec<Vec<T>>> {
-        let counts: Vec<i32> = send
-            .iter()
-            .map(|b| i32::try_from(b.len()))
-            .collect::<std::result::Result<_, _>>()
-            .map_err(|_| distributed("a message of more than 2^31 items"))?;
+        let fits = send.iter().all(|b| i32::try_from(b.len()).is_ok());
+        let too_big = || distributed("a message of more than 2^31 items");
         let rcounts = match expect {
-            Some(e) => e.to_vec(),
+            // Counts agreed at the last count exchange: the messages have those sizes.
+            Some(e) => {
+                if !fits {
+                    return Err(too_big());
+                }
+                e.to_vec()
+            }
             None => {
+                // A rank whose message would not fit sends −1 to every rank, so that all of
+                // them refuse together instead of waiting in the next collective.
+                let counts: Vec<i32> =
+                    if fits { send.iter().map(|b| b.len() as i32).collect() } else { vec![-1; self.size] };
                 let mut r = vec![0i32; self.size];
                 self.comm().all_to_all_into(&counts[..], &mut r[..]);
+                if !fits || r.iter().any(|&c| c < 0) {
+                    return Err(too_big());
+                }
                 r
             }
         };
+        let counts: Vec<i32> = send.iter().map(|b| b.len() as i32).collect();
         let (sd, rd) = (displacements(&counts), displacements(&rcounts));
         // Never an empty buffer (MPI refuses some pointers of empty slices); the counts say
         // what is sent.
@@ -503,24 +580,37 @@ impl Halo {
         Ok(rcounts.iter().zip(&rd).map(|(&c, &d)| rflat[d as usize..(d + c) as usize].to_vec()).collect())
     }
 
-    /// Gathers each rank's bytes on rank 0 (in rank order; empty elsewhere).
+    /// Gathers each rank's bytes on rank 0 (in rank order; empty elsewhere): the lengths
+    /// as u64, then each rank's bytes point to point in pieces of at most 1 GiB, so that no
+    /// part nor the whole is bounded by MPI's 32-bit counts (a gathered state passes 2 GiB
+    /// near 4 million particles), and no rank can fail alone on a size.
     fn gather_bytes(&self, bytes: Vec<u8>) -> Result<Vec<Vec<u8>>> {
-        let len = i32::try_from(bytes.len()).map_err(|_| distributed("a gathered part of more than 2 GiB"))?;
+        const PIECE: usize = 1 << 30;
         let root = self.comm().process_at_rank(0);
+        let len = bytes.len() as u64;
         if self.rank != 0 {
             root.gather_into(&len);
-            root.gather_varcount_into(&bytes[..]);
+            for piece in bytes.chunks(PIECE) {
+                root.send(piece);
+            }
             return Ok(Vec::new());
         }
-        let mut counts = vec![0i32; self.size];
-        root.gather_into_root(&len, &mut counts[..]);
-        let d = displacements(&counts);
-        let mut flat = vec![0u8; counts.iter().map(|&c| c as usize).sum::<usize>() + 1];
-        {
-            let mut rp = PartitionMut::new(&mut flat[..], &counts[..], &d[..]);
-            root.gather_varcount_into_root(&bytes[..], &mut rp);
+        let mut lens = vec![0u64; self.size];
+        root.gather_into_root(&len, &mut lens[..]);
+        let mut parts = Vec::with_capacity(self.size);
+        for (q, &l) in lens.iter().enumerate() {
+            if q == 0 {
+                parts.push(bytes.clone());
+                continue;
+            }
+            let mut part = vec![0u8; l as usize];
+            let from = self.comm().process_at_rank(q as i32);
+            for piece in part.chunks_mut(PIECE) {
+                from.receive_into(piece);
+            }
+            parts.push(part);
         }
-        Ok(counts.iter().zip(&d).map(|(&c, &d)| flat[d as usize..(d + c) as usize].to_vec()).collect())
+        Ok(parts)
     }
 
     /// The ranks (other than the layer's owner) that hold layer `l` as ghosts, for slabs

@@ -68,6 +68,30 @@ fn refusals(world: &mpi::topology::SimpleCommunicator) {
         .unwrap();
     let e = drumdem::mpi::Domain::new(short, world).unwrap_err().to_string();
     assert!(e.contains("too short for 3 ranks"), "{e}");
+    // Ranks given different simulations, or an observer attached on rank 0 only, are refused
+    // on every rank (rank 0 alone gathered for its observer, and the others never joined:
+    // the job hung).
+    let small = |seed: u64| {
+        SimulationBuilder::new()
+            .geometry(Drum::periodic(0.03, 0.04, rpm(10.0)))
+            .fill(Fill::lattice(500))
+            .seed(seed)
+            .threads(1)
+            .build()
+            .unwrap()
+    };
+    let e = drumdem::mpi::Domain::new(small(1 + u64::from(world.rank() == 1)), world).unwrap_err().to_string();
+    assert!(e.contains("different simulations"), "{e}");
+    let mut one = small(1);
+    if world.rank() == 0 {
+        let tracked = drumdem::dispersion::Tracked::All;
+        one.attach(10, drumdem::dispersion::AxialSampler::new(tracked, 10, 1)).unwrap();
+    }
+    let e = drumdem::mpi::Domain::new(one, world).unwrap_err().to_string();
+    assert!(e.contains("observer intervals"), "{e}");
+    // The same simulation everywhere is taken.
+    let mut d = drumdem::mpi::Domain::new(small(1), world).unwrap();
+    d.run_steps(10).unwrap();
     if world.rank() == 0 {
         println!("RESULT refusals ok");
     }
