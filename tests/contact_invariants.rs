@@ -265,3 +265,54 @@ fn an_engine_run_conserves_angular_momentum_through_a_frictional_impact() {
     assert!(moved > 0.01 * s0.norm(), "friction barely acted: {moved:e} of {:e}", s0.norm());
     assert!(error < 1e-6 * moved, "angular momentum changed by {error:e} (spin moved {moved:e})");
 }
+
+/// Objectivity over many steps: a pressed pair with a loaded tangential spring turned
+/// rigidly (v = Ω × (x − c), ω = Ω, Ω perpendicular to the normal) by a quarter turn, one
+/// contact evaluation per step: nothing slides, so the force must keep its size exactly
+/// (the spring is rescaled to its length after each turn into the new tangent plane) and
+/// turn with the pair up to the update's first-order error (projecting a spring that has a
+/// part along Ω into the turned plane tilts it by O((Ω dt)²) per step), which falls in
+/// proportion to dt. A twist about the normal is not covered: like LAMMPS' and LIGGGHTS'
+/// history update, the law does not turn the spring with the spin about n.
+#[test]
+fn a_rigidly_turning_pressed_pair_carries_its_force_with_it() {
+    let law = LinearSpringDashpot::table1();
+    let (ri, rj, m) = (1.5e-3, 1.3e-3, 3.0e-5);
+    let overlap = 2e-5;
+    let n0 = vec3(1.0, 0.0, 0.0);
+    let omega = vec3(0.0, 60.0, 80.0); // 100 rad/s, perpendicular to n0
+    let xi0 = n0 * (0.5 * (ri + rj - overlap));
+    let xj0 = -xi0;
+    let axis = Unit::new_normalize(omega);
+    // Returns the largest departure from the rigidly turned first force, relative to it.
+    let turn = |dt: f64| {
+        // A spring below the Coulomb limit, with parts along Ω and along Ω × n.
+        let mut spring = vec3(0.0, 1.0e-5, -0.6e-5);
+        let steps = (std::f64::consts::FRAC_PI_2 / (omega.norm() * dt)).round() as usize;
+        let mut first = None;
+        let mut worst: f64 = 0.0;
+        for k in 0..=steps {
+            let rot = Rotation3::from_axis_angle(&axis, omega.norm() * dt * k as f64);
+            let (xi, xj) = (rot * xi0, rot * xj0);
+            let a = Body::new(xi, omega.cross(&xi), omega, ri, m);
+            let b = Body::new(xj, omega.cross(&xj), omega, rj, m);
+            let f = evaluate_pair(&law, &a, &b, &mut spring, dt).force_i;
+            let f0 = *first.get_or_insert(f);
+            assert!(
+                (f.norm() / f0.norm() - 1.0).abs() < 1e-12,
+                "dt {dt}, step {k}: |F| {} against {}",
+                f.norm(),
+                f0.norm()
+            );
+            worst = worst.max((f - rot * f0).norm() / f0.norm());
+        }
+        let f0: Vec3 = first.unwrap();
+        let tangential = (f0 - n0 * f0.dot(&n0)).norm();
+        assert!(tangential > 0.2 * f0.norm(), "the spring loads the contact: {tangential} N of {} N", f0.norm());
+        worst
+    };
+    let (coarse, fine) = (turn(1e-5), turn(2.5e-6));
+    println!("quarter turn: largest departure {coarse:.2e} at dt = 1e-5 s, {fine:.2e} at 2.5e-6 s");
+    assert!(coarse < 1e-4, "departure {coarse:e} (2.3e-5 measured)");
+    assert!((3.0..5.0).contains(&(coarse / fine)), "first order in dt: {coarse:e} and {fine:e}");
+}

@@ -78,21 +78,25 @@ fn impact(l: HertzMindlin, v: f64, wall: bool, steps_per_contact: f64) -> Impact
     Impact { time: touching_steps as f64 * dt, overlap: max_overlap, force: max_force, restitution: v_out / v }
 }
 
-/// The same normal equation, m* ẍ = −F_n(δ, δ̇), integrated by RK4 at t_c/20 000: the
-/// restitution the damping gives.
-fn fine_restitution(l: HertzMindlin, wall: bool, v: f64) -> f64 {
+/// LIGGGHTS' Hertz normal law, written out here from its documentation rather than taken
+/// from the crate: F_n = max(0, k_n δ + γ_n δ̇), k_n = 4/3 E* √(R* δ), γ_n = −2 √(5/6) β
+/// √(S_n m*), S_n = 2 E* √(R* δ), β = ln e / √(ln² e + π²); integrated by RK4 at
+/// t_c/20 000: the restitution that damping gives.
+fn fine_restitution(l: HertzMindlin, e: f64, wall: bool, v: f64) -> f64 {
     let m = mass();
     let (m_eff, r_eff) = if wall { (m, R) } else { (0.5 * m, 0.5 * R) };
     let tc = l.hertz_contact_time(m_eff, r_eff, v);
     let h = tc / 20_000.0;
+    let e_star = l.effective_youngs_modulus();
+    let beta = e.ln() / (e.ln().powi(2) + std::f64::consts::PI.powi(2)).sqrt();
     // δ and its rate (approach positive).
     let force = |d: f64, dd: f64| {
         if d <= 0.0 {
             return 0.0;
         }
-        let k = Kinematics::new(vec3(1.0, 0.0, 0.0), d, vec3(-dd, 0.0, 0.0), m_eff)
-            .with_radii(R, if wall { f64::INFINITY } else { R });
-        l.normal_force(&k)
+        let root = (r_eff * d).sqrt();
+        let gamma = -2.0 * (5.0f64 / 6.0).sqrt() * beta * (2.0 * e_star * root * m_eff).sqrt();
+        (4.0 / 3.0 * e_star * root * d + gamma * dd).max(0.0)
     };
     let (mut d, mut dd) = (0.0, v);
     let acc = |d: f64, dd: f64| -force(d, dd) / m_eff;
@@ -130,20 +134,27 @@ fn undamped_impacts_follow_hertz_theory() {
 }
 
 #[test]
-fn damped_restitution_matches_a_fine_integration_of_the_same_law() {
+fn damped_restitution_matches_a_fine_integration_of_liggghts_law() {
     for wall in [false, true] {
         for e in [0.5, 0.7, 0.9] {
+            let mut at_speeds = Vec::new();
             for v in [0.2, 1.0] {
                 let l = law(e);
-                let reference = fine_restitution(l, wall, v);
+                let reference = fine_restitution(l, e, wall, v);
                 let got = impact(l, v, wall, 200.0);
                 let what = format!("e = {e}, v = {v} m/s, wall {wall}: engine {got:?}, fine {reference}");
-                assert!((got.restitution - reference).abs() < 0.01 * reference, "{what}");
+                println!("{what}");
+                // 0.09 % at the worst here (the engine steps at t_c/200).
+                assert!((got.restitution - reference).abs() < 3e-3 * reference, "{what}");
                 // The damping is built from e; with the no-attraction cutoff the restitution
-                // it gives lies within a few per cent of e (LIGGGHTS' formula is exact only
-                // for a linear spring).
-                assert!((reference - e).abs() < 0.06, "{what}");
+                // it gives lies a little above e (LIGGGHTS' formula is exact only without the
+                // cutoff): 0.550, 0.718 and 0.902 here.
+                assert!(reference > e && reference - e < 0.06, "{what}");
+                at_speeds.push(reference);
             }
+            // This damping (γ_n ∝ √(S_n m*)) makes the restitution independent of the impact
+            // speed: the same at 0.2 and 1 m/s.
+            assert!((at_speeds[0] / at_speeds[1] - 1.0).abs() < 1e-4, "e = {e}, wall {wall}: {at_speeds:?}");
         }
     }
 }
