@@ -135,9 +135,14 @@ proptest! {
         wj in v3(200.0),
         ri in 1.4e-3..1.6e-3f64,
         rj in 1.4e-3..1.6e-3f64,
+        eta_n in 0.0..0.95f64,
+        eta_t in 0.0..0.95f64,
+        mu in 0.0..1.5f64,
+        explicit in any::<bool>(),
     ) {
-        // A full oblique collision with spin, integrated with the engine (no gravity): total
-        // kinetic energy after the contact is never above its value before. The spheres
+        // A full oblique collision with spin, integrated with the engine (no gravity), for any
+        // damping, friction and either tangential update: total kinetic energy after the
+        // contact is never above its value before. The spheres
         // start 20 µm apart along n and approach along n at `speed` while sliding past each
         // other along t at `offset` × 2 speed (up to 63° off the line of centres).
         let n = dir.normalize();
@@ -147,7 +152,10 @@ proptest! {
         let xi = n * (ri + rj + gap) * 0.5;
         let xj = -xi;
         let rel = -n * speed + t * (2.0 * offset * speed);
+        let tangential = if explicit { TangentialUpdate::Explicit } else { TangentialUpdate::Midpoint };
+        let law = LinearSpringDashpot { eta_n, eta_t, mu, ..LinearSpringDashpot::table1() }.with_tangential(tangential);
         let mut sim = SimulationBuilder::new()
+            .law(law)
             .gravity(Vec3::zeros())
             .dt(1e-6)
             .threads(1)
@@ -159,10 +167,50 @@ proptest! {
         sim.run_steps(2000).unwrap();
         let e1 = sim.particles().kinetic_energy();
         prop_assert!(e1 <= e0 * (1.0 + 1e-9), "KE grew from {} to {}", e0, e1);
-        // The contact happened (the normal dashpot took energy) and is over.
-        prop_assert!(e1 < e0, "no contact: KE {} before and after", e0);
+        // The contact happened (a dashpot or friction took energy, unless the law has
+        // neither) and is over.
+        if eta_n > 0.0 {
+            prop_assert!(e1 < e0, "no contact: KE {} before and after", e0);
+        }
         let x = sim.particles().positions();
         prop_assert!((x[0] - x[1]).norm() > ri + rj, "still in contact after 2 ms");
+    }
+
+    #[test]
+    fn a_sphere_hitting_the_shell_obliquely_with_spin_never_gains_energy(
+        angle in -1.2..1.2f64,
+        speed in 0.05..1.0f64,
+        w in v3(300.0),
+        eta_n in 0.0..0.95f64,
+        eta_t in 0.0..0.95f64,
+        mu in 0.0..1.5f64,
+        explicit in any::<bool>(),
+    ) {
+        // A still capped drum, no gravity: a sphere 20 µm from the shell flies at it, up to
+        // 69° off the radius (the tangential part along the axis and around), spinning. Its
+        // kinetic energy after the contact is never above its value before.
+        let r = 1.5e-3;
+        let tangential = if explicit { TangentialUpdate::Explicit } else { TangentialUpdate::Midpoint };
+        let law = LinearSpringDashpot { eta_n, eta_t, mu, ..LinearSpringDashpot::table1() }.with_tangential(tangential);
+        let v = vec3(angle.cos(), 0.6 * angle.sin(), 0.8 * angle.sin()) * speed;
+        let mut sim = SimulationBuilder::new()
+            .geometry(Drum::capped(0.05, 0.152, 0.0))
+            .law(law)
+            .gravity(Vec3::zeros())
+            .dt(1e-6)
+            .threads(1)
+            .add_particle(ParticleInit::at_rest(vec3(0.05 - r - 2e-5, 0.0, 0.076), r).with_velocity(v).with_angular_velocity(w))
+            .build()
+            .unwrap();
+        let e0 = sim.particles().kinetic_energy();
+        sim.run_steps(2000).unwrap();
+        let e1 = sim.particles().kinetic_energy();
+        prop_assert!(e1 <= e0 * (1.0 + 1e-9), "KE grew from {} to {}", e0, e1);
+        let x = sim.particles().positions()[0];
+        prop_assert!((x.x * x.x + x.y * x.y).sqrt() < 0.05 - r, "still touching the shell after 2 ms");
+        if eta_n > 0.0 {
+            prop_assert!(e1 < e0, "no contact: KE {} before and after", e0);
+        }
     }
 
     #[test]
