@@ -3,7 +3,9 @@
 # periodic seeds 1, 2 and 3, each 10 s of warm-up + 300 s of measurement, one thread each,
 # niced, in the background, resuming from runs/third2010/<ends>/<ends>_seed<k>/run.ckpt.
 #
-#   scripts/campaign.sh start     build the binary, start (or resume) every run not running
+#   scripts/campaign.sh start     build the binary (CAMPAIGN_COMMIT below), start (or resume)
+#                                 every run not running
+#   scripts/campaign.sh build     only build the campaign's binary
 #   scripts/campaign.sh status    simulated time of each run, from its checkpoint and log
 #   scripts/campaign.sh report    restore each checkpoint, write series.csv, results.txt and
 #                                 the figures, advancing nothing
@@ -22,6 +24,12 @@ WARM=10
 MEASURE=300
 ORIGINS=3 # s between time origins (the spacing the 30 s runs began with)
 BIN=target/campaign/reproduce_third2010
+# The runs advance with the scheme their checkpoints began with: the code of this commit,
+# the last before 2026-12-17's fix of the spring carried over a rebuild that swaps a pair's
+# particles (it kept +s instead of −s). Every campaign segment so far ran code with its
+# bits; the current tree's would continue the checkpoints with other physics.
+CAMPAIGN_COMMIT=ec82473
+SRC=target/campaign-src
 RUNS="capped:1 periodic:1 periodic:2 periodic:3"
 
 label() { echo "${1}_seed${2}"; }
@@ -53,10 +61,12 @@ recover_log() { # pid log
     fi
 }
 
-build() {
-    cargo build --release --example reproduce_third2010
+build() { # the campaign's binary, from CAMPAIGN_COMMIT in a worktree of its own
+    [[ -d $SRC ]] || git worktree add --detach "$SRC" "$CAMPAIGN_COMMIT"
+    git -C "$SRC" checkout -q --detach "$CAMPAIGN_COMMIT"
+    (cd "$SRC" && CARGO_TARGET_DIR="$PWD/../campaign-target" cargo build --release --example reproduce_third2010)
     mkdir -p target/campaign
-    cp -f target/release/examples/reproduce_third2010 "$BIN.new"
+    cp -f target/campaign-target/release/examples/reproduce_third2010 "$BIN.new"
     mv -f "$BIN.new" "$BIN"
 }
 
@@ -66,13 +76,16 @@ args() { # ends seed
 }
 
 case "${1:-status}" in
+build)
+    build
+    ;;
 start)
     build
     for r in $RUNS; do
         e=${r%:*} s=${r#*:} pf=$(pidfile "$e" "$s")
         if alive "$pf"; then echo "$(label "$e" "$s"): running (pid $(cat "$pf"))"; continue; fi
         log="$ROOT/$(label "$e" "$s").log"
-        echo "# $(date -u +%FT%TZ) start at commit $(git describe --always --dirty): $BIN $(args "$e" "$s")" >>"$log"
+        echo "# $(date -u +%FT%TZ) start, binary built at commit $(git -C "$SRC" describe --always --dirty) (campaign scheme; tree at $(git describe --always --dirty)): $BIN $(args "$e" "$s")" >>"$log"
         # shellcheck disable=SC2046
         nohup nice -n 19 "$BIN" $(args "$e" "$s") >>"$log" 2>&1 </dev/null &
         echo $! >"$pf.tmp" && mv -f "$pf.tmp" "$pf"
@@ -97,7 +110,7 @@ status)
         log="$ROOT/$l.log"
         [[ -f $log ]] || continue
         awk -v l="$l" '
-            /^# .* start at commit/ { wall += w; cpu += c; w = 0; c = 0; segs++ }
+            /^# [^ ]+ start[ ,]/ { wall += w; cpu += c; w = 0; c = 0; segs++ }
             / s wall and [0-9.]+ s CPU so far/ {
                 for (i = 1; i <= NF; i++) { if ($i == "wall") w = $(i - 2); if ($i == "CPU") c = $(i - 2) }
                 logged = 1
@@ -119,6 +132,13 @@ report)
     done
     target/release/examples/reproduce_third2010 --warm $WARM --measure $MEASURE --origin-every $ORIGINS \
         --seeds 1,2,3 --quiet --dir "$out" --report-only
+    # Which scheme advanced the runs (the analysis above is the current tree's).
+    {
+        cat "$out/results.txt"
+        echo "runs advanced by the binary of commit $CAMPAIGN_COMMIT: the scheme the checkpoints began with, whose"
+        echo "neighbour rebuild carried a pair's spring over unchanged when it swapped the pair's particles (fixed since;"
+        echo "about 0.15 % of the carried pairs per rebuild of this drum)"
+    } >"$out/results.txt.tmp" && mv -f "$out/results.txt.tmp" "$out/results.txt"
     ;;
 pause | cont | stop)
     sig=STOP
@@ -140,7 +160,7 @@ pause | cont | stop)
     done
     ;;
 *)
-    echo "usage: $0 start|status|report|pause|cont|stop" >&2
+    echo "usage: $0 build|start|status|report|pause|cont|stop" >&2
     exit 2
     ;;
 esac

@@ -518,6 +518,11 @@ impl StateReader<'_, '_> {
 }
 
 /// Per-contact history that can be stored in a checkpoint as a fixed number of `f64`.
+///
+/// A pair's history belongs to the pair's first particle i (the engine evaluates the pair
+/// with d = x_i − x_j, and a tangential spring is the integral of i's velocity relative to
+/// j); [`reversed`](Self::reversed) gives the same contact's history seen from j, which the
+/// neighbour list stores when a rebuild puts j first.
 pub trait HistoryData: Sized {
     /// Number of `f64` per contact.
     const LEN: usize;
@@ -525,6 +530,10 @@ pub trait HistoryData: Sized {
     fn store(&self, out: &mut Vec<f64>);
     /// Rebuilds a history from `LEN` values.
     fn load(values: &[f64]) -> Self;
+    /// The same contact's history seen from the other particle: a spring or any other
+    /// vector that is odd under the exchange of i and j changes sign; a scalar that is
+    /// not (an accumulated normal work, say) stays.
+    fn reversed(&self) -> Self;
 }
 
 impl HistoryData for Vec3 {
@@ -534,6 +543,10 @@ impl HistoryData for Vec3 {
     }
     fn load(v: &[f64]) -> Self {
         Vec3::new(v[0], v[1], v[2])
+    }
+    /// A spring: −s.
+    fn reversed(&self) -> Self {
+        -*self
     }
 }
 
@@ -548,12 +561,16 @@ impl<A: HistoryData, B: HistoryData> HistoryData for (A, B) {
     fn load(v: &[f64]) -> Self {
         (A::load(&v[..A::LEN]), B::load(&v[A::LEN..A::LEN + B::LEN]))
     }
+    fn reversed(&self) -> Self {
+        (self.0.reversed(), self.1.reversed())
+    }
 }
 
 impl HistoryData for () {
     const LEN: usize = 0;
     fn store(&self, _: &mut Vec<f64>) {}
     fn load(_: &[f64]) -> Self {}
+    fn reversed(&self) -> Self {}
 }
 
 #[cfg(test)]

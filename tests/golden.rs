@@ -10,6 +10,11 @@
 //! the `*_midpoint` tests record the default law ([`LinearSpringDashpot::table1`], with
 //! [`TangentialUpdate::Midpoint`]) since that change.
 //!
+//! Re-recorded (all but velocity Verlet's, whose rebuilds never reorder the particles) when
+//! a rebuild that swaps the order of a touching pair's particles began to hand the pair its
+//! spring from the new first particle's side (−s; it kept +s, reversing the tangential
+//! spring force of about 0.15 % of the carried pairs at each rebuild of the reference drum).
+//!
 //! The values hold for the native and the portable (x86-64) build alike: Rust never fuses a
 //! multiply and an add on its own, and every vector path has a scalar twin with the same bits.
 
@@ -68,17 +73,17 @@ fn capped() -> Drum<Capped> {
 
 #[test]
 fn adams_bashforth3_periodic() {
-    check("ab3 periodic", run(periodic(), AdamsBashforth3::new(), 1, STEPS), 0xab5159bcc9c63659);
+    check("ab3 periodic", run(periodic(), AdamsBashforth3::new(), 1, STEPS), 0x15760f7f9478caef);
 }
 
 #[test]
 fn adams_bashforth3_capped() {
-    check("ab3 capped", run(capped(), AdamsBashforth3::new(), 1, STEPS), 0x1d3eb8d550d6e14c);
+    check("ab3 capped", run(capped(), AdamsBashforth3::new(), 1, STEPS), 0x2325623410f02a02);
 }
 
 #[test]
 fn adams_bashforth3_periodic_on_a_two_thread_team() {
-    check("ab3 periodic, 2 threads", run(periodic(), AdamsBashforth3::new(), 2, STEPS), 0xab5159bcc9c63659);
+    check("ab3 periodic, 2 threads", run(periodic(), AdamsBashforth3::new(), 2, STEPS), 0x15760f7f9478caef);
 }
 
 #[test]
@@ -93,12 +98,12 @@ fn velocity_verlet_capped() {
 
 #[test]
 fn symplectic_euler_periodic() {
-    check("symplectic Euler periodic", run(periodic(), SymplecticEuler::new(), 1, STEPS), 0x051d3ef4ce0c1816);
+    check("symplectic Euler periodic", run(periodic(), SymplecticEuler::new(), 1, STEPS), 0xa1836c6858c7f0ac);
 }
 
 #[test]
 fn symplectic_euler_capped() {
-    check("symplectic Euler capped", run(capped(), SymplecticEuler::new(), 1, STEPS), 0x47f38253c9326eb1);
+    check("symplectic Euler capped", run(capped(), SymplecticEuler::new(), 1, STEPS), 0xf87198bf1694df1f);
 }
 
 /// The paper's scene itself: Table 1 (11 220 particles, AB3, dt = 1e-5 s), both ends.
@@ -113,12 +118,12 @@ where
 
 #[test]
 fn table1_periodic() {
-    check("table 1 periodic", table1::<Periodic>(explicit()), 0xfac4572d1159eddd);
+    check("table 1 periodic", table1::<Periodic>(explicit()), 0x0fb87f715d30665b);
 }
 
 #[test]
 fn table1_capped() {
-    check("table 1 capped", table1::<Capped>(explicit()), 0xf7180cfb32d35536);
+    check("table 1 capped", table1::<Capped>(explicit()), 0xd55f02e939f8bef2);
 }
 
 // The default law since the second-order tangential update (TangentialUpdate::Midpoint).
@@ -126,23 +131,23 @@ fn table1_capped() {
 #[test]
 fn adams_bashforth3_periodic_midpoint() {
     let got = run_with(LinearSpringDashpot::table1(), periodic(), AdamsBashforth3::new(), 1, STEPS);
-    check("ab3 periodic, midpoint", got, 0xfb2dbd791f645820);
+    check("ab3 periodic, midpoint", got, 0x4c0d2d0c30243a80);
 }
 
 #[test]
 fn adams_bashforth3_capped_midpoint() {
     let got = run_with(LinearSpringDashpot::table1(), capped(), AdamsBashforth3::new(), 1, STEPS);
-    check("ab3 capped, midpoint", got, 0xf0850b370ba24bea);
+    check("ab3 capped, midpoint", got, 0x6311ec59cb8911a0);
 }
 
 #[test]
 fn table1_periodic_midpoint() {
-    check("table 1 periodic, midpoint", table1::<Periodic>(LinearSpringDashpot::table1()), 0xd709023ba6e685dd);
+    check("table 1 periodic, midpoint", table1::<Periodic>(LinearSpringDashpot::table1()), 0x2c56ed8202435bd5);
 }
 
 #[test]
 fn table1_capped_midpoint() {
-    check("table 1 capped, midpoint", table1::<Capped>(LinearSpringDashpot::table1()), 0x1c5111dc360c47f7);
+    check("table 1 capped, midpoint", table1::<Capped>(LinearSpringDashpot::table1()), 0x7a4ab22b4b73445e);
 }
 
 #[test]

@@ -323,6 +323,7 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
             &mut self.pair_history,
             &mut self.pair_history_spare,
             previous,
+            |h: L::History| crate::checkpoint::HistoryData::reversed(&h),
         );
         self.plan_blocks(p.len());
     }

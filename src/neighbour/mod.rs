@@ -237,11 +237,14 @@ impl NeighbourList {
         radii: &[f64],
         history: &mut Vec<H>,
     ) {
-        self.rebuild_reordered(geometry, positions, unwrapped, radii, history, &mut Vec::new(), None)
+        // Without a reordering no pair changes its first particle: nothing is reversed.
+        self.rebuild_reordered(geometry, positions, unwrapped, radii, history, &mut Vec::new(), None, |h| h)
     }
 
     /// As [`Self::rebuild`], after the particles were reordered: `previous[i]` is the index
-    /// that particle `i` had when the list was last built. `spare` is storage for the history
+    /// that particle `i` had when the list was last built. A pair whose particles came out
+    /// in the other order (its first particle was its second) gets its history through
+    /// `reversed` (the same contact seen from the other side: a spring changes sign). `spare` is storage for the history
     /// kept from one rebuild to the next (the new history is built in it, and it receives the
     /// old one's), like the list's own spare rows: a rebuild then allocates nothing once the
     /// list has reached its size, which keeps the allocator's heap from fragmenting.
@@ -255,6 +258,7 @@ impl NeighbourList {
         history: &mut Vec<H>,
         spare: &mut Vec<H>,
         previous: Option<&[u32]>,
+        reversed: impl Fn(H) -> H + Sync,
     ) {
         let n = positions.len();
         let grid = self.sort_into_cells(geometry, positions, radii);
@@ -376,13 +380,16 @@ impl NeighbourList {
                     }
                 }
                 Some(prev) => {
-                    let (a, b) = (prev[i].min(prev[j as usize]), prev[i].max(prev[j as usize]));
+                    let (pi, pj) = (prev[i], prev[j as usize]);
+                    let (a, b) = (pi.min(pj), pi.max(pj));
                     if (a as usize) >= old_n {
                         return H::default();
                     }
                     let lo = old_row_start[a as usize] as usize;
                     let hi = old_row_start[a as usize + 1] as usize;
                     match old_second[lo..hi].binary_search(&b) {
+                        // The old pair was (j, i): its history is j's.
+                        Ok(o) if pi > pj => reversed(old_history[lo + o]),
                         Ok(o) => old_history[lo + o],
                         Err(_) => H::default(),
                     }

@@ -355,3 +355,34 @@ fn a_huge_container_gets_a_grid_within_the_cell_budget() {
     let total = g.dims.iter().try_fold(1usize, |a, &d| a.checked_mul(d));
     assert!(total.is_some_and(|t| (1..=1000).contains(&t)), "{:?}", g.dims);
 }
+
+#[test]
+fn a_reordered_pair_keeps_its_history_from_its_new_first_particle() {
+    // A cloud, its pairs each given a spring s(a, b) = (a, b, 1) from the first particle a's
+    // side; the particles reversed in order (the permutation a spatial sort can make) and
+    // the list rebuilt: every surviving pair has its first particle's view of the spring,
+    // that is −s when the old pair had the particles the other way round.
+    let g = Drum::periodic(0.02, 0.03, 0.0);
+    let (x, r) = random_cloud(&g, 400, 5, 0.02, 0.03);
+    let n = x.len();
+    let mut nl = NeighbourList::new(3e-4);
+    let mut hist: Vec<Vec3> = Vec::new();
+    nl.rebuild(&g, &x, &x, &r, &mut hist);
+    let spring = |a: u32, b: u32| vec3(f64::from(a), f64::from(b), 1.0);
+    let springs: Vec<Vec3> = nl.pairs().map(|(i, j)| spring(i, j)).collect();
+    hist.copy_from_slice(&springs);
+    // New index k holds old particle n − 1 − k.
+    let previous: Vec<u32> = (0..n as u32).rev().collect();
+    let xr: Vec<Vec3> = previous.iter().map(|&o| x[o as usize]).collect();
+    let rr: Vec<f64> = previous.iter().map(|&o| r[o as usize]).collect();
+    nl.rebuild_reordered(&g, &xr, &xr, &rr, &mut hist, &mut Vec::new(), Some(&previous), |h: Vec3| -h);
+    let mut reversed = 0;
+    for ((i, j), h) in nl.pairs().zip(&hist) {
+        let (pi, pj) = (previous[i as usize], previous[j as usize]);
+        // Every pair is reversed by this permutation.
+        assert!(pi > pj);
+        assert_eq!(*h, -spring(pj, pi), "pair ({i}, {j}), old ({pj}, {pi})");
+        reversed += 1;
+    }
+    assert!(reversed > 100, "{reversed} pairs");
+}
