@@ -252,6 +252,9 @@ where
         Some(dir) => {
             let every = (args.vtk_every / dt).round().max(1.0) as u64;
             let out = drumdem::vtk::VtkOutput::new(dir)?;
+            if root {
+                drumdem::vtk::write_drum(std::path::Path::new(dir).join("drum.vtp"), d.local().geometry(), 0.0)?;
+            }
             d.attach(every, out)?
         }
         None => None,

@@ -196,7 +196,9 @@ fn compare<E: Ends>(a: &Args, geometry: LifterDrum<E>) -> Result<(), Box<dyn std
         println!("| {} | {with:.3e} | {without:.3e} | {:.3} |", k + 1, with / without);
     }
     ratios.sort_by(f64::total_cmp);
-    println!("median throughput ratio, lifters / smooth: {:.3}", ratios[ratios.len() / 2]);
+    let k = ratios.len();
+    let median = if k % 2 == 1 { ratios[k / 2] } else { 0.5 * (ratios[k / 2 - 1] + ratios[k / 2]) };
+    println!("median throughput ratio, lifters / smooth: {median:.3}");
     Ok(())
 }
 

@@ -53,8 +53,13 @@ for rep in $(seq "$REPS"); do
   R[thr]="${R[thr]:-} $(rate "$work/thr.txt")"
   "${MPIRUN[@]}" -np 2 "$work/tp_mpi" --threads 1 --steps "$STEPS" --warm 2000 --state "$state" --hash >"$work/rk.txt"
   R[rk]="${R[rk]:-} $(rate "$work/rk.txt")"
-  echo "rep $rep: hashes $(grep 'state hash' "$work/thr.txt" | awk '{print $3}') (2 threads)" \
-    "$(grep 'state hash' "$work/rk.txt" | awk '{print $3}') (2 ranks)"
+  h_thr=$(grep 'state hash' "$work/thr.txt" | awk '{print $3}')
+  h_rk=$(grep 'state hash' "$work/rk.txt" | awk '{print $3}')
+  echo "rep $rep: hashes $h_thr (2 threads) $h_rk (2 ranks)"
+  if [ -z "$h_thr" ] || [ "$h_thr" != "$h_rk" ]; then
+    echo "the state hashes of 2 threads and 2 ranks differ: the ranks did not reproduce one process" >&2
+    exit 1
+  fi
   grep '^rank' "$work/rk.txt" | sed 's/^/  /'
 done
 echo "machine: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | xargs)"

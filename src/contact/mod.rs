@@ -224,6 +224,10 @@ impl CollisionScale {
 /// ```
 pub trait ContactLaw: Clone + Send + Sync + std::fmt::Debug + 'static {
     /// State carried by one contact from step to step (the tangential spring, or `()`).
+    /// A pair's history is its first particle's (the law sees the contact from i, with
+    /// `Kinematics::normal` pointing from j to i); a history of your own implements
+    /// [`HistoryData`](crate::checkpoint::HistoryData), whose `reversed` gives the same
+    /// contact seen from j (a neighbour rebuild that reorders the particles needs it).
     type History: Copy + Default + PartialEq + Send + Sync + std::fmt::Debug + crate::checkpoint::HistoryData + 'static;
 
     /// Whether the law reads [`Kinematics::ids`]. When false (the default) the engine does
