@@ -469,7 +469,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             m,
             d_conf.map_or("n/a (no fit inside 1e-9 to 1e-3 m²/s)".into(), |d| format!("{d:.3e} m²/s")),
             m / 3.0,
-            early.map_or("n/a".into(), |d| format!("{:.3e} ± {:.1e} m²/s ({} origins)", d.d, d.se, d.origins)),
+            early.map_or("n/a".into(), |d| format!("{} ({} origins)", with_error(&d), d.origins)),
             wall(c),
         ));
     }
@@ -491,8 +491,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             last.corrected,
             last.msd / last.corrected,
             m / 3.0,
-            corr.map_or("n/a".into(), |d| format!("{:.3e} ± {:.1e} m²/s", d.d, d.se)),
-            raw.map_or("n/a".into(), |d| format!("{:.3e} ± {:.1e} m²/s", d.d, d.se)),
+            corr.map_or("n/a".into(), |d| with_error(&d)),
+            raw.map_or("n/a".into(), |d| with_error(&d)),
             v.map_or("n/a".into(), |v| format!("{v:.2e} m/s")),
             p.surface_speed.mean,
             p.surface_speed.p90,
@@ -595,4 +595,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     println!("wrote {}", o.dir.display());
     Ok(())
+}
+
+/// D ± se, the error marked when it is a lower bound (a single origin, or origins whose fit
+/// windows overlap: then the seeds' spread is the error).
+fn with_error(d: &drumdem::dispersion::Diffusion) -> String {
+    if d.se_is_lower_bound {
+        format!("{:.3e} m²/s (± {:.1e} from the origins, a lower bound: their windows overlap)", d.d, d.se)
+    } else {
+        format!("{:.3e} ± {:.1e} m²/s", d.d, d.se)
+    }
 }

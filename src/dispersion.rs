@@ -13,7 +13,8 @@
 //!   stated window ([`fit_line`], [`AxialSampler::diffusion`]); the standard error comes from
 //!   the spread of the per-origin slopes (samples within one origin are strongly correlated,
 //!   so the regression's own error would be far too small). With a single origin the error
-//!   is the regression's and is marked as a lower bound;
+//!   is the regression's, and with origins whose windows overlap it is their spread, which
+//!   is too small as well: both are marked as a lower bound;
 //! * for a pulse between reflecting end plates, the confined-diffusion solution
 //!   ([`confined_msd`], [`fit_confined`]), which the early-time linear fit cannot follow once
 //!   the pulse feels the plates;
@@ -123,7 +124,10 @@ pub struct Diffusion {
     pub t_end: f64,
     /// Number of time origins averaged.
     pub origins: usize,
-    /// True when `se` is the regression error of a single origin (a lower bound).
+    /// True when `se` is a lower bound: the regression error of a single origin, or the
+    /// spread of origins whose fit windows overlap (their slopes share one trajectory, so
+    /// they scatter less than independent runs would: 4× less at 3 s spacing and a 38 s
+    /// window). Independent runs (seeds) then give the error.
     pub se_is_lower_bound: bool,
 }
 
@@ -253,7 +257,9 @@ impl AxialSampler {
 
     /// D_ax = slope / 2 of the drift-corrected variance (`corrected = true`, Eq. 4) or of the
     /// MSD (Eq. 3) over lags in `[lo, hi]` (s), averaged over the origins that cover the
-    /// window; the error is the standard error of the per-origin values.
+    /// window; the error is the standard error of the per-origin values, flagged as a lower
+    /// bound ([`Diffusion::se_is_lower_bound`]) when origins closer than `hi − lo` make their
+    /// windows overlap.
     ///
     /// `None` when no particle is tracked (a pulse band that held none at the first
     /// sample) or no origin's series covers the window.
@@ -262,13 +268,15 @@ impl AxialSampler {
             return None;
         }
         let pick = |s: &Sample| if corrected { s.corrected } else { s.msd };
-        let per: Vec<f64> = self
-            .origins
-            .iter()
-            .filter(|o| o.series.last().is_some_and(|s| s.t >= hi))
-            .filter_map(|o| fit_line(o.series.iter().map(|s| (s.t, pick(s))), lo, hi))
-            .map(|f| 0.5 * f.slope)
-            .collect();
+        let (mut per, mut starts) = (Vec::new(), Vec::new());
+        for o in self.origins.iter().filter(|o| o.series.last().is_some_and(|s| s.t >= hi)) {
+            if let Some(f) = fit_line(o.series.iter().map(|s| (s.t, pick(s))), lo, hi) {
+                per.push(0.5 * f.slope);
+                starts.push(o.t0);
+            }
+        }
+        // Windows [t0 + lo, t0 + hi] of consecutive origins overlap when closer than hi − lo.
+        let overlapping = starts.windows(2).any(|w| w[1] - w[0] < (hi - lo) * (1.0 - 1e-9));
         match per.len() {
             0 => None,
             1 => {
@@ -292,7 +300,7 @@ impl AxialSampler {
                     t_start: lo,
                     t_end: hi,
                     origins: k,
-                    se_is_lower_bound: false,
+                    se_is_lower_bound: overlapping,
                 })
             }
         }

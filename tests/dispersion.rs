@@ -48,15 +48,16 @@ fn walk(
 
 #[test]
 fn independent_walks_recover_d_with_a_sound_error() {
+    // Origins 10 s apart and a 10 s window: the windows do not overlap.
     let mut s = AxialSampler::new(Tracked::All, 100, 8);
     walk(&mut s, 2000, 1000, 0.1, D, 0.0, None, 1);
-    let fit = s.diffusion(true, 0.0, 20.0).unwrap();
+    let fit = s.diffusion(true, 0.0, 10.0).unwrap();
     println!("D = {:.4e} ± {:.2e} from {} origins (true {D:e})", fit.d, fit.se, fit.origins);
     assert!(fit.origins >= 8 && !fit.se_is_lower_bound);
     assert!((fit.d - D).abs() < 3.0 * fit.se + 0.01 * D, "{fit:?}");
     assert!(fit.se < 0.05 * D);
     // Without drift the raw MSD gives the same D.
-    let raw = s.diffusion(false, 0.0, 20.0).unwrap();
+    let raw = s.diffusion(false, 0.0, 10.0).unwrap();
     assert!((raw.d - fit.d).abs() < 0.02 * D);
     // A single origin reports its regression error, flagged as a lower bound.
     let one = AxialSampler::new(Tracked::All, 1000, 1);
@@ -64,6 +65,37 @@ fn independent_walks_recover_d_with_a_sound_error() {
     walk(&mut one, 2000, 1000, 0.1, D, 0.0, None, 2);
     let f1 = one.diffusion(true, 0.0, 100.0).unwrap();
     assert!(f1.se_is_lower_bound && (f1.d - D).abs() < 0.1 * D, "{f1:?}");
+}
+
+/// The error bar against the scatter of independent replicas: sound (within the sampling
+/// of 40 replicas) when the origins' windows do not overlap, and flagged as a lower bound
+/// when they do, where it is several times too small.
+#[test]
+fn the_error_bar_matches_the_scatter_of_replicas_and_overlap_is_flagged() {
+    let replicas = |origin_every: usize, hi: f64| {
+        let (mut ds, mut ses, mut flagged) = (Vec::new(), Vec::new(), 0);
+        for seed in 0..40 {
+            let mut s = AxialSampler::new(Tracked::All, origin_every, 10);
+            walk(&mut s, 200, 600, 0.1, D, 0.0, None, 100 + seed);
+            let f = s.diffusion(true, 0.0, hi).unwrap();
+            ds.push(f.d);
+            ses.push(f.se);
+            flagged += usize::from(f.se_is_lower_bound);
+        }
+        let m = ds.iter().sum::<f64>() / ds.len() as f64;
+        let sd = (ds.iter().map(|d| (d - m).powi(2)).sum::<f64>() / (ds.len() as f64 - 1.0)).sqrt();
+        let se = ses.iter().sum::<f64>() / ses.len() as f64;
+        (sd / se, flagged)
+    };
+    // 10 origins 5 s apart, 5 s windows: independent.
+    let (ratio, flagged) = replicas(50, 5.0);
+    println!("disjoint windows: replica sd / reported se = {ratio:.2}");
+    assert!((0.7..1.4).contains(&ratio) && flagged == 0, "{ratio} {flagged}");
+    // 10 origins 0.5 s apart, 5 s windows (the campaign's kind of spacing): flagged, and the
+    // origins' spread understates the replicas' scatter.
+    let (ratio, flagged) = replicas(5, 5.0);
+    println!("overlapping windows: replica sd / reported se = {ratio:.2}");
+    assert!(ratio > 2.0 && flagged == 40, "{ratio} {flagged}");
 }
 
 #[test]

@@ -145,7 +145,7 @@ fn elastic_plastic_rolling_decelerates_at_five_sevenths_mu_r_g_and_stops() {
 
 #[test]
 fn undamped_elastic_plastic_rolling_stops_into_a_bounded_elastic_rocking() {
-    // LIGGGHTS' epsd2 has no rolling damping: at the stop the rolling spring, loaded to
+    // Without rolling damping (epsd without its dashpot): at the stop the rolling spring, loaded to
     // μ_r R F_n, rocks the sphere about its resting point with amplitude R θ, θ = μ_r R m g /
     // k_r, k_r = 2.25 k_n μ_r² R² (about 3e-6 m here): bounded, and it never rolls back
     // further.
@@ -153,7 +153,7 @@ fn undamped_elastic_plastic_rolling_stops_into_a_bounded_elastic_rocking() {
     let a = 5.0 / 7.0 * mu_r * G;
     let samples = roll(ElasticPlasticRolling::new(LinearSpringDashpot::table1(), mu_r), 1.6 * V0 / a);
     // Swinging from +θ to −θ about the unloaded position: at most 2 R θ back.
-    check_rolling_stop(&samples, mu_r, 2.1 * R * elastic_angle(mu_r), f64::INFINITY, "epsd2, linear law");
+    check_rolling_stop(&samples, mu_r, 2.1 * R * elastic_angle(mu_r), f64::INFINITY, "epsd undamped, linear law");
 }
 
 /// The rolling spring's elastic angle at full mobilisation on the floor, θ = μ_r R m g / k_r
@@ -295,4 +295,30 @@ proptest! {
         let scale = p.force_i.norm() * R + p.torque_i.norm() + p.torque_j.norm() + 1e-30;
         prop_assert!(l.norm() <= 1e-12 * scale, "angular momentum not conserved: {}", l);
     }
+}
+
+/// The rolling dashpot of `epsd` (Ai et al. 2011, LIGGGHTS' rolling_model_epsd.h):
+/// C_r = 2 η_r √(I_r k_r) with I_r from each sphere's moment of inertia about the contact
+/// point, 7/5 m r² (it took 2/5 m r², the centre's, a dashpot √(2/7) as strong).
+#[test]
+fn the_rolling_dashpot_uses_the_inertia_about_the_contact_point() {
+    let m = 2500.0 * 4.0 / 3.0 * std::f64::consts::PI * R.powi(3);
+    let (eta_r, mu_r, w) = (0.5, 0.1, 10.0);
+    let base = LinearSpringDashpot::table1();
+    let law = ElasticPlasticRolling::new(base, mu_r).with_damping_ratio(eta_r);
+    let overlap = 1e-5;
+    // Equal spheres spinning oppositely about an axis in the tangent plane: no slip at the
+    // contact (no tangential force), relative rolling velocity 2w.
+    let axis = vec3(0.0, 0.0, 1.0);
+    let a = body(vec3(R - 0.5 * overlap, 0.0, 0.0), Vec3::zeros(), axis * w);
+    let b = body(vec3(-R + 0.5 * overlap, 0.0, 0.0), Vec3::zeros(), -axis * w);
+    let dt = 1e-12; // the spring's part, k_r 2w dt, is 1e-9 of the dashpot's
+    let f = evaluate_pair(&law, &a, &b, &mut Default::default(), dt);
+    let r_eff = 0.5 * R;
+    let kr = 2.25 * base.kn * mu_r * mu_r * r_eff * r_eff;
+    let i_r = 1.0 / (2.0 / (1.4 * m * R * R));
+    let expect = -2.0 * eta_r * (i_r * kr).sqrt() * 2.0 * w;
+    println!("rolling torque on i {:e} N m, expected {expect:e}", f.torque_i.z);
+    assert!((f.torque_i.z / expect - 1.0).abs() < 1e-6, "torque {:?}, expected {expect:e} about z", f.torque_i);
+    assert!(f.force_i.y.abs() < 1e-12 && f.force_i.z.abs() < 1e-12, "no tangential force: {:?}", f.force_i);
 }

@@ -26,6 +26,15 @@ fn inverse_inertia(k: &Kinematics) -> f64 {
     inv(k.masses[0], k.radii[0]) + inv(k.masses[1], k.radii[1])
 }
 
+/// 1/I_r of the rolling dashpot: each sphere's moment of inertia about the contact point,
+/// I + m r² = 7/5 m r² (Ai et al. 2011; LIGGGHTS' `epsd`), a wall adding nothing,
+/// 1/(kg m²).
+#[inline(always)]
+fn inverse_rolling_inertia(k: &Kinematics) -> f64 {
+    let inv = |m: f64, r: f64| if m.is_finite() { 1.0 / (1.4 * m * r * r) } else { 0.0 };
+    inv(k.masses[0], k.radii[0]) + inv(k.masses[1], k.radii[1])
+}
+
 fn check_mu_r(mu_r: f64) -> Result<()> {
     if !(mu_r.is_finite() && mu_r >= 0.0) {
         return Err(Error::OutOfRange { name: "rolling friction coefficient mu_r", value: mu_r, range: "[0, inf)" });
@@ -34,7 +43,9 @@ fn check_mu_r(mu_r: f64) -> Result<()> {
 }
 
 /// Constant directional torque (LIGGGHTS `rolling_friction cdt`): a torque of magnitude
-/// μ_r R* F_n against the relative rolling velocity, added to the law `L`.
+/// μ_r R* F_n against the relative rolling velocity, added to the law `L`. F_n is the law's
+/// whole normal force, damping included (LIGGGHTS takes its elastic part k_n δ: the two
+/// differ only while the overlap changes, by the normal dashpot's share).
 ///
 /// A constant torque reverses with the rolling velocity, so near rest a plain implementation
 /// chatters (the torque flips sign every step) and creeps. Here the torque is also limited to
@@ -122,15 +133,21 @@ impl<L: ContactLaw> ContactLaw for ConstantRollingTorque<L> {
     }
 }
 
-/// Elastic–plastic spring–dashpot rolling resistance (LIGGGHTS `rolling_friction epsd2`, and
-/// with a damping ratio, `epsd`), added to the law `L`.
+/// Elastic–plastic spring–dashpot rolling resistance (LIGGGHTS `rolling_friction epsd`,
+/// Ai et al. 2011), added to the law `L`; undamped unless a damping ratio is given.
 ///
 /// A rolling spring **M**_r kept per contact: each step it is rotated into the tangent plane
 /// and advanced by −k_r **ω**_r dt, with k_r = 2.25 k_n μ_r² R*² (k_n the law's normal
 /// stiffness, [`ContactLaw::normal_stiffness`]), then limited to |**M**_r| ≤ μ_r R* F_n (full
 /// mobilisation: the spring stays at the limit, plastic rolling). Below the limit a viscous
-/// torque −C_r **ω**_r, C_r = 2 η_r √(I_r k_r) with 1/I_r = 1/I_i + 1/I_j, is added when
-/// `damping_ratio` η_r > 0 (`epsd`; LIGGGHTS' `epsd2` has none: η_r = 0, the default).
+/// torque −C_r **ω**_r, C_r = 2 η_r √(I_r k_r), is added when `damping_ratio` η_r > 0, with
+/// I_r the spheres' moments of inertia about the contact point, 1/I_r = 1/(7/5 m_i r_i²) +
+/// 1/(7/5 m_j r_j²) (a wall adds nothing), as LIGGGHTS' `epsd` takes it.
+///
+/// This is not LIGGGHTS' `epsd2`, whose rolling spring is k_r = k_t R*² (the tangential
+/// stiffness) and which has no dashpot: with η_r = 0 (the default) this model is `epsd`
+/// without its dashpot, whose spring is μ_r² 2.25 k_n / k_t times `epsd2`'s (1/22 for Table 1
+/// and μ_r = 0.1).
 ///
 /// ```
 /// use drumdem::prelude::*;
@@ -152,17 +169,18 @@ pub struct ElasticPlasticRolling<L> {
     pub law: L,
     /// Rolling friction coefficient μ_r (dimensionless, ≥ 0).
     pub mu_r: f64,
-    /// Rolling damping ratio η_r, in [0, 1) (0: LIGGGHTS' `epsd2`).
+    /// Rolling damping ratio η_r, in [0, 1) (0: no rolling dashpot).
     pub damping_ratio: f64,
 }
 
 impl<L: ContactLaw> ElasticPlasticRolling<L> {
-    /// `law` with rolling friction coefficient `mu_r`, no rolling damping (`epsd2`).
+    /// `law` with rolling friction coefficient `mu_r`, no rolling damping.
     pub fn new(law: L, mu_r: f64) -> Self {
         ElasticPlasticRolling { law, mu_r, damping_ratio: 0.0 }
     }
 
-    /// The same model with rolling damping ratio `eta_r` (`epsd`).
+    /// The same model with rolling damping ratio `eta_r` (LIGGGHTS' `epsd` with
+    /// `coefficientRollingViscousDamping` η_r).
     pub fn with_damping_ratio(mut self, eta_r: f64) -> Self {
         self.damping_ratio = eta_r;
         self
@@ -198,7 +216,7 @@ impl<L: ContactLaw> ContactLaw for ElasticPlasticRolling<L> {
         } else {
             history.1 = spring;
             if self.damping_ratio > 0.0 {
-                let cr = 2.0 * self.damping_ratio * (kr / inverse_inertia(k)).sqrt();
+                let cr = 2.0 * self.damping_ratio * (kr / inverse_rolling_inertia(k)).sqrt();
                 spring - wr * cr
             } else {
                 spring
