@@ -931,7 +931,9 @@ impl Halo {
         let mut old_local: Vec<u32> = stay.clone();
         let mut wall: Vec<L::History> = rows(&sim.engine.wall_history, &stay, slots);
         let mut istate: Vec<f64> = rows(&state, &stay, k);
-        let mut springs: HashMap<(u32, u32), L::History> = HashMap::new();
+        // By the pair's ids (smaller first): the spring and the id of the particle it belongs
+        // to (the old list's first particle of the pair).
+        let mut springs: HashMap<(u32, u32), (L::History, u32)> = HashMap::new();
         // (id, old local index), sorted by id: the old index of a particle by its id.
         let mut by_id: Vec<(u32, u32)> = sim.particles.ids.iter().enumerate().map(|(i, &id)| (id, i as u32)).collect();
         by_id.sort_unstable();
@@ -956,7 +958,7 @@ impl Halo {
             let h = r.f64s(Some(a.len() * hl), "springs")?;
             for (s, (&a, &b)) in a.iter().zip(&b).enumerate() {
                 let spring = if hl == 0 { L::History::default() } else { L::History::load(&h[s * hl..(s + 1) * hl]) };
-                springs.insert((a.min(b), a.max(b)), spring);
+                springs.insert((a.min(b), a.max(b)), (spring, a));
             }
             r.done()?;
             self.stats.migrated_in += m as u64;
@@ -1066,7 +1068,12 @@ impl Halo {
         for (q, (i, j)) in nl.pairs().enumerate() {
             if !(was_owned[i as usize] || was_owned[j as usize]) {
                 let (a, b) = (ids[i as usize], ids[j as usize]);
-                sim.engine.pair_history[q] = springs.get(&(a.min(b), a.max(b))).copied().unwrap_or_default();
+                // The spring is its old first particle's: seen from i, reversed if that was j.
+                sim.engine.pair_history[q] = match springs.get(&(a.min(b), a.max(b))) {
+                    Some(&(h, first)) if first == a => h,
+                    Some(&(h, _)) => h.reversed(),
+                    None => L::History::default(),
+                };
             }
         }
         Ok(())
