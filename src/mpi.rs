@@ -544,19 +544,14 @@ impl Halo {
     ) -> Result<Vec<Vec<T>>> {
         let fits = send.iter().all(|b| i32::try_from(b.len()).is_ok());
         let too_big = || distributed("a message of more than 2^31 items");
+        // A rank whose message would not fit sends −1 to every rank in the count exchange,
+        // so that all of them refuse together instead of waiting in the next collective.
+        let counts: Vec<i32> = if fits { send.iter().map(|b| b.len() as i32).collect() } else { vec![-1; self.size] };
         let rcounts = match expect {
             // Counts agreed at the last count exchange: the messages have those sizes.
-            Some(e) => {
-                if !fits {
-                    return Err(too_big());
-                }
-                e.to_vec()
-            }
+            Some(_) if !fits => return Err(too_big()),
+            Some(e) => e.to_vec(),
             None => {
-                // A rank whose message would not fit sends −1 to every rank, so that all of
-                // them refuse together instead of waiting in the next collective.
-                let counts: Vec<i32> =
-                    if fits { send.iter().map(|b| b.len() as i32).collect() } else { vec![-1; self.size] };
                 let mut r = vec![0i32; self.size];
                 self.comm().all_to_all_into(&counts[..], &mut r[..]);
                 if !fits || r.iter().any(|&c| c < 0) {
@@ -565,7 +560,6 @@ impl Halo {
                 r
             }
         };
-        let counts: Vec<i32> = send.iter().map(|b| b.len() as i32).collect();
         let (sd, rd) = (displacements(&counts), displacements(&rcounts));
         // Never an empty buffer (MPI refuses some pointers of empty slices); the counts say
         // what is sent.
@@ -598,11 +592,8 @@ impl Halo {
         let mut lens = vec![0u64; self.size];
         root.gather_into_root(&len, &mut lens[..]);
         let mut parts = Vec::with_capacity(self.size);
-        for (q, &l) in lens.iter().enumerate() {
-            if q == 0 {
-                parts.push(bytes.clone());
-                continue;
-            }
+        parts.push(bytes);
+        for (q, &l) in lens.iter().enumerate().skip(1) {
             let mut part = vec![0u8; l as usize];
             let from = self.comm().process_at_rank(q as i32);
             for piece in part.chunks_mut(PIECE) {

@@ -13,6 +13,19 @@ fn v3(r: f64) -> impl Strategy<Value = Vec3> {
     (-r..r, -r..r, -r..r).prop_map(|(x, y, z)| vec3(x, y, z))
 }
 
+/// Table 1's law with the drawn damping ratios, friction and tangential update.
+fn drawn_law(eta_n: f64, eta_t: f64, mu: f64, explicit: bool) -> LinearSpringDashpot {
+    let tangential = if explicit { TangentialUpdate::Explicit } else { TangentialUpdate::Midpoint };
+    LinearSpringDashpot { eta_n, eta_t, mu, ..LinearSpringDashpot::table1() }.with_tangential(tangential)
+}
+
+/// Kinetic energy before and after 2 000 steps of `sim`.
+fn energy_over_2000_steps<G: Geometry>(sim: &mut Simulation<LinearSpringDashpot, G>) -> (f64, f64) {
+    let e0 = sim.particles().kinetic_energy();
+    sim.run_steps(2000).unwrap();
+    (e0, sim.particles().kinetic_energy())
+}
+
 /// Two touching (or nearly touching) spheres with random kinematics and history.
 fn pair_state() -> impl Strategy<Value = (Body, Body, Vec3)> {
     (
@@ -152,8 +165,7 @@ proptest! {
         let xi = n * (ri + rj + gap) * 0.5;
         let xj = -xi;
         let rel = -n * speed + t * (2.0 * offset * speed);
-        let tangential = if explicit { TangentialUpdate::Explicit } else { TangentialUpdate::Midpoint };
-        let law = LinearSpringDashpot { eta_n, eta_t, mu, ..LinearSpringDashpot::table1() }.with_tangential(tangential);
+        let law = drawn_law(eta_n, eta_t, mu, explicit);
         let mut sim = SimulationBuilder::new()
             .law(law)
             .gravity(Vec3::zeros())
@@ -163,9 +175,7 @@ proptest! {
             .add_particle(ParticleInit::at_rest(xj, rj).with_velocity(-rel * 0.5).with_angular_velocity(wj))
             .build()
             .unwrap();
-        let e0 = sim.particles().kinetic_energy();
-        sim.run_steps(2000).unwrap();
-        let e1 = sim.particles().kinetic_energy();
+        let (e0, e1) = energy_over_2000_steps(&mut sim);
         prop_assert!(e1 <= e0 * (1.0 + 1e-9), "KE grew from {} to {}", e0, e1);
         // The contact happened (a dashpot or friction took energy, unless the law has
         // neither) and is over.
@@ -190,8 +200,7 @@ proptest! {
         // 69° off the radius (the tangential part along the axis and around), spinning. Its
         // kinetic energy after the contact is never above its value before.
         let r = 1.5e-3;
-        let tangential = if explicit { TangentialUpdate::Explicit } else { TangentialUpdate::Midpoint };
-        let law = LinearSpringDashpot { eta_n, eta_t, mu, ..LinearSpringDashpot::table1() }.with_tangential(tangential);
+        let law = drawn_law(eta_n, eta_t, mu, explicit);
         let v = vec3(angle.cos(), 0.6 * angle.sin(), 0.8 * angle.sin()) * speed;
         let mut sim = SimulationBuilder::new()
             .geometry(Drum::capped(0.05, 0.152, 0.0))
@@ -202,9 +211,7 @@ proptest! {
             .add_particle(ParticleInit::at_rest(vec3(0.05 - r - 2e-5, 0.0, 0.076), r).with_velocity(v).with_angular_velocity(w))
             .build()
             .unwrap();
-        let e0 = sim.particles().kinetic_energy();
-        sim.run_steps(2000).unwrap();
-        let e1 = sim.particles().kinetic_energy();
+        let (e0, e1) = energy_over_2000_steps(&mut sim);
         prop_assert!(e1 <= e0 * (1.0 + 1e-9), "KE grew from {} to {}", e0, e1);
         let x = sim.particles().positions()[0];
         prop_assert!((x.x * x.x + x.y * x.y).sqrt() < 0.05 - r, "still touching the shell after 2 ms");

@@ -54,23 +54,33 @@ fn roll<L: ContactLaw>(law: L, seconds: f64) -> Vec<(f64, f64, f64)> {
                 .with_radii(R, f64::INFINITY)
                 .with_masses(m, f64::INFINITY),
         );
+    let sphere = ParticleInit::at_rest(vec3(0.0, R - overlap, 0.0), R)
+        .with_velocity(vec3(V0, 0.0, 0.0))
+        .with_angular_velocity(vec3(0.0, 0.0, -V0 / R));
+    on_the_floor(law, sphere, seconds, |p| (p.positions()[0].x, p.velocities()[0].x))
+}
+
+/// Runs one sphere `sphere` on the floor under `law` and gravity for `seconds`, recording
+/// (t, `read`) every step.
+fn on_the_floor<L: ContactLaw>(
+    law: L,
+    sphere: ParticleInit,
+    seconds: f64,
+    read: impl Fn(&Particles) -> (f64, f64),
+) -> Vec<(f64, f64, f64)> {
     let mut sim = SimulationBuilder::new()
         .geometry(Floor)
         .law(law)
         .gravity(vec3(0.0, -G, 0.0))
-        .add_particle(
-            ParticleInit::at_rest(vec3(0.0, R - overlap, 0.0), R)
-                .with_velocity(vec3(V0, 0.0, 0.0))
-                .with_angular_velocity(vec3(0.0, 0.0, -V0 / R)),
-        )
+        .add_particle(sphere)
         .threads(1)
         .build()
         .unwrap();
     let mut out = Vec::new();
     while sim.time() < seconds {
         sim.step().unwrap();
-        let p = sim.particles();
-        out.push((sim.time(), p.positions()[0].x, p.velocities()[0].x));
+        let (a, b) = read(sim.particles());
+        out.push((sim.time(), a, b));
     }
     out
 }
@@ -183,21 +193,8 @@ fn slide<L: ContactLaw>(law: L, seconds: f64) -> Vec<(f64, f64, f64)> {
         if force(mid) < m * G { lo = mid } else { hi = mid }
     }
     let overlap = 0.5 * (lo + hi);
-    let mut sim = SimulationBuilder::new()
-        .geometry(Floor)
-        .law(law)
-        .gravity(vec3(0.0, -G, 0.0))
-        .add_particle(ParticleInit::at_rest(vec3(0.0, R - overlap, 0.0), R).with_velocity(vec3(V0, 0.0, 0.0)))
-        .threads(1)
-        .build()
-        .unwrap();
-    let mut out = Vec::new();
-    while sim.time() < seconds {
-        sim.step().unwrap();
-        let p = sim.particles();
-        out.push((sim.time(), p.velocities()[0].x, p.angular_velocities()[0].z));
-    }
-    out
+    let sphere = ParticleInit::at_rest(vec3(0.0, R - overlap, 0.0), R).with_velocity(vec3(V0, 0.0, 0.0));
+    on_the_floor(law, sphere, seconds, |p| (p.velocities()[0].x, p.angular_velocities()[0].z))
 }
 
 /// Sliding friction μ m g decelerates the sphere at μ g and spins it up at 5 μ g / (2 R)

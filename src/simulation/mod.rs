@@ -207,10 +207,18 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
     /// refused before any step is taken.
     pub fn run_for(&mut self, seconds: f64) -> Result<()> {
         check_finite("run duration (s)", seconds)?;
+        let n = self.steps_in("run duration (s)", seconds)?;
+        self.run_steps(n)
+    }
+
+    /// The steps of dt in a finite duration `seconds`, refused ([`Error::OutOfLimit`],
+    /// naming `name`) when negative or more than [`MAX_STEPS`] (a float cast would saturate
+    /// to u64::MAX steps: a run that never returns).
+    fn steps_in(&self, name: &'static str, seconds: f64) -> Result<u64> {
         let n = (seconds / self.engine.dt).round();
         if seconds < 0.0 || !(0.0..=MAX_STEPS as f64).contains(&n) {
             return Err(Error::OutOfLimit {
-                name: "run duration (s)",
+                name,
                 value: seconds,
                 range: format!(
                     "[0, {:.3e}] s (at most 2^53 steps of dt = {} s)",
@@ -219,7 +227,7 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
                 ),
             });
         }
-        self.run_steps(n as u64)
+        Ok(n as u64)
     }
 
     /// Runs until the bed has settled: until the kinetic energy per unit mass (translational
@@ -240,21 +248,10 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
         }
         // As `run_for`: a limit beyond 2^53 steps saturated to u64::MAX steps (a turning
         // drum never settles, so it never returned).
-        if (max_seconds / self.engine.dt).round() > MAX_STEPS as f64 {
-            return Err(Error::OutOfLimit {
-                name: "settling time limit (s)",
-                value: max_seconds,
-                range: format!(
-                    "[0, {:.3e}] s (at most 2^53 steps of dt = {} s)",
-                    MAX_STEPS as f64 * self.engine.dt,
-                    self.engine.dt
-                ),
-            });
-        }
+        let total = self.steps_in("settling time limit (s)", max_seconds)?;
         let start = self.time;
         let mass: f64 = self.particles().masses().iter().sum();
         let chunk = ((0.005 / self.engine.dt).round() as u64).max(1);
-        let total = (max_seconds / self.engine.dt).round() as u64;
         let mut taken = 0u64;
         loop {
             let n = chunk.min(total - taken);
