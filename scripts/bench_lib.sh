@@ -1,11 +1,28 @@
-# Shared by scripts/bench_scale.sh and scripts/bench_scale_liggghts.sh (sourced, not run).
+# Shared by the bench_*.sh scripts (sourced, not run).
 #
+# require_count NAME...: each named variable must hold a whole number of at least 1 (REPS=0
+# would otherwise print an empty table and a median of nothing); exits with a message.
+# temp_work: makes the work directory $work and removes it when the script exits, however it
+# exits (KEEP=1 keeps it and says where).
 # bench_binary: builds examples/throughput and copies it to $BIN (unless BUILD=0 and $BIN
 # exists), so rebuilding the crate during a measurement does not touch the binary timed.
 # warm_ckpt F SKIN WARM: the checkpoint of drum size F after WARM untimed steps from the
 # lattice with skin SKIN (m), in target/bench_scale/ (`throughput --warm-checkpoint` writes
 # it where absent and restores it where present).
 BENCH_DIR=target/bench_scale
+require_count() {
+    local name
+    for name in "$@"; do
+        if ! [[ ${!name} =~ ^[0-9]+$ ]] || ((10#${!name} < 1)); then
+            echo "$name must be a whole number of at least 1, got '${!name}'" >&2
+            exit 2
+        fi
+    done
+}
+temp_work() {
+    work=$(mktemp -d)
+    if [[ -n ${KEEP:-} ]]; then echo "work dir $work (kept)"; else trap 'rm -rf "$work"' EXIT; fi
+}
 BIN=${BIN:-target/bench/throughput}
 bench_binary() {
     if [[ ! -x $BIN || ${BUILD:-1} == 1 ]]; then

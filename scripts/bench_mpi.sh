@@ -21,12 +21,16 @@ cd "$(dirname "$0")/.."
 REPS=${REPS:-3}
 STEPS=${STEPS:-10000}
 LONG=${LONG:-1}
+[[ $LONG == 0 || $LONG == 1 ]] || { echo "LONG must be 0 or 1, got '$LONG'" >&2; exit 2; }
 LONG_WARM=${LONG_WARM:-3000}
 LONG_STEPS=${LONG_STEPS:-3000}
 N=11220
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
 MPIRUN=(mpirun --oversubscribe --bind-to none)
-work=$(mktemp -d)
+# shellcheck source=scripts/bench_lib.sh
+source scripts/bench_lib.sh
+require_count REPS STEPS LONG_WARM LONG_STEPS
+temp_work
 cp -r peers/. "$work/"
 chmod -R u+w "$work"
 state="$work/data/state_spun_pbc.data"
@@ -80,4 +84,3 @@ if [ "$LONG" = 1 ]; then
   echo "2 ranks: $(rate "$work/l2.txt") particle-steps/s, $(grep 'state hash' "$work/l2.txt")"
   grep -E '^rank|rebuilds per' "$work/l2.txt" | sed 's/^/  /'
 fi
-rm -rf "$work"

@@ -22,6 +22,8 @@ WARM=${WARM:-12000}
 STEPS=${STEPS:-3000}
 # shellcheck source=scripts/bench_lib.sh
 source scripts/bench_lib.sh
+require_count REPS THREADS WARM STEPS
+[[ -n ${SCALES// /} ]] || { echo "SCALES is empty" >&2; exit 2; }
 bench_binary
 scale() { echo "${1%%:*}"; }
 skin() { if [[ $1 == *:* ]]; then echo "${1#*:}"; else echo 3e-4; fi; }

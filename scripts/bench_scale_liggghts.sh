@@ -22,9 +22,9 @@ SETTLE=${SETTLE:-12000}
 command -v liggghts >/dev/null || { echo "liggghts not found: apt-get install -y liggghts" >&2; exit 1; }
 # shellcheck source=scripts/bench_lib.sh
 source scripts/bench_lib.sh
+require_count RANKS REPS WARM STEPS SETTLE
 bench_binary
-work=$(mktemp -d)
-[[ -n ${KEEP:-} ]] || trap 'rm -rf "$work"' EXIT; echo "work dir $work"
+temp_work
 cp -r peers/. "$work/"
 chmod -R u+w "$work"
 data="$work/data/state_F${F}.data"

@@ -30,7 +30,10 @@ if ! command -v liggghts >/dev/null; then
   echo "liggghts not found: apt-get install -y --no-install-recommends liggghts" >&2
   exit 1
 fi
-work=$(mktemp -d)
+# shellcheck source=scripts/bench_lib.sh
+source scripts/bench_lib.sh
+require_count REPS STEPS
+temp_work
 cp -r "$PEERS"/. "$work/"
 chmod -R u+w "$work"
 state="$work/data/state_spun_pbc.data"
@@ -85,4 +88,3 @@ for p in 1 2; do
 done
 lg1=$(median ${R[lg_1]}); dd1=$(median ${R[dd_1]}); dd2=$(median ${R[dd_2]})
 echo "drumdem 2 threads / 1 thread: $(python3 -c "print(f'{$dd2/$dd1:.2f}')")"
-rm -rf "$work"
