@@ -303,9 +303,5 @@ fn main() {
 /// Steps of `dt` in `seconds`, refused beyond the library's 2^53 steps (a float cast would
 /// saturate a huge duration to u64::MAX steps: a run that never ends).
 fn steps_in(seconds: f64, dt: f64) -> Result<u64, String> {
-    let n = (seconds / dt).round();
-    if n > drumdem::simulation::MAX_STEPS as f64 {
-        return Err(format!("--seconds {seconds:e}: more than 2^53 steps of dt = {dt:e} s"));
-    }
-    Ok(n as u64)
+    drumdem::simulation::steps_in(seconds, dt).map_err(|e| format!("--seconds: {e}"))
 }

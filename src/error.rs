@@ -29,7 +29,7 @@ use thiserror::Error;
 #[non_exhaustive]
 pub enum Error {
     /// A setting is NaN or infinite.
-    #[error("{name} must be finite, got {value}")]
+    #[error("{name} must be finite, got {}", num(*value))]
     NotFinite {
         /// Name of the setting.
         name: &'static str,
@@ -37,7 +37,7 @@ pub enum Error {
         value: f64,
     },
     /// A setting that must be strictly positive is not.
-    #[error("{name} must be > 0, got {value}")]
+    #[error("{name} must be > 0, got {}", num(*value))]
     NotPositive {
         /// Name of the setting.
         name: &'static str,
@@ -45,7 +45,7 @@ pub enum Error {
         value: f64,
     },
     /// A setting lies outside its allowed interval.
-    #[error("{name} = {value} is outside the allowed range {range}")]
+    #[error("{name} = {} is outside the allowed range {range}", num(*value))]
     OutOfRange {
         /// Name of the setting.
         name: &'static str,
@@ -56,7 +56,7 @@ pub enum Error {
     },
     /// A setting lies outside an allowed interval that depends on other settings (the
     /// interval is written out with their values).
-    #[error("{name} = {value} is outside the allowed range {range}")]
+    #[error("{name} = {} is outside the allowed range {range}", num(*value))]
     OutOfLimit {
         /// Name of the setting.
         name: &'static str,
@@ -67,7 +67,7 @@ pub enum Error {
     },
     /// A value of one particle given to the builder is invalid (radius, mass, position,
     /// velocity, ...).
-    #[error("particle {id}: {field} = {value} is outside the allowed range {range}")]
+    #[error("particle {id}: {field} = {} is outside the allowed range {range}", num(*value))]
     InvalidParticle {
         /// Particle id (explicit particles are numbered 0, 1, … in the order added).
         id: u32,
@@ -79,7 +79,7 @@ pub enum Error {
         range: String,
     },
     /// A value of one species ([`crate::particles::Species`]) is invalid.
-    #[error("species {species}: {field} = {value} is outside the allowed range {range}")]
+    #[error("species {species}: {field} = {} is outside the allowed range {range}", num(*value))]
     InvalidSpecies {
         /// The species, as `index "name"`.
         species: String,
@@ -92,7 +92,7 @@ pub enum Error {
     },
     /// A value of one species pair of a contact-law table ([`crate::contact::PairTable`]) or
     /// one material ([`crate::contact::Material`]) is invalid.
-    #[error("{pair}: {field} = {value} is outside the allowed range {range}")]
+    #[error("{pair}: {field} = {} is outside the allowed range {range}", num(*value))]
     InvalidPair {
         /// The pair (`species 0 – species 1`, `species 2 – wall`) or material.
         pair: String,
@@ -167,7 +167,7 @@ pub enum Error {
         steps_per_collision: u32,
     },
     /// The drum cannot hold a particle of the given size.
-    #[error("drum {what} = {drum} m is not larger than the largest particle diameter {diameter} m")]
+    #[error("drum {what} = {} m is not larger than the largest particle diameter {} m", num(*drum), num(*diameter))]
     DrumTooSmall {
         /// Which drum dimension (radius or length).
         what: &'static str,
@@ -179,8 +179,9 @@ pub enum Error {
     /// A periodic cell shorter than the neighbour-search cutoff would make a particle meet
     /// its own image.
     #[error(
-        "periodic length {length} m must be at least 2 × the search cutoff {cutoff} m \
-         (largest diameter + skin)"
+        "periodic length {} m must be at least 2 × the search cutoff {} m (largest diameter + skin)",
+        num(*length),
+        num(*cutoff)
     )]
     PeriodTooShort {
         /// Periodic length, m.
@@ -201,7 +202,7 @@ pub enum Error {
     /// The centre of a particle given explicitly lies outside the geometry. (A sphere whose
     /// centre is inside but which cuts a wall is accepted; if it cuts deeper than the
     /// overlap guard allows, the first step reports [`Error::ExcessiveOverlap`].)
-    #[error("particle {id} at ({x}, {y}, {z}) m lies outside the geometry")]
+    #[error("particle {id} at ({}, {}, {}) m lies outside the geometry", num(*x), num(*y), num(*z))]
     ParticleOutside {
         /// Particle id.
         id: u32,
@@ -281,7 +282,11 @@ pub enum Error {
         reason: String,
     },
     /// A value read from a checkpoint is invalid (a restore changes nothing then).
-    #[error("checkpoint refused: {}{field} = {value} is outside the allowed range {range}", particle_prefix(*id))]
+    #[error(
+        "checkpoint refused: {}{field} = {} is outside the allowed range {range}",
+        particle_prefix(*id),
+        num(*value)
+    )]
     CheckpointValue {
         /// The particle's id, for a per-particle value; `None` for the clock (step, time,
         /// shell angle).
@@ -340,6 +345,13 @@ fn file_prefix(path: Option<&Path>) -> String {
         Some(p) if !p.as_os_str().is_empty() => format!("{}: ", p.display()),
         _ => String::new(),
     }
+}
+
+/// A value as the messages print it: plain decimals in the usual range, exponent form for a
+/// huge or tiny one (`{}` writes 1e300 as 301 digits).
+fn num(v: f64) -> String {
+    let a = v.abs();
+    if v != 0.0 && a.is_finite() && !(1e-6..1e9).contains(&a) { format!("{v:e}") } else { format!("{v}") }
 }
 
 fn particle_prefix(id: Option<u32>) -> String {

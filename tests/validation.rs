@@ -147,7 +147,7 @@ fn bad_settings_are_refused_with_named_errors() {
         (
             "a billion periods out",
             drum().add_particle(ParticleInit::at_rest(vec3(0.0, 0.0, 1e9), 1.5e-3)).build().map(|_| ()),
-            "particle 0: axial position / period = 33333333333.33",
+            "particle 0: axial position / period = 3.33333333333",
         ),
         ("too many threads", drum().threads(30_000).build().map(|_| ()), "threads = 30000 is outside"),
     ];
@@ -224,4 +224,22 @@ fn scene_file_errors_name_the_key() {
         assert!(matches!(err, Error::SceneFile { .. }));
         assert!(err.to_string().contains(key), "{err}");
     }
+}
+
+#[test]
+fn huge_and_tiny_values_are_printed_in_exponent_form() {
+    // `{}` writes 1e300 as 301 digits; the messages switch to exponent form outside
+    // [1e-6, 1e9) and keep plain decimals inside it.
+    let mut sim = drum().build().unwrap();
+    let err = sim.run_for(1e300).unwrap_err().to_string();
+    assert!(err.starts_with("run duration (s) = 1e300 is outside the allowed range [0, "), "{err}");
+    assert!(err.len() < 120, "{err}");
+    assert_eq!(sim.steps(), 0);
+    let err = drum().density(-1e-12).build().map(|_| ()).unwrap_err().to_string();
+    assert!(err.contains("got -1e-12"), "{err}");
+    let err = drum().density(-2.5).build().map(|_| ()).unwrap_err().to_string();
+    assert!(err.contains("got -2.5"), "{err}");
+    assert_eq!(drumdem::simulation::steps_in(0.25, 1e-5).unwrap(), 25_000);
+    assert!(drumdem::simulation::steps_in(1.0, 0.0).is_err(), "dt = 0");
+    assert!(drumdem::simulation::steps_in(f64::NAN, 1e-5).is_err());
 }

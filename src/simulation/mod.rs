@@ -47,6 +47,39 @@ const MAX_THREADS: usize = 1024;
 /// restore refuse more.
 pub const MAX_STEPS: u64 = 1 << 53;
 
+/// The whole steps of `dt` (s) in a duration of `seconds` (s), rounded to the nearest, as
+/// [`Simulation::run_for`] takes them: for code that advances in chunks (a progress bar,
+/// output every so often) and must know the total first.
+///
+/// A negative, NaN or infinite duration, one of more than [`MAX_STEPS`] steps (a float
+/// cast would saturate to `u64::MAX` steps: a loop that never ends) or a `dt` that is not
+/// finite and > 0 is refused.
+///
+/// ```
+/// use drumdem::simulation::steps_in;
+/// assert_eq!(steps_in(0.5, 1e-5).unwrap(), 50_000);
+/// assert!(steps_in(1e300, 1e-5).is_err());
+/// assert!(steps_in(-1.0, 1e-5).is_err());
+/// ```
+pub fn steps_in(seconds: f64, dt: f64) -> Result<u64> {
+    steps_named("duration (s)", seconds, dt)
+}
+
+/// [`steps_in`] with the name the error gives the duration.
+fn steps_named(name: &'static str, seconds: f64, dt: f64) -> Result<u64> {
+    crate::error::check_positive("time step (s)", dt)?;
+    check_finite(name, seconds)?;
+    let n = (seconds / dt).round();
+    if seconds < 0.0 || !(0.0..=MAX_STEPS as f64).contains(&n) {
+        return Err(Error::OutOfLimit {
+            name,
+            value: seconds,
+            range: format!("[0, {:.3e}] s (at most 2^53 steps of dt = {} s)", MAX_STEPS as f64 * dt, dt),
+        });
+    }
+    Ok(n as u64)
+}
+
 /// Gravity of Table 1: 9.81 m/s² along −y, perpendicular to the drum axis.
 pub const TABLE1_GRAVITY: Vec3 = Vec3::new(0.0, -9.81, 0.0);
 
@@ -211,23 +244,8 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
         self.run_steps(n)
     }
 
-    /// The steps of dt in a finite duration `seconds`, refused ([`Error::OutOfLimit`],
-    /// naming `name`) when negative or more than [`MAX_STEPS`] (a float cast would saturate
-    /// to u64::MAX steps: a run that never returns).
     fn steps_in(&self, name: &'static str, seconds: f64) -> Result<u64> {
-        let n = (seconds / self.engine.dt).round();
-        if seconds < 0.0 || !(0.0..=MAX_STEPS as f64).contains(&n) {
-            return Err(Error::OutOfLimit {
-                name,
-                value: seconds,
-                range: format!(
-                    "[0, {:.3e}] s (at most 2^53 steps of dt = {} s)",
-                    MAX_STEPS as f64 * self.engine.dt,
-                    self.engine.dt
-                ),
-            });
-        }
-        Ok(n as u64)
+        steps_named(name, seconds, self.engine.dt)
     }
 
     /// Runs until the bed has settled: until the kinetic energy per unit mass (translational
