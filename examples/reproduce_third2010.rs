@@ -39,7 +39,7 @@ use std::time::Instant;
 use drumdem::contact::TangentialUpdate;
 use drumdem::dispersion::{
     AxialSampler, DriftIncrements, DriftWalk, Sample, Tracked, confined_msd, drift_increments, drift_sense,
-    fit_confined, fit_drift_walk, write_csv,
+    fit_confined, fit_drift_walk, fit_line, write_csv,
 };
 use drumdem::prelude::*;
 use drumdem::{Ends, Geometry, Observer};
@@ -96,6 +96,9 @@ struct SurfaceSpeed {
 
 struct Outcome {
     label: String,
+    /// Mean radius of the tracked particles, m (the capped pulse's centres stay this far
+    /// from the end plates, on average).
+    tracked_radius: f64,
     surface_speed: SurfaceSpeed,
     series: Vec<Sample>,
     sampler: AxialSampler,
@@ -179,11 +182,17 @@ where
     let sampler = sim.observer::<Measure>(id).expect("measure observer").sampler.clone();
     let series = sampler.origin_series(0).map(<[Sample]>::to_vec).unwrap_or_default();
     write_csv(dir.join("series.csv"), &series)?;
+    let tracked_radius = {
+        let p = sim.particles();
+        let ids = sampler.tracked_ids();
+        let sum: f64 = ids.iter().filter_map(|&id| p.index_of(id)).map(|i| p.radii()[i]).sum();
+        sum / ids.len().max(1) as f64
+    };
     let layer = drumdem::measure::surface_layer_speeds(sim.particles(), 0.1);
     let pct = |q: f64| layer.get(((layer.len() as f64 - 1.0) * q).round() as usize).copied().unwrap_or(0.0);
     let surface_speed =
         SurfaceSpeed { mean: layer.iter().sum::<f64>() / layer.len().max(1) as f64, p90: pct(0.9), max: pct(1.0) };
-    Ok(Outcome { label, surface_speed, series, sampler, wall: t0.elapsed().as_secs_f64() })
+    Ok(Outcome { label, tracked_radius, surface_speed, series, sampler, wall: t0.elapsed().as_secs_f64() })
 }
 
 /// A named line of (t, y) points in one colour.
@@ -340,16 +349,69 @@ fn drift_report(periodic: &[Outcome], d_ax: Option<f64>, dir: &Path) -> Result<S
         let p_paper = erfc(0.04 / (2.0 * var).sqrt());
         let inflation = |q: f64| 1.0 + q * var / (2.0 * d_ax * t);
         r.push_str(&format!(
-            "prediction at 300 s from D_bulk = {:.2e} m²/s: rms drift {:.1} mm; chance of |<dz>| >= 0.04 m (the paper's seed) {:.1e}; MSD / corrected variance expected {:.3}, 10–90 % range over seeds {:.3}–{:.3} (with D_ax = {d_ax:.3e})\n",
+            "prediction at 300 s from D_bulk = {:.2e} m²/s{}: rms drift {:.1} mm; chance of |<dz>| >= 0.04 m for one seed {:.1e}, for at least one of three {:.1e} (the paper saw it in one of its seeds); MSD / corrected variance expected {:.3}, 10–90 % range over seeds {:.3}–{:.3} (with the periodic seeds' corrected D_ax = {d_ax:.3e})\n",
             f.d(),
+            if f.tau_resolved {
+                " (the fit's own scatter for three 300 s runs of an OU drift is ±13–18 %, more for shorter runs: tests/dispersion.rs)"
+            } else {
+                " (the correlation time is not resolved by these windows: D_bulk is only a bound)"
+            },
             var.sqrt() * 1e3,
             p_paper,
+            1.0 - (1.0 - p_paper).powi(3),
             inflation(1.0),
             inflation(0.0158),
             inflation(2.706),
         ));
     }
     Ok(r)
+}
+
+/// Longest window of the capped pulse's straight-line fit, s (the plates lower the slope of
+/// the MSD by 0.1 % over 0–30 s, 4 % over 0–100 s, for D = 1.8e-6 m²/s).
+const LINEAR_WINDOW: f64 = 30.0;
+
+/// The capped pulse's confined-diffusion fit. A centre reflects a radius from each plate, so
+/// the centres diffuse in [r̄, L − r̄] (r̄ the pulse's mean radius): the pulse and the length
+/// in the fit are shifted and shortened by it. With the plates at 0 and L the fit comes out
+/// about 1.5 % lower (a synthetic check: points of D = 1.8e-6 in the shortened interval
+/// fitted so give 1.774e-6).
+struct CappedFit<'a> {
+    run: &'a Outcome,
+    points: Vec<(f64, f64)>,
+    /// The pulse and the interval its centres move in: (a, b, l), m.
+    geometry: (f64, f64, f64),
+    /// D over the whole measurement, m²/s.
+    d: Option<f64>,
+    /// D with the plates at 0 and L (the radius ignored), m²/s.
+    at_walls: Option<f64>,
+}
+
+impl<'a> CappedFit<'a> {
+    fn new(run: &'a Outcome, length: f64) -> Self {
+        let points: Vec<(f64, f64)> = run.series.iter().map(|s| (s.t, s.msd)).collect();
+        let r = run.tracked_radius;
+        let geometry = (PULSE.0 - r, PULSE.1 - r, length - 2.0 * r);
+        let at_walls = fit_confined(&points, PULSE.0, PULSE.1, length, 1e-9, 1e-3);
+        let mut f = CappedFit { run, points, geometry, d: None, at_walls };
+        f.d = f.fit_until(f64::INFINITY);
+        f
+    }
+
+    /// D from the points up to `hi` (s).
+    fn fit_until(&self, hi: f64) -> Option<f64> {
+        let p: Vec<(f64, f64)> = self.points.iter().copied().filter(|q| q.0 <= hi + 0.005).collect();
+        let (a, b, l) = self.geometry;
+        fit_confined(&p, a, b, l, 1e-9, 1e-3)
+    }
+
+    /// Half the slope of the confined solution with `d` over 0–`w` s, over `d`: what the
+    /// plates alone do to a straight-line fit of that window.
+    fn linear_bias(&self, d: f64, w: f64) -> Option<f64> {
+        let (a, b, l) = self.geometry;
+        let f = fit_line(self.points.iter().map(|&(t, _)| (t, confined_msd(d, t, a, b, l))), 0.0, w)?;
+        Some(0.5 * f.slope / d)
+    }
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -440,11 +502,23 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         TangentialUpdate::Explicit => "explicit (first order)",
         _ => "midpoint (second order)",
     };
+    let measured = |x: &Outcome| x.series.last().map_or(0.0, |s| s.t);
+    // Each run's measured length against the requested one: until every run has it, the
+    // report is interim and says so on its second line.
+    let runs: Vec<&Outcome> = capped.iter().chain(periodic.iter()).collect();
+    let complete = runs.iter().all(|x| measured(x) >= o.measure - 0.005);
     report.push_str(&format!(
-        "warm-up {} s, measurement {} s, dt 1e-5 s, 11 220 particles, tangential update {tangential}\n",
+        "warm-up {} s, measurement {} s requested, dt 1e-5 s, 11 220 particles, tangential update {tangential}\n",
         o.warm, o.measure
     ));
-    let measured = |x: &Outcome| x.series.last().map_or(0.0, |s| s.t);
+    report.push_str(&format!(
+        "{}: {}\n",
+        if complete { "complete" } else { "INTERIM (not every run has measured the requested length)" },
+        runs.iter()
+            .map(|x| format!("{} measured {:.2} of {} s", x.label, measured(x), o.measure))
+            .collect::<Vec<_>>()
+            .join(", ")
+    ));
     let wall = |x: &Outcome| {
         if o.report_only {
             "report from the checkpoint".to_string()
@@ -454,22 +528,35 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     };
     // The capped pulse's MSD and its confined-diffusion fit, for the report and Fig. 4.
     let length = Drum::<Capped>::table1().length;
-    let capped_fit = capped.as_ref().map(|c| {
-        let pts: Vec<(f64, f64)> = c.series.iter().map(|s| (s.t, s.msd)).collect();
-        let d = fit_confined(&pts, PULSE.0, PULSE.1, length, 1e-9, 1e-3);
-        (c, pts, d)
-    });
-    if let Some((c, _, d_conf)) = &capped_fit {
+    let capped_fit = capped.as_ref().map(|c| CappedFit::new(c, length));
+    if let Some(f) = &capped_fit {
+        let c = f.run;
         let m = measured(c);
-        let early = c.sampler.diffusion(false, 0.0, m / 3.0);
+        let d_text = |d: Option<f64>| {
+            d.map_or("n/a (no fit inside 1e-9 to 1e-3 m²/s)".to_string(), |d| format!("{d:.3e} m²/s"))
+        };
+        // Sub-windows of the whole, for how much the fit depends on its length.
+        let parts: Vec<String> = [100.0, 200.0]
+            .into_iter()
+            .filter(|&w| w < m - 1.0)
+            .map(|w| format!("0–{w:.0} s {}", d_text(f.fit_until(w))))
+            .collect();
+        // The linear fit over an early window, where the plates are barely felt yet (30 s at
+        // most: over 0–100 s they would lower its slope by 4 %).
+        let w = (m / 3.0).min(LINEAR_WINDOW);
+        let early = c.sampler.diffusion(false, 0.0, w);
+        let plate_bias = f.d.and_then(|d| f.linear_bias(d, w));
         report.push_str(&format!(
-            "{}: pulse of {} particles; D_ax (confined-diffusion fit, 0–{:.2} s) = {}; linear MSD fit 0–{:.2} s: {}; {}\n",
+            "{}: measured {m:.2} of {} s; pulse of {} particles, mean radius {:.3} mm; D_ax (confined-diffusion fit, 0–{m:.2} s, centres between plates at r̄ and L − r̄) = {}{}; with the plates at 0 and L instead {}; linear MSD fit 0–{w:.2} s: {}{}; {}\n",
             c.label,
+            o.measure,
             c.sampler.tracked_ids().len(),
-            m,
-            d_conf.map_or("n/a (no fit inside 1e-9 to 1e-3 m²/s)".into(), |d| format!("{d:.3e} m²/s")),
-            m / 3.0,
+            c.tracked_radius * 1e3,
+            d_text(f.d),
+            if parts.is_empty() { String::new() } else { format!(" (the same fit over {})", parts.join(", ")) },
+            d_text(f.at_walls),
             early.map_or("n/a".into(), |d| format!("{} ({} origins)", with_error(&d), d.origins)),
+            plate_bias.map_or(String::new(), |b| format!(" (the plates alone take {:+.1} % off a straight line over this window)", 100.0 * (b - 1.0))),
             wall(c),
         ));
     }
@@ -478,21 +565,29 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     for p in &periodic {
         let m = measured(p);
         let corr = p.sampler.diffusion(true, 0.0, m / 3.0);
+        // Origin 0's corrected variance over the whole measurement, as the paper fitted it.
+        let whole = fit_line(p.series.iter().map(|s| (s.t, s.corrected)), 0.0, m + 0.005);
         corrected.extend(corr.map(|d| d.d));
         let raw = p.sampler.diffusion(false, 0.0, m / 3.0);
         let last = p.series.last().copied().unwrap_or_default();
         let w = 4.0f64.min(m);
         let v = p.sampler.mean_velocity(m - w, m);
         report.push_str(&format!(
-            "{}: drift <dz>(end) = {:.3e} m; at the end MSD = {:.3e} m², corrected variance = {:.3e} m² (ratio {:.3}); D_ax corrected (0–{:.2} s) = {}; from raw MSD = {}; mean bed velocity over the last {w:.2} s = {}; surface layer (top 10 %) speed mean {:.3}, 90th percentile {:.3}, max {:.3} m/s; {}\n",
+            "{}: measured {m:.2} of {} s; drift <dz>(end) = {:.3e} m; at the end MSD = {:.3e} m², corrected variance = {:.3e} m² (ratio {:.3}); D_ax corrected (0–{:.2} s) = {}; from raw MSD = {}; corrected, origin 0 over the whole 0–{m:.2} s (the paper's fit) = {}; mean bed velocity over the last {w:.2} s = {}; surface layer (top 10 %) speed mean {:.3}, 90th percentile {:.3}, max {:.3} m/s; {}\n",
             p.label,
+            o.measure,
             last.mean,
             last.msd,
             last.corrected,
-            last.msd / last.corrected,
+            last.msd / last.corrected.max(f64::MIN_POSITIVE),
             m / 3.0,
             corr.map_or("n/a".into(), |d| with_error(&d)),
             raw.map_or("n/a".into(), |d| with_error(&d)),
+            whole.map_or("n/a".into(), |f| format!(
+                "{:.3e} m²/s (± {:.1e} from the regression, a lower bound: the samples are correlated)",
+                0.5 * f.slope,
+                0.5 * f.slope_se
+            )),
             v.map_or("n/a".into(), |v| format!("{v:.2e} m/s")),
             p.surface_speed.mean,
             p.surface_speed.p90,
@@ -513,14 +608,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             p.label,
             at(100.0),
             [at(200.0), at(300.0)].join("; "),
-            if m >= 124.0 { p.sampler.mean_velocity(120.0, 124.0).map_or("n/a".into(), |v| format!("{v:.2e} m/s")) } else { "not reached".into() },
+            if m >= 124.0 - 0.005 { p.sampler.mean_velocity(120.0, 124.0).map_or("n/a".into(), |v| format!("{v:.2e} m/s")) } else { "not reached".into() },
             SENSE_H * 1e3,
             sense.reversals,
             sense.sign_changes,
         ));
     }
     // The periodic seeds' corrected D_ax: mean and spread, against the capped pulse's.
-    let capped_d = capped_fit.as_ref().and_then(|c| c.2);
+    let capped_d = capped_fit.as_ref().and_then(|c| c.d);
     if corrected.len() > 1 {
         let n = corrected.len() as f64;
         let mean = corrected.iter().sum::<f64>() / n;
@@ -529,15 +624,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             "periodic seeds, corrected D_ax: mean {mean:.3e} m²/s, spread (sd) {sd:.1e} over {} seeds{}\n",
             corrected.len(),
             capped_d.map_or(String::new(), |c| format!(
-                "; capped {c:.3e} m²/s, {:.1} sd from the mean; against the paper's 1.8e-6: capped {:+.1} %, periodic mean {:+.1} %",
+                "; capped {c:.3e} m²/s, {:.1} sd from the mean (the seeds' sd; the capped value's own error is not known from one run); against the paper's 1.8e-6: capped {:+.1} %, periodic mean {:+.1} %",
                 (c - mean).abs() / sd.max(f64::MIN_POSITIVE),
                 100.0 * (c / D_PAPER - 1.0),
                 100.0 * (mean / D_PAPER - 1.0)
             )),
         ));
     }
-    let d_ax =
-        capped_d.or_else(|| (!corrected.is_empty()).then(|| corrected.iter().sum::<f64>() / corrected.len() as f64));
+    // The inflation is MSD over the periodic seeds' corrected variance: their D_ax.
+    let d_ax = (!corrected.is_empty()).then(|| corrected.iter().sum::<f64>() / corrected.len() as f64).or(capped_d);
     report.push_str(&drift_report(&periodic, d_ax, &o.dir)?);
     print!("{report}");
     drumdem::fs::write_atomic(o.dir.join("results.txt"), report.as_bytes())?;
@@ -577,7 +672,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             chart(&o.dir.join("fig3_mean_seeds.svg"), "Mean axial displacement, other seeds", "<dz> (m)", &curves)?;
         }
     }
-    if let Some((c, pts, Some(d))) = &capped_fit {
+    if let Some(f @ CappedFit { d: Some(d), .. }) = &capped_fit {
+        let (c, pts, (a, b, l)) = (f.run, &f.points, f.geometry);
         chart(
             &o.dir.join("fig4_capped_msd.svg"),
             &format!("Capped ends ({}): MSD of the central pulse", c.label),
@@ -587,7 +683,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 ("2 D t, D = 1.8e-6 (Eq. 3)".into(), pts.iter().map(|&(t, _)| (t, 2.0 * D_PAPER * t)).collect(), RED),
                 (
                     format!("confined diffusion, fitted D = {d:.3e}"),
-                    pts.iter().map(|&(t, _)| (t, confined_msd(*d, t, PULSE.0, PULSE.1, length))).collect(),
+                    pts.iter().map(|&(t, _)| (t, confined_msd(*d, t, a, b, l))).collect(),
                     BLUE,
                 ),
             ],
@@ -600,7 +696,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
 /// D ± se, the error marked when it is a lower bound (a single origin, or origins whose fit
 /// windows overlap: then the seeds' spread is the error).
 fn with_error(d: &drumdem::dispersion::Diffusion) -> String {
-    if d.se_is_lower_bound {
+    if d.se_is_lower_bound && d.origins == 1 {
+        format!(
+            "{:.3e} m²/s (± {:.1e} from one origin's regression, a lower bound: its samples are correlated)",
+            d.d, d.se
+        )
+    } else if d.se_is_lower_bound {
         format!("{:.3e} m²/s (± {:.1e} from the origins, a lower bound: their windows overlap)", d.d, d.se)
     } else {
         format!("{:.3e} ± {:.1e} m²/s", d.d, d.se)

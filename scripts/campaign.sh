@@ -8,7 +8,8 @@
 #   scripts/campaign.sh build     only build the campaign's binary
 #   scripts/campaign.sh status    simulated time of each run, from its checkpoint and log
 #   scripts/campaign.sh report    restore each checkpoint, write series.csv, results.txt and
-#                                 the figures, advancing nothing
+#                                 the figures into out/campaign-report, advancing nothing;
+#                                 once every run is complete, also into docs/figures/
 #   scripts/campaign.sh pause     SIGSTOP the runs (while measuring throughput)
 #   scripts/campaign.sh cont      SIGCONT them
 #   scripts/campaign.sh stop      end the runs (their last checkpoint stays; start resumes),
@@ -139,6 +140,23 @@ report)
         echo "neighbour rebuild carried a pair's spring over unchanged when it swapped the pair's particles (fixed since;"
         echo "about 0.15 % of the carried pairs per rebuild of this drum)"
     } >"$out/results.txt.tmp" && mv -f "$out/results.txt.tmp" "$out/results.txt"
+    # The published report (docs/figures/reproduction_*) is replaced only by a complete one:
+    # every run at the full measurement (the report's second line says "complete").
+    if [[ $(sed -n 2p "$out/results.txt") == complete:* ]]; then
+        publish() { # source, name in docs/figures
+            cp -f "$1" "docs/figures/$2.tmp" && mv -f "docs/figures/$2.tmp" "docs/figures/$2"
+        }
+        publish "$out/results.txt" reproduction_results.txt
+        publish "$out/drift_increments.csv" reproduction_drift_increments.csv
+        for f in "$out"/fig*.svg; do publish "$f" "reproduction_$(basename "$f")"; done
+        for r in $RUNS; do
+            l=$(label "${r%:*}" "${r#*:}")
+            publish "$out/$l/series.csv" "reproduction_$l.csv"
+        done
+        echo "complete: published to docs/figures/reproduction_*"
+    else
+        echo "interim: docs/figures/reproduction_* left as they are (published once every run has measured $MEASURE s)"
+    fi
     ;;
 pause | cont | stop)
     sig=STOP

@@ -268,29 +268,29 @@ impl AxialSampler {
             return None;
         }
         let pick = |s: &Sample| if corrected { s.corrected } else { s.msd };
-        let (mut per, mut starts) = (Vec::new(), Vec::new());
-        for o in self.origins.iter().filter(|o| o.series.last().is_some_and(|s| s.t >= hi)) {
+        let (mut per, mut starts, mut fits) = (Vec::new(), Vec::new(), Vec::new());
+        // An origin covers the window when its series reaches `hi`, to a part in 1e9 (a
+        // sample time is step · dt − start and can fall an ulp short of a round `hi`).
+        let reach = hi - 1e-9 * hi.abs().max(1.0);
+        for o in self.origins.iter().filter(|o| o.series.last().is_some_and(|s| s.t >= reach)) {
             if let Some(f) = fit_line(o.series.iter().map(|s| (s.t, pick(s))), lo, hi) {
                 per.push(0.5 * f.slope);
                 starts.push(o.t0);
+                fits.push(f);
             }
         }
         // Windows [t0 + lo, t0 + hi] of consecutive origins overlap when closer than hi − lo.
         let overlapping = starts.windows(2).any(|w| w[1] - w[0] < (hi - lo) * (1.0 - 1e-9));
         match per.len() {
             0 => None,
-            1 => {
-                let o = self.origins.iter().find(|o| o.series.last().is_some_and(|s| s.t >= hi))?;
-                let f = fit_line(o.series.iter().map(|s| (s.t, pick(s))), lo, hi)?;
-                Some(Diffusion {
-                    d: per[0],
-                    se: 0.5 * f.slope_se,
-                    t_start: lo,
-                    t_end: hi,
-                    origins: 1,
-                    se_is_lower_bound: true,
-                })
-            }
+            1 => Some(Diffusion {
+                d: per[0],
+                se: 0.5 * fits[0].slope_se,
+                t_start: lo,
+                t_end: hi,
+                origins: 1,
+                se_is_lower_bound: true,
+            }),
             k => {
                 let m = per.iter().sum::<f64>() / k as f64;
                 let var = per.iter().map(|d| (d - m).powi(2)).sum::<f64>() / (k as f64 - 1.0);
@@ -308,7 +308,7 @@ impl AxialSampler {
 
     /// Mean axial velocity of the tracked set between `lo` and `hi` (s after the first
     /// origin), m/s: the least-squares slope of ⟨Δz⟩.
-    /// `None` when no particle is tracked or the window holds fewer than two samples.
+    /// `None` when no particle is tracked or the window holds fewer than three samples.
     pub fn mean_velocity(&self, lo: f64, hi: f64) -> Option<f64> {
         if self.ids.is_empty() {
             return None;
@@ -348,6 +348,15 @@ impl Observer for AxialSampler {
             let t0 = r.f64()?;
             let z0 = r.f64s(Some(ids.len()), "origin positions")?;
             let flat = r.f64s(None, "series")?;
+            // Four numbers per sample, and no origin with more samples than were taken.
+            if flat.len() % 4 != 0 || flat.len() / 4 > samples_seen {
+                return Err(crate::Error::Checkpoint {
+                    reason: format!(
+                        "axial sampler: an origin's series holds {} numbers, not 4 per sample for at most {samples_seen} samples",
+                        flat.len()
+                    ),
+                });
+            }
             let series =
                 flat.chunks_exact(4).map(|c| Sample { t: c[0], mean: c[1], msd: c[2], corrected: c[3] }).collect();
             origins.push(Origin { t0, z0, series });
@@ -364,8 +373,13 @@ impl Observer for AxialSampler {
 /// `[a, b]` and diffuse with coefficient `d` (m²/s) between reflecting walls at 0 and `l`
 /// (m). Closed form from the Neumann heat kernel
 /// p(z, t | z0) = 1/l + (2/l) Σ cos(k z0) cos(k z) exp(−k² d t), k = nπ/l, integrated term by
-/// term over z ∈ [0, l] and z0 ∈ [a, b]; the series is summed until its terms fall below
-/// 1e-14 of the result. Requires 0 ≤ a < b ≤ l and d ≥ 0; returns NaN otherwise.
+/// term over z ∈ [0, l] and z0 ∈ [a, b]; the series is summed until the decay factor
+/// e^{−k² d t} falls below 1e-14. Requires 0 ≤ a < b ≤ l and d ≥ 0; returns NaN otherwise.
+///
+/// At times so short that the series would need more than [`CONFINED_TERMS`] terms (d t
+/// below about 1.9e-12 m² for l = 0.152 m: 32 l² / (π² CONFINED_TERMS²)), the walls are
+/// not felt yet when the pulse lies at least 10 √(2 d t) from both: the free value 2 d t is
+/// returned (exact to e^{−50}); otherwise NaN, rather than an unconverged sum.
 pub fn confined_msd(d: f64, t: f64, a: f64, b: f64, l: f64) -> f64 {
     if !(0.0 <= a && a < b && b <= l && d >= 0.0) {
         return f64::NAN;
@@ -373,12 +387,18 @@ pub fn confined_msd(d: f64, t: f64, a: f64, b: f64, l: f64) -> f64 {
     if t <= 0.0 {
         return 0.0;
     }
+    // Terms until e^{−k² d t} < 1e-14: k² d t > 32.24.
+    let needed = l / std::f64::consts::PI * (32.24 / (d * t)).sqrt();
+    if needed >= CONFINED_TERMS as f64 {
+        let sigma = (2.0 * d * t).sqrt();
+        return if a.min(l - b) >= 10.0 * sigma { 2.0 * d * t } else { f64::NAN };
+    }
     let w = b - a;
     // Uniform part: (1/(l w)) ∫_a^b ((l − z0)³ + z0³)/3 dz0.
     let prim = |z0: f64| (z0.powi(4) - (l - z0).powi(4)) / 12.0;
     let mut total = (prim(b) - prim(a)) / (l * w);
     let pi = std::f64::consts::PI;
-    for n in 1..200_000 {
+    for n in 1..=CONFINED_TERMS {
         let k = n as f64 * pi / l;
         let decay = (-k * k * d * t).exp();
         if decay < 1e-14 {
@@ -396,6 +416,9 @@ pub fn confined_msd(d: f64, t: f64, a: f64, b: f64, l: f64) -> f64 {
     }
     total
 }
+
+/// Most terms [`confined_msd`] sums.
+pub const CONFINED_TERMS: usize = 200_000;
 
 /// Fits `d` (m²/s) of [`confined_msd`] to measured (t, MSD) points by least squares
 /// (golden-section search in log d between `d_lo` and `d_hi`).
@@ -559,6 +582,14 @@ fn ou_g(w: f64, tau: f64) -> f64 {
 /// √(2/count)). For each τ, D_fast and D_slow (both ≥ 0) solve a linear problem exactly; τ
 /// is found by a scan in log τ refined by golden section. `None` with fewer than three
 /// points of positive, finite V at distinct windows.
+///
+/// Windows shorter than τ are not independent (consecutive ones share the slow velocity),
+/// so the count overstates their weight; weighting by n_eff = count · w / max(w, 2τ)
+/// instead (iterated with the fitted τ) was tried and scattered more over replicas of
+/// three 300 s OU drifts (sd of D 13.5 % against 12.6 % at τ = 1 s, 19.6 % against 18.4 %
+/// at τ = 3 s, 60 replicas each), so the counts are kept. With three runs of 300 s this
+/// fit gives D within about ±13 % (τ = 1 s) to ±18 % (τ = 3 s), one standard deviation
+/// (`tests/dispersion.rs`, `three_runs_of_300_s_give_d_within_the_replica_scatter`).
 pub fn fit_drift_walk(points: &[DriftIncrements]) -> Option<DriftWalk> {
     let p: Vec<&DriftIncrements> =
         points.iter().filter(|q| q.mean_square > 0.0 && q.mean_square.is_finite() && q.count > 0).collect();
@@ -684,5 +715,47 @@ mod tests {
         assert!((r(1.0) - 1.0).abs() < 0.01);
         assert!((r(100.0) - 0.96).abs() < 0.01);
         assert!((r(300.0) - 0.81).abs() < 0.01);
+    }
+
+    /// V(w) of the OU model (no fast part) at the windows the report uses, over `total` s
+    /// of drift.
+    fn ou_points(d_slow: f64, tau: f64, total: f64) -> Vec<DriftIncrements> {
+        [0.1, 0.3, 1.0, 3.0, 10.0, 30.0, 100.0]
+            .iter()
+            .map(|&w| DriftIncrements {
+                window: w,
+                mean_square: 2.0 * d_slow * ou_g(w, tau),
+                count: (total / w) as usize,
+            })
+            .collect()
+    }
+
+    #[test]
+    fn the_walk_fit_recovers_an_exact_model() {
+        let f = fit_drift_walk(&ou_points(2e-7, 3.0, 900.0)).unwrap();
+        assert!((f.d() / 2e-7 - 1.0).abs() < 1e-4 && (f.tau / 3.0 - 1.0).abs() < 1e-3, "{f:?}");
+    }
+
+    #[test]
+    fn a_sampler_series_of_a_wrong_length_is_refused() {
+        let mut w = crate::checkpoint::Writer::default();
+        w.u32s(&[0, 1]);
+        w.u64(1); // one sample seen
+        w.u64(1); // one origin
+        w.f64(0.0);
+        w.f64s(&[0.0, 0.0]);
+        w.f64s(&[0.0, 0.0, 0.0, 0.0, 0.01]); // not 4 per sample
+        let mut s = AxialSampler::new(Tracked::All, 1, 1);
+        let err = s.load(&w.finish()).unwrap_err();
+        assert!(err.to_string().contains("4 per sample"), "{err}");
+        // And more samples than were taken.
+        let mut w = crate::checkpoint::Writer::default();
+        w.u32s(&[0, 1]);
+        w.u64(1);
+        w.u64(1);
+        w.f64(0.0);
+        w.f64s(&[0.0, 0.0]);
+        w.f64s(&[0.0; 8]);
+        assert!(s.load(&w.finish()).is_err());
     }
 }

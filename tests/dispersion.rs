@@ -243,6 +243,34 @@ mod drift_walk {
     }
 
     #[test]
+    fn three_runs_of_300_s_give_d_within_the_replica_scatter() {
+        // The campaign's case: three seeds of 300 s, windows 0.1–100 s with at least 5
+        // windows each. Over 40 replicas of an OU drift (τ = 1 s) the fitted D is unbiased
+        // to a few per cent and scatters by about 13 % (the figure fit_drift_walk's docs
+        // and docs/reproduction.md give); 60 replicas gave 12.6 %.
+        let (d, tau) = (2e-7, 1.0);
+        let ratios: Vec<f64> = (0..40u64)
+            .filter_map(|rep| {
+                let runs: Vec<Vec<Sample>> = (0..3).map(|k| ou_drift(d, tau, 0.01, 300.0, 1000 * rep + k)).collect();
+                let refs: Vec<&[Sample]> = runs.iter().map(Vec::as_slice).collect();
+                let points: Vec<DriftIncrements> = [0.1, 0.3, 1.0, 3.0, 10.0, 30.0, 100.0]
+                    .iter()
+                    .filter_map(|&w| drift_increments(&refs, w))
+                    .filter(|v| v.count >= 5)
+                    .collect();
+                fit_drift_walk(&points).map(|f| f.d() / d)
+            })
+            .collect();
+        assert_eq!(ratios.len(), 40, "every replica fits");
+        let n = ratios.len() as f64;
+        let mean = ratios.iter().sum::<f64>() / n;
+        let sd = (ratios.iter().map(|r| (r - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
+        println!("D / D_true over 40 replicas: mean {mean:.3}, sd {sd:.3}");
+        assert!((mean - 1.0).abs() < 0.06, "biased: {mean:.3}");
+        assert!(sd > 0.07 && sd < 0.2, "scatter {sd:.3} is not the documented ~13 %");
+    }
+
+    #[test]
     fn fast_rattle_and_slow_drift_are_told_apart() {
         // A fast, white part (D 3e-8) and a slow OU part (D 1.5e-7, tau 3 s), three runs
         // of 3000 s: the parts and tau come back, and D at the longest windows is their sum.
@@ -318,4 +346,21 @@ mod drift_walk {
         assert_eq!(drift_sense(&s, 0.0).reversals, 0);
         assert_eq!(drift_sense(&s, f64::NAN).sign_changes, 0);
     }
+}
+
+#[test]
+fn the_confined_msd_is_free_diffusion_before_the_walls_are_felt() {
+    // d t = 1e-13 m²: the series would need 5.6e5 terms; the sum cut at its cap was about
+    // 14 % off. The pulse lies 0.026 m (8e4 σ) from the walls: 2 d t exactly.
+    let (d, t) = (1e-9, 1e-4);
+    let m = confined_msd(d, t, 0.026, 0.126, 0.152);
+    assert!((m / (2.0 * d * t) - 1.0).abs() < 1e-12, "{m:e}");
+    // A pulse that touches a wall feels it at once: no converged value, NaN.
+    assert!(confined_msd(d, t, 0.0, 0.1, 0.152).is_nan());
+    // Continuous where the series takes over: just above the cut (1.6e5 terms), the same
+    // 2 d t to the 4e-8 its cancellation leaves.
+    let t2 = 3e-3;
+    let r = confined_msd(d, t2, 0.026, 0.126, 0.152) / (2.0 * d * t2);
+    println!("series at d t = 3e-12 m²: {r}");
+    assert!((r - 1.0).abs() < 1e-6, "{r}");
 }
