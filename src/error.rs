@@ -150,18 +150,18 @@ pub enum Error {
          call law() first, then wall_law()"
     )]
     WallLawDropped,
-    /// The time step is larger than `t_col / 30` for the lightest pair (the shortest
-    /// collision).
+    /// The time step is larger than `t_col / 30` for the shortest collision (each kind of
+    /// particle against its twin and against a wall).
     #[error(
         "time step dt = {dt:.2e} s exceeds t_col/{steps_per_collision} = {limit:.2e} s \
-         (t_col = {t_col:.2e} s for the lightest pair); lower dt or call allow_large_dt()"
+         (t_col = {t_col:.2e} s, the shortest collision of a particle with its twin or a wall); lower dt or call allow_large_dt()"
     )]
     TimeStepTooLarge {
         /// The requested time step, s.
         dt: f64,
         /// The largest allowed time step, s.
         limit: f64,
-        /// Collision duration of the lightest pair (particle–particle or particle–wall), s.
+        /// The shortest collision duration (particle–twin or particle–wall), s.
         t_col: f64,
         /// Required number of steps per collision.
         steps_per_collision: u32,

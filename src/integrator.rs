@@ -330,6 +330,14 @@ impl Integrator for AdamsBashforth3 {
                 flat.len() / 6
             )));
         }
+        // A finite state with a NaN history would fail only at the first step.
+        if let Some(k) = flat.iter().position(|v| !v.iter().all(|c| c.is_finite())) {
+            return Err(crate::Error::checkpoint(format!(
+                "AB3 history: a non-finite value for the particle at index {} (entry {})",
+                k / 6,
+                k % 6
+            )));
+        }
         self.level = level as u8;
         self.history = flat.chunks(6).map(|c| [c[0], c[1], c[2], c[3], c[4], c[5]]).collect();
         self.newer = 0;

@@ -193,11 +193,14 @@ pub fn radial_segregation(p: &Particles, species: u16) -> Option<f64> {
 /// `0..species` (a row per slice; a slice without particles gives NaN fractions).
 /// Particles outside the range are left out.
 pub fn axial_profile(p: &Particles, species: u16, bins: usize, z_min: f64, z_max: f64) -> Result<Vec<Vec<f64>>> {
-    check_profile(bins, z_min, z_max)?;
+    check_profile(species.max(1), bins, z_min, z_max)?;
     Ok(profile_body(p, usize::from(species.max(1)), bins, z_min, z_max))
 }
 
-fn check_profile(bins: usize, z_min: f64, z_max: f64) -> Result<()> {
+/// Most cells (species × bins) an axial profile may count in: about 80 MB of counters.
+const MAX_PROFILE_CELLS: usize = 10_000_000;
+
+fn check_profile(species: u16, bins: usize, z_min: f64, z_max: f64) -> Result<()> {
     if !(z_min.is_finite() && z_max.is_finite() && z_min < z_max) {
         return Err(Error::OutOfLimit {
             name: "axial profile start (m)",
@@ -207,6 +210,16 @@ fn check_profile(bins: usize, z_min: f64, z_max: f64) -> Result<()> {
     }
     if bins == 0 || bins > 1_000_000 {
         return Err(Error::OutOfRange { name: "axial profile bins", value: bins as f64, range: "[1, 1e6]" });
+    }
+    if usize::from(species) * bins > MAX_PROFILE_CELLS {
+        return Err(Error::OutOfLimit {
+            name: "axial profile bins",
+            value: bins as f64,
+            range: format!(
+                "[1, {}] for {species} species (at most {MAX_PROFILE_CELLS:e} species × bins)",
+                MAX_PROFILE_CELLS / usize::from(species)
+            ),
+        });
     }
     Ok(())
 }
@@ -293,7 +306,7 @@ impl MixingLog {
         if species == 0 {
             return Err(Error::OutOfRange { name: "species in a mixing log", value: 0.0, range: "[1, 65535]" });
         }
-        check_profile(bins, z_range.0, z_range.1)?;
+        check_profile(species, bins, z_range.0, z_range.1)?;
         Ok(MixingLog { lacey, species, bins, z_range, dir: None, rows: Vec::new(), profiles: Vec::new(), error: None })
     }
 

@@ -517,6 +517,11 @@ impl Particles {
             if !(q.radius.is_finite() && q.radius > 0.0) {
                 return Err(bad("radius", q.radius, "(0, inf) m"));
             }
+            // u16::MAX marks a wall in a contact (Kinematics::WALL_SPECIES): a particle of
+            // that species would meet others as a wall, and its checkpoint would not restore.
+            if q.species == crate::contact::Kinematics::WALL_SPECIES {
+                return Err(bad("species", f64::from(q.species), "[0, 65534] (65535 marks a wall)"));
+            }
             let density = match (q.density, densities.get(usize::from(q.species))) {
                 (Some(rho), _) => {
                     if !(rho.is_finite() && rho > 0.0 && rho <= crate::scene::MAX_DENSITY) {
@@ -713,6 +718,11 @@ const MAX_ENUMERATED_SITES: f64 = 1e8;
 
 /// Tries per particle before a random fill gives up.
 pub const RANDOM_FILL_TRIES: usize = 20_000;
+/// Tries a random fill may take in all, per particle on average (plus one particle's
+/// [`RANDOM_FILL_TRIES`]): a fill that jams late would otherwise spend up to
+/// [`RANDOM_FILL_TRIES`] on every particle left before saying so. Loose fills to 30 %
+/// solid fraction take a few tries per particle.
+const RANDOM_FILL_MEAN_TRIES: usize = 1_000;
 
 /// Generates a fill's initial state: lattice sites or random places in `geometry`, sizes
 /// from the species, velocities uniform per component with zero net momentum.
@@ -776,6 +786,17 @@ fn random_fill<G: Geometry>(
     // sequential addition jams near 38 % solid fraction.
     let extent = region.max - region.min;
     let volume = extent.x * extent.y * extent.z;
+    // A container wider than f64 can span (a radius near f64::MAX) cannot be sampled.
+    if !(extent.iter().all(|e| e.is_finite()) && volume.is_finite()) {
+        return Err(Error::FillImpossible {
+            requested: fill.count,
+            available: 0,
+            reason: format!(
+                "at random: the fill region, {:e} × {:e} × {:e} m, is too large to draw places in",
+                extent.x, extent.y, extent.z
+            ),
+        });
+    }
     let cdf = if species.len() > 1 { species_cdf(species)? } else { Vec::new() };
     // Even spheres of the smallest diameter of any species could not fit: refused before
     // anything is drawn or allocated (a count of 1e12 would otherwise ask for terabytes).
@@ -789,6 +810,15 @@ fn random_fill<G: Geometry>(
                 "at random: even at the smallest diameter ({d_min:.3e} m) their volume {least:.3e} m³ is more than \
                  40 % of the fill region's {volume:.3e} m³ (random loose fills jam near 38 %)"
             ),
+        });
+    }
+    // As for a lattice: no fill of more particles than any fill may list, however large
+    // the container (the particles alone would take over 10 GB).
+    if fill.count as f64 > MAX_ENUMERATED_SITES {
+        return Err(Error::FillImpossible {
+            requested: fill.count,
+            available: 0,
+            reason: format!("at random: more than {MAX_ENUMERATED_SITES:e} particles in one fill"),
         });
     }
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
@@ -822,10 +852,14 @@ fn random_fill<G: Geometry>(
     let mut grid: std::collections::HashMap<[i64; 3], Vec<u32>> = std::collections::HashMap::new();
     let clock = crate::geometry::WallClock::default();
     let mut placed = 0usize;
+    let mut budget = RANDOM_FILL_MEAN_TRIES.saturating_mul(fill.count).saturating_add(RANDOM_FILL_TRIES);
     for &i in &order {
         let r = out[i].radius;
         let mut found = None;
-        for _ in 0..RANDOM_FILL_TRIES {
+        let tries = RANDOM_FILL_TRIES.min(budget);
+        let mut used = 0;
+        for _ in 0..tries {
+            used += 1;
             let x = Vec3::from_fn(|a, _| rng.random_range(region.min[a]..region.max[a]));
             if !geometry.contains(&x) {
                 continue;
@@ -863,15 +897,20 @@ fn random_fill<G: Geometry>(
                 break;
             }
         }
+        budget -= used;
         let Some(x) = found else {
             return Err(Error::FillImpossible {
                 requested: fill.count,
                 available: placed,
                 reason: format!(
-                    "at random in the fill region: no free place for particle {placed} (diameter {} m) in {} tries; \
+                    "at random in the fill region: no free place for particle {placed} (diameter {} m) in {used} tries{}; \
                      enlarge the region or fill fewer particles",
                     2.0 * r,
-                    RANDOM_FILL_TRIES
+                    if used < RANDOM_FILL_TRIES {
+                        format!(" (the fill's {RANDOM_FILL_MEAN_TRIES} tries per particle are spent: it is jamming)")
+                    } else {
+                        String::new()
+                    }
                 ),
             });
         };

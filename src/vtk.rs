@@ -230,7 +230,15 @@ pub fn write_contacts(
     let mut points = Vec::with_capacity(6 * contacts.len());
     let (mut force, mut overlap) = (Vec::with_capacity(contacts.len()), Vec::with_capacity(contacts.len()));
     for c in contacts {
-        let a = p.positions()[c.i as usize];
+        // A network of other particles (or of these before a rebuild reordered them) names
+        // indices this set may not have.
+        let (Some(&a), true) = (p.positions().get(c.i as usize), (c.j as usize) < p.len()) else {
+            return Err(crate::Error::OutOfLimit {
+                name: "contact line's particle index",
+                value: f64::from(c.i.max(c.j)),
+                range: format!("[0, {}): the particles given hold {}", p.len(), p.len()),
+            });
+        };
         let b = a + c.branch;
         points.extend([a.x, a.y, a.z, b.x, b.y, b.z]);
         force.push(c.normal_force);

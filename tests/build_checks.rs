@@ -1,7 +1,7 @@
 //! Issue 18, builder side: late failures are refused where they are given (absurd density,
 //! overlapping particles, negative run durations, an observer interval of 0, a wall law
 //! dropped by `law`), speeds that can cross the period in one step are refused, and the
-//! messages name the particle, both bounds and the lightest pair.
+//! messages name the particle, both bounds and the shortest collision.
 
 use drumdem::prelude::*;
 
@@ -119,10 +119,13 @@ fn speeds_that_cross_the_period_in_one_step_are_refused() {
 }
 
 #[test]
-fn messages_name_particles_both_bounds_and_the_lightest_pair() {
+fn messages_name_particles_both_bounds_and_the_shortest_collision() {
     let err = builder().dt(2e-5).build().unwrap_err();
     let msg = err.to_string();
-    assert!(msg.contains("dt = 2.00e-5 s") && msg.contains("lightest pair"), "{msg}");
+    assert!(
+        msg.contains("dt = 2.00e-5 s") && msg.contains("the shortest collision of a particle with its twin or a wall"),
+        "{msg}"
+    );
     assert!(!msg.contains("stiffest"), "{msg}");
     let err = builder().sizes(SizeDistribution { min_diameter: 3e-3, max_diameter: 2e-3 }).build().unwrap_err();
     let msg = err.to_string();

@@ -339,3 +339,23 @@ fn restore_refuses_a_pair_list_whose_rows_do_not_hold_their_pairs() {
     // The untouched checkpoint restores.
     b().build().unwrap().restore_bytes(&good).unwrap();
 }
+
+#[test]
+fn restore_refuses_a_non_finite_integrator_history() {
+    // The Adams–Bashforth history follows its level (u64) and its length (6 vectors per
+    // particle, u64); a NaN there passed the restore and failed only at the next step.
+    let mut a = builder().build().unwrap();
+    a.run_steps(20).unwrap();
+    let good = a.checkpoint_bytes();
+    let n = a.particles().len();
+    let payload = &good[20..good.len() - 8];
+    let mut key = 2u64.to_le_bytes().to_vec();
+    key.extend_from_slice(&((6 * n) as u64).to_le_bytes());
+    let at = payload.windows(16).position(|w| w == key.as_slice()).expect("the AB3 history's header") + 16;
+    let mut b = builder().build().unwrap();
+    let before = b.state_hash();
+    let err = b.restore_bytes(&mutated(&good, at + 8, &f64::NAN.to_le_bytes())).unwrap_err();
+    assert!(err.to_string().contains("AB3 history: a non-finite value"), "{err}");
+    assert_eq!(b.state_hash(), before);
+    b.restore_bytes(&good).unwrap();
+}

@@ -164,8 +164,8 @@ impl Kinematics {
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[non_exhaustive]
 pub struct CollisionScale {
-    /// Effective mass m* of the pair, kg (the lightest particle against its twin: m/2; against
-    /// a wall: m).
+    /// Effective mass m* of the pair, kg (a particle against its twin: m/2; against a wall:
+    /// m).
     pub effective_mass: f64,
     /// Effective radius R* of the pair, m (r/2 for twins; r against a wall).
     pub effective_radius: f64,
@@ -267,8 +267,9 @@ pub trait ContactLaw: Clone + Send + Sync + std::fmt::Debug + 'static {
     }
 
     /// Duration of a binary collision at the scale `c` (effective mass and radius, impact
-    /// speed), s: the time-step check compares dt with this for the lightest particle, against
-    /// its twin and against a wall.
+    /// speed), s: the time-step check compares dt with the shortest of these over every kind
+    /// of particle (mass and radius), against its twin and against a wall. It must be
+    /// finite and > 0 (a NaN is refused at build, not taken as no limit).
     fn collision_time(&self, c: &CollisionScale) -> f64;
 
     /// Checks the law's parameters.

@@ -37,8 +37,11 @@ use crate::math::Vec3;
 /// ```
 #[derive(Debug, Clone, PartialEq)]
 pub struct PairTable<L> {
-    /// Number of species n.
+    /// Number of species n (at most MAX_SPECIES + 1: a larger request is kept in
+    /// `requested` for the error and clamped here, so that no index arithmetic overflows).
     count: usize,
+    /// The species count asked of `new`, for the error that refuses more than MAX_SPECIES.
+    requested: usize,
     /// (n + 1) × (n + 1) laws, row-major; row and column n are the walls.
     laws: Vec<L>,
     /// A species named by `pair` or `wall` beyond the table (refused by `validate`).
@@ -51,10 +54,11 @@ impl<L: ContactLaw> PairTable<L> {
     /// refused at build (the table holds (count + 1)² laws): such a table holds `law` alone,
     /// which [`get`](Self::get) returns for every pair, and ignores `pair` and `wall`.
     pub fn new(count: usize, law: L) -> Self {
-        let count = count.max(1);
-        let side = count.saturating_add(1);
+        let requested = count.max(1);
+        let count = requested.min(Self::MAX_SPECIES + 1);
+        let side = count + 1;
         let len = if count <= Self::MAX_SPECIES { side * side } else { 1 };
-        PairTable { count, laws: vec![law; len], beyond: None }
+        PairTable { count, requested, laws: vec![law; len], beyond: None }
     }
 
     /// The most species a table covers.
@@ -91,12 +95,12 @@ impl<L: ContactLaw> PairTable<L> {
                 laws.push(mix(at(a), at(b))?);
             }
         }
-        Ok(PairTable { count, laws, beyond: None })
+        Ok(PairTable { count, requested: count, laws, beyond: None })
     }
 
     /// The number of species the table covers.
     pub fn species_count(&self) -> usize {
-        self.count
+        self.requested
     }
 
     /// The same table with the law of pair (`a`, `b`) (and (`b`, `a`)) set to `law`. A
@@ -199,7 +203,7 @@ impl<L: ContactLaw> ContactLaw for PairTable<L> {
         if self.count > Self::MAX_SPECIES || self.laws.len() != side * side {
             return Err(Error::OutOfRange {
                 name: "species of the pair table",
-                value: self.count as f64,
+                value: self.requested as f64,
                 range: "[1, 4095] (PairTable::MAX_SPECIES)",
             });
         }

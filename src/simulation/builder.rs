@@ -440,6 +440,9 @@ impl<L: ContactLaw, G: Geometry, I: Integrator + Clone> SimulationBuilder<L, G, 
         };
         let densities: Vec<f64> = species.iter().map(|s| s.density).collect();
         check_positive("time step dt", self.dt)?;
+        // The geometry's own dimensions first (a drum of length ≤ 0 is named as such, not
+        // through the axial speed limit it implies); the sizes it must hold are checked below.
+        self.geometry.validate(0.0, 0.0)?;
         // In a periodic geometry, no particle may cross a set fraction of the period in one
         // step (the image counter and the minimum image assume far less).
         let axial_limit = axial_speed_limit(&self.geometry, self.dt);
@@ -514,25 +517,11 @@ impl<L: ContactLaw, G: Geometry, I: Integrator + Clone> SimulationBuilder<L, G, 
                 range: axial_range(&format!("-{limit:.3e}"), l, limit),
             });
         }
-        // Time step against the shortest collision: the lightest particle (and its radius)
-        // against its twin and against a wall, at the stated impact speed.
         check_positive("impact speed", self.impact_speed)?;
-        let lightest =
-            (0..particles.len()).fold(0, |a, i| if particles.masses[i] < particles.masses[a] { i } else { a });
-        let (m_min, r_min) = (particles.masses[lightest], particles.radii[lightest]);
-        let v = self.impact_speed;
-        let t_col = self
-            .law
-            .collision_time(&CollisionScale::new(0.5 * m_min, 0.5 * r_min, v))
-            .min(wall_law.collision_time(&CollisionScale::new(m_min, r_min, v)));
-        let limit = t_col / self.steps_per_collision as f64;
-        if !self.allow_large_dt && self.dt > limit {
-            return Err(Error::TimeStepTooLarge {
-                dt: self.dt,
-                limit,
-                t_col,
-                steps_per_collision: self.steps_per_collision,
-            });
+        let dt_rule = (!self.allow_large_dt)
+            .then_some(TimeStepRule { steps_per_collision: self.steps_per_collision, impact_speed: self.impact_speed });
+        if let Some(rule) = &dt_rule {
+            rule.check(&self.law, &wall_law, &particles, self.dt)?;
         }
         for i in 0..particles.len() {
             let (z, im) = (particles.positions[i].z, &mut particles.images[i]);
@@ -566,6 +555,52 @@ impl<L: ContactLaw, G: Geometry, I: Integrator + Clone> SimulationBuilder<L, G, 
             phase: 0.0,
             pool: std::sync::Arc::new(pool),
             observers: Vec::new(),
+            dt_rule,
         })
+    }
+}
+
+/// The builder's rule for the time step (`None` in a simulation built with
+/// `allow_large_dt`), kept so that a restore that brings other particles checks them too.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct TimeStepRule {
+    pub(crate) steps_per_collision: u32,
+    pub(crate) impact_speed: f64,
+}
+
+impl TimeStepRule {
+    /// dt against the shortest collision: each kind of particle (mass, radius) against its
+    /// twin and against a wall, at the impact speed. (Not only the lightest: under Hertz
+    /// t_col ∝ (m*² / R*)^(1/5), so with densities that differ a heavier, larger sphere can
+    /// have the shorter collision.) A collision time that is NaN or ≤ 0 (a user law's on a
+    /// bad parameter) is refused rather than taken as no limit.
+    pub(crate) fn check<L: ContactLaw, W: ContactLaw>(
+        &self,
+        law: &L,
+        wall_law: &W,
+        particles: &Particles,
+        dt: f64,
+    ) -> Result<()> {
+        let v = self.impact_speed;
+        let mut kinds: Vec<(u64, u64)> =
+            particles.masses.iter().zip(&particles.radii).map(|(m, r)| (m.to_bits(), r.to_bits())).collect();
+        kinds.sort_unstable();
+        kinds.dedup();
+        let t_col = kinds
+            .iter()
+            .map(|&(m, r)| {
+                let (m, r) = (f64::from_bits(m), f64::from_bits(r));
+                law.collision_time(&CollisionScale::new(0.5 * m, 0.5 * r, v))
+                    .min(wall_law.collision_time(&CollisionScale::new(m, r, v)))
+            })
+            .fold(f64::INFINITY, |a, t| if t.is_nan() || a.is_nan() { f64::NAN } else { a.min(t) });
+        if t_col.is_nan() || t_col <= 0.0 {
+            return Err(Error::NotPositive { name: "the contact law's collision time (s)", value: t_col });
+        }
+        let limit = t_col / self.steps_per_collision as f64;
+        if dt > limit {
+            return Err(Error::TimeStepTooLarge { dt, limit, t_col, steps_per_collision: self.steps_per_collision });
+        }
+        Ok(())
     }
 }

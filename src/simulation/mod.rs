@@ -136,6 +136,8 @@ pub struct Simulation<L: ContactLaw = LinearSpringDashpot, G: Geometry = FreeSpa
     pub(crate) phase: f64,
     pool: std::sync::Arc<rayon::ThreadPool>,
     pub(crate) observers: Vec<Option<(u64, Box<dyn Observer>)>>,
+    /// The builder's time-step rule, checked again when a restore brings other particles.
+    pub(crate) dt_rule: Option<builder::TimeStepRule>,
 }
 
 impl<L: ContactLaw, G: Geometry, I: Integrator> std::fmt::Debug for Simulation<L, G, I> {
@@ -335,6 +337,7 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
             phase: self.phase,
             pool: std::sync::Arc::clone(&self.pool),
             observers: Vec::new(),
+            dt_rule: self.dt_rule,
         })
     }
 

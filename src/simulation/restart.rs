@@ -462,6 +462,17 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
         let count = p.species.iter().map(|&s| usize::from(s) + 1).max().unwrap_or(1);
         self.engine.law.check_species(count)?;
         self.engine.wall_law.check_species(count)?;
+        // The sizes and masses as the builder checks them: larger spheres than this
+        // geometry was built for (a periodic cell under two cutoffs loses contacts across
+        // the seam) or lighter ones than its time step allows.
+        let r_max = p.radii.iter().copied().fold(0.0, f64::max);
+        geometry
+            .validate(r_max, 2.0 * r_max + self.engine.neighbours.skin())
+            .map_err(|e| Error::checkpoint(format!("its particles do not fit this simulation: {e}")))?;
+        if let Some(rule) = &self.dt_rule {
+            rule.check(&self.engine.law, &self.engine.wall_law, p, dt)
+                .map_err(|e| Error::checkpoint(format!("its particles do not fit this simulation: {e}")))?;
+        }
         Ok(())
     }
 
