@@ -2,12 +2,13 @@
 //!
 //! ```text
 //! cargo run --release --example rolling_angle -- [--mu-r 0,0.05,0.1,0.2] [--settle S]
-//!       [--measure S] [--length M] [--model cdt|epsd] [--threads N] [--out DIR]
+//!       [--measure S] [--length M] [--model cdt|epsd|epsd2] [--threads N] [--out DIR]
 //! ```
 //! A periodic slice of the reference drum (radius 0.05 m, Table 1 particles at the paper's
 //! fill level: 11 220 × length / 0.152 of them, length 0.03 m by default), Table 1's law with
-//! rolling resistance (`ConstantRollingTorque`, or `ElasticPlasticRolling` with
-//! `--model epsd`), 10 rpm. For each μ_r it turns the drum for `--settle` seconds
+//! rolling resistance (`ConstantRollingTorque`, LIGGGHTS' `cdt`; or `ElasticPlasticRolling`:
+//! `--model epsd`, the spring 2.25 k_n μ_r² R*², or `--model epsd2`, the spring k_t R*²,
+//! both undamped), 10 rpm. For each μ_r it turns the drum for `--settle` seconds
 //! (default 2), then samples the bed angle every 0.01 s for `--measure` seconds (default 4)
 //! and reports the mean with its standard error by batch means (batches of 0.5 s, longer
 //! than the angle's correlation time at 10 rpm). Writes `rolling_angle.csv` and
@@ -25,7 +26,7 @@ struct Args {
     settle: f64,
     measure: f64,
     length: f64,
-    epsd: bool,
+    model: &'static str,
     threads: usize,
     out: std::path::PathBuf,
 }
@@ -36,7 +37,7 @@ fn parse() -> Result<Args, String> {
         settle: 2.0,
         measure: 4.0,
         length: 0.03,
-        epsd: false,
+        model: "cdt",
         threads: 0,
         out: "out/rolling_angle".into(),
     };
@@ -50,15 +51,11 @@ fn parse() -> Result<Args, String> {
             "--measure" => a.measure = num(value()?, "--measure")?,
             "--length" => a.length = num(value()?, "--length")?,
             "--model" => {
-                a.epsd = match value()?.as_str() {
-                    "cdt" => false,
-                    "epsd" => true,
-                    "epsd2" => {
-                        return Err("--model epsd2: LIGGGHTS' epsd2 (rolling spring k_t R*²) is not provided; \
-                                    epsd is the elastic-plastic spring 2.25 k_n mu_r² R*²"
-                            .into());
-                    }
-                    other => return Err(format!("--model: {other}: expected cdt or epsd")),
+                a.model = match value()?.as_str() {
+                    "cdt" => "cdt",
+                    "epsd" => "epsd",
+                    "epsd2" => "epsd2",
+                    other => return Err(format!("--model: {other}: expected cdt, epsd or epsd2")),
                 }
             }
             "--threads" => a.threads = value()?.parse().map_err(|e| format!("--threads: {e}"))?,
@@ -107,7 +104,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         eprintln!("error: {e}");
         std::process::exit(2);
     })?;
-    let model = if a.epsd { "epsd" } else { "cdt" };
+    let model = a.model;
     let mut csv = String::new();
     writeln!(csv, "model,mu_r,bed_angle_deg,standard_error_deg,wall_s")?;
     println!("| model | μ_r | bed angle (°) | standard error (°) | wall time (s) |");
@@ -115,10 +112,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut pts = Vec::new();
     for &mu_r in &a.mu_r {
         let law = LinearSpringDashpot::table1();
-        let (m, se, wall) = if a.epsd {
-            run(&a, ElasticPlasticRolling::new(law, mu_r))?
-        } else {
-            run(&a, ConstantRollingTorque::new(law, mu_r))?
+        let (m, se, wall) = match model {
+            "epsd" => run(&a, ElasticPlasticRolling::new(law, mu_r))?,
+            "epsd2" => run(&a, ElasticPlasticRolling::epsd2(law, mu_r))?,
+            _ => run(&a, ConstantRollingTorque::new(law, mu_r))?,
         };
         println!("| {model} | {mu_r} | {m:.2} | {se:.2} | {wall:.0} |");
         writeln!(csv, "{model},{mu_r},{m},{se},{wall}")?;

@@ -3,7 +3,7 @@
 //! Newton's third law and never feed energy into the rolling (constant torque).
 
 use drumdem::contact::{
-    ConstantRollingTorque, CoulombCap, ElasticPlasticRolling, HertzMindlin, Material, evaluate_pair,
+    CollisionScale, ConstantRollingTorque, CoulombCap, ElasticPlasticRolling, HertzMindlin, Material, evaluate_pair,
 };
 use drumdem::geometry::{Aabb, Wall, WallClock, WallContact, WallId};
 use drumdem::prelude::*;
@@ -258,7 +258,7 @@ proptest! {
     #[test]
     fn rolling_torques_conserve_momentum_and_dissipate(
         dir in v3(1.0), overlap in 1e-7..1e-4f64, vi in v3(0.5), vj in v3(0.5), wi in v3(300.0), wj in v3(300.0),
-        mu_r in 0.0..0.5f64, epsd in any::<bool>(),
+        mu_r in 0.0..0.5f64, epsd in any::<bool>(), epsd2 in any::<bool>(),
     ) {
         prop_assume!(dir.norm() > 1e-3);
         let n = dir.normalize();
@@ -267,7 +267,11 @@ proptest! {
         let (a, b) = (body(xi, vi, wi), body(xj, vj, wj));
         let dt = 1e-5;
         let p = if epsd {
-            let law = ElasticPlasticRolling::new(LinearSpringDashpot::table1(), mu_r);
+            let law = if epsd2 {
+                ElasticPlasticRolling::epsd2(LinearSpringDashpot::table1(), mu_r)
+            } else {
+                ElasticPlasticRolling::new(LinearSpringDashpot::table1(), mu_r)
+            };
             let mut h = (vec3(1e-6, -2e-6, 0.5e-6), vec3(1e-7, 0.0, -1e-7));
             evaluate_pair(&law, &a, &b, &mut h, dt)
         } else {
@@ -318,4 +322,111 @@ fn the_rolling_dashpot_uses_the_inertia_about_the_contact_point() {
     println!("rolling torque on i {:e} N m, expected {expect:e}", f.torque_i.z);
     assert!((f.torque_i.z / expect - 1.0).abs() < 1e-6, "torque {:?}, expected {expect:e} about z", f.torque_i);
     assert!(f.force_i.y.abs() < 1e-12 && f.force_i.z.abs() < 1e-12, "no tangential force: {:?}", f.force_i);
+}
+
+/// LIGGGHTS' `epsd2`: the rolling spring is k_r = k_t R*² (the law's tangential stiffness;
+/// 8 G* √(R* δ) under Hertz–Mindlin) and there is no dashpot. Two equal spheres spinning
+/// oppositely: the first step loads the spring by k_r · 2w · dt.
+#[test]
+fn the_epsd2_spring_is_the_tangential_stiffness_times_r_squared() {
+    let (mu_r, w, overlap, dt) = (0.1, 10.0, 1e-5, 1e-5);
+    let axis = vec3(0.0, 0.0, 1.0);
+    let a = body(vec3(R - 0.5 * overlap, 0.0, 0.0), Vec3::zeros(), axis * w);
+    let b = body(vec3(-R + 0.5 * overlap, 0.0, 0.0), Vec3::zeros(), -axis * w);
+    let r_eff = 0.5 * R;
+    let glass = Material::new("glass", 5e6, 0.45, 0.9, 0.5);
+    let hertz = HertzMindlin::mixed(&glass, &glass).unwrap();
+    let g_star = hertz.effective_shear_modulus();
+    for (what, torque, kt) in [
+        (
+            "linear",
+            evaluate_pair(
+                &ElasticPlasticRolling::epsd2(LinearSpringDashpot::table1(), mu_r),
+                &a,
+                &b,
+                &mut Default::default(),
+                dt,
+            )
+            .torque_i,
+            LinearSpringDashpot::table1().kt,
+        ),
+        (
+            "Hertz",
+            evaluate_pair(&ElasticPlasticRolling::epsd2(hertz, mu_r), &a, &b, &mut Default::default(), dt).torque_i,
+            8.0 * g_star * (r_eff * overlap).sqrt(),
+        ),
+    ] {
+        let expect = -kt * r_eff * r_eff * 2.0 * w * dt;
+        println!("{what}: epsd2 torque {:e} N m, k_t R*² 2w dt = {expect:e}", torque.z);
+        assert!((torque.z / expect - 1.0).abs() < 1e-9, "{what}: {torque:?} against {expect:e} about z");
+    }
+    // The epsd spring of the same contact (linear law): 2.25 k_n μ_r² / k_t = 1/22 of it.
+    let epsd = evaluate_pair(
+        &ElasticPlasticRolling::new(LinearSpringDashpot::table1(), mu_r),
+        &a,
+        &b,
+        &mut Default::default(),
+        dt,
+    )
+    .torque_i;
+    let expect = -2.25 * 1000.0 * mu_r * mu_r * r_eff * r_eff * 2.0 * w * dt;
+    assert!((epsd.z / expect - 1.0).abs() < 1e-9, "epsd: {epsd:?} against {expect:e}");
+}
+
+#[test]
+fn epsd2_rolling_decelerates_at_five_sevenths_mu_r_g_and_stops_rocking_within_its_angle() {
+    // Against the floor R* = R: k_r = k_t R², 89 times the epsd spring at μ_r = 0.05, so the
+    // rocking after the stop (undamped, as in LIGGGHTS) is 89 times smaller: R θ, θ =
+    // μ_r R m g / k_r.
+    let mu_r = 0.05;
+    let a = 5.0 / 7.0 * mu_r * G;
+    let samples = roll(ElasticPlasticRolling::epsd2(LinearSpringDashpot::table1(), mu_r), 1.6 * V0 / a);
+    let m = 2500.0 * 4.0 / 3.0 * std::f64::consts::PI * R.powi(3);
+    let kt = LinearSpringDashpot::table1().kt;
+    let theta = mu_r * R * m * G / (kt * R * R);
+    // The stiffer rolling spring makes the tangential one's unloading count too: while
+    // decelerating, friction m a stretches it by m a / k_t (2.5e-8 m, against R θ = 3.5e-8 m).
+    let stretch = m * a / kt;
+    check_rolling_stop(&samples, mu_r, 2.1 * (R * theta + stretch), f64::INFINITY, "epsd2, linear law");
+}
+
+#[test]
+fn epsd2_needs_a_law_with_a_tangential_spring() {
+    use drumdem::contact::RollingStiffness;
+    // A frictionless law (no tangential spring) cannot carry epsd2; epsd3's coefficient
+    // must be positive.
+    let err = SimulationBuilder::new()
+        .geometry(Floor)
+        .law(ElasticPlasticRolling::epsd2(FrictionlessOnly, 0.1))
+        .add_particle(ParticleInit::at_rest(vec3(0.0, R, 0.0), R))
+        .build()
+        .map(|_| ())
+        .unwrap_err();
+    assert!(err.to_string().contains("tangential stiffness"), "{err}");
+    let bad =
+        ElasticPlasticRolling::new(LinearSpringDashpot::table1(), 0.1).with_stiffness(RollingStiffness::Normal(-1.0));
+    assert!(bad.validate().is_err());
+    let epsd3 =
+        ElasticPlasticRolling::new(LinearSpringDashpot::table1(), 0.1).with_stiffness(RollingStiffness::Normal(1.0));
+    assert!(epsd3.validate().is_ok());
+}
+
+/// A normal spring only: no tangential stiffness.
+#[derive(Debug, Clone, Copy)]
+struct FrictionlessOnly;
+
+impl ContactLaw for FrictionlessOnly {
+    type History = ();
+    fn force(&self, k: &Kinematics, _: &mut (), _: f64) -> Vec3 {
+        k.normal * (1000.0 * k.overlap)
+    }
+    fn normal_force(&self, k: &Kinematics) -> f64 {
+        1000.0 * k.overlap
+    }
+    fn collision_time(&self, c: &CollisionScale) -> f64 {
+        std::f64::consts::PI * (c.effective_mass / 1000.0).sqrt()
+    }
+    fn validate(&self) -> drumdem::Result<()> {
+        Ok(())
+    }
 }

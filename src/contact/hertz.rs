@@ -246,6 +246,11 @@ impl ContactLaw for HertzMindlin {
         4.0 / 3.0 * self.e_star * (k.effective_radius() * k.overlap).sqrt()
     }
 
+    /// 8 G* √(R* δ), the stiffness of the tangential spring.
+    fn tangential_stiffness(&self, k: &Kinematics) -> Option<f64> {
+        Some(8.0 * self.g_star * (k.effective_radius() * k.overlap).sqrt())
+    }
+
     /// The undamped Hertz contact time at the scale's impact speed (damping lengthens it).
     fn collision_time(&self, c: &CollisionScale) -> f64 {
         self.hertz_contact_time(c.effective_mass, c.effective_radius, c.impact_speed)

@@ -232,6 +232,10 @@ impl ContactLaw for LinearSpringDashpot {
         self.kn
     }
 
+    fn tangential_stiffness(&self, _: &Kinematics) -> Option<f64> {
+        Some(self.kt)
+    }
+
     fn collision_time(&self, c: &CollisionScale) -> f64 {
         // The classic duration π/ω_d (the longer of the two definitions, as in the paper);
         // a linear contact's duration depends on neither the radius nor the impact speed.

@@ -31,7 +31,7 @@ mod table;
 
 pub use hertz::{HertzMindlin, Material};
 pub use linear::{CoulombCap, LinearSpringDashpot, TangentialUpdate, cutoff_collision, project_spring};
-pub use rolling::{ConstantRollingTorque, ElasticPlasticRolling};
+pub use rolling::{ConstantRollingTorque, ElasticPlasticRolling, RollingStiffness};
 pub use table::PairTable;
 
 use crate::engine::{pair_kernel, wall_kernel};
@@ -264,6 +264,14 @@ pub trait ContactLaw: Clone + Send + Sync + std::fmt::Debug + 'static {
     /// [`ContactLaw::normal_force`] / δ.
     fn normal_stiffness(&self, k: &Kinematics) -> f64 {
         self.normal_force(k) / k.overlap
+    }
+
+    /// The tangential stiffness of the contact `k`, N/m: k_t of a linear law, 8 G* √(R* δ)
+    /// of Hertz–Mindlin; what LIGGGHTS' `epsd2` rolling spring is scaled by
+    /// ([`RollingStiffness::Tangential`]). `None` (the default) for a law without a
+    /// tangential spring: such a law cannot carry that rolling model (refused at build).
+    fn tangential_stiffness(&self, _k: &Kinematics) -> Option<f64> {
+        None
     }
 
     /// Duration of a binary collision at the scale `c` (effective mass and radius, impact

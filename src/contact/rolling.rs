@@ -119,6 +119,10 @@ impl<L: ContactLaw> ContactLaw for ConstantRollingTorque<L> {
         self.law.normal_stiffness(k)
     }
 
+    fn tangential_stiffness(&self, k: &Kinematics) -> Option<f64> {
+        self.law.tangential_stiffness(k)
+    }
+
     fn collision_time(&self, c: &CollisionScale) -> f64 {
         self.law.collision_time(c)
     }
@@ -133,21 +137,33 @@ impl<L: ContactLaw> ContactLaw for ConstantRollingTorque<L> {
     }
 }
 
+/// The stiffness k_r of an [`ElasticPlasticRolling`] spring, N m/rad.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
+pub enum RollingStiffness {
+    /// k_r = c k_n μ_r² R*², k_n the law's normal stiffness
+    /// ([`ContactLaw::normal_stiffness`]): LIGGGHTS' `epsd` with c = 2.25 (Ai et al. 2011,
+    /// for 3D), its `epsd3` with c its `coeffRollingStiffness`.
+    Normal(f64),
+    /// k_r = k_t R*², k_t the law's tangential stiffness
+    /// ([`ContactLaw::tangential_stiffness`]): LIGGGHTS' `epsd2` (Iwashita and Oda 1998).
+    Tangential,
+}
+
 /// Elastic–plastic spring–dashpot rolling resistance (LIGGGHTS `rolling_friction epsd`,
-/// Ai et al. 2011), added to the law `L`; undamped unless a damping ratio is given.
+/// `epsd2` and `epsd3`; Ai et al. 2011), added to the law `L`; undamped unless a damping
+/// ratio is given.
 ///
 /// A rolling spring **M**_r kept per contact: each step it is rotated into the tangent plane
-/// and advanced by −k_r **ω**_r dt, with k_r = 2.25 k_n μ_r² R*² (k_n the law's normal
-/// stiffness, [`ContactLaw::normal_stiffness`]), then limited to |**M**_r| ≤ μ_r R* F_n (full
-/// mobilisation: the spring stays at the limit, plastic rolling). Below the limit a viscous
-/// torque −C_r **ω**_r, C_r = 2 η_r √(I_r k_r), is added when `damping_ratio` η_r > 0, with
-/// I_r the spheres' moments of inertia about the contact point, 1/I_r = 1/(7/5 m_i r_i²) +
-/// 1/(7/5 m_j r_j²) (a wall adds nothing), as LIGGGHTS' `epsd` takes it.
-///
-/// This is not LIGGGHTS' `epsd2`, whose rolling spring is k_r = k_t R*² (the tangential
-/// stiffness) and which has no dashpot: with η_r = 0 (the default) this model is `epsd`
-/// without its dashpot, whose spring is μ_r² 2.25 k_n / k_t times `epsd2`'s (1/22 for Table 1
-/// and μ_r = 0.1).
+/// and advanced by −k_r **ω**_r dt, with k_r as [`RollingStiffness`] says (`epsd`:
+/// 2.25 k_n μ_r² R*², the default; [`Self::epsd2`]: k_t R*²), then limited to
+/// |**M**_r| ≤ μ_r R* F_n (full mobilisation: the spring stays at the limit, plastic
+/// rolling; F_n the law's whole normal force). Below the limit a viscous torque
+/// −C_r **ω**_r, C_r = 2 η_r √(I_r k_r), is added when `damping_ratio` η_r > 0, with I_r the
+/// spheres' moments of inertia about the contact point, 1/I_r = 1/(7/5 m_i r_i²) +
+/// 1/(7/5 m_j r_j²) (a wall adds nothing), as LIGGGHTS' `epsd` takes it; `epsd2` has no
+/// dashpot (η_r = 0, as [`Self::epsd2`] builds it). For Table 1 and μ_r = 0.1 the `epsd`
+/// spring is 2.25 k_n μ_r² / k_t = 1/22 of the `epsd2` one.
 ///
 /// ```
 /// use drumdem::prelude::*;
@@ -171,12 +187,43 @@ pub struct ElasticPlasticRolling<L> {
     pub mu_r: f64,
     /// Rolling damping ratio η_r, in [0, 1) (0: no rolling dashpot).
     pub damping_ratio: f64,
+    /// The rolling spring's stiffness.
+    pub stiffness: RollingStiffness,
 }
 
 impl<L: ContactLaw> ElasticPlasticRolling<L> {
-    /// `law` with rolling friction coefficient `mu_r`, no rolling damping.
+    /// `law` with rolling friction coefficient `mu_r`, no rolling damping, the `epsd`
+    /// spring k_r = 2.25 k_n μ_r² R*².
     pub fn new(law: L, mu_r: f64) -> Self {
-        ElasticPlasticRolling { law, mu_r, damping_ratio: 0.0 }
+        ElasticPlasticRolling { law, mu_r, damping_ratio: 0.0, stiffness: RollingStiffness::Normal(2.25) }
+    }
+
+    /// LIGGGHTS' `epsd2`: `law` with rolling friction coefficient `mu_r`, the spring
+    /// k_r = k_t R*² and no dashpot. The law must have a tangential spring
+    /// ([`ContactLaw::tangential_stiffness`]); a law without one is refused at build.
+    ///
+    /// ```
+    /// use drumdem::prelude::*;
+    /// use drumdem::contact::ElasticPlasticRolling;
+    /// let law = ElasticPlasticRolling::epsd2(LinearSpringDashpot::table1(), 0.1);
+    /// let mut sim = SimulationBuilder::new()
+    ///     .geometry(Drum::capped(0.03, 0.03, rpm(10.0)))
+    ///     .law(law)
+    ///     .fill(Fill::lattice(200))
+    ///     .threads(1)
+    ///     .build()?;
+    /// sim.run_steps(100)?;
+    /// # Ok::<(), drumdem::Error>(())
+    /// ```
+    pub fn epsd2(law: L, mu_r: f64) -> Self {
+        ElasticPlasticRolling { law, mu_r, damping_ratio: 0.0, stiffness: RollingStiffness::Tangential }
+    }
+
+    /// The same model with the spring `stiffness` (`RollingStiffness::Normal(c)`: LIGGGHTS'
+    /// `epsd3` with `coeffRollingStiffness` c).
+    pub fn with_stiffness(mut self, stiffness: RollingStiffness) -> Self {
+        self.stiffness = stiffness;
+        self
     }
 
     /// The same model with rolling damping ratio `eta_r` (LIGGGHTS' `epsd` with
@@ -205,7 +252,11 @@ impl<L: ContactLaw> ContactLaw for ElasticPlasticRolling<L> {
         let fn_mag = f.dot(&k.normal).max(0.0);
         let r = k.effective_radius();
         let wr = rolling_velocity(k);
-        let kr = 2.25 * self.law.normal_stiffness(k) * self.mu_r * self.mu_r * r * r;
+        let kr = match self.stiffness {
+            RollingStiffness::Normal(c) => c * self.law.normal_stiffness(k) * self.mu_r * self.mu_r * r * r,
+            // Refused at build for a law without one; 0 (no spring) if reached all the same.
+            RollingStiffness::Tangential => self.law.tangential_stiffness(k).unwrap_or(0.0) * r * r,
+        };
         let spring = project_spring(history.1, &k.normal) - wr * (kr * dt);
         let limit = self.mu_r * r * fn_mag;
         let m2 = spring.norm_squared();
@@ -234,6 +285,10 @@ impl<L: ContactLaw> ContactLaw for ElasticPlasticRolling<L> {
         self.law.normal_stiffness(k)
     }
 
+    fn tangential_stiffness(&self, k: &Kinematics) -> Option<f64> {
+        self.law.tangential_stiffness(k)
+    }
+
     fn collision_time(&self, c: &CollisionScale) -> f64 {
         self.law.collision_time(c)
     }
@@ -248,7 +303,28 @@ impl<L: ContactLaw> ContactLaw for ElasticPlasticRolling<L> {
                 range: "[0, 1)",
             });
         }
-        Ok(())
+        match self.stiffness {
+            RollingStiffness::Normal(c) if !(c.is_finite() && c > 0.0) => Err(Error::OutOfRange {
+                name: "rolling stiffness coefficient (k_r = c k_n mu_r² R*²)",
+                value: c,
+                range: "(0, inf)",
+            }),
+            RollingStiffness::Tangential => {
+                // Any touching contact tells whether the law has a tangential spring.
+                let probe = Kinematics::new(Vec3::new(1.0, 0.0, 0.0), 1e-6, Vec3::zeros(), 1e-3)
+                    .with_radii(1e-3, 1e-3)
+                    .with_masses(2e-3, 2e-3);
+                match self.law.tangential_stiffness(&probe) {
+                    Some(kt) if kt.is_finite() && kt >= 0.0 => Ok(()),
+                    _ => Err(Error::OutOfRange {
+                        name: "rolling stiffness k_t R*² (epsd2): the law's tangential stiffness",
+                        value: self.law.tangential_stiffness(&probe).unwrap_or(f64::NAN),
+                        range: "[0, inf): a law with a tangential spring (ContactLaw::tangential_stiffness)",
+                    }),
+                }
+            }
+            _ => Ok(()),
+        }
     }
 
     fn check_species(&self, count: usize) -> Result<()> {

@@ -191,6 +191,10 @@ impl<L: ContactLaw> ContactLaw for PairTable<L> {
         self.law(k).normal_stiffness(k)
     }
 
+    fn tangential_stiffness(&self, k: &Kinematics) -> Option<f64> {
+        self.law(k).tangential_stiffness(k)
+    }
+
     /// The shortest collision time of any entry at the scale `c` (the check is then as strict
     /// as the stiffest pair).
     fn collision_time(&self, c: &CollisionScale) -> f64 {
