@@ -22,7 +22,8 @@ WARM=${WARM:-12000}
 STEPS=${STEPS:-3000}
 # shellcheck source=scripts/bench_lib.sh
 source scripts/bench_lib.sh
-require_count REPS THREADS WARM STEPS
+require_count REPS WARM STEPS
+[[ $THREADS =~ ^[0-9]+$ ]] || { echo "THREADS must be a whole number (0: every core), got '$THREADS'" >&2; exit 2; }
 [[ -n ${SCALES// /} ]] || { echo "SCALES is empty" >&2; exit 2; }
 bench_binary
 scale() { echo "${1%%:*}"; }

@@ -143,16 +143,20 @@ report)
     # The published report (docs/figures/reproduction_*) is replaced only by a complete one:
     # every run at the full measurement (the report's second line says "complete").
     if [[ $(sed -n 2p "$out/results.txt") == complete:* ]]; then
-        publish() { # source, name in docs/figures
-            cp -f "$1" "docs/figures/$2.tmp" && mv -f "docs/figures/$2.tmp" "docs/figures/$2"
+        # Every file copied beside its target first, then all renamed: a failed copy leaves
+        # the published set as it was.
+        names=()
+        stage() { # source, name in docs/figures
+            cp -f "$1" "docs/figures/$2.tmp" && names+=("$2")
         }
-        publish "$out/results.txt" reproduction_results.txt
-        publish "$out/drift_increments.csv" reproduction_drift_increments.csv
-        for f in "$out"/fig*.svg; do publish "$f" "reproduction_$(basename "$f")"; done
+        stage "$out/results.txt" reproduction_results.txt
+        stage "$out/drift_increments.csv" reproduction_drift_increments.csv
+        for f in "$out"/fig*.svg; do stage "$f" "reproduction_$(basename "$f")"; done
         for r in $RUNS; do
             l=$(label "${r%:*}" "${r#*:}")
-            publish "$out/$l/series.csv" "reproduction_$l.csv"
+            stage "$out/$l/series.csv" "reproduction_$l.csv"
         done
+        for n in "${names[@]}"; do mv -f "docs/figures/$n.tmp" "docs/figures/$n"; done
         echo "complete: published to docs/figures/reproduction_*"
     else
         echo "interim: docs/figures/reproduction_* left as they are (published once every run has measured $MEASURE s)"

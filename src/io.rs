@@ -81,6 +81,35 @@ pub fn read_lammps_data(path: impl AsRef<Path>) -> Result<Vec<DataAtom>> {
     parse(text, path)
 }
 
+/// The first words of LAMMPS data-file section headers ("Pair Coeffs" starts with "Pair").
+const SECTIONS: [&str; 25] = [
+    "Atoms",
+    "Velocities",
+    "Masses",
+    "Ellipsoids",
+    "Lines",
+    "Triangles",
+    "Bodies",
+    "Bonds",
+    "Angles",
+    "Dihedrals",
+    "Impropers",
+    "Pair",
+    "PairIJ",
+    "Bond",
+    "Angle",
+    "Dihedral",
+    "Improper",
+    "BondBond",
+    "BondAngle",
+    "MiddleBondTorsion",
+    "EndBondTorsion",
+    "AngleTorsion",
+    "AngleAngleTorsion",
+    "BondBond13",
+    "AngleAngle",
+];
+
 /// Parses the text of a data file (see [`read_lammps_data`]); errors name the source
 /// [`TEXT_SOURCE`].
 pub fn parse_lammps_data(text: &str) -> Result<Vec<DataAtom>> {
@@ -125,6 +154,11 @@ fn parse(text: &str, path: &Path) -> Result<Vec<DataAtom>> {
         }
         let first = content.split_whitespace().next().unwrap_or("");
         if first.chars().next().is_some_and(|c| c.is_ascii_alphabetic()) {
+            // Inside Atoms or Velocities a word that names no LAMMPS section is a bad atom
+            // line ("nan 1 ..."), not the start of another section that drops the rest.
+            if matches!(section, Section::Atoms | Section::Velocities) && !SECTIONS.contains(&first) {
+                return Err(err(line, format!("bad atom id {first:?} (a non-negative integer, or a section name)")));
+            }
             section = match first {
                 "Atoms" => Section::Atoms,
                 "Velocities" => Section::Velocities,
@@ -347,6 +381,11 @@ mod tests {
             assert!(err.contains(expect), "{what}: {err}");
         }
         assert!(parse_lammps_data("t\n2.5 atoms\nAtoms\n\n1 1 1 2500 0 0 0\n").is_err(), "fractional count");
+        // A word in the Atoms section that is no section name is an error: it ended the
+        // section silently, dropping the atoms after it.
+        let e = atoms("1 1 1e-3 2500 0 0 0\nnan 1 1e-3 2500 0 0 0\n2 1 1e-3 2500 0 0 0\n").unwrap_err();
+        assert!(e.to_string().contains("line 6: bad atom id \"nan\""), "{e}");
+        assert_eq!(atoms("1 1 1e-3 2500 0 0 0\n\nMasses\n\n1 1.0\n").unwrap().len(), 1);
     }
 
     #[test]

@@ -304,12 +304,8 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Domain<L, G, I> {
 
     /// Advances by `seconds` of simulated time (collective; as [`Simulation::run_for`]).
     pub fn run_for(&mut self, seconds: f64) -> Result<()> {
-        crate::error::check_finite("run duration (s)", seconds)?;
-        let n = (seconds / self.local.dt()).round();
-        if seconds < 0.0 || !(0.0..=crate::simulation::MAX_STEPS as f64).contains(&n) {
-            return Err(Error::OutOfRange { name: "run duration (s)", value: seconds, range: "[0, 2^53 dt]" });
-        }
-        self.run_steps(n as u64)
+        let n = crate::simulation::steps_in(seconds, self.local.dt())?;
+        self.run_steps(n)
     }
 
     /// Attaches an observer, called every `interval` steps on rank 0 with the whole state

@@ -718,10 +718,11 @@ const MAX_ENUMERATED_SITES: f64 = 1e8;
 
 /// Tries per particle before a random fill gives up.
 pub const RANDOM_FILL_TRIES: usize = 20_000;
-/// Tries a random fill may take in all, per particle on average (plus one particle's
-/// [`RANDOM_FILL_TRIES`]): a fill that jams late would otherwise spend up to
-/// [`RANDOM_FILL_TRIES`] on every particle left before saying so. Loose fills to 30 %
-/// solid fraction take a few tries per particle.
+/// Overlap tests a random fill may make in all, per particle on average (plus one
+/// particle's [`RANDOM_FILL_TRIES`]; draws outside the container or on a wall do not
+/// count): a fill that jams late would otherwise spend up to [`RANDOM_FILL_TRIES`] on every
+/// particle left before saying so. Loose fills to 30 % solid fraction take a few per
+/// particle; 1 000 on average means under 0.1 % of the free space left.
 const RANDOM_FILL_MEAN_TRIES: usize = 1_000;
 
 /// Generates a fill's initial state: lattice sites or random places in `geometry`, sizes
@@ -856,10 +857,13 @@ fn random_fill<G: Geometry>(
     for &i in &order {
         let r = out[i].radius;
         let mut found = None;
-        let tries = RANDOM_FILL_TRIES.min(budget);
+        // Tries that land outside the container or on a wall cost the per-particle limit
+        // only; those that reach the overlap test also count against the fill's budget.
         let mut used = 0;
-        for _ in 0..tries {
-            used += 1;
+        for _ in 0..RANDOM_FILL_TRIES {
+            if used == budget {
+                break;
+            }
             let x = Vec3::from_fn(|a, _| rng.random_range(region.min[a]..region.max[a]));
             if !geometry.contains(&x) {
                 continue;
@@ -869,6 +873,7 @@ fn random_fill<G: Geometry>(
             if touches_wall {
                 continue;
             }
+            used += 1;
             let k = key(&x);
             let mut free = true;
             'cells: for dx in -1..=1 {
@@ -897,16 +902,18 @@ fn random_fill<G: Geometry>(
                 break;
             }
         }
+        let spent = found.is_none() && used == budget;
         budget -= used;
         let Some(x) = found else {
             return Err(Error::FillImpossible {
                 requested: fill.count,
                 available: placed,
                 reason: format!(
-                    "at random in the fill region: no free place for particle {placed} (diameter {} m) in {used} tries{}; \
+                    "at random in the fill region: no free place for particle {placed} (diameter {} m) in {} tries{}; \
                      enlarge the region or fill fewer particles",
                     2.0 * r,
-                    if used < RANDOM_FILL_TRIES {
+                    RANDOM_FILL_TRIES,
+                    if spent {
                         format!(" (the fill's {RANDOM_FILL_MEAN_TRIES} tries per particle are spent: it is jamming)")
                     } else {
                         String::new()

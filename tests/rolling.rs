@@ -430,3 +430,17 @@ impl ContactLaw for FrictionlessOnly {
         Ok(())
     }
 }
+
+#[test]
+fn the_epsd_description_is_the_one_older_checkpoints_hold() {
+    // A checkpoint's scene fingerprint holds the law's Debug text: `epsd` must print as it
+    // did before the stiffness could be chosen, so that its checkpoints still restore.
+    let base = LinearSpringDashpot::table1_explicit();
+    let law = ElasticPlasticRolling::new(base, 0.1).with_damping_ratio(0.3);
+    assert_eq!(
+        format!("{law:?}"),
+        format!("ElasticPlasticRolling {{ law: {base:?}, mu_r: {:?}, damping_ratio: {:?} }}", 0.1, 0.3)
+    );
+    let e2 = format!("{:?}", ElasticPlasticRolling::epsd2(base, 0.1));
+    assert!(e2.ends_with("damping_ratio: 0.0, stiffness: Tangential }"), "{e2}");
+}

@@ -217,3 +217,14 @@ fn the_data_reader_keeps_atom_types_and_densities() {
         assert!((p.masses()[i] / m - 1.0).abs() < 1e-14);
     }
 }
+
+#[test]
+fn a_pair_table_prints_as_older_checkpoints_hold_it() {
+    // The scene fingerprint holds the law's Debug text; the field that keeps an oversized
+    // request appears only for such a table.
+    let law = LinearSpringDashpot::table1_explicit();
+    let t = drumdem::contact::PairTable::new(2, law);
+    assert_eq!(format!("{t:?}"), format!("PairTable {{ count: 2, laws: {:?}, beyond: None }}", vec![law; 9]));
+    let big = format!("{:?}", drumdem::contact::PairTable::new(5000, law));
+    assert!(big.starts_with("PairTable { count: 4096, requested: 5000, laws: ["), "{big}");
+}

@@ -178,7 +178,7 @@ pub enum RollingStiffness {
 /// sim.run_steps(100)?;
 /// # Ok::<(), drumdem::Error>(())
 /// ```
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Clone, Copy, PartialEq)]
 #[non_exhaustive]
 pub struct ElasticPlasticRolling<L> {
     /// The law that gives the force.
@@ -189,6 +189,20 @@ pub struct ElasticPlasticRolling<L> {
     pub damping_ratio: f64,
     /// The rolling spring's stiffness.
     pub stiffness: RollingStiffness,
+}
+
+/// The derived text of before the stiffness could be chosen, for `epsd` (the scene
+/// fingerprint of a checkpoint holds it, so that older checkpoints still restore); the
+/// stiffness is shown when it is another.
+impl<L: std::fmt::Debug> std::fmt::Debug for ElasticPlasticRolling<L> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let mut d = f.debug_struct("ElasticPlasticRolling");
+        d.field("law", &self.law).field("mu_r", &self.mu_r).field("damping_ratio", &self.damping_ratio);
+        if self.stiffness != RollingStiffness::Normal(2.25) {
+            d.field("stiffness", &self.stiffness);
+        }
+        d.finish()
+    }
 }
 
 impl<L: ContactLaw> ElasticPlasticRolling<L> {

@@ -35,7 +35,7 @@ use crate::math::Vec3;
 ///     .build()?;
 /// # Ok::<(), drumdem::Error>(())
 /// ```
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Clone, PartialEq)]
 pub struct PairTable<L> {
     /// Number of species n (at most MAX_SPECIES + 1: a larger request is kept in
     /// `requested` for the error and clamped here, so that no index arithmetic overflows).
@@ -46,6 +46,20 @@ pub struct PairTable<L> {
     laws: Vec<L>,
     /// A species named by `pair` or `wall` beyond the table (refused by `validate`).
     beyond: Option<u16>,
+}
+
+/// The derived text of before `requested` was kept (a checkpoint's scene fingerprint holds
+/// it, so that older checkpoints still restore); `requested` is shown only for a table
+/// refused for its size, where it differs from `count`.
+impl<L: std::fmt::Debug> std::fmt::Debug for PairTable<L> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let mut d = f.debug_struct("PairTable");
+        d.field("count", &self.count);
+        if self.requested != self.count {
+            d.field("requested", &self.requested);
+        }
+        d.field("laws", &self.laws).field("beyond", &self.beyond).finish()
+    }
 }
 
 impl<L: ContactLaw> PairTable<L> {

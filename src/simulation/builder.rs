@@ -569,11 +569,15 @@ pub(crate) struct TimeStepRule {
 }
 
 impl TimeStepRule {
-    /// dt against the shortest collision: each kind of particle (mass, radius) against its
-    /// twin and against a wall, at the impact speed. (Not only the lightest: under Hertz
-    /// t_col ∝ (m*² / R*)^(1/5), so with densities that differ a heavier, larger sphere can
-    /// have the shorter collision.) A collision time that is NaN or ≤ 0 (a user law's on a
-    /// bad parameter) is refused rather than taken as no limit.
+    /// dt against the shortest collision of a particle against its twin and against a
+    /// wall, at the impact speed. Not only the lightest particle: under Hertz t_col ∝
+    /// (m*² / R*)^(1/5), so with densities that differ a heavier, larger sphere can have the
+    /// shorter collision. Of each species, four particles are evaluated: the lightest (the
+    /// linear law's shortest), the least m²/r (Hertz's), the smallest and the largest (so
+    /// that a polydisperse bed of a million sizes costs four evaluations per species, not a
+    /// million; a law whose collision time is not monotone in mass or radius is checked at
+    /// these only). A collision time that is NaN or ≤ 0 (a user law's on a bad parameter) is
+    /// refused rather than taken as no limit.
     pub(crate) fn check<L: ContactLaw, W: ContactLaw>(
         &self,
         law: &L,
@@ -582,16 +586,33 @@ impl TimeStepRule {
         dt: f64,
     ) -> Result<()> {
         let v = self.impact_speed;
-        let mut kinds: Vec<(u64, u64)> =
-            particles.masses.iter().zip(&particles.radii).map(|(m, r)| (m.to_bits(), r.to_bits())).collect();
+        let (m, r) = (&particles.masses, &particles.radii);
+        // Per species: the index of least m, least m²/r, least r, greatest r.
+        let mut picks: std::collections::BTreeMap<u16, [usize; 4]> = std::collections::BTreeMap::new();
+        for i in 0..particles.len() {
+            let p = picks.entry(particles.species[i]).or_insert([i; 4]);
+            let hertz = |k: usize| m[k] * m[k] / r[k];
+            if m[i] < m[p[0]] {
+                p[0] = i;
+            }
+            if hertz(i) < hertz(p[1]) {
+                p[1] = i;
+            }
+            if r[i] < r[p[2]] {
+                p[2] = i;
+            }
+            if r[i] > r[p[3]] {
+                p[3] = i;
+            }
+        }
+        let mut kinds: Vec<usize> = picks.values().flatten().copied().collect();
         kinds.sort_unstable();
         kinds.dedup();
         let t_col = kinds
             .iter()
-            .map(|&(m, r)| {
-                let (m, r) = (f64::from_bits(m), f64::from_bits(r));
-                law.collision_time(&CollisionScale::new(0.5 * m, 0.5 * r, v))
-                    .min(wall_law.collision_time(&CollisionScale::new(m, r, v)))
+            .map(|&i| {
+                law.collision_time(&CollisionScale::new(0.5 * m[i], 0.5 * r[i], v))
+                    .min(wall_law.collision_time(&CollisionScale::new(m[i], r[i], v)))
             })
             .fold(f64::INFINITY, |a, t| if t.is_nan() || a.is_nan() { f64::NAN } else { a.min(t) });
         if t_col.is_nan() || t_col <= 0.0 {

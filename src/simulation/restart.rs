@@ -163,7 +163,12 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
     /// positions inside the geometry ([`Geometry::contains`], and within the periodic cell);
     /// finite velocities, angular velocities, forces, torques and contact histories; an
     /// axial speed of at most [`super::MAX_AXIAL_STEP_FRACTION`] × period / dt; a finite time
-    /// and shell angle; `time = step · dt` (to rounding); `step` below [`super::MAX_STEPS`].
+    /// and shell angle; `time = step · dt` (to rounding); `step` below [`super::MAX_STEPS`];
+    /// a finite integrator history; and, as the builder checks them, the restored sizes
+    /// against the geometry (a drum larger than the largest diameter, a periodic cell of at
+    /// least two search cutoffs) and the restored masses and radii against the time step
+    /// (unless the simulation was built with `allow_large_dt`), refused as
+    /// [`Error::Checkpoint`].
     pub fn restore_bytes(&mut self, bytes: &[u8]) -> Result<()> {
         self.restore_from(crate::checkpoint::Reader::open(bytes)?)
     }
