@@ -71,12 +71,15 @@ macro_rules! with_scheme {
                 let $b = $builder.integrator(AdamsBashforth3::new());
                 $body
             }
+            // Velocity Verlet and symplectic Euler evaluate at positions a whole increment
+            // ahead of the springs: the explicit spring update is their second-order one
+            // (the midpoint update, the default law's, is refused with them).
             Scheme::Verlet => {
-                let $b = $builder.integrator(VelocityVerlet::new());
+                let $b = $builder.law(LinearSpringDashpot::table1_explicit()).integrator(VelocityVerlet::new());
                 $body
             }
             Scheme::Euler => {
-                let $b = $builder.integrator(SymplecticEuler::new());
+                let $b = $builder.law(LinearSpringDashpot::table1_explicit()).integrator(SymplecticEuler::new());
                 $body
             }
         }
@@ -159,7 +162,9 @@ fn peak_overlap(law: &LinearSpringDashpot, m_eff: f64, v0: f64) -> f64 {
 
 /// Elastic sphere bouncing between the end plates: relative KE error after `n` collisions.
 fn elastic<I: Integrator + Clone>(b: SimulationBuilder<LinearSpringDashpot, FreeSpace, I>, dt: f64) -> Option<f64> {
-    let law = LinearSpringDashpot { eta_n: 0.0, eta_t: 0.0, ..LinearSpringDashpot::table1() };
+    // No tangential contact (one sphere between frictionless plates): the explicit update
+    // goes with every scheme.
+    let law = LinearSpringDashpot { eta_n: 0.0, eta_t: 0.0, ..LinearSpringDashpot::table1_explicit() };
     let (l, v) = (0.01, 0.5);
     let mut sim = b
         .geometry(Drum::capped(0.01, l, 0.0))

@@ -150,6 +150,20 @@ pub enum Error {
          call law() first, then wall_law()"
     )]
     WallLawDropped,
+    /// The law's midpoint tangential-spring update with an integrator whose positions lead
+    /// the springs by a whole increment (velocity Verlet, symplectic Euler): there the
+    /// midpoint update lags the springs half a step behind the positions, a dashpot of
+    /// −k_t dt/2 (19 % of a sticking contact's damping at η_t = 0.05), and the explicit
+    /// update is the second-order one.
+    #[error(
+        "the contact law's midpoint tangential update would lag the springs half a step behind the positions \
+         under {integrator} (a negative dashpot of k_t dt/2); with this integrator the explicit update is the \
+         consistent one: use law.with_tangential(TangentialUpdate::Explicit) (or LinearSpringDashpot::table1_explicit())"
+    )]
+    TangentialUpdateMismatch {
+        /// The integrator's name.
+        integrator: &'static str,
+    },
     /// The time step is larger than `t_col / 30` for the shortest collision (each kind of
     /// particle against its twin and against a wall).
     #[error(

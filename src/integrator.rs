@@ -113,6 +113,19 @@ pub trait Integrator: Clone + Send + Sync + std::fmt::Debug + 'static {
     /// step then also covers that evaluation. `false` (velocity Verlet, whose drift comes
     /// first) makes the evaluation test the moved positions itself.
     const FORCES_BEFORE_MOVING: bool = false;
+    /// Whether the positions at a force evaluation are a whole increment v_t dt ahead of the
+    /// springs' last (velocity Verlet and symplectic Euler evaluate at x_{n+1} with the
+    /// velocity that moved them there, so the explicit spring update already keeps springs
+    /// and positions level) — `Some(true)` —, or level with them, so that the law's
+    /// midpoint update ([`crate::contact::TangentialUpdate::Midpoint`]) is the second-order
+    /// one (Adams–Bashforth, whose velocities and positions share a time) — `Some(false)`.
+    /// The builder refuses the midpoint update with an integrator that says `Some(true)`:
+    /// there it lags the spring half a step behind the positions, a dashpot of −k_t dt/2
+    /// that takes 19 % off a sticking contact's damping at η_t = 0.05. `None` (the
+    /// default): not known, not checked.
+    fn positions_lead_springs(&self) -> Option<bool> {
+        None
+    }
     /// Short name, for output.
     fn name(&self) -> &'static str;
     /// Advances `particles` by `dt` (s), calling `forces` as the scheme requires.
@@ -234,6 +247,10 @@ fn ab3_update<const P1: usize, const P2: usize>(level: u8, dt: f64, s: ParticleU
 }
 
 impl Integrator for AdamsBashforth3 {
+    fn positions_lead_springs(&self) -> Option<bool> {
+        Some(false)
+    }
+
     const CHECKS_FINITE: bool = true;
     const UPDATE_ENDS_STEP: bool = true;
     const FORCES_BEFORE_MOVING: bool = true;
@@ -379,6 +396,10 @@ impl SymplecticEuler {
 }
 
 impl Integrator for SymplecticEuler {
+    fn positions_lead_springs(&self) -> Option<bool> {
+        Some(true)
+    }
+
     const CHECKS_FINITE: bool = true;
     const UPDATE_ENDS_STEP: bool = true;
     const FORCES_BEFORE_MOVING: bool = true;
@@ -428,6 +449,10 @@ fn kick_one(s: &mut ParticleUpdate<'_>, h: f64) -> bool {
 }
 
 impl Integrator for VelocityVerlet {
+    fn positions_lead_springs(&self) -> Option<bool> {
+        Some(true)
+    }
+
     const CHECKS_FINITE: bool = true;
     const UPDATE_ENDS_STEP: bool = true;
 

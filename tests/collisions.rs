@@ -292,7 +292,10 @@ fn hard_impact_is_reported_not_silently_wrong() {
 fn restitution_with<I: Integrator + Clone>(integrator: I, dt: f64) -> f64 {
     let v = 0.25;
     let gap = v * dt * 3.5;
+    // The explicit spring update for every integrator (the midpoint one is refused with
+    // velocity Verlet and symplectic Euler).
     let mut sim = SimulationBuilder::new()
+        .law(LinearSpringDashpot::table1_explicit())
         .integrator(integrator)
         .gravity(Vec3::zeros())
         .dt(dt)
@@ -326,7 +329,10 @@ fn every_integrator_converges_to_the_closed_form_restitution() {
 /// integrator.
 fn first_spring<I: Integrator + Clone>(integrator: I) -> f64 {
     let dt = 1e-6;
+    // The explicit spring update for every integrator (the midpoint one is refused with
+    // velocity Verlet and symplectic Euler).
     let mut sim = SimulationBuilder::new()
+        .law(LinearSpringDashpot::table1_explicit())
         .integrator(integrator)
         .gravity(Vec3::zeros())
         .dt(dt)

@@ -53,6 +53,7 @@ fn positions_with<I: Integrator + Clone>(integrator: I, threads: usize) -> Vec<u
     let g = Drum::periodic(0.03, 0.04, rpm(10.0));
     let mut sim = SimulationBuilder::new()
         .geometry(g)
+        .law(LinearSpringDashpot::table1_explicit())
         .fill(Fill::lattice(800))
         .seed(5)
         .threads(threads)

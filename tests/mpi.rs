@@ -53,6 +53,7 @@ fn refusals(world: &mpi::topology::SimpleCommunicator) {
     let verlet = SimulationBuilder::new()
         .geometry(Drum::periodic(0.03, 0.04, rpm(10.0)))
         .fill(Fill::lattice(500))
+        .law(LinearSpringDashpot::table1_explicit())
         .integrator(VelocityVerlet::new())
         .threads(1)
         .build()

@@ -251,7 +251,9 @@ fn a_settled_bed_continues_at_another_speed_and_friction() {
     let mut skin = at_rest().skin(0.5e-3).build().unwrap();
     let err = skin.restore_state_from(&saved).unwrap_err();
     assert!(matches!(err, Error::CheckpointMismatch { field: "skin", .. }), "{err:?}");
-    let mut verlet = at_rest().integrator(VelocityVerlet::new()).build().unwrap();
+    // (Velocity Verlet takes the explicit spring update: the midpoint one is refused with it.)
+    let mut verlet =
+        at_rest().law(LinearSpringDashpot::table1_explicit()).integrator(VelocityVerlet::new()).build().unwrap();
     let err = verlet.restore_state_from(&saved).unwrap_err();
     assert!(matches!(err, Error::CheckpointMismatch { field: "integrator", .. }), "{err:?}");
     // A narrower drum that leaves particles outside is refused by the value checks.

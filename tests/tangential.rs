@@ -276,3 +276,67 @@ proptest! {
         }
     }
 }
+
+/// Symplectic Euler (order 1 here: v_{n+1} = v_n + a_n dt, and the next evaluation advances
+/// the spring by v_{n+1} dt, exactly the displacement x_n → x_{n+1}, as in the engine) and
+/// velocity Verlet evaluate at positions a whole increment ahead of the springs. There the
+/// explicit update is level with the positions and the midpoint one lags half a step: a
+/// dashpot of −k_t dt/2 that takes about 19 % off the decrement at the paper's dt. The
+/// builder therefore refuses the midpoint update with those integrators.
+#[test]
+fn with_symplectic_euler_the_explicit_update_is_the_consistent_one() {
+    let explicit = errors(TangentialUpdate::Explicit, &[1e-5, 5e-6], 1);
+    let midpoint = errors(TangentialUpdate::Midpoint, &[1e-5, 5e-6], 1);
+    println!("symplectic Euler, decrement errors: explicit {explicit:?}, midpoint {midpoint:?}");
+    assert!(explicit[0].2.abs() < 0.01, "explicit: {explicit:?}");
+    assert!(midpoint[0].2 < -0.15, "midpoint lags: {midpoint:?}");
+    // First order in dt for the midpoint update (the lag halves with dt).
+    assert!((midpoint[1].2 / midpoint[0].2 - 0.5).abs() < 0.05, "{midpoint:?}");
+    let build = |law: LinearSpringDashpot| {
+        SimulationBuilder::new()
+            .geometry(Drum::periodic(0.02, 0.02, 0.0))
+            .law(law)
+            .fill(Fill::lattice(20))
+            .integrator(SymplecticEuler::new())
+            .build()
+            .map(|_| ())
+    };
+    let err = build(LinearSpringDashpot::table1()).unwrap_err();
+    assert!(matches!(err, Error::TangentialUpdateMismatch { .. }), "{err}");
+    build(LinearSpringDashpot::table1_explicit()).unwrap();
+    let verlet = SimulationBuilder::new()
+        .geometry(Drum::periodic(0.02, 0.02, 0.0))
+        .fill(Fill::lattice(20))
+        .integrator(VelocityVerlet::new())
+        .build()
+        .map(|_| ())
+        .unwrap_err();
+    assert!(verlet.to_string().contains("with_tangential(TangentialUpdate::Explicit)"), "{verlet}");
+    // A Hertz law and a pair table are asked too; AB3 takes either update.
+    let glass = drumdem::contact::Material::new("glass", 5e6, 0.45, 0.9, 0.5);
+    let hertz = drumdem::contact::HertzMindlin::mixed(&glass, &glass).unwrap();
+    let table = drumdem::contact::PairTable::new(2, LinearSpringDashpot::table1_explicit()).pair(
+        0,
+        1,
+        LinearSpringDashpot::table1(),
+    );
+    for refused in [
+        SimulationBuilder::new()
+            .geometry(Drum::periodic(0.02, 0.02, 0.0))
+            .law(hertz)
+            .fill(Fill::lattice(20))
+            .integrator(VelocityVerlet::new())
+            .build()
+            .map(|_| ()),
+        SimulationBuilder::new()
+            .geometry(Drum::periodic(0.02, 0.02, 0.0))
+            .law(table.clone())
+            .fill(Fill::lattice(20))
+            .integrator(VelocityVerlet::new())
+            .build()
+            .map(|_| ()),
+    ] {
+        assert!(matches!(refused, Err(Error::TangentialUpdateMismatch { .. })), "{refused:?}");
+    }
+    SimulationBuilder::new().geometry(Drum::periodic(0.02, 0.02, 0.0)).fill(Fill::lattice(20)).build().unwrap();
+}

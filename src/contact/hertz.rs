@@ -251,6 +251,10 @@ impl ContactLaw for HertzMindlin {
         Some(8.0 * self.g_star * (k.effective_radius() * k.overlap).sqrt())
     }
 
+    fn tangential_update(&self) -> Option<TangentialUpdate> {
+        Some(self.tangential)
+    }
+
     /// The undamped Hertz contact time at the scale's impact speed (damping lengthens it).
     fn collision_time(&self, c: &CollisionScale) -> f64 {
         self.hertz_contact_time(c.effective_mass, c.effective_radius, c.impact_speed)

@@ -25,15 +25,23 @@ pub enum CoulombCap {
 #[non_exhaustive]
 pub enum TangentialUpdate {
     /// The force sees the spring already advanced by the whole step, **δ**_t + **v**_t dt,
-    /// as LAMMPS and LIGGGHTS (and drumdem up to 0.x) do. The spring is then half a step
-    /// ahead of t_n, which acts as an extra dashpot k_t dt/2: first order in dt (a sticking
-    /// contact's logarithmic decrement is 19 % too large for η_t = 0.05, k_t = 500 N/m,
-    /// m = 3.53e-5 kg at dt = 1e-5 s).
+    /// as LAMMPS and LIGGGHTS (and drumdem up to 0.x) do. Under Adams–Bashforth (positions
+    /// and velocities at t_n) the spring is then half a step ahead of t_n, which acts as an
+    /// extra dashpot k_t dt/2: first order in dt (a sticking contact's logarithmic
+    /// decrement is 19 % too large for η_t = 0.05, k_t = 500 N/m, m = 3.53e-5 kg at
+    /// dt = 1e-5 s). Under velocity Verlet and symplectic Euler, which evaluate at x_{n+1}
+    /// with the velocity that moved them there, the increment spans exactly that
+    /// displacement: there this is the consistent, second-order update (as in LAMMPS and
+    /// LIGGGHTS, which use velocity Verlet), and the only one the builder accepts.
     Explicit,
     /// The stored spring lives at half steps (t_n + dt/2); the force at t_n sees it
     /// advanced by half a step, **δ**_t + **v**_t dt/2 (the mean of the springs at
     /// t_n − dt/2 and t_n + dt/2), and the store advances by the other half: second order in
-    /// dt for an enduring contact (the midpoint rule). The default.
+    /// dt for an enduring contact (the midpoint rule) under Adams–Bashforth. The default.
+    /// Refused with velocity Verlet and symplectic Euler
+    /// ([`crate::Integrator::positions_lead_springs`]): their positions already lead the
+    /// springs by the whole increment, so this would lag the spring half a step behind the
+    /// positions (a dashpot of −k_t dt/2, 19 % off the damping in the test above).
     #[default]
     Midpoint,
 }
@@ -234,6 +242,10 @@ impl ContactLaw for LinearSpringDashpot {
 
     fn tangential_stiffness(&self, _: &Kinematics) -> Option<f64> {
         Some(self.kt)
+    }
+
+    fn tangential_update(&self) -> Option<TangentialUpdate> {
+        Some(self.tangential)
     }
 
     fn collision_time(&self, c: &CollisionScale) -> f64 {

@@ -274,6 +274,13 @@ pub trait ContactLaw: Clone + Send + Sync + std::fmt::Debug + 'static {
         None
     }
 
+    /// The law's tangential-spring update, for the builder's check against the integrator
+    /// ([`crate::Integrator::positions_lead_springs`]): `Some(Midpoint)` when any of its
+    /// springs uses the midpoint update; `None` (the default) for a law without one.
+    fn tangential_update(&self) -> Option<TangentialUpdate> {
+        None
+    }
+
     /// Duration of a binary collision at the scale `c` (effective mass and radius, impact
     /// speed), s: the time-step check compares dt with the shortest of these over every kind
     /// of particle (mass and radius), against its twin and against a wall. It must be

@@ -123,6 +123,10 @@ impl<L: ContactLaw> ContactLaw for ConstantRollingTorque<L> {
         self.law.tangential_stiffness(k)
     }
 
+    fn tangential_update(&self) -> Option<super::TangentialUpdate> {
+        self.law.tangential_update()
+    }
+
     fn collision_time(&self, c: &CollisionScale) -> f64 {
         self.law.collision_time(c)
     }
@@ -301,6 +305,10 @@ impl<L: ContactLaw> ContactLaw for ElasticPlasticRolling<L> {
 
     fn tangential_stiffness(&self, k: &Kinematics) -> Option<f64> {
         self.law.tangential_stiffness(k)
+    }
+
+    fn tangential_update(&self) -> Option<super::TangentialUpdate> {
+        self.law.tangential_update()
     }
 
     fn collision_time(&self, c: &CollisionScale) -> f64 {

@@ -209,6 +209,17 @@ impl<L: ContactLaw> ContactLaw for PairTable<L> {
         self.law(k).tangential_stiffness(k)
     }
 
+    /// Midpoint if any entry is.
+    fn tangential_update(&self) -> Option<super::TangentialUpdate> {
+        let mut updates = self.laws.iter().filter_map(|l| l.tangential_update());
+        let first = updates.next()?;
+        Some(if updates.any(|u| u == super::TangentialUpdate::Midpoint) {
+            super::TangentialUpdate::Midpoint
+        } else {
+            first
+        })
+    }
+
     /// The shortest collision time of any entry at the scale `c` (the check is then as strict
     /// as the stiffest pair).
     fn collision_time(&self, c: &CollisionScale) -> f64 {

@@ -399,6 +399,14 @@ impl<L: ContactLaw, G: Geometry, I: Integrator + Clone> SimulationBuilder<L, G, 
         self.law.validate()?;
         let wall_law = self.wall_law.clone().unwrap_or_else(|| self.law.clone());
         wall_law.validate()?;
+        // The midpoint spring update is second order where positions and springs share a
+        // time level (Adams–Bashforth); under an integrator whose positions lead the springs
+        // by v_t dt it lags them half a step (a dashpot of −k_t dt/2).
+        let midpoint = [self.law.tangential_update(), wall_law.tangential_update()]
+            .contains(&Some(crate::contact::TangentialUpdate::Midpoint));
+        if midpoint && self.integrator.positions_lead_springs() == Some(true) {
+            return Err(Error::TangentialUpdateMismatch { integrator: self.integrator.name() });
+        }
         // The species: those given, or one of `density` and `sizes`.
         let species = if self.species.is_empty() {
             let density = self.density.unwrap_or(2500.0);
