@@ -601,7 +601,8 @@ impl Particles {
     pub fn species(&self) -> &[u16] {
         &self.species
     }
-    /// Moment of inertia of particle `i` (solid sphere, 2/5 m r²), kg m².
+    /// Moment of inertia of particle `i` (solid sphere, 2/5 m r²), kg m². Panics if `i` is
+    /// not below [`Self::len`], as slice indexing does.
     pub fn inertia(&self, i: usize) -> f64 {
         1.0 / self.inv_inertias[i]
     }
@@ -621,14 +622,16 @@ impl Particles {
     pub fn period(&self) -> Option<f64> {
         self.period
     }
-    /// Unwrapped axial coordinate of particle `i`, m.
+    /// Unwrapped axial coordinate of particle `i`, m. Panics if `i` is not below
+    /// [`Self::len`]. Indices change when the particles are reordered at a rebuild: find a
+    /// particle by id with [`Self::index_of`].
     pub fn unwrapped_z(&self, i: usize) -> f64 {
         match self.period {
             Some(l) => self.positions[i].z + self.images[i] as f64 * l,
             None => self.positions[i].z,
         }
     }
-    /// Unwrapped position of particle `i`, m.
+    /// Unwrapped position of particle `i`, m. Panics if `i` is not below [`Self::len`].
     pub fn unwrapped_position(&self, i: usize) -> Vec3 {
         let mut x = self.positions[i];
         x.z = self.unwrapped_z(i);

@@ -130,7 +130,13 @@ pub struct HertzMindlin {
 impl HertzMindlin {
     /// The law of a pair with effective Young's modulus `e_star` (Pa), effective shear
     /// modulus `g_star` (Pa), restitution `restitution` and friction `mu`; the tangential
-    /// spring advanced by the midpoint update ([`TangentialUpdate::Midpoint`]).
+    /// spring advanced by the midpoint update ([`TangentialUpdate::Midpoint`]; with velocity
+    /// Verlet or symplectic Euler choose the explicit one, [`Self::with_tangential`]).
+    ///
+    /// `restitution` sets the damping through β = ln e / √(ln² e + π²), as LIGGGHTS does.
+    /// The normal force never pulls (LIGGGHTS' `limitForce on`), so a collision ends before
+    /// the overlap does and the realised restitution lies above `restitution`: 0.550,
+    /// 0.718 and 0.902 for 0.5, 0.7 and 0.9 (`tests/hertz.rs`).
     pub fn new(e_star: f64, g_star: f64, restitution: f64, mu: f64) -> Self {
         let l = restitution.ln();
         let beta = l / (l * l + std::f64::consts::PI * std::f64::consts::PI).sqrt();

@@ -140,14 +140,16 @@ impl LinearSpringDashpot {
     }
 
     /// Restitution coefficient of a head-on collision with the max(0, ·) cutoff
-    /// (independent of mass), from the closed form in `SCENE.md`.
+    /// (independent of mass), from the closed form in `SCENE.md`. NaN for a law that
+    /// [`ContactLaw::validate`] refuses (η_n outside [0, 1), k_n ≤ 0).
     pub fn restitution(&self) -> f64 {
         let (_, e) = cutoff_collision(self.kn, self.eta_n, 1.0);
         e
     }
 
     /// Time from first touch until the normal force returns to zero, with the cutoff, for
-    /// effective mass `m_eff` (kg), s.
+    /// effective mass `m_eff` (kg), s. NaN for `m_eff` ≤ 0 or a law that
+    /// [`ContactLaw::validate`] refuses.
     pub fn force_duration(&self, m_eff: f64) -> f64 {
         cutoff_collision(self.kn, self.eta_n, m_eff).0
     }
@@ -158,7 +160,8 @@ impl LinearSpringDashpot {
 ///
 /// t_c = [π − atan2(2βω_d, ω_d² − β²)] / ω_d, e = exp(−β t_c), with β = ζω₀ and
 /// ω_d = ω₀√(1 − ζ²). For ζ < 1/√2 this is `SCENE.md`'s form with `atan`; the two-argument
-/// arctangent keeps it right above 1/√2, where ω_d² − β² turns negative.
+/// arctangent keeps it right above 1/√2, where ω_d² − β² turns negative. NaN outside
+/// 0 ≤ ζ < 1 or for k_n or m_eff ≤ 0 (no oscillating collision to describe).
 pub fn cutoff_collision(kn: f64, zeta: f64, m_eff: f64) -> (f64, f64) {
     let w0 = (kn / m_eff).sqrt();
     let wd = w0 * (1.0 - zeta * zeta).sqrt();

@@ -82,7 +82,7 @@ impl<E: Ends> Drum<E> {
         self
     }
 
-    /// Froude number Ω²R/g for gravity `g` (m/s²).
+    /// Froude number Ω²R/g for gravity `g` (m/s²; infinite or NaN for `g` = 0).
     pub fn froude(&self, g: f64) -> f64 {
         self.omega * self.omega * self.radius / g
     }
