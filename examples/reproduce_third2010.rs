@@ -561,12 +561,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         ));
     }
     // The periodic seeds' corrected D_ax, for their mean and spread below.
-    let mut corrected = Vec::new();
+    let (mut corrected, mut whole_curve) = (Vec::new(), Vec::new());
     for p in &periodic {
         let m = measured(p);
         let corr = p.sampler.diffusion(true, 0.0, m / 3.0);
         // Origin 0's corrected variance over the whole measurement, as the paper fitted it.
         let whole = fit_line(p.series.iter().map(|s| (s.t, s.corrected)), 0.0, m + 0.005);
+        whole_curve.extend(whole.map(|f| 0.5 * f.slope));
         corrected.extend(corr.map(|d| d.d));
         let raw = p.sampler.diffusion(false, 0.0, m / 3.0);
         let last = p.series.last().copied().unwrap_or_default();
@@ -616,13 +617,17 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     // The periodic seeds' corrected D_ax: mean and spread, against the capped pulse's.
     let capped_d = capped_fit.as_ref().and_then(|c| c.d);
-    if corrected.len() > 1 {
-        let n = corrected.len() as f64;
-        let mean = corrected.iter().sum::<f64>() / n;
-        let sd = (corrected.iter().map(|d| (d - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
+    // Both estimates of the seeds: the origin-averaged first third, and origin 0's whole curve.
+    for (what, values) in [("origins, first third", &corrected), ("origin 0, whole curve", &whole_curve)] {
+        if values.len() < 2 {
+            continue;
+        }
+        let n = values.len() as f64;
+        let mean = values.iter().sum::<f64>() / n;
+        let sd = (values.iter().map(|d| (d - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
         report.push_str(&format!(
-            "periodic seeds, corrected D_ax: mean {mean:.3e} m²/s, spread (sd) {sd:.1e} over {} seeds{}\n",
-            corrected.len(),
+            "periodic seeds, corrected D_ax ({what}): mean {mean:.3e} m²/s, spread (sd) {sd:.1e} over {} seeds{}\n",
+            values.len(),
             capped_d.map_or(String::new(), |c| format!(
                 "; capped {c:.3e} m²/s, {:.1} sd from the mean (the seeds' sd; the capped value's own error is not known from one run); against the paper's 1.8e-6: capped {:+.1} %, periodic mean {:+.1} %",
                 (c - mean).abs() / sd.max(f64::MIN_POSITIVE),
