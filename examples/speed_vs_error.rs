@@ -1,8 +1,10 @@
 //! Speed against error: which integrator and time step give a stated accuracy cheapest.
 //!
 //! ```text
-//! cargo run --release --example speed_vs_error -- [--out DIR] [--quick]
+//! cargo run --release --example speed_vs_error -- [--out DIR] [--quick] [--drum-only]
 //! ```
+//! `--drum-only` runs section 3 alone (the reference and every scheme, the same seeds) and
+//! writes `drum.csv` and `drum_blocks.csv` only.
 //! Writes `collisions.csv`, `elastic.csv`, `drum.csv`, `drum_blocks.csv` and two charts
 //! (`collisions.svg`, `speed_vs_error.svg`) to `DIR` (default `out/speed_vs_error`):
 //! 1. binary collisions against the closed form (restitution with the cutoff, contact
@@ -484,11 +486,13 @@ fn main() -> Res<()> {
     let started = Instant::now();
     let mut out = std::path::PathBuf::from("out/speed_vs_error");
     let mut quick = false;
+    let mut drum_only = false;
     let mut it = std::env::args().skip(1);
     while let Some(a) = it.next() {
         match a.as_str() {
             "--out" => out = it.next().ok_or("--out needs a directory")?.into(),
             "--quick" => quick = true,
+            "--drum-only" => drum_only = true,
             other => return Err(format!("unknown argument {other}").into()),
         }
     }
@@ -507,7 +511,8 @@ fn main() -> Res<()> {
     // CPU time per simulated second (the machine is shared: wall time also counts other
     // processes' turns); the fastest and the median set's wall time are recorded beside it.
     let (min_wall, min_repeats) = if quick { (0.02, 3) } else { (0.25, 7) };
-    let divisors = [200.0, 100.0, 50.0, 30.0, 20.0, 10.0, 5.0];
+    // (None with --drum-only: sections 1 and 2 run no case.)
+    let divisors: &[f64] = if drum_only { &[] } else { &[200.0, 100.0, 50.0, 30.0, 20.0, 10.0, 5.0] };
     let phases = [0.0625, 0.1875, 0.3125, 0.4375, 0.5625, 0.6875, 0.8125, 0.9375];
     // Built in memory, then written atomically (complete or absent).
     let mut csv = String::new();
@@ -523,7 +528,7 @@ fn main() -> Res<()> {
     println!("|---|---|---|---|---|---|---|---|---|---|");
     for s in SCHEMES {
         let mut pts = Vec::new();
-        for d in divisors {
+        for &d in divisors {
             let dt = t_col / d;
             let once = || -> Option<Vec<Collision>> {
                 phases.iter().map(|&ph| with_scheme!(s, SimulationBuilder::new(), |b| collision(b, dt, ph))).collect()
@@ -572,7 +577,9 @@ fn main() -> Res<()> {
         );
         series.push((s, pts));
     }
-    drumdem::fs::write_atomic(out.join("collisions.csv"), csv.as_bytes())?;
+    if !drum_only {
+        drumdem::fs::write_atomic(out.join("collisions.csv"), csv.as_bytes())?;
+    }
     let cpu_axis_collisions = thread_times().is_some();
     // Velocity Verlet and symplectic Euler produce the same positions: their curves coincide.
     let coincide = series[1].1.iter().zip(&series[2].1).map(|(a, b)| (a.2 / b.2 - 1.0).abs()).fold(0.0, f64::max);
@@ -588,7 +595,8 @@ fn main() -> Res<()> {
     println!("\n| integrator | dt (s) | t_col/dt | KE error after 50 wall collisions (η = 0) |");
     println!("|---|---|---|---|");
     for s in SCHEMES {
-        for d in [100.0, 50.0, 30.0, 20.0] {
+        let elastic_divisors: &[f64] = if drum_only { &[] } else { &[100.0, 50.0, 30.0, 20.0] };
+        for &d in elastic_divisors {
             let dt = t_col / d;
             let err = with_scheme!(s, SimulationBuilder::new(), |b| elastic(b, dt));
             let txt = err.map_or("unstable".to_string(), |e| format!("{e:+.2e}"));
@@ -596,7 +604,9 @@ fn main() -> Res<()> {
             writeln!(csv, "{},{dt:e},{d},{}", s.name(), err.unwrap_or(f64::NAN))?;
         }
     }
-    drumdem::fs::write_atomic(out.join("elastic.csv"), csv.as_bytes())?;
+    if !drum_only {
+        drumdem::fs::write_atomic(out.join("elastic.csv"), csv.as_bytes())?;
+    }
 
     // 3. The drum: time averages over many blocks, one run (own seed) per scheme and dt.
     let plan = if quick {
@@ -779,6 +789,10 @@ fn main() -> Res<()> {
     );
     drumdem::fs::write_atomic(out.join("drum.csv"), csv.as_bytes())?;
     drumdem::fs::write_atomic(out.join("drum_blocks.csv"), blocks_csv.as_bytes())?;
+    if drum_only {
+        println!("\nwrote {} (drum only) in {:.0} s", out.display(), started.elapsed().as_secs_f64());
+        return Ok(());
+    }
 
     // Charts.
     {
