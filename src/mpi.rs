@@ -304,7 +304,7 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Domain<L, G, I> {
 
     /// Advances by `seconds` of simulated time (collective; as [`Simulation::run_for`]).
     pub fn run_for(&mut self, seconds: f64) -> Result<()> {
-        let n = crate::simulation::steps_in(seconds, self.local.dt())?;
+        let n = crate::simulation::steps_named("run duration (s)", seconds, self.local.dt())?;
         self.run_steps(n)
     }
 

@@ -65,8 +65,9 @@ pub fn steps_in(seconds: f64, dt: f64) -> Result<u64> {
     steps_named("duration (s)", seconds, dt)
 }
 
-/// [`steps_in`] with the name the error gives the duration.
-fn steps_named(name: &'static str, seconds: f64, dt: f64) -> Result<u64> {
+/// [`steps_in`] with the name the error gives the duration (`run_for`, `settle` and the MPI
+/// domain's `run_for` name theirs).
+pub(crate) fn steps_named(name: &'static str, seconds: f64, dt: f64) -> Result<u64> {
     crate::error::check_positive("time step (s)", dt)?;
     check_finite(name, seconds)?;
     let n = (seconds / dt).round();
@@ -241,7 +242,6 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
     /// A negative, NaN or infinite duration, or one of more than [`MAX_STEPS`] steps, is
     /// refused before any step is taken.
     pub fn run_for(&mut self, seconds: f64) -> Result<()> {
-        check_finite("run duration (s)", seconds)?;
         let n = self.steps_in("run duration (s)", seconds)?;
         self.run_steps(n)
     }
