@@ -471,12 +471,10 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
         // geometry was built for (a periodic cell under two cutoffs loses contacts across
         // the seam) or lighter ones than its time step allows.
         let r_max = p.radii.iter().copied().fold(0.0, f64::max);
-        geometry
-            .validate(r_max, 2.0 * r_max + self.engine.neighbours.skin())
-            .map_err(|e| Error::checkpoint(format!("its particles do not fit this simulation: {e}")))?;
+        let unfit = |e: Error| Error::checkpoint(format!("its particles do not fit this simulation: {e}"));
+        geometry.validate(r_max, 2.0 * r_max + self.engine.neighbours.skin()).map_err(unfit)?;
         if let Some(rule) = &self.dt_rule {
-            rule.check(&self.engine.law, &self.engine.wall_law, p, dt)
-                .map_err(|e| Error::checkpoint(format!("its particles do not fit this simulation: {e}")))?;
+            rule.check(&self.engine.law, &self.engine.wall_law, p, dt).map_err(unfit)?;
         }
         Ok(())
     }
