@@ -4,7 +4,7 @@
 //! cargo run --release --example speed_vs_error -- [--out DIR] [--quick] [--drum-only]
 //! ```
 //! `--drum-only` runs section 3 alone (the reference and every scheme, the same seeds) and
-//! writes `drum.csv` and `drum_blocks.csv` only.
+//! writes `drum.csv`, `drum_blocks.csv` and its chart `speed_vs_error.svg` only.
 //! Writes `collisions.csv`, `elastic.csv`, `drum.csv`, `drum_blocks.csv` and two charts
 //! (`collisions.svg`, `speed_vs_error.svg`) to `DIR` (default `out/speed_vs_error`):
 //! 1. binary collisions against the closed form (restitution with the cutoff, contact
@@ -789,13 +789,9 @@ fn main() -> Res<()> {
     );
     drumdem::fs::write_atomic(out.join("drum.csv"), csv.as_bytes())?;
     drumdem::fs::write_atomic(out.join("drum_blocks.csv"), blocks_csv.as_bytes())?;
-    if drum_only {
-        println!("\nwrote {} (drum only) in {:.0} s", out.display(), started.elapsed().as_secs_f64());
-        return Ok(());
-    }
 
-    // Charts.
-    {
+    // Charts: the collisions' only when sections 1 and 2 ran.
+    if !drum_only {
         let path = out.join("collisions.svg");
         let mut svg = String::new();
         // Rendered into memory, then written atomically.
@@ -996,6 +992,7 @@ fn main() -> Res<()> {
         }
         drumdem::fs::write_atomic(&path, svg.as_bytes())?;
     }
-    println!("\nwrote {} in {:.0} s", out.display(), started.elapsed().as_secs_f64());
+    let what = if drum_only { " (drum only)" } else { "" };
+    println!("\nwrote {}{what} in {:.0} s", out.display(), started.elapsed().as_secs_f64());
     Ok(())
 }

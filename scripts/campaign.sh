@@ -71,6 +71,46 @@ build() { # the campaign's binary, from CAMPAIGN_COMMIT in a worktree of its own
     mv -f "$BIN.new" "$BIN"
 }
 
+# Cost of one run from its log: each "start" line begins a segment; a segment resumed at
+# "t = X s" (or from the lattice, t = 0, if it names no checkpoint) and, when started with
+# --log, reports its wall and CPU seconds so far at every checkpoint. The simulated seconds
+# of the unlogged (older) segments are costed at the logged segments' CPU rate.
+cost() { # label log
+    awk -v l="$1" '
+        function close_segment() {
+            if (!started) return
+            if (!resumed && first == "") first = 0
+            if (logged) { lsim += last - res; lwall += w; lcpu += c }
+            logged = 0; w = 0; c = 0; res = last
+        }
+        /^# [^ ]+ start[ ,]/ { close_segment(); started = 1; resumed = 0; next }
+        / resumed from .* at t = / {
+            for (i = 1; i <= NF; i++) if ($i == "=") x = $(i + 1)
+            res = x + 0; last = res; resumed = 1; if (first == "") first = res
+        }
+        /: t = [0-9.]+ \/ / {
+            for (i = 1; i <= NF; i++) if ($i == "=") { last = $(i + 1) + 0; break }
+            if ($0 ~ / s CPU so far/) {
+                for (i = 1; i <= NF; i++) { if ($i == "wall") w = $(i - 2); if ($i == "CPU") c = $(i - 2) }
+                logged = 1
+            }
+        }
+        END {
+            close_segment()
+            if (first == "") exit
+            total = last - first
+            line = sprintf("%s cost: %.2f simulated s in this log (t = %.2f to %.2f s)", l, total, first, last)
+            if (lsim > 0) {
+                rate = lcpu / lsim
+                un = total - lsim
+                line = line sprintf("; logged segments (--log): %.2f simulated s, %.2f h wall, %.2f core-hours (%.1f CPU-s per simulated s)", lsim, lwall / 3600, lcpu / 3600, rate)
+                if (un > 0) line = line sprintf("; the other %.2f simulated s unlogged, %.2f core-hours at that rate", un, un * rate / 3600)
+                line = line sprintf("; in all about %.2f core-hours; alone on a core a run of %d s needs about %.1f h", (lcpu + un * rate) / 3600, '"$((WARM + MEASURE))"', '"$((WARM + MEASURE))"' * rate / 3600)
+            }
+            print line
+        }' "$2"
+}
+
 args() { # ends seed
     echo --warm $WARM --measure $MEASURE --origin-every $ORIGINS --only "$1" --seeds "$2" \
         --threads 1 --quiet --log --dir "$ROOT/$1"
@@ -106,17 +146,7 @@ status)
         # then the scene fingerprint with its u64 length, the step u64 and the time f64).
         t=$(python3 -c "import struct,sys; b=open(sys.argv[1],'rb').read(4096); n=struct.unpack_from('<Q',b,20)[0]; print('%.2f' % struct.unpack_from('<d',b,28+n+8)[0])" "$ck" 2>/dev/null || echo none)
         echo "$l: $state; checkpoint at t = $t s of $((WARM + MEASURE)) s, saved $(date -u -r "$ck" +%FT%TZ 2>/dev/null || echo never)"
-        # Wall and CPU time logged by the runs started with --log (one line per checkpoint;
-        # each start begins a new segment, whose last line holds its totals).
-        log="$ROOT/$l.log"
-        [[ -f $log ]] || continue
-        awk -v l="$l" '
-            /^# [^ ]+ start[ ,]/ { wall += w; cpu += c; w = 0; c = 0; segs++ }
-            / s wall and [0-9.]+ s CPU so far/ {
-                for (i = 1; i <= NF; i++) { if ($i == "wall") w = $(i - 2); if ($i == "CPU") c = $(i - 2) }
-                logged = 1
-            }
-            END { wall += w; cpu += c; if (logged) printf "%s: logged %.2f h wall, %.2f core-hours (segments started with --log)\n", l, wall / 3600, cpu / 3600 }' "$log"
+        [[ -f $ROOT/$l.log ]] && cost "$l" "$ROOT/$l.log"
     done
     ;;
 report)
@@ -139,6 +169,12 @@ report)
         echo "runs advanced by the binary of commit $CAMPAIGN_COMMIT: the scheme the checkpoints began with, whose"
         echo "neighbour rebuild carried a pair's spring over unchanged when it swapped the pair's particles (fixed since;"
         echo "about 0.15 % of the carried pairs per rebuild of this drum)"
+        # Wall and CPU time of each run on this machine, from its log.
+        for r in $RUNS; do
+            e=${r%:*} s=${r#*:} l=$(label "$e" "$s")
+            [[ -f $ROOT/$l.log ]] && cost "$l" "$ROOT/$l.log"
+        done
+        echo "(the first 40 s of capped_seed1, periodic_seed1 and periodic_seed2 are the 30 s runs: $ROOT/capped.log and periodic.log, with wall time only)"
     } >"$out/results.txt.tmp" && mv -f "$out/results.txt.tmp" "$out/results.txt"
     # The published report (docs/figures/reproduction_*) is replaced only by a complete one:
     # every run at the full measurement (the report's second line says "complete").
