@@ -9,12 +9,15 @@
 //! 9.81 m/s² along −y.
 //!
 //! ## Modules, one per concept
-//! * [`particles`]: struct-of-arrays particle state, size distribution, initial lattice fill.
+//! * [`particles`]: struct-of-arrays particle state, size distributions, species, the
+//!   initial fills (the paper's lattice, or poured: [`Fill::poured`]).
 //! * [`contact`]: the [`ContactLaw`] trait and the paper's [`LinearSpringDashpot`]
 //!   (Eqs. 1–2: damping-ratio normal dashpot with no attraction, tangential spring with
-//!   history and the Coulomb cap μ k_n δ_n); single-contact evaluation for tests.
-//! * [`geometry`]: [`FreeSpace`] and [`Drum`] with [`Periodic`] or [`Capped`] ends; the
-//!   periodic wrap and minimum image.
+//!   history and the Coulomb cap μ k_n δ_n); [`HertzMindlin`], [`PairTable`] (a law per
+//!   species pair), rolling resistance ([`ConstantRollingTorque`],
+//!   [`ElasticPlasticRolling`]); single-contact evaluation for tests.
+//! * [`geometry`]: [`FreeSpace`], [`Drum`] with [`Periodic`] or [`Capped`] ends and
+//!   [`LifterDrum`]; the periodic wrap and minimum image.
 //! * [`neighbour`]: cell list + Verlet skin, half pair list in CSR form.
 //! * [`integrator`]: [`AdamsBashforth3`] (the paper's scheme), [`VelocityVerlet`] and
 //!   [`SymplecticEuler`].

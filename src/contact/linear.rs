@@ -140,7 +140,7 @@ impl LinearSpringDashpot {
     }
 
     /// Restitution coefficient of a head-on collision with the max(0, ·) cutoff
-    /// (independent of mass), from the closed form in `SCENE.md`. NaN for a law that
+    /// (independent of mass), from the closed form in `docs/model.md`. NaN for a law that
     /// [`ContactLaw::validate`] refuses (η_n outside [0, 1), k_n ≤ 0).
     pub fn restitution(&self) -> f64 {
         let (_, e) = cutoff_collision(self.kn, self.eta_n, 1.0);
@@ -159,7 +159,7 @@ impl LinearSpringDashpot {
 /// until F_n = 0 and the restitution coefficient, for damping ratio 0 ≤ ζ < 1.
 ///
 /// t_c = [π − atan2(2βω_d, ω_d² − β²)] / ω_d, e = exp(−β t_c), with β = ζω₀ and
-/// ω_d = ω₀√(1 − ζ²). For ζ < 1/√2 this is `SCENE.md`'s form with `atan`; the two-argument
+/// ω_d = ω₀√(1 − ζ²). For ζ < 1/√2 this is `docs/model.md`'s form with `atan`; the two-argument
 /// arctangent keeps it right above 1/√2, where ω_d² − β² turns negative. NaN outside
 /// 0 ≤ ζ < 1 or for k_n or m_eff ≤ 0 (no oscillating collision to describe).
 pub fn cutoff_collision(kn: f64, zeta: f64, m_eff: f64) -> (f64, f64) {

@@ -12,7 +12,7 @@
 //! * Lever arms run from each centre to the contact point, the middle of the overlap:
 //!   a_i = r_i − δ_n/2, a_j = r_j − δ_n/2 (a_i + a_j = |x_i − x_j|). With these arms the
 //!   torques conserve angular momentum exactly and the work of the tangential force equals
-//!   **F**_t · **v**_t. (`docs/model.md` writes r_i; the difference is of order δ_n/r ≈ 1 %.)
+//!   **F**_t · **v**_t. (The paper writes r_i; the difference is δ_n/2.)
 //! * **v** = (v_i − v_j) − (a_i ω_i + a_j ω_j) × **n** is the velocity of i's contact point
 //!   relative to j's; v_n = **v**·**n** < 0 while approaching.
 //! * Torques: τ_i = −a_i **n** × **F**, τ_j = −a_j **n** × **F**, with **F** the force on i.
