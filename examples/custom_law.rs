@@ -67,6 +67,11 @@ impl drumdem::Observer for Heights {
 }
 
 fn main() -> drumdem::Result<()> {
+    // A fixed scene: any argument is a mistake, not something to ignore.
+    if let Some(a) = std::env::args().nth(1) {
+        eprintln!("error: custom_law takes no arguments, got {a}");
+        std::process::exit(2);
+    }
     // 1000 N/m between two Table 1 spheres (R* = 0.75 mm), 2000 N/m against a wall.
     let law = FrictionlessHooke { k: 1000.0, r_ref: 0.75e-3, c: 2e-3 };
     let mut sim = SimulationBuilder::new()

@@ -23,6 +23,10 @@
 use std::io::IsTerminal;
 use std::time::Instant;
 
+#[allow(dead_code)]
+#[path = "common/cli.rs"]
+mod cli;
+
 use drumdem::measure::{bed_angle_degrees, mean_axial_displacement};
 use drumdem::prelude::*;
 use drumdem::scene::{EndsKind, Scene};
@@ -72,18 +76,18 @@ fn parse() -> std::result::Result<Args, String> {
             "--scene" => a.scene = Some(value()?),
             "--quiet" => a.quiet = true,
             "--hash" => a.hash = true,
-            "--seconds" => a.seconds = value()?.parse().map_err(|e| format!("--seconds: {e}"))?,
+            "--seconds" => a.seconds = cli::number("--seconds", &value()?)?,
             "--seed" => {
-                a.seed = value()?.parse().map_err(|e| format!("--seed: {e}"))?;
+                a.seed = cli::whole("--seed", &value()?)?;
                 a.seed_given = true;
             }
             "--threads" => {
-                a.threads = value()?.parse().map_err(|e| format!("--threads: {e}"))?;
+                a.threads = cli::whole("--threads", &value()?)?;
                 a.threads_given = true;
             }
-            "--every" => a.every = value()?.parse().map_err(|e| format!("--every: {e}"))?,
+            "--every" => a.every = cli::number("--every", &value()?)?,
             "--vtk" => a.vtk = Some(value()?),
-            "--vtk-every" => a.vtk_every = value()?.parse().map_err(|e| format!("--vtk-every: {e}"))?,
+            "--vtk-every" => a.vtk_every = cli::number("--vtk-every", &value()?)?,
             "-h" | "--help" => {
                 println!(
                     "usage: drum [--ends periodic|capped] [--seconds S] [--seed N] [--threads N] [--every S] [--vtk DIR] [--vtk-every S] [--scene FILE] [--quiet] [--hash]"
@@ -146,7 +150,7 @@ where
         Some(dir) => {
             let out = drumdem::vtk::VtkOutput::new(dir)?;
             drumdem::vtk::write_drum(std::path::Path::new(dir).join("drum.vtp"), &drum, 0.0)?;
-            let every = (args.vtk_every / sim.dt()).round().max(1.0) as u64;
+            let every = cli::steps("--vtk-every", args.vtk_every, sim.dt())?.max(1);
             println!("writing ParaView frames every {every} steps to {dir}/particles.pvd");
             Some(sim.attach(every, out)?)
         }
@@ -171,7 +175,7 @@ where
         "{:>8} {:>12} {:>10} {:>14} {:>12} {:>14}",
         "t [s]", "KE [J]", "angle[deg]", "<dz> [m]", "rebuilds", "p-steps/s"
     ));
-    let chunk = (args.every / sim.dt()).round().max(1.0) as u64;
+    let chunk = cli::steps("--every", args.every, sim.dt())?.max(1);
     let total = steps_in(args.seconds, sim.dt())?;
     let start = Instant::now();
     let mut done = 0;
@@ -216,14 +220,17 @@ where
         println!("wrote {} ParaView frames", out.frames().len());
     }
     let st = sim.stage_times();
-    let pct = |x: f64| 100.0 * x / st.total();
-    println!(
-        "time per stage: contact forces with the fused integrator update {:.1} %, rebuild {:.1} %, separate wrap {:.1} %, other {:.1} %",
-        pct(st.forces),
-        pct(st.rebuild),
-        pct(st.wrap),
-        pct(st.other)
-    );
+    // (No stage timed at all after a run of 0 s: no shares to print.)
+    if st.total() > 0.0 {
+        let pct = |x: f64| 100.0 * x / st.total();
+        println!(
+            "time per stage: contact forces with the fused integrator update {:.1} %, rebuild {:.1} %, separate wrap {:.1} %, other {:.1} %",
+            pct(st.forces),
+            pct(st.rebuild),
+            pct(st.wrap),
+            pct(st.other)
+        );
+    }
     if args.hash {
         println!("state hash {:016x}", sim.state_hash());
     }
@@ -262,7 +269,7 @@ where
     if root && !args.quiet {
         println!("{:>8} {:>12} {:>10} {:>14} {:>14}", "t [s]", "KE [J]", "angle[deg]", "<dz> [m]", "p-steps/s");
     }
-    let chunk = (args.every / dt).round().max(1.0) as u64;
+    let chunk = cli::steps("--every", args.every, dt)?.max(1);
     let total = steps_in(args.seconds, dt)?;
     let start = Instant::now();
     let mut done = 0;
@@ -358,8 +365,8 @@ fn main() {
     }
 }
 
-/// Steps of `dt` in `seconds`, refused beyond the library's 2^53 steps (a float cast would
-/// saturate a huge duration to u64::MAX steps: a run that never ends).
+/// Steps of `dt` in `--seconds`, refused beyond the library's 2^53 steps (a float cast
+/// would saturate a huge duration to u64::MAX steps: a run that never ends).
 fn steps_in(seconds: f64, dt: f64) -> Result<u64, String> {
-    drumdem::simulation::steps_in(seconds, dt).map_err(|e| format!("--seconds: {e}"))
+    cli::steps("--seconds", seconds, dt)
 }

@@ -18,6 +18,10 @@
 
 use std::time::Instant;
 
+#[allow(dead_code)]
+#[path = "common/cli.rs"]
+mod cli;
+
 use drumdem::geometry::{LifterDrum, Lifters};
 use drumdem::measure::bed_angle_degrees;
 use drumdem::prelude::*;
@@ -56,19 +60,19 @@ fn parse() -> Result<Args, String> {
     let mut it = std::env::args().skip(1);
     while let Some(flag) = it.next() {
         let mut value = || it.next().ok_or(format!("{flag} needs a value"));
-        let num = |v: String, name: &str| v.parse::<f64>().map_err(|e| format!("{name}: {e}"));
+        let num = |v: String, name: &str| cli::number(name, &v);
         match flag.as_str() {
             "--seconds" => a.seconds = num(value()?, "--seconds")?,
-            "--lifters" => a.lifters = value()?.parse().map_err(|e| format!("--lifters: {e}"))?,
+            "--lifters" => a.lifters = cli::whole("--lifters", &value()?)?,
             "--rpm" => a.rpm = num(value()?, "--rpm")?,
             "--height" => a.height = num(value()?, "--height")?,
             "--thickness" => a.thickness = num(value()?, "--thickness")?,
             "--ends" => a.ends = value()?,
-            "--threads" => a.threads = value()?.parse().map_err(|e| format!("--threads: {e}"))?,
+            "--threads" => a.threads = cli::whole("--threads", &value()?)?,
             "--every" => a.every = num(value()?, "--every")?,
             "--vtk" => a.vtk = Some(value()?),
             "--vtk-every" => a.vtk_every = num(value()?, "--vtk-every")?,
-            "--compare" => a.compare = value()?.parse().map_err(|e| format!("--compare: {e}"))?,
+            "--compare" => a.compare = cli::whole("--compare", &value()?)?,
             "--warm" => a.warm = num(value()?, "--warm")?,
             "-h" | "--help" => {
                 println!(
@@ -89,6 +93,12 @@ fn parse() -> Result<Args, String> {
             return Err(format!("{name} must be > 0, got {v}"));
         }
     }
+    // Every duration in whole steps of Table 1's dt, at most 2^53 of them: a huge value is
+    // refused here, not run as a loop that never ends.
+    for (name, v) in [("--seconds", a.seconds), ("--warm", a.warm), ("--every", a.every), ("--vtk-every", a.vtk_every)]
+    {
+        cli::steps(name, v, DT)?;
+    }
     if !a.rpm.is_finite() {
         return Err(format!("--rpm must be finite, got {}", a.rpm));
     }
@@ -97,6 +107,9 @@ fn parse() -> Result<Args, String> {
     }
     Ok(a)
 }
+
+/// Table 1's time step, which the builder keeps (s).
+const DT: f64 = 1e-5;
 
 fn builder<G: Geometry>(a: &Args, g: G) -> SimulationBuilder<LinearSpringDashpot, G> {
     SimulationBuilder::new().geometry(g).fill(Fill::table1()).seed(1).threads(a.threads)
@@ -138,7 +151,7 @@ fn run<E: Ends>(a: &Args, drum: Drum<E>) -> Result<(), Box<dyn std::error::Error
     }
     println!("{:>8} {:>12} {:>11} {:>14} {:>12}", "t [s]", "KE [J]", "angle [deg]", "above axis [%]", "p-steps/s");
     let chunk = (a.every / sim.dt()).round().max(1.0) as u64;
-    let total = steps_in(a.seconds, sim.dt())?;
+    let total = cli::steps("--seconds", a.seconds, sim.dt())?;
     let (mut done, start) = (0u64, Instant::now());
     while done < total {
         let k = chunk.min(total - done);
@@ -167,8 +180,8 @@ fn run<E: Ends>(a: &Args, drum: Drum<E>) -> Result<(), Box<dyn std::error::Error
 /// Particle-steps per second over `--seconds` after `--warm` untimed.
 fn measure<G: Geometry>(a: &Args, g: G) -> Result<f64, Box<dyn std::error::Error>> {
     let mut sim = builder(a, g).build()?;
-    sim.run_for(a.warm)?;
-    let steps = (a.seconds / sim.dt()).round().max(1.0) as u64;
+    sim.run_steps(cli::steps("--warm", a.warm, sim.dt())?)?;
+    let steps = cli::steps("--seconds", a.seconds, sim.dt())?.max(1);
     let t = Instant::now();
     sim.run_steps(steps)?;
     Ok((sim.particles().len() as u64 * steps) as f64 / t.elapsed().as_secs_f64())
@@ -217,10 +230,4 @@ fn main() {
         eprintln!("error: {e}");
         std::process::exit(1);
     }
-}
-
-/// Steps of `dt` in `seconds`, refused beyond the library's 2^53 steps (a float cast would
-/// saturate a huge duration to u64::MAX steps: a run that never ends).
-fn steps_in(seconds: f64, dt: f64) -> Result<u64, String> {
-    drumdem::simulation::steps_in(seconds, dt).map_err(|e| format!("--seconds: {e}"))
 }

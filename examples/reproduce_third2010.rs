@@ -33,6 +33,10 @@
 //! `fig3_mean_seeds.svg`), the capped pulse's MSD with the confined-diffusion fit
 //! (`fig4_capped_msd.svg`) and `results.txt`.
 
+#[allow(dead_code)]
+#[path = "common/cli.rs"]
+mod cli;
+
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -111,8 +115,13 @@ where
 {
     let label = format!("{}_seed{seed}", E::NAME);
     let dir = o.dir.join(&label);
-    std::fs::create_dir_all(&dir)?;
     let ckpt = dir.join("run.ckpt");
+    // A report of nothing would write empty series and "n/a" results over any there (and
+    // the refusal creates no directory).
+    if o.report_only && !ckpt.exists() {
+        return Err(format!("{label}: --report-only, but there is no checkpoint {}", ckpt.display()).into());
+    }
+    cli::out_dir("--dir", &dir)?;
     // Table 1's law with the chosen update (the builder's `table1` has the crate's default).
     let law = LinearSpringDashpot::table1().with_tangential(o.tangential);
     let mut sim = SimulationBuilder::table1(Drum::<E>::table1()).law(law).seed(seed).threads(o.threads).build()?;
@@ -125,9 +134,6 @@ where
     if ckpt.exists() {
         sim.restore_checkpoint(&ckpt)?;
         println!("{label}: resumed from {} at t = {:.3} s", ckpt.display(), sim.time());
-    } else if o.report_only {
-        // A report of nothing would write empty series and "n/a" results over any there.
-        return Err(format!("{label}: --report-only, but there is no checkpoint {}", ckpt.display()).into());
     }
     let total = o.warm + o.measure;
     // A checkpoint past this run's end would be reported as if it were this run (and its
@@ -414,7 +420,15 @@ impl<'a> CappedFit<'a> {
     }
 }
 
-fn main() -> Result<(), Box<dyn std::error::Error>> {
+fn main() {
+    // Errors as their messages (a `main` returning `Result` would print their Debug form).
+    if let Err(e) = run_main() {
+        eprintln!("error: {e}");
+        std::process::exit(1);
+    }
+}
+
+fn run_main() -> Result<(), Box<dyn std::error::Error>> {
     let mut o = Opts {
         warm: 0.2,
         measure: 0.3,
@@ -433,16 +447,16 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     while let Some(a) = it.next() {
         let mut v = || it.next().ok_or(format!("{a} needs a value"));
         match a.as_str() {
-            "--warm" => o.warm = v()?.parse()?,
-            "--measure" => o.measure = v()?.parse()?,
+            "--warm" => o.warm = cli::number("--warm", &v()?)?,
+            "--measure" => o.measure = cli::number("--measure", &v()?)?,
             "--full" => {
                 o.warm = 20.0;
                 o.measure = 300.0;
             }
-            "--seeds" => o.seeds = v()?.split(',').map(|s| s.trim().parse()).collect::<Result<_, _>>()?,
-            "--threads" => o.threads = v()?.parse()?,
+            "--seeds" => o.seeds = v()?.split(',').map(|s| cli::whole("--seeds", s)).collect::<Result<_, _>>()?,
+            "--threads" => o.threads = cli::whole("--threads", &v()?)?,
             "--dir" => o.dir = v()?.into(),
-            "--checkpoint-every" => o.every = v()?.parse()?,
+            "--checkpoint-every" => o.every = cli::number("--checkpoint-every", &v()?)?,
             "--only" => {
                 let w = v()?;
                 if w != "capped" && w != "periodic" {
@@ -454,7 +468,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             "--log" => o.log = true,
             "--report-only" => o.report_only = true,
             "--origin-every" => {
-                let s: f64 = v()?.parse()?;
+                let s = cli::number("--origin-every", &v()?)?;
                 if !(s >= 0.01 && s.is_finite()) {
                     return Err("--origin-every must be finite and at least the sampling interval, 0.01 s".into());
                 }
@@ -482,11 +496,20 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     if !(o.warm >= 0.0 && o.measure > 0.0 && o.warm.is_finite() && o.measure.is_finite()) {
         return Err("--warm must be finite and >= 0, --measure finite and > 0 (seconds)".into());
     }
+    // In whole steps of Table 1's dt, at most 2^53 (a huge value would saturate the step
+    // count and never end); time origins no further apart than the measurement is long.
+    cli::steps("--warm", o.warm, 1e-5)?;
+    cli::steps("--measure", o.measure, 1e-5)?;
+    if let Some(s) = o.origin_every.filter(|&s| s > o.measure) {
+        return Err(
+            format!("--origin-every {} s is longer than --measure {} s", cli::show(s), cli::show(o.measure)).into()
+        );
+    }
     // Table 1's time step: a checkpoint interval below it would never advance the run.
     if !(o.every >= 1e-5 && o.every.is_finite()) {
         return Err("--checkpoint-every must be finite and at least the time step, 1e-5 s".into());
     }
-    std::fs::create_dir_all(&o.dir)?;
+    cli::out_dir("--dir", &o.dir)?;
     let mut report = String::new();
     let mut capped = None;
     if o.only.as_deref() != Some("periodic") {

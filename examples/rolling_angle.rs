@@ -14,6 +14,10 @@
 //! than the angle's correlation time at 10 rpm). Writes `rolling_angle.csv` and
 //! `rolling_angle.svg` to `DIR` (default `out/rolling_angle`).
 
+#[allow(dead_code)]
+#[path = "common/cli.rs"]
+mod cli;
+
 use std::fmt::Write;
 use std::time::Instant;
 
@@ -44,7 +48,7 @@ fn parse() -> Result<Args, String> {
     let mut it = std::env::args().skip(1);
     while let Some(flag) = it.next() {
         let mut value = || it.next().ok_or(format!("{flag} needs a value"));
-        let num = |v: String, what: &str| v.parse::<f64>().map_err(|e| format!("{what}: {e}"));
+        let num = |v: String, what: &str| cli::number(what, &v);
         match flag.as_str() {
             "--mu-r" => a.mu_r = value()?.split(',').map(|x| num(x.to_string(), "--mu-r")).collect::<Result<_, _>>()?,
             "--settle" => a.settle = num(value()?, "--settle")?,
@@ -58,7 +62,7 @@ fn parse() -> Result<Args, String> {
                     other => return Err(format!("--model: {other}: expected cdt, epsd or epsd2")),
                 }
             }
-            "--threads" => a.threads = value()?.parse().map_err(|e| format!("--threads: {e}"))?,
+            "--threads" => a.threads = cli::whole("--threads", &value()?)?,
             "--out" => a.out = value()?.into(),
             other => return Err(format!("unknown argument {other}")),
         }
@@ -67,9 +71,17 @@ fn parse() -> Result<Args, String> {
     if !(finite && a.settle >= 0.0 && a.measure >= 1.0 && a.length > 0.0) {
         return Err("--settle must be finite and >= 0, --measure finite and >= 1 s (two batches of 0.5 s), --length finite and > 0".into());
     }
-    if let Some(m) = a.mu_r.iter().find(|m| !(m.is_finite() && **m >= 0.0)) {
-        return Err(format!("--mu-r: {m} is outside [0, inf)"));
+    // Measured rolling friction coefficients lie far below 1; at 1 the epsd rolling spring
+    // is already about as stiff as the normal one (its period 1/1.2 of the collision's), and
+    // above it dt = 1e-5 s no longer resolves it.
+    if let Some(m) = a.mu_r.iter().find(|m| !(m.is_finite() && (0.0..=1.0).contains(*m))) {
+        return Err(format!("--mu-r: {} is outside [0, 1]", cli::show(*m)));
     }
+    // Whole steps of the builder's dt (1e-5 s), at most 2^53: a huge duration is refused
+    // here, not run as a loop that never ends; the output directory before any run.
+    cli::steps("--settle", a.settle, 1e-5)?;
+    cli::steps("--measure", a.measure, 1e-5)?;
+    cli::out_dir("--out", &a.out)?;
     Ok(a)
 }
 
@@ -99,11 +111,19 @@ fn run<L: ContactLaw>(a: &Args, law: L) -> drumdem::Result<(f64, f64, f64)> {
     Ok((mean, (var / k).sqrt(), t.elapsed().as_secs_f64()))
 }
 
-fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let a = parse().map_err(|e| {
+fn main() {
+    let a = parse().unwrap_or_else(|e| {
         eprintln!("error: {e}");
         std::process::exit(2);
-    })?;
+    });
+    // Errors as their messages (a `main` returning `Result` would print their Debug form).
+    if let Err(e) = run_all(a) {
+        eprintln!("error: {e}");
+        std::process::exit(1);
+    }
+}
+
+fn run_all(a: Args) -> Result<(), Box<dyn std::error::Error>> {
     let model = a.model;
     let mut csv = String::new();
     writeln!(csv, "model,mu_r,bed_angle_deg,standard_error_deg,wall_s")?;
@@ -121,7 +141,6 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         writeln!(csv, "{model},{mu_r},{m},{se},{wall}")?;
         pts.push((mu_r, m, se));
     }
-    std::fs::create_dir_all(&a.out)?;
     drumdem::fs::write_atomic(a.out.join("rolling_angle.csv"), csv.as_bytes())?;
     let mut svg = String::new();
     {

@@ -23,6 +23,10 @@ use std::fmt::Write as _;
 use std::path::PathBuf;
 use std::time::Instant;
 
+#[allow(dead_code)]
+#[path = "common/cli.rs"]
+mod cli;
+
 use drumdem::Ends;
 use drumdem::mixing::{Lacey, MixingLog};
 use drumdem::prelude::*;
@@ -57,16 +61,16 @@ fn parse() -> Result<Args, String> {
     let mut it = std::env::args().skip(1);
     while let Some(flag) = it.next() {
         let mut value = || it.next().ok_or(format!("{flag} needs a value"));
-        let num = |v: String, name: &str| v.parse::<f64>().map_err(|e| format!("{name}: {e}"));
+        let num = |v: String, name: &str| cli::number(name, &v);
         match flag.as_str() {
             "--seconds" => a.seconds = num(value()?, "--seconds")?,
             "--rpm" => a.rpm = num(value()?, "--rpm")?,
             "--ends" => a.ends = value()?,
             "--length" => a.length = num(value()?, "--length")?,
-            "--threads" => a.threads = value()?.parse().map_err(|e| format!("--threads: {e}"))?,
+            "--threads" => a.threads = cli::whole("--threads", &value()?)?,
             "--every" => a.every = num(value()?, "--every")?,
             "--settle" => a.settle = num(value()?, "--settle")?,
-            "--seed" => a.seed = value()?.parse().map_err(|e| format!("--seed: {e}"))?,
+            "--seed" => a.seed = cli::whole("--seed", &value()?)?,
             "--out" => a.out = PathBuf::from(value()?),
             "--vtk" => a.vtk = Some(value()?),
             "-h" | "--help" => {
@@ -95,6 +99,12 @@ fn parse() -> Result<Args, String> {
     if a.ends != "periodic" && a.ends != "capped" {
         return Err(format!("--ends must be periodic or capped, got {}", a.ends));
     }
+    // Whole steps of the run's dt, at most 2^53; the output directory: both before the
+    // pouring and settling, not after them.
+    for (name, v) in [("--seconds", a.seconds), ("--settle", a.settle), ("--every", a.every)] {
+        cli::steps(name, v, DT)?;
+    }
+    cli::out_dir("--out", &a.out)?;
     Ok(a)
 }
 
@@ -105,6 +115,9 @@ fn count(length: f64) -> usize {
     (0.5 * solid / 2e-3f64.powi(3) + 0.5 * solid / 4e-3f64.powi(3)).round() as usize
 }
 
+/// The time step, s: the 2 mm beads' collision time is 0.23 ms, 47 steps per collision.
+const DT: f64 = 5e-6;
+
 fn run<E: Ends>(a: &Args, drum: Drum<E>) -> Result<(), Box<dyn std::error::Error>> {
     let started = Instant::now();
     let n = count(drum.length);
@@ -113,10 +126,14 @@ fn run<E: Ends>(a: &Args, drum: Drum<E>) -> Result<(), Box<dyn std::error::Error
         .species(Species::new("small 2 mm", 2500.0, SizeDistribution::monodisperse(2e-3)).volume_fraction(0.5))
         .species(Species::new("large 4 mm", 2500.0, SizeDistribution::monodisperse(4e-3)).volume_fraction(0.5))
         .fill(Fill::poured(n))
-        .dt(5e-6) // the 2 mm beads' collision time is 0.23 ms: 47 steps per collision
+        .dt(DT)
         .seed(a.seed)
         .threads(a.threads)
         .build()?;
+    // The rotation speed is checked now, against the rim speed this bed and dt allow, not
+    // after the settling (the drum turns only from then on).
+    sim.set_drum_speed(rpm(a.rpm)).map_err(|e| format!("--rpm {}: {e}", a.rpm))?;
+    sim.set_drum_speed(0.0)?;
     let small = sim.particles().species().iter().filter(|&&s| s == 0).count();
     println!(
         "segregation: {n} beads ({small} of 2 mm, {} of 4 mm) poured into a {} drum, R = {} m, L = {} m; dt = {:e} s, \
@@ -135,7 +152,6 @@ fn run<E: Ends>(a: &Args, drum: Drum<E>) -> Result<(), Box<dyn std::error::Error
         "settled: {} after {:.3} s simulated ({:.0} s wall), kinetic energy {:.2e} J/kg",
         settling.settled, settling.time, settle_wall, settling.energy_per_mass
     );
-    std::fs::create_dir_all(&a.out)?;
     let settled_title = format!("poured and settled ({:.2} s), before rotation", settling.time);
     drumdem::fs::write_atomic(
         a.out.join("cross_section_start.svg"),
@@ -145,7 +161,7 @@ fn run<E: Ends>(a: &Args, drum: Drum<E>) -> Result<(), Box<dyn std::error::Error
     // Sampling cells of about 60 beads of the bed: each counted cell must hold 20.
     let cell = Lacey::cell_for(sim.particles(), 60);
     let lacey = Lacey::new(0, cell)?.min_per_cell(20);
-    let every = (a.every / sim.dt()).round().max(1.0) as u64;
+    let every = cli::steps("--every", a.every, sim.dt())?.max(1);
     let id = sim.attach(every, MixingLog::new(lacey, 2, 10, (0.0, drum.length))?.with_csv(&a.out)?)?;
     if let Some(dir) = &a.vtk {
         let law = *sim.law();
@@ -303,5 +319,5 @@ fn main() {
 /// Steps of `dt` in `seconds`, refused beyond the library's 2^53 steps (a float cast would
 /// saturate a huge duration to u64::MAX steps: a run that never ends).
 fn steps_in(seconds: f64, dt: f64) -> Result<u64, String> {
-    drumdem::simulation::steps_in(seconds, dt).map_err(|e| format!("--seconds: {e}"))
+    cli::steps("--seconds", seconds, dt)
 }

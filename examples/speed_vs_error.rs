@@ -20,6 +20,10 @@
 //! where the OS reports it (Linux), since on a shared machine wall time also counts other
 //! processes' turns; wall time is printed and written beside it.
 
+#[allow(dead_code)]
+#[path = "common/cli.rs"]
+mod cli;
+
 use std::fmt::Write;
 use std::time::Instant;
 
@@ -482,7 +486,15 @@ fn span(vals: impl Iterator<Item = f64>, f: f64) -> std::ops::Range<f64> {
     if decade * 10.0 > hi { decade..hi } else { lo..hi }
 }
 
-fn main() -> Res<()> {
+fn main() {
+    // Errors as their messages (a `main` returning `Result` would print their Debug form).
+    if let Err(e) = run_all() {
+        eprintln!("error: {e}");
+        std::process::exit(1);
+    }
+}
+
+fn run_all() -> Res<()> {
     let started = Instant::now();
     let mut out = std::path::PathBuf::from("out/speed_vs_error");
     let mut quick = false;
@@ -496,7 +508,7 @@ fn main() -> Res<()> {
             other => return Err(format!("unknown argument {other}").into()),
         }
     }
-    std::fs::create_dir_all(&out)?;
+    cli::out_dir("--out", &out)?;
     let law = LinearSpringDashpot::table1();
     let m = 2500.0 * std::f64::consts::PI / 6.0 * (2.0 * R).powi(3);
     let (tc_force, e0) = cutoff_collision(law.kn, law.eta_n, 0.5 * m);

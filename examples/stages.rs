@@ -7,19 +7,31 @@
 //! Stage 1 is skipped when `DIR/settled.ckpt` already exists, so a second invocation goes
 //! straight to the rotation.
 
+#[allow(dead_code)]
+#[path = "common/cli.rs"]
+mod cli;
+
 use drumdem::measure::bed_angle_degrees;
 use drumdem::prelude::*;
 use drumdem::scene::{EndsKind, Scene};
 use drumdem::{Ends, Geometry};
 
-fn main() -> std::result::Result<(), Box<dyn std::error::Error>> {
+fn main() {
+    // Errors as their messages (a `main` returning `Result` would print their Debug form).
+    if let Err(e) = run() {
+        eprintln!("error: {e}");
+        std::process::exit(1);
+    }
+}
+
+fn run() -> std::result::Result<(), Box<dyn std::error::Error>> {
     let (mut settle, mut rotate, mut dir, mut scene_file) = (0.3, 0.5, "out/stages".to_string(), None);
     let mut it = std::env::args().skip(1);
     while let Some(a) = it.next() {
         let mut v = || it.next().ok_or(format!("{a} needs a value"));
         match a.as_str() {
-            "--settle" => settle = v()?.parse()?,
-            "--rotate" => rotate = v()?.parse()?,
+            "--settle" => settle = cli::number("--settle", &v()?)?,
+            "--rotate" => rotate = cli::number("--rotate", &v()?)?,
             "--dir" => dir = v()?,
             "--scene" => scene_file = Some(v()?),
             other => return Err(format!("unknown argument {other}").into()),
@@ -29,11 +41,14 @@ fn main() -> std::result::Result<(), Box<dyn std::error::Error>> {
         Some(f) => Scene::from_file(f)?,
         None => Scene::default(),
     };
+    // Both durations are checked before stage 1 runs (not the rotation after the settling).
+    cli::steps("--settle", settle, scene.run.dt_s)?;
+    cli::steps("--rotate", rotate, scene.run.dt_s)?;
     let omega = rpm(scene.drum.speed_rpm);
     // The scene at rest: both stages build it, so the checkpoint fits.
     let mut at_rest = scene.clone();
     at_rest.drum.speed_rpm = 0.0;
-    std::fs::create_dir_all(&dir)?;
+    cli::out_dir("--dir", &dir)?;
     let ckpt = std::path::Path::new(&dir).join("settled.ckpt");
     match scene.drum.ends {
         EndsKind::Periodic => stages(|| at_rest.periodic_builder(), &ckpt, settle, rotate, omega),

@@ -37,6 +37,10 @@
 //! peak RSS, and (on Linux) the RSS at the end and its peak while building, in the warm-up
 //! and in the timed steps.
 
+#[allow(dead_code)]
+#[path = "common/cli.rs"]
+mod cli;
+
 use std::time::Instant;
 
 use drumdem::io::read_lammps_data;
@@ -90,13 +94,13 @@ fn parse() -> std::result::Result<Args, String> {
     while let Some(flag) = it.next() {
         let mut value = || it.next().ok_or(format!("{flag} needs a value"));
         match flag.as_str() {
-            "--threads" => a.threads = value()?.parse().map_err(|e| format!("--threads: {e}"))?,
-            "--steps" => a.steps = value()?.parse().map_err(|e| format!("--steps: {e}"))?,
-            "--warm" => a.warm = value()?.parse().map_err(|e| format!("--warm: {e}"))?,
+            "--threads" => a.threads = cli::whole("--threads", &value()?)?,
+            "--steps" => a.steps = cli::step_count("--steps", &value()?)?,
+            "--warm" => a.warm = cli::step_count("--warm", &value()?)?,
             "--state" => a.state = Some(value()?),
             "--lattice" => lattice = true,
             "--ends" => a.ends = value()?,
-            "--skin" => a.skin = value()?.parse().map_err(|e| format!("--skin: {e}"))?,
+            "--skin" => a.skin = cli::number("--skin", &value()?)?,
             "--frictionless" => a.frictionless = true,
             "--tangential" => {
                 a.midpoint = match value()?.as_str() {
@@ -113,16 +117,16 @@ fn parse() -> std::result::Result<Args, String> {
                 }
             }
             "--scale" => {
-                a.scale = Some(value()?.parse().map_err(|e| format!("--scale: {e}"))?);
+                a.scale = Some(cli::number("--scale", &value()?)?);
                 lattice = true;
             }
             "--long" => {
-                a.long = Some(value()?.parse().map_err(|e| format!("--long: {e}"))?);
+                a.long = Some(cli::number("--long", &value()?)?);
                 lattice = true;
             }
             "--hash" => a.hash = true,
             "--warm-checkpoint" => a.warm_checkpoint = Some(value()?),
-            "--write-data" => a.write_data = Some(value()?),
+            "--write-data" => a.write_data = Some(cli::out_file("--write-data", value()?)?.display().to_string()),
             other => return Err(format!("unknown argument {other}")),
         }
     }
@@ -213,7 +217,8 @@ where
     let build_peak = take_peak_rss();
     let mut warm = a.warm;
     if let Some(path) = &a.warm_checkpoint {
-        let expected = sim.steps() + a.warm;
+        let expected =
+            sim.steps().checked_add(a.warm).ok_or("--warm: the restored step count plus --warm overflows")?;
         if std::path::Path::new(path).exists() {
             sim.restore_checkpoint(path)?;
             if sim.steps() != expected {

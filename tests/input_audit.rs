@@ -3,6 +3,7 @@
 
 use drumdem::contact::{HertzMindlin, Material, PairTable};
 use drumdem::prelude::*;
+use drumdem::simulation::MAX_RIM_STEP_FRACTION;
 
 #[test]
 fn a_huge_poured_fill_in_a_huge_drum_is_refused_before_allocating() {
@@ -194,4 +195,42 @@ fn a_restore_checks_the_restored_masses_against_the_time_step() {
     assert!(bed(2500.0, 2.3e-5).is_err(), "the light bed's own limit is below 2.3e-5 s");
     let err = heavy.restore_state_from(light.checkpoint_bytes().as_slice()).unwrap_err();
     assert!(err.to_string().contains("time step"), "{err}");
+}
+
+#[test]
+fn a_shell_too_fast_for_the_time_step_is_refused_at_build_and_when_changed() {
+    // `lifters --rpm 1e30` and `segregation --rpm 1e30` ran, and stopped only at an overlap
+    // error that blamed the time step. The Table 1 drum at dt = 1e-5 s allows
+    // 0.1 × d_min / (R dt) rad/s, d_min being the smallest diameter the fill holds.
+    let build = |omega: f64| SimulationBuilder::table1(Drum::<Periodic>::table1().with_omega(omega)).build();
+    let limit = {
+        let sim = build(0.0).unwrap();
+        let r_min = sim.particles().radii().iter().copied().fold(f64::INFINITY, f64::min);
+        MAX_RIM_STEP_FRACTION * 2.0 * r_min / (0.05 * sim.dt())
+    };
+    assert!((500.0..650.0).contains(&limit), "{limit}");
+    assert!(build(0.99 * limit).is_ok());
+    let err = build(-1.01 * limit).map(|_| ()).unwrap_err();
+    assert!(err.to_string().contains("drum angular velocity (rad/s)"), "{err}");
+    assert!(err.to_string().contains("smallest particle diameter"), "{err}");
+    let err = build(1e30).map(|_| ()).unwrap_err();
+    assert!(matches!(err, Error::OutOfLimit { .. }), "{err}");
+    // The same bound when the speed changes between stages; allow_large_dt opts out.
+    let mut sim = build(0.0).unwrap();
+    let err = sim.set_drum_speed(1.01 * limit).unwrap_err();
+    assert!(err.to_string().contains("drum angular velocity (rad/s)"), "{err}");
+    sim.set_drum_speed(0.99 * limit).unwrap();
+    let mut free = SimulationBuilder::table1(Drum::<Periodic>::table1()).allow_large_dt().build().unwrap();
+    free.set_drum_speed(1.01 * limit).unwrap();
+}
+
+#[test]
+fn overlapping_lifters_are_named_without_a_zero_diameter() {
+    // 60 lifters of 10 mm × 5 mm in the Table 1 drum overlap at their tips; the dimension
+    // check before the particles are known said "a largest particle diameter (0 m)".
+    let geometry = LifterDrum::new(Drum::<Periodic>::table1(), Lifters::new(60, 0.010, 0.005));
+    let err = SimulationBuilder::table1(geometry).build().map(|_| ()).unwrap_err();
+    let text = err.to_string();
+    assert!(text.contains("lifter count") && text.contains("do not overlap"), "{text}");
+    assert!(!text.contains("(0 m)"), "{text}");
 }

@@ -353,11 +353,19 @@ impl<E: Ends> Geometry for LifterDrum<E> {
                 return Err(Error::OutOfLimit {
                     name: "lifter count",
                     value: f64::from(count),
-                    range: format!(
-                        "a count whose lifters' tips are more than a largest particle diameter ({} m) apart: \
-                         half the gap between neighbouring tips is {gap} m here; use fewer, thinner or lower lifters",
-                        2.0 * r_max
-                    ),
+                    range: if r_max > 0.0 {
+                        format!(
+                            "a count whose lifters' tips are more than a largest particle diameter ({} m) apart: \
+                             half the gap between neighbouring tips is {gap} m here; use fewer, thinner or lower \
+                             lifters",
+                            2.0 * r_max
+                        )
+                    } else {
+                        format!(
+                            "a count whose neighbouring lifters do not overlap: half the gap between their tips is \
+                             {gap} m here; use fewer, thinner or lower lifters"
+                        )
+                    },
                 });
             }
         }

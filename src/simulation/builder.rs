@@ -26,6 +26,41 @@ pub(crate) fn axial_speed_limit<G: Geometry>(geometry: &G, dt: f64) -> Option<(f
     geometry.period().map(|l| (l, MAX_AXIAL_STEP_FRACTION * l / dt))
 }
 
+/// Largest distance a rotating container's rim may move in one time step, as a fraction of
+/// the smallest particle diameter (the same bound as scene files' `MAX_STEP_FRACTION`):
+/// [`SimulationBuilder::build`] and [`Simulation::set_drum_speed`] refuse an angular
+/// velocity above `MAX_RIM_STEP_FRACTION × d_min / (R dt)` (570 rad/s, 5 400 rpm, for the
+/// Table 1 drum at dt = 1e-5 s), unless the time-step check is off
+/// ([`SimulationBuilder::allow_large_dt`]). A faster shell pushes particles through each
+/// other between two force evaluations.
+pub const MAX_RIM_STEP_FRACTION: f64 = 0.1;
+
+/// Refuses an angular velocity `omega` (rad/s) whose rim, at the largest distance from the
+/// axis that the geometry's bounds allow, moves more than [`MAX_RIM_STEP_FRACTION`] × the
+/// smallest diameter `2 r_min` in one step of `dt`. A geometry without bounds is not checked.
+pub(crate) fn check_rim_speed<G: Geometry>(geometry: &G, omega: f64, dt: f64, r_min: f64) -> Result<()> {
+    let Some(b) = geometry.bounds() else { return Ok(()) };
+    let reach = [b.min.x, b.max.x, b.min.y, b.max.y].iter().fold(0.0_f64, |a, v| a.max(v.abs()));
+    if reach <= 0.0 || r_min <= 0.0 {
+        return Ok(());
+    }
+    let limit = MAX_RIM_STEP_FRACTION * 2.0 * r_min / (reach * dt);
+    if omega.abs() > limit {
+        return Err(Error::OutOfLimit {
+            name: "drum angular velocity (rad/s)",
+            value: omega,
+            range: format!(
+                "[-{limit:.3e}, {limit:.3e}] rad/s (±{:.3e} rpm): a rim {reach} m from the axis may move at most \
+                 {MAX_RIM_STEP_FRACTION} × the smallest particle diameter ({} m) per step of dt = {dt} s; lower the \
+                 speed or dt, or call allow_large_dt()",
+                limit * 60.0 / (2.0 * std::f64::consts::PI),
+                2.0 * r_min
+            ),
+        });
+    }
+    Ok(())
+}
+
 /// The allowed range of an axial speed from `low` up to `limit` (m/s) in a cell of period
 /// `l` (m) at time step `dt` (s), as errors print it.
 pub(crate) fn axial_speed_range(low: &str, l: f64, limit: f64, dt: f64) -> String {
@@ -530,6 +565,8 @@ impl<L: ContactLaw, G: Geometry, I: Integrator + Clone> SimulationBuilder<L, G, 
             .then_some(TimeStepRule { steps_per_collision: self.steps_per_collision, impact_speed: self.impact_speed });
         if let Some(rule) = &dt_rule {
             rule.check(&self.law, &wall_law, &particles, self.dt)?;
+            let r_min = particles.radii.iter().copied().fold(f64::INFINITY, f64::min);
+            check_rim_speed(&self.geometry, self.geometry.angular_velocity(), self.dt, r_min)?;
         }
         for i in 0..particles.len() {
             let (z, im) = (particles.positions[i].z, &mut particles.images[i]);

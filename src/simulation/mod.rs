@@ -24,7 +24,7 @@ mod restart;
 use std::any::Any;
 use std::time::Instant;
 
-pub use builder::{MAX_AXIAL_STEP_FRACTION, SimulationBuilder};
+pub use builder::{MAX_AXIAL_STEP_FRACTION, MAX_RIM_STEP_FRACTION, SimulationBuilder};
 pub use dynamic::AnySimulation;
 pub use observer::{Frame, Observer, ObserverId};
 pub use restart::CheckpointSource;
@@ -461,9 +461,15 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
     /// Changes the container's angular velocity (rad/s) from the next step on, for staged
     /// runs (settle at rest, then rotate), through [`Geometry::set_angular_velocity`]: any
     /// geometry that turns supports it; one that does not refuses. The shell angle stays
-    /// continuous (it is integrated step by step).
+    /// continuous (it is integrated step by step). A speed whose rim moves more than
+    /// [`MAX_RIM_STEP_FRACTION`] × the smallest diameter per step is refused, as at
+    /// build (unless the simulation was built with `allow_large_dt`).
     pub fn set_drum_speed(&mut self, omega: f64) -> Result<()> {
         check_finite("drum angular velocity", omega)?;
+        if self.dt_rule.is_some() {
+            let r_min = self.particles().radii.iter().copied().fold(f64::INFINITY, f64::min);
+            builder::check_rim_speed(&self.engine.geometry, omega, self.dt(), r_min)?;
+        }
         self.engine.geometry.set_angular_velocity(omega)
     }
 }
