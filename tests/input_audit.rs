@@ -234,3 +234,27 @@ fn overlapping_lifters_are_named_without_a_zero_diameter() {
     assert!(text.contains("lifter count") && text.contains("do not overlap"), "{text}");
     assert!(!text.contains("(0 m)"), "{text}");
 }
+
+#[test]
+fn a_rolling_friction_coefficient_beyond_one_is_refused() {
+    // `rolling_angle --mu-r 1e300` built and ended in an overlap error: mu_r R* is the
+    // torque's lever arm, which cannot leave the contact, and beyond 1 the epsd spring
+    // outgrows the normal one.
+    use drumdem::contact::{ConstantRollingTorque, ElasticPlasticRolling};
+    let build = |mu_r: f64, epsd: bool| {
+        let b = SimulationBuilder::new().geometry(Drum::capped(0.03, 0.03, rpm(10.0))).fill(Fill::lattice(50));
+        let r = if epsd {
+            b.law(ElasticPlasticRolling::new(LinearSpringDashpot::table1(), mu_r)).build().map(|_| ())
+        } else {
+            b.law(ConstantRollingTorque::new(LinearSpringDashpot::table1(), mu_r)).build().map(|_| ())
+        };
+        r.map_err(|e| e.to_string())
+    };
+    for epsd in [false, true] {
+        build(1.0, epsd).unwrap();
+        for mu_r in [1.5, 1e300, -0.1, f64::NAN] {
+            let err = build(mu_r, epsd).unwrap_err();
+            assert!(err.contains("rolling friction coefficient mu_r") && err.contains("[0, 1]"), "{err}");
+        }
+    }
+}

@@ -35,9 +35,17 @@ fn inverse_rolling_inertia(k: &Kinematics) -> f64 {
     inv(k.masses[0], k.radii[0]) + inv(k.masses[1], k.radii[1])
 }
 
+/// μ_r in [0, 1]: μ_r R* is the lever arm of the resisting torque, the offset of the normal
+/// force's line of action, which cannot leave the contact (measured coefficients lie far
+/// below 1). Beyond it the `epsd` spring (2.25 k_n μ_r² R*²) outgrows the normal one and the
+/// time step no longer resolves it: μ_r = 1e300 ended in an overlap error.
 fn check_mu_r(mu_r: f64) -> Result<()> {
-    if !(mu_r.is_finite() && mu_r >= 0.0) {
-        return Err(Error::OutOfRange { name: "rolling friction coefficient mu_r", value: mu_r, range: "[0, inf)" });
+    if !(mu_r.is_finite() && (0.0..=1.0).contains(&mu_r)) {
+        return Err(Error::OutOfRange {
+            name: "rolling friction coefficient mu_r",
+            value: mu_r,
+            range: "[0, 1] (mu_r R* is the torque's lever arm, inside the contact)",
+        });
     }
     Ok(())
 }
@@ -74,7 +82,7 @@ fn check_mu_r(mu_r: f64) -> Result<()> {
 pub struct ConstantRollingTorque<L> {
     /// The law that gives the force.
     pub law: L,
-    /// Rolling friction coefficient μ_r (dimensionless, ≥ 0).
+    /// Rolling friction coefficient μ_r (dimensionless, in [0, 1]).
     pub mu_r: f64,
 }
 
@@ -187,7 +195,7 @@ pub enum RollingStiffness {
 pub struct ElasticPlasticRolling<L> {
     /// The law that gives the force.
     pub law: L,
-    /// Rolling friction coefficient μ_r (dimensionless, ≥ 0).
+    /// Rolling friction coefficient μ_r (dimensionless, in [0, 1]).
     pub mu_r: f64,
     /// Rolling damping ratio η_r, in [0, 1) (0: no rolling dashpot).
     pub damping_ratio: f64,
