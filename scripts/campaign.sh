@@ -74,7 +74,9 @@ build() { # the campaign's binary, from CAMPAIGN_COMMIT in a worktree of its own
 # Cost of one run from its log: each "start" line begins a segment; a segment resumed at
 # "t = X s" (or from the lattice, t = 0, if it names no checkpoint) and, when started with
 # --log, reports its wall and CPU seconds so far at every checkpoint. The simulated seconds
-# of the unlogged (older) segments are costed at the logged segments' CPU rate.
+# of the unlogged (older) segments are costed at the logged segments' CPU rate. The cost of
+# the simulated seconds, then: CPU spent after a segment's last checkpoint, or in segments
+# whose progress was lost, is not counted.
 cost() { # label log
     awk -v l="$1" '
         function close_segment() {
@@ -105,7 +107,7 @@ cost() { # label log
                 un = total - lsim
                 line = line sprintf("; logged segments (--log): %.2f simulated s, %.2f h wall, %.2f core-hours (%.1f CPU-s per simulated s)", lsim, lwall / 3600, lcpu / 3600, rate)
                 if (un > 0) line = line sprintf("; the other %.2f simulated s unlogged, %.2f core-hours at that rate", un, un * rate / 3600)
-                line = line sprintf("; in all about %.2f core-hours; alone on a core a run of %d s needs about %.1f h", (lcpu + un * rate) / 3600, '"$((WARM + MEASURE))"', '"$((WARM + MEASURE))"' * rate / 3600)
+                line = line sprintf("; in all about %.2f core-hours for these simulated seconds (progress lost between checkpoints not counted); alone on a core a run of %d s needs about %.1f h", (lcpu + un * rate) / 3600, '"$((WARM + MEASURE))"', '"$((WARM + MEASURE))"' * rate / 3600)
             }
             print line
         }' "$2"
@@ -146,7 +148,7 @@ status)
         # then the scene fingerprint with its u64 length, the step u64 and the time f64).
         t=$(python3 -c "import struct,sys; b=open(sys.argv[1],'rb').read(4096); n=struct.unpack_from('<Q',b,20)[0]; print('%.2f' % struct.unpack_from('<d',b,28+n+8)[0])" "$ck" 2>/dev/null || echo none)
         echo "$l: $state; checkpoint at t = $t s of $((WARM + MEASURE)) s, saved $(date -u -r "$ck" +%FT%TZ 2>/dev/null || echo never)"
-        [[ -f $ROOT/$l.log ]] && cost "$l" "$ROOT/$l.log"
+        if [[ -f $ROOT/$l.log ]]; then cost "$l" "$ROOT/$l.log"; fi
     done
     ;;
 report)
@@ -172,7 +174,7 @@ report)
         # Wall and CPU time of each run on this machine, from its log.
         for r in $RUNS; do
             e=${r%:*} s=${r#*:} l=$(label "$e" "$s")
-            [[ -f $ROOT/$l.log ]] && cost "$l" "$ROOT/$l.log"
+            if [[ -f $ROOT/$l.log ]]; then cost "$l" "$ROOT/$l.log"; fi
         done
         echo "(the first 40 s of capped_seed1, periodic_seed1 and periodic_seed2 are the 30 s runs: $ROOT/capped.log and periodic.log, with wall time only)"
     } >"$out/results.txt.tmp" && mv -f "$out/results.txt.tmp" "$out/results.txt"

@@ -258,3 +258,24 @@ fn a_rolling_friction_coefficient_beyond_one_is_refused() {
         }
     }
 }
+
+#[test]
+fn a_restore_checks_the_shell_speed_against_the_restored_sizes() {
+    // The same drum at 10 000 rad/s and dt = 1e-6 s allows 15 000 rad/s for 3 mm spheres
+    // and 7 500 rad/s for 1.5 mm ones: a checkpoint of the smaller ones (written by a
+    // simulation that opted out of the checks) must not restore into the checked one.
+    let bed = |d: f64, checked: bool| {
+        let b = SimulationBuilder::new()
+            .geometry(Drum::capped(0.02, 0.03, 1e4))
+            .sizes(SizeDistribution::monodisperse(d))
+            .dt(1e-6)
+            .fill(Fill::lattice(50))
+            .threads(1);
+        if checked { b.build() } else { b.allow_large_dt().build() }
+    };
+    let mut big = bed(3e-3, true).unwrap();
+    assert!(bed(1.5e-3, true).is_err(), "1.5 mm spheres allow at most 7 500 rad/s here");
+    let small = bed(1.5e-3, false).unwrap();
+    let err = big.restore_state_from(small.checkpoint_bytes().as_slice()).unwrap_err();
+    assert!(err.to_string().contains("drum angular velocity"), "{err}");
+}

@@ -37,8 +37,10 @@ fn inverse_rolling_inertia(k: &Kinematics) -> f64 {
 
 /// μ_r in [0, 1]: μ_r R* is the lever arm of the resisting torque, the offset of the normal
 /// force's line of action, which cannot leave the contact (measured coefficients lie far
-/// below 1). Beyond it the `epsd` spring (2.25 k_n μ_r² R*²) outgrows the normal one and the
-/// time step no longer resolves it: μ_r = 1e300 ended in an overlap error.
+/// below 1). With the default `epsd` stiffness (2.25 k_n μ_r² R*²) it also keeps the rolling
+/// spring from outgrowing the normal one: μ_r = 1e300 ended in an overlap error. (A large
+/// coefficient c of `RollingStiffness::Normal` can still stiffen it; the time-step check
+/// does not see rolling springs.)
 fn check_mu_r(mu_r: f64) -> Result<()> {
     if !(mu_r.is_finite() && (0.0..=1.0).contains(&mu_r)) {
         return Err(Error::OutOfRange {

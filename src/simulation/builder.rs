@@ -35,8 +35,8 @@ pub(crate) fn axial_speed_limit<G: Geometry>(geometry: &G, dt: f64) -> Option<(f
 /// other between two force evaluations.
 pub const MAX_RIM_STEP_FRACTION: f64 = 0.1;
 
-/// Refuses an angular velocity `omega` (rad/s) whose rim, at the largest distance from the
-/// axis that the geometry's bounds allow, moves more than [`MAX_RIM_STEP_FRACTION`] × the
+/// Refuses an angular velocity `omega` (rad/s) whose rim, at the largest |x| or |y| of the
+/// geometry's bounds (a drum's radius), moves more than [`MAX_RIM_STEP_FRACTION`] × the
 /// smallest diameter `2 r_min` in one step of `dt`. A geometry without bounds is not checked.
 pub(crate) fn check_rim_speed<G: Geometry>(geometry: &G, omega: f64, dt: f64, r_min: f64) -> Result<()> {
     let Some(b) = geometry.bounds() else { return Ok(()) };
