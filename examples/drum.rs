@@ -156,7 +156,8 @@ where
         }
         None => None,
     };
-    let bar = if args.quiet { ProgressBar::hidden() } else { ProgressBar::new(steps_in(args.seconds, sim.dt())?) };
+    let total = cli::steps("--seconds", args.seconds, sim.dt())?;
+    let bar = if args.quiet { ProgressBar::hidden() } else { ProgressBar::new(total) };
     bar.set_style(
         ProgressStyle::with_template("{bar:30} {msg}  {per_sec:>12} steps  ETA {eta}").expect("valid template"),
     );
@@ -176,7 +177,6 @@ where
         "t [s]", "KE [J]", "angle[deg]", "<dz> [m]", "rebuilds", "p-steps/s"
     ));
     let chunk = cli::steps("--every", args.every, sim.dt())?.max(1);
-    let total = steps_in(args.seconds, sim.dt())?;
     let start = Instant::now();
     let mut done = 0;
     while done < total {
@@ -257,7 +257,7 @@ where
     }
     let vtk = match &args.vtk {
         Some(dir) => {
-            let every = (args.vtk_every / dt).round().max(1.0) as u64;
+            let every = cli::steps("--vtk-every", args.vtk_every, dt)?.max(1);
             let out = drumdem::vtk::VtkOutput::new(dir)?;
             if root {
                 drumdem::vtk::write_drum(std::path::Path::new(dir).join("drum.vtp"), d.local().geometry(), 0.0)?;
@@ -270,7 +270,7 @@ where
         println!("{:>8} {:>12} {:>10} {:>14} {:>14}", "t [s]", "KE [J]", "angle[deg]", "<dz> [m]", "p-steps/s");
     }
     let chunk = cli::steps("--every", args.every, dt)?.max(1);
-    let total = steps_in(args.seconds, dt)?;
+    let total = cli::steps("--seconds", args.seconds, dt)?;
     let start = Instant::now();
     let mut done = 0;
     while done < total {
@@ -363,10 +363,4 @@ fn main() {
         eprintln!("error: {e}");
         std::process::exit(1);
     }
-}
-
-/// Steps of `dt` in `--seconds`, refused beyond the library's 2^53 steps (a float cast
-/// would saturate a huge duration to u64::MAX steps: a run that never ends).
-fn steps_in(seconds: f64, dt: f64) -> Result<u64, String> {
-    cli::steps("--seconds", seconds, dt)
 }

@@ -145,12 +145,12 @@ fn run<E: Ends>(a: &Args, drum: Drum<E>) -> Result<(), Box<dyn std::error::Error
     if let Some(dir) = &a.vtk {
         let law = *sim.law();
         let out = drumdem::vtk::VtkOutput::new(dir)?.with_surface(geometry).with_contacts(law, geometry);
-        let every = (a.vtk_every / sim.dt()).round().max(1.0) as u64;
+        let every = cli::steps("--vtk-every", a.vtk_every, sim.dt())?.max(1);
         sim.attach(every, out)?;
         println!("writing ParaView frames every {every} steps to {dir}: particles.pvd, surface.pvd, contacts.pvd");
     }
     println!("{:>8} {:>12} {:>11} {:>14} {:>12}", "t [s]", "KE [J]", "angle [deg]", "above axis [%]", "p-steps/s");
-    let chunk = (a.every / sim.dt()).round().max(1.0) as u64;
+    let chunk = cli::steps("--every", a.every, sim.dt())?.max(1);
     let total = cli::steps("--seconds", a.seconds, sim.dt())?;
     let (mut done, start) = (0u64, Instant::now());
     while done < total {

@@ -71,11 +71,9 @@ fn parse() -> Result<Args, String> {
     if !(finite && a.settle >= 0.0 && a.measure >= 1.0 && a.length > 0.0) {
         return Err("--settle must be finite and >= 0, --measure finite and >= 1 s (two batches of 0.5 s), --length finite and > 0".into());
     }
-    // Measured rolling friction coefficients lie far below 1; at 1 the epsd rolling spring
-    // is already about as stiff as the normal one (its period 1/1.2 of the collision's), and
-    // above it dt = 1e-5 s no longer resolves it.
-    if let Some(m) = a.mu_r.iter().find(|m| !(m.is_finite() && (0.0..=1.0).contains(*m))) {
-        return Err(format!("--mu-r: {} is outside [0, 1]", cli::show(*m)));
+    // Each coefficient through the law's own check, before the first of the runs.
+    for &m in &a.mu_r {
+        ConstantRollingTorque::new(LinearSpringDashpot::table1(), m).validate().map_err(|e| format!("--mu-r: {e}"))?;
     }
     // Whole steps of the builder's dt (1e-5 s), at most 2^53: a huge duration is refused
     // here, not run as a loop that never ends; the output directory before any run.

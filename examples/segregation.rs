@@ -171,7 +171,7 @@ fn run<E: Ends>(a: &Args, drum: Drum<E>) -> Result<(), Box<dyn std::error::Error
     println!("{:>8} {:>8} {:>7} {:>12} {:>12}", "t [s]", "Lacey", "cells", "radial small", "radial large");
     let t_rot = Instant::now();
     let start = sim.time();
-    let total = steps_in(a.seconds, sim.dt())?;
+    let total = cli::steps("--seconds", a.seconds, sim.dt())?;
     let mut done = 0;
     let mut printed = 0;
     while done < total {
@@ -314,10 +314,4 @@ fn main() {
         eprintln!("error: {e}");
         std::process::exit(1);
     }
-}
-
-/// Steps of `dt` in `seconds`, refused beyond the library's 2^53 steps (a float cast would
-/// saturate a huge duration to u64::MAX steps: a run that never ends).
-fn steps_in(seconds: f64, dt: f64) -> Result<u64, String> {
-    cli::steps("--seconds", seconds, dt)
 }

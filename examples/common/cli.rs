@@ -48,9 +48,6 @@ pub fn out_dir(flag: &str, dir: impl AsRef<Path>) -> Result<PathBuf, String> {
         return Err(format!("{flag} {}: exists and is not a directory", dir.display()));
     }
     std::fs::create_dir_all(dir).map_err(|e| format!("{flag} {}: cannot create the directory: {e}", dir.display()))?;
-    if !dir.is_dir() {
-        return Err(format!("{flag} {}: not a directory", dir.display()));
-    }
     Ok(dir.to_path_buf())
 }
 

@@ -37,9 +37,11 @@ pub const MAX_RIM_STEP_FRACTION: f64 = 0.1;
 
 /// Refuses an angular velocity `omega` (rad/s) whose rim, at the largest |x| or |y| of the
 /// geometry's bounds (a drum's radius), moves more than [`MAX_RIM_STEP_FRACTION`] × the
-/// smallest diameter `2 r_min` in one step of `dt`. A geometry without bounds is not checked.
-pub(crate) fn check_rim_speed<G: Geometry>(geometry: &G, omega: f64, dt: f64, r_min: f64) -> Result<()> {
+/// smallest diameter (twice the least of `radii`) in one step of `dt`. A geometry without
+/// bounds is not checked.
+pub(crate) fn check_rim_speed<G: Geometry>(geometry: &G, omega: f64, dt: f64, radii: &[f64]) -> Result<()> {
     let Some(b) = geometry.bounds() else { return Ok(()) };
+    let r_min = radii.iter().copied().fold(f64::INFINITY, f64::min);
     let reach = [b.min.x, b.max.x, b.min.y, b.max.y].iter().fold(0.0_f64, |a, v| a.max(v.abs()));
     if reach <= 0.0 || r_min <= 0.0 {
         return Ok(());
@@ -565,8 +567,7 @@ impl<L: ContactLaw, G: Geometry, I: Integrator + Clone> SimulationBuilder<L, G, 
             .then_some(TimeStepRule { steps_per_collision: self.steps_per_collision, impact_speed: self.impact_speed });
         if let Some(rule) = &dt_rule {
             rule.check(&self.law, &wall_law, &particles, self.dt)?;
-            let r_min = particles.radii.iter().copied().fold(f64::INFINITY, f64::min);
-            check_rim_speed(&self.geometry, self.geometry.angular_velocity(), self.dt, r_min)?;
+            check_rim_speed(&self.geometry, self.geometry.angular_velocity(), self.dt, &particles.radii)?;
         }
         for i in 0..particles.len() {
             let (z, im) = (particles.positions[i].z, &mut particles.images[i]);

@@ -467,8 +467,7 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
     pub fn set_drum_speed(&mut self, omega: f64) -> Result<()> {
         check_finite("drum angular velocity", omega)?;
         if self.dt_rule.is_some() {
-            let r_min = self.particles().radii.iter().copied().fold(f64::INFINITY, f64::min);
-            builder::check_rim_speed(&self.engine.geometry, omega, self.dt(), r_min)?;
+            builder::check_rim_speed(&self.engine.geometry, omega, self.dt(), &self.particles().radii)?;
         }
         self.engine.geometry.set_angular_velocity(omega)
     }

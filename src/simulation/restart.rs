@@ -476,8 +476,7 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
         if let Some(rule) = &self.dt_rule {
             rule.check(&self.engine.law, &self.engine.wall_law, p, dt).map_err(unfit)?;
             // Smaller spheres than the build's lower the shell speed the time step allows.
-            let r_min = p.radii.iter().copied().fold(f64::INFINITY, f64::min);
-            super::builder::check_rim_speed(geometry, geometry.angular_velocity(), dt, r_min).map_err(unfit)?;
+            super::builder::check_rim_speed(geometry, geometry.angular_velocity(), dt, &p.radii).map_err(unfit)?;
         }
         Ok(())
     }
