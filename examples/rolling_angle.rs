@@ -2,7 +2,7 @@
 //!
 //! ```text
 //! cargo run --release --example rolling_angle -- [--mu-r 0,0.05,0.1,0.2] [--settle S]
-//!       [--measure S] [--length M] [--model cdt|epsd|epsd2] [--threads N] [--out DIR]
+//!       [--measure S] [--length M] [--model cdt|epsd|epsd2] [--dt S] [--threads N] [--out DIR]
 //! ```
 //! A periodic slice of the reference drum (radius 0.05 m, Table 1 particles at the paper's
 //! fill level: 11 220 × length / 0.152 of them, length 0.03 m by default), Table 1's law with
@@ -12,7 +12,9 @@
 //! (default 2), then samples the bed angle every 0.01 s for `--measure` seconds (default 4)
 //! and reports the mean with its standard error by batch means (batches of 0.5 s, longer
 //! than the angle's correlation time at 10 rpm). Writes `rolling_angle.csv` and
-//! `rolling_angle.svg` to `DIR` (default `out/rolling_angle`).
+//! `rolling_angle.svg` to `DIR` (default `out/rolling_angle`). The time step is `--dt`
+//! (default 1e-5 s); every μ_r is built, and so checked against it, before the first run
+//! (`epsd` beyond μ_r = 0.60 needs a shorter step: its spring is then the fastest contact).
 
 #[allow(dead_code)]
 #[path = "common/cli.rs"]
@@ -31,6 +33,7 @@ struct Args {
     measure: f64,
     length: f64,
     model: &'static str,
+    dt: f64,
     threads: usize,
     out: std::path::PathBuf,
 }
@@ -42,6 +45,7 @@ fn parse() -> Result<Args, String> {
         measure: 4.0,
         length: 0.03,
         model: "cdt",
+        dt: 1e-5,
         threads: 0,
         out: "out/rolling_angle".into(),
     };
@@ -62,6 +66,7 @@ fn parse() -> Result<Args, String> {
                     other => return Err(format!("--model: {other}: expected cdt, epsd or epsd2")),
                 }
             }
+            "--dt" => a.dt = num(value()?, "--dt")?,
             "--threads" => a.threads = cli::whole("--threads", &value()?)?,
             "--out" => a.out = value()?.into(),
             other => return Err(format!("unknown argument {other}")),
@@ -71,28 +76,51 @@ fn parse() -> Result<Args, String> {
     if !(finite && a.settle >= 0.0 && a.measure >= 1.0 && a.length > 0.0) {
         return Err("--settle must be finite and >= 0, --measure finite and >= 1 s (two batches of 0.5 s), --length finite and > 0".into());
     }
+    if !(a.dt.is_finite() && a.dt > 0.0 && a.dt <= 0.01) {
+        return Err(format!("--dt: {:e} s: expected a time step in (0, 0.01] s (samples are 0.01 s apart)", a.dt));
+    }
     // Each coefficient through the law's own check, before the first of the runs.
     for &m in &a.mu_r {
         ConstantRollingTorque::new(LinearSpringDashpot::table1(), m).validate().map_err(|e| format!("--mu-r: {e}"))?;
     }
-    // Whole steps of the builder's dt (1e-5 s), at most 2^53: a huge duration is refused
-    // here, not run as a loop that never ends; the output directory before any run.
-    cli::steps("--settle", a.settle, 1e-5)?;
-    cli::steps("--measure", a.measure, 1e-5)?;
+    // Whole steps of dt, at most 2^53: a huge duration is refused here, not run as a loop
+    // that never ends; the output directory before any run.
+    cli::steps("--settle", a.settle, a.dt)?;
+    cli::steps("--measure", a.measure, a.dt)?;
     cli::out_dir("--out", &a.out)?;
     Ok(a)
 }
 
-/// Mean bed angle (°) and its standard error by batch means, from samples every 0.01 s.
-fn run<L: ContactLaw>(a: &Args, law: L) -> drumdem::Result<(f64, f64, f64)> {
+/// The slice under `law`, settled by nothing yet.
+fn build<L: ContactLaw>(a: &Args, law: L) -> drumdem::Result<Simulation<L, Drum<drumdem::geometry::Periodic>>> {
     let count = (11_220.0 * a.length / 0.152).round() as usize;
-    let mut sim = SimulationBuilder::new()
+    SimulationBuilder::new()
         .geometry(Drum::periodic(0.05, a.length, rpm(10.0)))
         .law(law)
         .fill(Fill::lattice(count))
+        .dt(a.dt)
         .seed(1)
         .threads(a.threads)
-        .build()?;
+        .build()
+}
+
+/// Runs (`measure`) or only builds the slice of each μ_r under the model: the bed angle's
+/// mean (°), standard error (°) and wall time (s), or zeros when only built.
+fn each(a: &Args, mu_r: f64, measure: bool) -> drumdem::Result<(f64, f64, f64)> {
+    let law = LinearSpringDashpot::table1();
+    match (a.model, measure) {
+        ("epsd", true) => run(a, ElasticPlasticRolling::new(law, mu_r)),
+        ("epsd2", true) => run(a, ElasticPlasticRolling::epsd2(law, mu_r)),
+        (_, true) => run(a, ConstantRollingTorque::new(law, mu_r)),
+        ("epsd", false) => build(a, ElasticPlasticRolling::new(law, mu_r)).map(|_| (0.0, 0.0, 0.0)),
+        ("epsd2", false) => build(a, ElasticPlasticRolling::epsd2(law, mu_r)).map(|_| (0.0, 0.0, 0.0)),
+        (_, false) => build(a, ConstantRollingTorque::new(law, mu_r)).map(|_| (0.0, 0.0, 0.0)),
+    }
+}
+
+/// Mean bed angle (°) and its standard error by batch means, from samples every 0.01 s.
+fn run<L: ContactLaw>(a: &Args, law: L) -> drumdem::Result<(f64, f64, f64)> {
+    let mut sim = build(a, law)?;
     let t = Instant::now();
     sim.run_for(a.settle)?;
     let mut angles = Vec::new();
@@ -127,14 +155,13 @@ fn run_all(a: Args) -> Result<(), Box<dyn std::error::Error>> {
     writeln!(csv, "model,mu_r,bed_angle_deg,standard_error_deg,wall_s")?;
     println!("| model | μ_r | bed angle (°) | standard error (°) | wall time (s) |");
     println!("|---|---|---|---|---|");
+    // Every coefficient built (the time-step check included) before the first run.
+    for &mu_r in &a.mu_r {
+        each(&a, mu_r, false).map_err(|e| format!("--mu-r {mu_r}: {e}"))?;
+    }
     let mut pts = Vec::new();
     for &mu_r in &a.mu_r {
-        let law = LinearSpringDashpot::table1();
-        let (m, se, wall) = match model {
-            "epsd" => run(&a, ElasticPlasticRolling::new(law, mu_r))?,
-            "epsd2" => run(&a, ElasticPlasticRolling::epsd2(law, mu_r))?,
-            _ => run(&a, ConstantRollingTorque::new(law, mu_r))?,
-        };
+        let (m, se, wall) = each(&a, mu_r, true)?;
         println!("| {model} | {mu_r} | {m:.2} | {se:.2} | {wall:.0} |");
         writeln!(csv, "{model},{mu_r},{m},{se},{wall}")?;
         pts.push((mu_r, m, se));

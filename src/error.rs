@@ -165,17 +165,19 @@ pub enum Error {
         integrator: &'static str,
     },
     /// The time step is larger than `t_col / 30` for the shortest collision (each kind of
-    /// particle against its twin and against a wall).
+    /// particle against its twin and against a wall; a rolling spring's half period where
+    /// that is shorter).
     #[error(
         "time step dt = {dt:.2e} s exceeds t_col/{steps_per_collision} = {limit:.2e} s \
-         (t_col = {t_col:.2e} s, the shortest collision of a particle with its twin or a wall); lower dt or call allow_large_dt()"
+         (t_col = {t_col:.2e} s, the shortest collision of a particle with its twin or a wall, or a rolling spring's half period); lower dt or call allow_large_dt()"
     )]
     TimeStepTooLarge {
         /// The requested time step, s.
         dt: f64,
         /// The largest allowed time step, s.
         limit: f64,
-        /// The shortest collision duration (particle–twin or particle–wall), s.
+        /// The shortest collision duration (particle–twin or particle–wall), or a rolling
+        /// spring's half period where that is shorter, s.
         t_col: f64,
         /// Required number of steps per collision.
         steps_per_collision: u32,

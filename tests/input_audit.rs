@@ -239,10 +239,11 @@ fn overlapping_lifters_are_named_without_a_zero_diameter() {
 fn a_rolling_friction_coefficient_beyond_one_is_refused() {
     // `rolling_angle --mu-r 1e300` built and ended in an overlap error: mu_r R* is the
     // torque's lever arm, which cannot leave the contact, and beyond 1 the epsd spring
-    // outgrows the normal one.
+    // outgrows the normal one. (At mu_r = 1 the epsd spring's half period is 0.6 of the
+    // shortest collision, so the time-step check wants dt below about 8e-6 s.)
     use drumdem::contact::{ConstantRollingTorque, ElasticPlasticRolling};
     let build = |mu_r: f64, epsd: bool| {
-        let b = SimulationBuilder::new().geometry(Drum::capped(0.03, 0.03, rpm(10.0))).fill(Fill::lattice(50));
+        let b = SimulationBuilder::new().geometry(Drum::capped(0.03, 0.03, rpm(10.0))).fill(Fill::lattice(50)).dt(5e-6);
         let r = if epsd {
             b.law(ElasticPlasticRolling::new(LinearSpringDashpot::table1(), mu_r)).build().map(|_| ())
         } else {

@@ -444,3 +444,71 @@ fn the_epsd_description_is_the_one_older_checkpoints_hold() {
     let e2 = format!("{:?}", ElasticPlasticRolling::epsd2(base, 0.1));
     assert!(e2.ends_with("damping_ratio: 0.0, stiffness: Tangential }"), "{e2}");
 }
+
+/// A stiff rolling spring (LIGGGHTS' `epsd3` with a large `coeffRollingStiffness`) is faster
+/// than any collision: the time-step check refuses a step that cannot resolve its half period
+/// π √(I / k_r), I = 2/5 m r² (a sphere on a wall; damping lengthens the law's times by
+/// 1/√(1 − η_n²), and so this one), and the step it allows keeps a slowly spinning sphere on
+/// the floor from gaining energy, while the refused one (forced with `allow_large_dt`) feeds
+/// the spin.
+#[test]
+fn a_stiff_rolling_spring_sets_the_time_step() {
+    use drumdem::contact::RollingStiffness;
+    let (c, mu_r) = (1e4, 0.2);
+    let table1 = LinearSpringDashpot::table1();
+    let law = ElasticPlasticRolling::new(table1, mu_r).with_stiffness(RollingStiffness::Normal(c));
+    let m = 2500.0 * 4.0 / 3.0 * std::f64::consts::PI * R.powi(3);
+    let (kn, eta_n) = (1000.0, 0.22);
+    let k_r = c * kn * mu_r * mu_r * R * R;
+    let half_period = std::f64::consts::PI * (0.4 * m * R * R / k_r).sqrt() / (1.0f64 - eta_n * eta_n).sqrt();
+    let overlap = m * G / kn;
+    // A slow spin about z: the rolling spring stays far below its plastic limit μ_r R m g.
+    let w0 = 1e-4;
+    let sphere = ParticleInit::at_rest(vec3(0.0, R - overlap, 0.0), R).with_angular_velocity(vec3(0.0, 0.0, w0));
+    let builder = |dt: f64| {
+        SimulationBuilder::new()
+            .geometry(Floor)
+            .law(law)
+            .gravity(vec3(0.0, -G, 0.0))
+            .add_particle(sphere)
+            .dt(dt)
+            .threads(1)
+    };
+    let limit = match builder(1e-5).build().map(|_| ()).unwrap_err() {
+        Error::TimeStepTooLarge { t_col, limit, .. } => {
+            assert!((t_col / half_period - 1.0).abs() < 1e-12, "t_col {t_col} against {half_period}");
+            limit
+        }
+        e => panic!("expected TimeStepTooLarge, got {e}"),
+    };
+    // With the default c = 2.25, Table 1's limit stays that of its collisions up to
+    // mu_r = 0.60: the wall's spring, t_wall / √(2.5 × 2.25 μ_r²), is longer than the twins'
+    // collision, t_wall / √2.
+    let t_col = |law: ElasticPlasticRolling<LinearSpringDashpot>| {
+        let b = SimulationBuilder::new().geometry(Floor).law(law).add_particle(sphere).dt(1.0);
+        match b.build().map(|_| ()).unwrap_err() {
+            Error::TimeStepTooLarge { t_col, .. } => t_col,
+            e => panic!("expected TimeStepTooLarge, got {e}"),
+        }
+    };
+    let plain = t_col(ElasticPlasticRolling::new(table1, 0.0));
+    assert_eq!(t_col(ElasticPlasticRolling::new(table1, 0.59)), plain);
+    assert!(t_col(ElasticPlasticRolling::new(table1, 0.61)) < 0.99 * plain);
+    assert_eq!(t_col(ElasticPlasticRolling::epsd2(table1, 1.0)), plain);
+    // Peak kinetic energy over 2 ms against the initial one.
+    let peak = |dt: f64, allow: bool| {
+        let b = builder(dt);
+        let mut sim = if allow { b.allow_large_dt() } else { b }.build().unwrap();
+        let e0 = sim.particles().kinetic_energy();
+        let mut peak = 0.0f64;
+        while sim.time() < 2e-3 {
+            sim.step().unwrap();
+            peak = peak.max(sim.particles().kinetic_energy());
+        }
+        peak / e0
+    };
+    let allowed = peak(limit, false);
+    let refused = peak(1e-5, true);
+    assert!(allowed <= 1.0 + 1e-9, "the allowed step gains energy: peak/initial = {allowed}");
+    assert!(refused > 100.0, "the refused step should feed the spin: peak/initial = {refused}");
+}

@@ -172,12 +172,32 @@ pub struct CollisionScale {
     /// Impact speed the check assumes, m/s ([`crate::SimulationBuilder::impact_speed`]);
     /// a Hertz contact is shorter the faster the impact (t_c ∝ v^(−1/5)), a linear one is not.
     pub impact_speed: f64,
+    /// Whether the collision is against a wall (a particle of mass m* and radius R*) rather
+    /// than between twins (each of mass 2 m* and radius 2 R*): what a law with a spring on
+    /// the spins needs to know the moments of inertia (at the same m* and R*, an
+    /// [`ElasticPlasticRolling`] spring turns one sphere against a wall twice as fast as two
+    /// twins against each other).
+    pub wall: bool,
 }
 
 impl CollisionScale {
-    /// A collision of effective mass `m` (kg) and radius `r` (m) at `v` (m/s).
+    /// A collision of twins of effective mass `m` (kg) and radius `r` (m) at `v` (m/s).
+    ///
+    /// ```
+    /// use drumdem::contact::{CollisionScale, ContactLaw, LinearSpringDashpot};
+    /// let twins = CollisionScale::new(1.75e-5, 0.75e-3, 1.0);
+    /// let wall = CollisionScale::new(3.5e-5, 1.5e-3, 1.0).against_wall();
+    /// let law = LinearSpringDashpot::table1();
+    /// assert!(law.collision_time(&twins) < law.collision_time(&wall));
+    /// ```
     pub fn new(effective_mass: f64, effective_radius: f64, impact_speed: f64) -> Self {
-        CollisionScale { effective_mass, effective_radius, impact_speed }
+        CollisionScale { effective_mass, effective_radius, impact_speed, wall: false }
+    }
+
+    /// The same scale for a particle (of mass m* and radius R*) against a wall.
+    pub fn against_wall(mut self) -> Self {
+        self.wall = true;
+        self
     }
 }
 
@@ -283,8 +303,10 @@ pub trait ContactLaw: Clone + Send + Sync + std::fmt::Debug + 'static {
 
     /// Duration of a binary collision at the scale `c` (effective mass and radius, impact
     /// speed), s: the time-step check compares dt with the shortest of these over every kind
-    /// of particle (mass and radius), against its twin and against a wall. It must be
-    /// finite and > 0 (a NaN is refused at build, not taken as no limit).
+    /// of particle (mass and radius), against its twin and against a wall. A law with a
+    /// spring of its own that can be faster than the collision returns that spring's half
+    /// period when it is shorter ([`ElasticPlasticRolling`] does), so that dt resolves it
+    /// too. It must be finite and > 0 (a NaN is refused at build, not taken as no limit).
     fn collision_time(&self, c: &CollisionScale) -> f64;
 
     /// Checks the law's parameters.

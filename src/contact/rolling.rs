@@ -40,7 +40,7 @@ fn inverse_rolling_inertia(k: &Kinematics) -> f64 {
 /// below 1). With the default `epsd` stiffness (2.25 k_n μ_r² R*²) it also keeps the rolling
 /// spring from outgrowing the normal one: μ_r = 1e300 ended in an overlap error. (A large
 /// coefficient c of `RollingStiffness::Normal` can still stiffen it; the time-step check
-/// does not see rolling springs.)
+/// then resolves the spring's period, [`ElasticPlasticRolling`]'s `collision_time`.)
 fn check_mu_r(mu_r: f64) -> Result<()> {
     if !(mu_r.is_finite() && (0.0..=1.0).contains(&mu_r)) {
         return Err(Error::OutOfRange {
@@ -321,8 +321,42 @@ impl<L: ContactLaw> ContactLaw for ElasticPlasticRolling<L> {
         self.law.tangential_update()
     }
 
+    /// The law's collision time t_col, or the rolling spring's half period where that is
+    /// shorter, so that the time-step check resolves the spring too (a large
+    /// `RollingStiffness::Normal` coefficient makes it the stiffest in the scene).
+    ///
+    /// The spring alone turns a sphere held at its centre at ω_r = √(k_r Σ 1/I), I = 2/5 m r²
+    /// of each sphere: Σ 1/I = q / (m* R*²) with q = 5/8 for twins and 5/2 against a wall
+    /// ([`CollisionScale::wall`]). With k_r = ρ k_n R*² (ρ = c μ_r² for `Normal(c)`,
+    /// k_t / k_n for `Tangential`) the half period π/ω_r is t_col / √(ρ q), taking t_col as
+    /// π √(m*/k_n): exact for an undamped linear law; damping lengthens t_col by
+    /// 1/√(1 − η_n²) (2.5 % for Table 1) and Hertz's is 4.7 % longer than π √(m*/k_n) at
+    /// the largest overlap, so the check then allows a step that much longer. Under one law
+    /// for pairs and walls the twins' collision, t_wall/√2, stays the shortest while ρ < 0.8
+    /// (the wall's spring, t_wall/√(2.5 ρ)): Table 1 with the default c = 2.25 is unaffected
+    /// for μ_r up to √(0.8/2.25) = 0.60, and `epsd2` on it (ρ = 0.5) always;
+    /// for a [`super::PairTable`] under `Tangential` the ratio k_t / k_n is read for species 0.
     fn collision_time(&self, c: &CollisionScale) -> f64 {
-        self.law.collision_time(c)
+        let t = self.law.collision_time(c);
+        let q = if c.wall { 2.5 } else { 0.625 };
+        let rho = match self.stiffness {
+            RollingStiffness::Normal(coeff) => coeff * self.mu_r * self.mu_r,
+            RollingStiffness::Tangential => {
+                // A touching probe at the scale: k_t / k_n does not depend on the overlap for
+                // the built-in laws (both constant, or both ∝ √δ under Hertz).
+                let r = c.effective_radius;
+                let probe = Kinematics::new(Vec3::new(1.0, 0.0, 0.0), 1e-3 * r, Vec3::zeros(), c.effective_mass);
+                let probe = if c.wall {
+                    probe.with_radii(r, f64::INFINITY).with_masses(c.effective_mass, f64::INFINITY)
+                } else {
+                    probe.with_radii(2.0 * r, 2.0 * r).with_masses(2.0 * c.effective_mass, 2.0 * c.effective_mass)
+                };
+                self.law.tangential_stiffness(&probe).unwrap_or(0.0) / self.law.normal_stiffness(&probe)
+            }
+        };
+        let t_roll = t / (rho * q).sqrt();
+        // A NaN ratio (a user law's stiffness) leaves the law's own time.
+        if t_roll < t { t_roll } else { t }
     }
 
     fn validate(&self) -> Result<()> {
