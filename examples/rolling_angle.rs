@@ -14,7 +14,8 @@
 //! than the angle's correlation time at 10 rpm). Writes `rolling_angle.csv` and
 //! `rolling_angle.svg` to `DIR` (default `out/rolling_angle`). The time step is `--dt`
 //! (default 1e-5 s); every μ_r is built, and so checked against it, before the first run
-//! (`epsd` beyond μ_r = 0.60 needs a shorter step: its spring is then the fastest contact).
+//! (under `epsd` the limit shrinks beyond μ_r = 0.60, where its spring becomes the fastest
+//! contact; the default 1e-5 s builds up to about μ_r = 0.79).
 
 #[allow(dead_code)]
 #[path = "common/cli.rs"]

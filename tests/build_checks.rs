@@ -137,3 +137,38 @@ fn messages_name_particles_both_bounds_and_the_shortest_collision() {
         .unwrap_err();
     assert!(err.to_string().starts_with("particle 1: radius = 0"), "{err}");
 }
+
+/// A law whose collision time is NaN against a wall only (a user law's bad parameter) is
+/// refused, not taken as no limit: the check used to take the smaller of the twins' and the
+/// wall's time, which drops a NaN.
+#[test]
+fn a_nan_collision_time_against_a_wall_alone_is_refused() {
+    use drumdem::contact::CollisionScale;
+    #[derive(Debug, Clone, Copy)]
+    struct NanAtWalls(LinearSpringDashpot);
+    impl ContactLaw for NanAtWalls {
+        type History = Vec3;
+        fn force(&self, k: &Kinematics, h: &mut Vec3, dt: f64) -> Vec3 {
+            self.0.force(k, h, dt)
+        }
+        fn normal_force(&self, k: &Kinematics) -> f64 {
+            self.0.normal_force(k)
+        }
+        fn collision_time(&self, c: &CollisionScale) -> f64 {
+            if c.wall { f64::NAN } else { self.0.collision_time(c) }
+        }
+        fn validate(&self) -> drumdem::Result<()> {
+            self.0.validate()
+        }
+    }
+    let err = SimulationBuilder::new()
+        .geometry(Drum::periodic(0.02, 0.02, rpm(10.0)))
+        .law(NanAtWalls(LinearSpringDashpot::table1()))
+        .fill(Fill::lattice(40))
+        .threads(1)
+        .build()
+        .map(|_| ())
+        .unwrap_err();
+    assert!(matches!(err, Error::NotPositive { .. }), "{err}");
+    assert!(err.to_string().contains("collision time"), "{err}");
+}

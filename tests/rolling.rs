@@ -495,6 +495,28 @@ fn a_stiff_rolling_spring_sets_the_time_step() {
     assert_eq!(t_col(ElasticPlasticRolling::new(table1, 0.59)), plain);
     assert!(t_col(ElasticPlasticRolling::new(table1, 0.61)) < 0.99 * plain);
     assert_eq!(t_col(ElasticPlasticRolling::epsd2(table1, 1.0)), plain);
+    // Two twins turn at √(k_r Σ 1/I), Σ 1/I = 2 / I: seen when the walls carry no spring.
+    let twins = SimulationBuilder::new()
+        .geometry(Floor)
+        .law(law)
+        .wall_law(ElasticPlasticRolling::new(table1, 0.0))
+        .add_particle(sphere)
+        .dt(1.0);
+    let k_r_twins = c * kn * mu_r * mu_r * (0.5 * R).powi(2);
+    let half_twins =
+        std::f64::consts::PI * (0.5 * 0.4 * m * R * R / k_r_twins).sqrt() / (1.0f64 - eta_n * eta_n).sqrt();
+    match twins.build().map(|_| ()).unwrap_err() {
+        Error::TimeStepTooLarge { t_col, .. } => {
+            assert!((t_col / half_twins - 1.0).abs() < 1e-12, "{t_col} against {half_twins}")
+        }
+        e => panic!("expected TimeStepTooLarge, got {e}"),
+    }
+    // epsd2 on a law with k_t = 2 k_n: the wall's spring k_t R² is the fastest contact.
+    let mut stiff_t = table1;
+    stiff_t.kt = 2.0 * kn;
+    let half_epsd2 = std::f64::consts::PI * (0.4 * m / stiff_t.kt).sqrt() / (1.0f64 - eta_n * eta_n).sqrt();
+    let t = t_col(ElasticPlasticRolling::epsd2(stiff_t, 0.1));
+    assert!((t / half_epsd2 - 1.0).abs() < 1e-12, "{t} against {half_epsd2}");
     // Peak kinetic energy over 2 ms against the initial one.
     let peak = |dt: f64, allow: bool| {
         let b = builder(dt);

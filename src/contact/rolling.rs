@@ -10,6 +10,7 @@
 
 use super::{CollisionScale, ContactLaw, Kinematics, project_spring};
 use crate::error::{Error, Result};
+use crate::geometry::WallId;
 use crate::math::Vec3;
 
 /// The rolling part of ω_i − ω_j, rad/s.
@@ -334,11 +335,18 @@ impl<L: ContactLaw> ContactLaw for ElasticPlasticRolling<L> {
     /// the largest overlap, so the check then allows a step that much longer. Under one law
     /// for pairs and walls the twins' collision, t_wall/√2, stays the shortest while ρ < 0.8
     /// (the wall's spring, t_wall/√(2.5 ρ)): Table 1 with the default c = 2.25 is unaffected
-    /// for μ_r up to √(0.8/2.25) = 0.60, and `epsd2` on it (ρ = 0.5) always;
-    /// for a [`super::PairTable`] under `Tangential` the ratio k_t / k_n is read for species 0.
+    /// for μ_r up to √(0.8/2.25) = 0.60, and `epsd2` on it (ρ = 0.5) always.
+    ///
+    /// Not covered, inside the margin of 30 steps per half period (Adams–Bashforth 3 is
+    /// stable to ω dt ≈ 0.72, against π/30 = 0.105): a pair of unequal spheres turns up to
+    /// √2 as fast as twins of the smaller one's m* R*² (seen only when the wall law carries no
+    /// spring of its own); and at a wall the spring turns with the tangential spring, whose
+    /// own mode the check does not see. Under `Tangential` a [`super::PairTable`] inside this
+    /// wrapper reads k_t / k_n of species 0 (and 0 against the walls): wrap each entry
+    /// instead, `PairTable<ElasticPlasticRolling<_>>`, to check every pair.
     fn collision_time(&self, c: &CollisionScale) -> f64 {
         let t = self.law.collision_time(c);
-        let q = if c.wall { 2.5 } else { 0.625 };
+        let q: f64 = if c.wall { 2.5 } else { 0.625 };
         let rho = match self.stiffness {
             RollingStiffness::Normal(coeff) => coeff * self.mu_r * self.mu_r,
             RollingStiffness::Tangential => {
@@ -347,14 +355,18 @@ impl<L: ContactLaw> ContactLaw for ElasticPlasticRolling<L> {
                 let r = c.effective_radius;
                 let probe = Kinematics::new(Vec3::new(1.0, 0.0, 0.0), 1e-3 * r, Vec3::zeros(), c.effective_mass);
                 let probe = if c.wall {
-                    probe.with_radii(r, f64::INFINITY).with_masses(c.effective_mass, f64::INFINITY)
+                    probe
+                        .with_radii(r, f64::INFINITY)
+                        .with_masses(c.effective_mass, f64::INFINITY)
+                        .against_wall(WallId(0))
                 } else {
                     probe.with_radii(2.0 * r, 2.0 * r).with_masses(2.0 * c.effective_mass, 2.0 * c.effective_mass)
                 };
                 self.law.tangential_stiffness(&probe).unwrap_or(0.0) / self.law.normal_stiffness(&probe)
             }
         };
-        let t_roll = t / (rho * q).sqrt();
+        // √ρ √q, not √(ρ q): a coefficient near f64::MAX gives a tiny step, not 0 s.
+        let t_roll = t / (rho.sqrt() * q.sqrt());
         // A NaN ratio (a user law's stiffness) leaves the law's own time.
         if t_roll < t { t_roll } else { t }
     }

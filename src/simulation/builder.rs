@@ -656,9 +656,11 @@ impl TimeStepRule {
         kinds.dedup();
         let t_col = kinds
             .iter()
-            .map(|&i| {
-                law.collision_time(&CollisionScale::new(0.5 * m[i], 0.5 * r[i], v))
-                    .min(wall_law.collision_time(&CollisionScale::new(m[i], r[i], v).against_wall()))
+            .flat_map(|&i| {
+                [
+                    law.collision_time(&CollisionScale::new(0.5 * m[i], 0.5 * r[i], v)),
+                    wall_law.collision_time(&CollisionScale::new(m[i], r[i], v).against_wall()),
+                ]
             })
             .fold(f64::INFINITY, |a, t| if t.is_nan() || a.is_nan() { f64::NAN } else { a.min(t) });
         if t_col.is_nan() || t_col <= 0.0 {
