@@ -588,8 +588,10 @@ fn ou_g(w: f64, tau: f64) -> f64 {
 /// instead (iterated with the fitted τ) was tried and scattered more over replicas of
 /// three 300 s OU drifts (sd of D 13.5 % against 12.6 % at τ = 1 s, 19.6 % against 18.4 %
 /// at τ = 3 s, 60 replicas each), so the counts are kept. With three runs of 300 s this
-/// fit gives D within about ±13 % (τ = 1 s) to ±18 % (τ = 3 s), one standard deviation
-/// (`tests/dispersion.rs`, `three_runs_of_300_s_give_d_within_the_replica_scatter`).
+/// fit gives D within about ±15 % (τ = 1 s) to ±21 % (τ = 3 s), one standard deviation
+/// over 200 replicas (14.5 % and 21.3 %; means 0.985 and 0.974, within their standard
+/// errors of 1.0 and 1.5 % of no bias: `tests/dispersion.rs`,
+/// `three_runs_of_300_s_give_d_within_the_replica_scatter`).
 pub fn fit_drift_walk(points: &[DriftIncrements]) -> Option<DriftWalk> {
     let p: Vec<&DriftIncrements> =
         points.iter().filter(|q| q.mean_square > 0.0 && q.mean_square.is_finite() && q.count > 0).collect();

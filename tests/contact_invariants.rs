@@ -3,6 +3,7 @@
 //! the Coulomb bound |F_t| ≤ μ k_n δ_n, zero force when apart, objectivity under rotation and
 //! translation, and the stored tangential spring lying in the tangent plane.
 
+use drumdem::checkpoint::HistoryData;
 use drumdem::contact::{evaluate_pair, evaluate_wall};
 use drumdem::geometry::{WallContact, WallId};
 use drumdem::prelude::*;
@@ -56,11 +57,21 @@ fn law() -> LinearSpringDashpot {
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(512))]
 
+    /// Newton's third law, from both sides: the same contact evaluated from j (the bodies
+    /// swapped, the history reversed) gives the opposite force, the two torques exchanged and
+    /// the reversed history. (`evaluate_pair`'s `force_j` is −`force_i` by construction; this
+    /// checks the law.)
     #[test]
     fn newton_third_law((a, b, h) in pair_state()) {
-        let mut hist = h;
-        let f = evaluate_pair(&law(), &a, &b, &mut hist, 1e-5);
-        prop_assert_eq!(f.force_i, -f.force_j);
+        let (mut hi, mut hj) = (h, h.reversed());
+        let f = evaluate_pair(&law(), &a, &b, &mut hi, 1e-5);
+        let g = evaluate_pair(&law(), &b, &a, &mut hj, 1e-5);
+        let tol = |x: f64| 1e-12 * x + 1e-30;
+        prop_assert!((f.force_i + g.force_i).norm() <= tol(f.force_i.norm()), "{:?} against {:?}", f.force_i, g.force_i);
+        let torques = f.torque_i.norm() + f.torque_j.norm();
+        prop_assert!((g.torque_i - f.torque_j).norm() <= tol(torques), "{:?} against {:?}", g.torque_i, f.torque_j);
+        prop_assert!((g.torque_j - f.torque_i).norm() <= tol(torques), "{:?} against {:?}", g.torque_j, f.torque_i);
+        prop_assert!((hi + hj).norm() <= tol(hi.norm()), "histories {:?} and {:?}", hi, hj);
     }
 
     #[test]

@@ -198,6 +198,11 @@ mod drift_walk {
     use rand_chacha::ChaCha8Rng;
     use rand_distr::{Distribution, Normal};
 
+    /// The replica scatter (one standard deviation) of D / D_true that the docs quote for
+    /// three runs of 300 s: `fit_drift_walk`'s docs and docs/reproduction.md.
+    const SD_AT_TAU_1: f64 = 0.145;
+    const SD_AT_TAU_3: f64 = 0.21;
+
     const WINDOWS: [f64; 8] = [0.02, 0.05, 0.1, 0.3, 1.0, 3.0, 10.0, 30.0];
 
     /// ⟨Δz⟩ sampled every `dt` for `t_end`, its velocity an Ornstein–Uhlenbeck process with
@@ -245,29 +250,37 @@ mod drift_walk {
     #[test]
     fn three_runs_of_300_s_give_d_within_the_replica_scatter() {
         // The campaign's case: three seeds of 300 s, windows 0.1–100 s with at least 5
-        // windows each. Over 40 replicas of an OU drift (τ = 1 s) the fitted D is unbiased
-        // to a few per cent and scatters by about 13 % (the figure fit_drift_walk's docs
-        // and docs/reproduction.md give); 60 replicas gave 12.6 %.
-        let (d, tau) = (2e-7, 1.0);
-        let ratios: Vec<f64> = (0..40u64)
-            .filter_map(|rep| {
-                let runs: Vec<Vec<Sample>> = (0..3).map(|k| ou_drift(d, tau, 0.01, 300.0, 1000 * rep + k)).collect();
-                let refs: Vec<&[Sample]> = runs.iter().map(Vec::as_slice).collect();
-                let points: Vec<DriftIncrements> = [0.1, 0.3, 1.0, 3.0, 10.0, 30.0, 100.0]
-                    .iter()
-                    .filter_map(|&w| drift_increments(&refs, w))
-                    .filter(|v| v.count >= 5)
-                    .collect();
-                fit_drift_walk(&points).map(|f| f.d() / d)
-            })
-            .collect();
-        assert_eq!(ratios.len(), 40, "every replica fits");
-        let n = ratios.len() as f64;
-        let mean = ratios.iter().sum::<f64>() / n;
-        let sd = (ratios.iter().map(|r| (r - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
-        println!("D / D_true over 40 replicas: mean {mean:.3}, sd {sd:.3}");
-        assert!((mean - 1.0).abs() < 0.06, "biased: {mean:.3}");
-        assert!(sd > 0.07 && sd < 0.2, "scatter {sd:.3} is not the documented ~13 %");
+        // windows each. Over 200 replicas of an OU drift the fitted D is unbiased (within
+        // three standard errors of the mean, about 2.5 %) and scatters by the figure
+        // fit_drift_walk's docs and docs/reproduction.md give, to within three standard
+        // errors of a standard deviation from 200 draws (about 15 %).
+        let (d, reps) = (2e-7, 200u64);
+        for (tau, documented_sd) in [(1.0, SD_AT_TAU_1), (3.0, SD_AT_TAU_3)] {
+            let ratios: Vec<f64> = (0..reps)
+                .filter_map(|rep| {
+                    let runs: Vec<Vec<Sample>> =
+                        (0..3).map(|k| ou_drift(d, tau, 0.01, 300.0, 1000 * rep + k)).collect();
+                    let refs: Vec<&[Sample]> = runs.iter().map(Vec::as_slice).collect();
+                    let points: Vec<DriftIncrements> = [0.1, 0.3, 1.0, 3.0, 10.0, 30.0, 100.0]
+                        .iter()
+                        .filter_map(|&w| drift_increments(&refs, w))
+                        .filter(|v| v.count >= 5)
+                        .collect();
+                    fit_drift_walk(&points).map(|f| f.d() / d)
+                })
+                .collect();
+            assert_eq!(ratios.len() as u64, reps, "every replica fits");
+            let n = ratios.len() as f64;
+            let mean = ratios.iter().sum::<f64>() / n;
+            let sd = (ratios.iter().map(|r| (r - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
+            println!("tau = {tau} s: D / D_true over {reps} replicas: mean {mean:.4}, sd {sd:.4}");
+            assert!((mean - 1.0).abs() < 3.0 * sd / n.sqrt(), "tau = {tau} s: biased, mean {mean:.4} (sd {sd:.4})");
+            let sd_tolerance = 3.0 / (2.0 * (n - 1.0)).sqrt();
+            assert!(
+                (sd / documented_sd - 1.0).abs() < sd_tolerance,
+                "tau = {tau} s: scatter {sd:.4} is not the documented {documented_sd}"
+            );
+        }
     }
 
     #[test]

@@ -7,14 +7,52 @@ use drumdem::prelude::*;
 
 const R: f64 = 1.5e-3;
 const RHO: f64 = 2500.0;
+/// The test material's Young's modulus (Pa) and Poisson ratio.
+const E: f64 = 1e7;
+const NU: f64 = 0.3;
 
 fn mass() -> f64 {
     RHO * 4.0 / 3.0 * std::f64::consts::PI * R.powi(3)
 }
 
 fn law(e: f64) -> HertzMindlin {
-    let m = Material::new("test glass", 1e7, 0.3, e, 0.5);
+    let m = Material::new("test glass", E, NU, e, 0.5);
     HertzMindlin::mixed(&m, &m).unwrap()
+}
+
+/// E* of two spheres of the test material, from the material's inputs (not the crate's):
+/// 1/E* = 2 (1 − ν²)/E, Pa.
+fn e_star() -> f64 {
+    E / (2.0 * (1.0 - NU * NU))
+}
+
+/// Undamped Hertz contact time 2.868 (m*²/(R* E*² v))^(1/5) (Johnson 1985), s.
+fn hertz_time(m_eff: f64, r_eff: f64, v: f64) -> f64 {
+    2.868 * (m_eff * m_eff / (r_eff * e_star() * e_star() * v)).powf(0.2)
+}
+
+/// Largest overlap of an undamped Hertz impact, (15 m* v²/(16 E* √R*))^(2/5), m.
+fn hertz_overlap(m_eff: f64, r_eff: f64, v: f64) -> f64 {
+    (15.0 * m_eff * v * v / (16.0 * e_star() * r_eff.sqrt())).powf(0.4)
+}
+
+#[test]
+fn the_effective_moduli_follow_the_mixing_rules() {
+    // Like materials: E* = E / (2 (1 − ν²)) = 5.4945e6 Pa, G* = E / (4 (2 − ν)(1 + ν))
+    // = 1.1312e6 Pa.
+    let l = law(0.8);
+    assert!((l.effective_youngs_modulus() / 5.494_505_494_5e6 - 1.0).abs() < 1e-10, "{}", l.effective_youngs_modulus());
+    assert!((l.effective_shear_modulus() / 1.131_221_719_5e6 - 1.0).abs() < 1e-10, "{}", l.effective_shear_modulus());
+    // Glass (1e7 Pa, 0.3) on steel (2e11 Pa, 0.29): 1/E* = (1 − 0.09)/1e7 + (1 − 0.0841)/2e11,
+    // 1/G* = 2 (1.7)(1.3)/1e7 + 2 (1.71)(1.29)/2e11; restitution and friction averaged.
+    let glass = Material::new("glass", 1e7, 0.3, 0.8, 0.4);
+    let steel = Material::new("steel", 2e11, 0.29, 0.6, 0.2);
+    let w = HertzMindlin::mixed(&glass, &steel).unwrap();
+    let e_gs = 1.0 / (0.91 / 1e7 + 0.9159 / 2e11);
+    let g_gs = 1.0 / (4.42 / 1e7 + 4.4118 / 2e11);
+    assert!((w.effective_youngs_modulus() / e_gs - 1.0).abs() < 1e-12, "{}", w.effective_youngs_modulus());
+    assert!((w.effective_shear_modulus() / g_gs - 1.0).abs() < 1e-12, "{}", w.effective_shear_modulus());
+    assert!((w.restitution() - 0.7).abs() < 1e-15 && (w.friction() - 0.3).abs() < 1e-15);
 }
 
 /// What one impact gave: contact time (s), largest overlap (m), peak normal force (N),
@@ -82,12 +120,11 @@ fn impact(l: HertzMindlin, v: f64, wall: bool, steps_per_contact: f64) -> Impact
 /// from the crate: F_n = max(0, k_n δ + γ_n δ̇), k_n = 4/3 E* √(R* δ), γ_n = −2 √(5/6) β
 /// √(S_n m*), S_n = 2 E* √(R* δ), β = ln e / √(ln² e + π²); integrated by RK4 at
 /// t_c/20 000: the restitution that damping gives.
-fn fine_restitution(l: HertzMindlin, e: f64, wall: bool, v: f64) -> f64 {
+fn fine_restitution(e: f64, wall: bool, v: f64) -> f64 {
     let m = mass();
     let (m_eff, r_eff) = if wall { (m, R) } else { (0.5 * m, 0.5 * R) };
-    let tc = l.hertz_contact_time(m_eff, r_eff, v);
-    let h = tc / 20_000.0;
-    let e_star = l.effective_youngs_modulus();
+    let h = hertz_time(m_eff, r_eff, v) / 20_000.0;
+    let e_star = e_star();
     let beta = e.ln() / (e.ln().powi(2) + std::f64::consts::PI.powi(2)).sqrt();
     // δ and its rate (approach positive).
     let force = |d: f64, dd: f64| {
@@ -121,9 +158,9 @@ fn undamped_impacts_follow_hertz_theory() {
         let (m_eff, r_eff) = if wall { (m, R) } else { (0.5 * m, 0.5 * R) };
         for v in [0.1, 0.5, 2.0] {
             let got = impact(l, v, wall, 200.0);
-            let tc = l.hertz_contact_time(m_eff, r_eff, v);
-            let dmax = l.hertz_max_overlap(m_eff, r_eff, v);
-            let fmax = 4.0 / 3.0 * l.effective_youngs_modulus() * r_eff.sqrt() * dmax.powf(1.5);
+            let tc = hertz_time(m_eff, r_eff, v);
+            let dmax = hertz_overlap(m_eff, r_eff, v);
+            let fmax = 4.0 / 3.0 * e_star() * r_eff.sqrt() * dmax.powf(1.5);
             let what = format!("{} at {v} m/s: {got:?}", if wall { "sphere–wall" } else { "sphere–sphere" });
             assert!((got.time / tc - 1.0).abs() < 0.015, "contact time {} against {tc}, {what}", got.time);
             assert!((got.overlap / dmax - 1.0).abs() < 0.005, "overlap against {dmax}, {what}");
@@ -136,25 +173,27 @@ fn undamped_impacts_follow_hertz_theory() {
 #[test]
 fn damped_restitution_matches_a_fine_integration_of_liggghts_law() {
     for wall in [false, true] {
-        for e in [0.5, 0.7, 0.9] {
-            let mut at_speeds = Vec::new();
+        for (e, expected) in [(0.5, 0.5503), (0.7, 0.7182), (0.9, 0.9020)] {
+            let (mut at_speeds, mut engine) = (Vec::new(), Vec::new());
             for v in [0.2, 1.0] {
                 let l = law(e);
-                let reference = fine_restitution(l, e, wall, v);
+                let reference = fine_restitution(e, wall, v);
                 let got = impact(l, v, wall, 200.0);
                 let what = format!("e = {e}, v = {v} m/s, wall {wall}: engine {got:?}, fine {reference}");
                 println!("{what}");
                 // 0.09 % at the worst here (the engine steps at t_c/200).
-                assert!((got.restitution - reference).abs() < 3e-3 * reference, "{what}");
+                assert!((got.restitution - reference).abs() < 1.5e-3 * reference, "{what}");
                 // The damping is built from e; with the no-attraction cutoff the restitution
                 // it gives lies a little above e (LIGGGHTS' formula is exact only without the
-                // cutoff): 0.550, 0.718 and 0.902 here.
-                assert!(reference > e && reference - e < 0.06, "{what}");
+                // cutoff): 0.5503, 0.7182 and 0.9020 here.
+                assert!((reference - expected).abs() < 1e-4, "{what}: expected {expected}");
                 at_speeds.push(reference);
+                engine.push(got.restitution);
             }
             // This damping (γ_n ∝ √(S_n m*)) makes the restitution independent of the impact
-            // speed: the same at 0.2 and 1 m/s.
+            // speed: the same at 0.2 and 1 m/s, in the fine integration and in the engine.
             assert!((at_speeds[0] / at_speeds[1] - 1.0).abs() < 1e-4, "e = {e}, wall {wall}: {at_speeds:?}");
+            assert!((engine[0] / engine[1] - 1.0).abs() < 1e-4, "engine, e = {e}, wall {wall}: {engine:?}");
         }
     }
 }
@@ -173,8 +212,13 @@ fn the_time_step_check_uses_the_hertz_time_at_the_stated_impact_speed() {
             .threads(1)
             .build()
     };
-    let t_wall = |v: f64| l.collision_time(&CollisionScale::new(m, R, v));
-    let t_pair = |v: f64| l.collision_time(&CollisionScale::new(0.5 * m, 0.5 * R, v));
+    // Hertz's closed form from the material's inputs, not the law's own collision time.
+    let t_wall = |v: f64| hertz_time(m, R, v);
+    let t_pair = |v: f64| hertz_time(0.5 * m, 0.5 * R, v);
+    for v in [0.5, 5.0] {
+        let law_time = l.collision_time(&CollisionScale::new(m, R, v).against_wall());
+        assert!((law_time / t_wall(v) - 1.0).abs() < 1e-12, "{law_time} against {}", t_wall(v));
+    }
     for v in [0.5, 5.0] {
         let tc = t_wall(v).min(t_pair(v));
         assert!(build(0.99 * tc / 30.0, v).is_ok());
@@ -239,7 +283,15 @@ mod invariants {
             let l = law(e);
             let mut h = spring;
             let p = evaluate_pair(&l, &body(xi, vi, wi), &body(xj, vj, wj), &mut h, 1e-5);
-            prop_assert_eq!(p.force_i, -p.force_j);
+            // Newton's third law from j's side (evaluate_pair's force_j is −force_i by
+            // construction): the swapped contact, history reversed.
+            let mut hr = -spring;
+            let q = evaluate_pair(&l, &body(xj, vj, wj), &body(xi, vi, wi), &mut hr, 1e-5);
+            let torques = p.torque_i.norm() + p.torque_j.norm() + 1e-30;
+            prop_assert!((p.force_i + q.force_i).norm() <= 1e-12 * p.force_i.norm() + 1e-30);
+            prop_assert!((q.torque_i - p.torque_j).norm() <= 1e-12 * torques);
+            prop_assert!((q.torque_j - p.torque_i).norm() <= 1e-12 * torques);
+            prop_assert!((h + hr).norm() <= 1e-12 * h.norm() + 1e-30);
             let total = xi.cross(&p.force_i) + p.torque_i + xj.cross(&p.force_j) + p.torque_j;
             prop_assert!(total.norm() <= 1e-12 * (p.force_i.norm() * R + 1e-30), "{}", total);
             let fn_mag = p.force_i.dot(&n);

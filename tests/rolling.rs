@@ -3,7 +3,8 @@
 //! Newton's third law and never feed energy into the rolling (constant torque).
 
 use drumdem::contact::{
-    CollisionScale, ConstantRollingTorque, CoulombCap, ElasticPlasticRolling, HertzMindlin, Material, evaluate_pair,
+    CollisionScale, ConstantRollingTorque, CoulombCap, ElasticPlasticRolling, HertzMindlin, Material, PairForces,
+    evaluate_pair,
 };
 use drumdem::geometry::{Aabb, Wall, WallClock, WallContact, WallId};
 use drumdem::prelude::*;
@@ -240,6 +241,13 @@ fn without_rolling_resistance_the_sphere_keeps_rolling() {
     assert!((v_end - V0).abs() < 1e-3 * V0, "v = {v_end}");
 }
 
+/// The contact evaluated from i and from j (the bodies swapped, the history reversed).
+fn both_sides<L: ContactLaw>(law: &L, a: &Body, b: &Body, h: L::History, dt: f64) -> (PairForces, PairForces) {
+    use drumdem::checkpoint::HistoryData;
+    let (mut hi, mut hj) = (h, h.reversed());
+    (evaluate_pair(law, a, b, &mut hi, dt), evaluate_pair(law, b, a, &mut hj, dt))
+}
+
 fn body(x: Vec3, v: Vec3, w: Vec3) -> Body {
     let m = 2500.0 * 4.0 / 3.0 * std::f64::consts::PI * R.powi(3);
     Body::new(x, v, w, R, m)
@@ -266,18 +274,16 @@ proptest! {
         let xj = -n * (R - 0.5 * overlap);
         let (a, b) = (body(xi, vi, wi), body(xj, vj, wj));
         let dt = 1e-5;
-        let p = if epsd {
+        let (p, q) = if epsd {
             let law = if epsd2 {
                 ElasticPlasticRolling::epsd2(LinearSpringDashpot::table1(), mu_r)
             } else {
                 ElasticPlasticRolling::new(LinearSpringDashpot::table1(), mu_r)
             };
-            let mut h = (vec3(1e-6, -2e-6, 0.5e-6), vec3(1e-7, 0.0, -1e-7));
-            evaluate_pair(&law, &a, &b, &mut h, dt)
+            both_sides(&law, &a, &b, (vec3(1e-6, -2e-6, 0.5e-6), vec3(1e-7, 0.0, -1e-7)), dt)
         } else {
             let law = ConstantRollingTorque::new(LinearSpringDashpot::table1(), mu_r);
-            let mut h = vec3(1e-6, -2e-6, 0.5e-6);
-            let p = evaluate_pair(&law, &a, &b, &mut h, dt);
+            let (p, q) = both_sides(&law, &a, &b, vec3(1e-6, -2e-6, 0.5e-6), dt);
             // Power of the rolling torque alone: the total torque minus that of the force.
             let plain = evaluate_pair(&LinearSpringDashpot::table1(), &a, &b, &mut vec3(1e-6, -2e-6, 0.5e-6), dt);
             let (ri, rj) = (p.torque_i - plain.torque_i, p.torque_j - plain.torque_j);
@@ -289,9 +295,14 @@ proptest! {
             // |τ_r| ≤ μ_r R* F_n, to the rounding of F_n recomputed from the force.
             let bound = mu_r * 0.5 * R * (p.force_i.dot(&n).max(0.0) + 1e-12 * p.force_i.norm());
             prop_assert!(ri.norm() <= bound * (1.0 + 1e-12) + 1e-12 * noise + 1e-30);
-            p
+            (p, q)
         };
-        prop_assert_eq!(p.force_i, -p.force_j);
+        // Newton's third law from j's side (evaluate_pair's force_j is −force_i by
+        // construction): the opposite force and the torques exchanged, rolling ones included.
+        let torques = p.torque_i.norm() + p.torque_j.norm() + 1e-30;
+        prop_assert!((p.force_i + q.force_i).norm() <= 1e-12 * p.force_i.norm() + 1e-30);
+        prop_assert!((q.torque_i - p.torque_j).norm() <= 1e-12 * torques, "{} against {}", q.torque_i, p.torque_j);
+        prop_assert!((q.torque_j - p.torque_i).norm() <= 1e-12 * torques, "{} against {}", q.torque_j, p.torque_i);
         let l = xi.cross(&p.force_i) + p.torque_i + xj.cross(&p.force_j) + p.torque_j;
         let scale = p.force_i.norm() * R + p.torque_i.norm() + p.torque_j.norm() + 1e-30;
         prop_assert!(l.norm() <= 1e-12 * scale, "angular momentum not conserved: {}", l);
@@ -336,7 +347,8 @@ fn the_epsd2_spring_is_the_tangential_stiffness_times_r_squared() {
     let r_eff = 0.5 * R;
     let glass = Material::new("glass", 5e6, 0.45, 0.9, 0.5);
     let hertz = HertzMindlin::mixed(&glass, &glass).unwrap();
-    let g_star = hertz.effective_shear_modulus();
+    // G* of like materials from their inputs: E / (4 (2 − ν)(1 + ν)).
+    let g_star = 5e6 / (4.0 * (2.0 - 0.45) * (1.0 + 0.45));
     for (what, torque, kt) in [
         (
             "linear",
