@@ -142,6 +142,8 @@ fn closed_form_matches_direct_integration_for_any_damping_ratio() {
         let (tc, e) = drumdem::contact::cutoff_collision(kn, eta, m);
         approx::assert_relative_eq!(tc, t, max_relative = 1e-4);
         approx::assert_relative_eq!(e, -v, max_relative = 1e-4);
+        // API checks, not physics: the law's restitution() and force_duration() are this
+        // closed form's (the physics is the RK4 comparison above).
         approx::assert_relative_eq!(law.restitution(), e, max_relative = 1e-12);
         approx::assert_relative_eq!(law.force_duration(m), tc);
     }
@@ -312,15 +314,28 @@ fn restitution_with<I: Integrator + Clone>(integrator: I, dt: f64) -> f64 {
 #[test]
 fn every_integrator_converges_to_the_closed_form_restitution() {
     let e0 = LinearSpringDashpot::table1().restitution();
+    let mut errors = Vec::new();
     for dt in [1e-5, 1e-6] {
         let ab3 = restitution_with(AdamsBashforth3::new(), dt);
         let vv = restitution_with(VelocityVerlet::new(), dt);
         let se = restitution_with(SymplecticEuler::new(), dt);
-        println!("dt={dt:e}: AB3 {ab3:.5}, VV {vv:.5}, SE {se:.5} (closed form {e0:.5})");
-        let tol = if dt > 5e-6 { 0.03 } else { 0.004 };
+        println!("dt={dt:e}: AB3 {ab3:.6}, VV {vv:.6}, SE {se:.6} (closed form {e0:.6})");
+        // Measured: 0.07 % (AB3) and 0.5 % (VV, SE) at 1e-5 s, 0.05 % (VV, SE) at 1e-6 s.
+        let tol = if dt > 5e-6 { 0.01 } else { 1e-3 };
         for (name, e) in [("AB3", ab3), ("VV", vv), ("SE", se)] {
             assert!((e / e0 - 1.0).abs() < tol, "{name} at dt={dt}: e={e}");
         }
+        errors.push([ab3, vv, se].map(|e| (e / e0 - 1.0).abs()));
+    }
+    // Converges: ten times smaller a step, at least five times smaller an error (the
+    // contact's start within a step makes it first order at worst).
+    for (k, name) in ["AB3", "VV", "SE"].iter().enumerate() {
+        assert!(
+            errors[1][k] < errors[0][k] / 5.0,
+            "{name} does not converge: {:.2e} then {:.2e}",
+            errors[0][k],
+            errors[1][k]
+        );
     }
 }
 

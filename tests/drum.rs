@@ -45,7 +45,9 @@ fn bed_at_rest_settles_and_stays_inside() {
     assert!(ke / (n as f64) < SETTLED_KE_PER_PARTICLE, "KE {ke} J has not settled");
     assert!(pe1 < pe0, "the bed must fall, not rise");
     assert_inside(&sim, r, Some(l));
-    // A settled bed stays settled: no creep, no energy growth, over many more steps.
+    // A settled bed stays settled: no creep, and its kinetic energy stays at the settled
+    // level (it may trade with the springs and gravity; the energy balance itself is
+    // checked by hard_cases' deep_static_bed_does_not_creep_or_gain_energy).
     let y0: Vec<f64> = sim.particles().positions().iter().map(|x| x.y).collect();
     sim.run_for(0.5).unwrap();
     let ke2 = sim.particles().kinetic_energy();

@@ -116,6 +116,31 @@ fn time_step_above_the_stability_limit_is_refused_or_reported() {
     assert!(all_finite(sim.particles()));
 }
 
+/// Mechanical energy of a bed in a capped drum of radius `radius` and length `length`
+/// under Table 1's law (J): kinetic, gravitational (from the simulation's g), the normal
+/// springs' k_n δ²/2 of every pair and of the shell and plates, and the tangential springs'
+/// k_t |s|²/2 of every pair and wall history. (The midpoint update stores springs half a
+/// step ahead: in a bed at rest that is far below what is checked.)
+fn mechanical_energy(sim: &Simulation<LinearSpringDashpot, Drum<Capped>>, radius: f64, length: f64) -> [f64; 4] {
+    let (p, law, g) = (sim.particles(), sim.law(), sim.gravity());
+    let kinetic = p.kinetic_energy();
+    let gravity: f64 = p.positions().iter().zip(p.masses()).map(|(x, m)| -m * g.dot(x)).sum();
+    let pairs: f64 = sim.contacts().iter().map(|c| 0.5 * law.kn * c.overlap * c.overlap).sum();
+    let walls: f64 = p
+        .positions()
+        .iter()
+        .zip(p.radii())
+        .map(|(x, &r)| {
+            let shell = ((x.x * x.x + x.y * x.y).sqrt() + r - radius).max(0.0);
+            let plates = (r - x.z).max(0.0).powi(2) + (x.z + r - length).max(0.0).powi(2);
+            0.5 * law.kn * (shell * shell + plates)
+        })
+        .sum();
+    let springs: f64 =
+        sim.pair_history().iter().chain(sim.wall_history()).map(|s| 0.5 * law.kt * s.norm_squared()).sum();
+    [kinetic, gravity, pairs + walls, springs]
+}
+
 #[test]
 fn deep_static_bed_does_not_creep_or_gain_energy() {
     // A bed about 10 layers deep at rest in a capped drum, settled, then 20 000 more steps.
@@ -128,11 +153,21 @@ fn deep_static_bed_does_not_creep_or_gain_energy() {
     sim.run_for(1.5).unwrap();
     let ke0 = sim.particles().kinetic_energy();
     let x0: Vec<Vec3> = sim.particles().positions().to_vec();
+    let total = |e: [f64; 4]| e.iter().sum::<f64>();
+    let e0 = mechanical_energy(&sim, 0.025, 0.02);
     let mut ke_max: f64 = 0.0;
+    let mut rise: f64 = f64::NEG_INFINITY;
     for _ in 0..20 {
         sim.run_steps(1000).unwrap();
         ke_max = ke_max.max(sim.particles().kinetic_energy());
+        rise = rise.max(total(mechanical_energy(&sim, 0.025, 0.02)) - total(e0));
     }
+    let e1 = mechanical_energy(&sim, 0.025, 0.02);
+    println!(
+        "mechanical energy [kinetic, gravity, normal springs, tangential springs] settled {e0:?}, \
+         after 20 000 steps {e1:?} J: fell by {:.3e} J, largest rise over the settled value {rise:.3e} J",
+        total(e0) - total(e1)
+    );
     let mut moved: Vec<f64> = sim.particles().positions().iter().zip(&x0).map(|(a, b)| (a - b).norm()).collect();
     moved.sort_by(f64::total_cmp);
     let (p50, p99, max) = (moved[moved.len() / 2], moved[moved.len() * 99 / 100], moved[moved.len() - 1]);
@@ -140,7 +175,11 @@ fn deep_static_bed_does_not_creep_or_gain_energy() {
         "KE settled {ke0:.3e} J, largest over 20 000 more steps {ke_max:.3e} J; displacement median {p50:.2e} m, 99th percentile {p99:.2e} m, max {max:.2e} m"
     );
     assert!(ke0 < 1e-8, "bed did not settle: {ke0}");
-    assert!(ke_max <= ke0.max(1e-12) * 10.0, "energy grew in a static bed");
+    // The dissipative contacts never create energy: its total (kinetic energy alone may grow,
+    // fed by the springs and gravity) never rises above the settled value beyond rounding
+    // (1e-12 of the magnitudes summed, 2.7e-15 J here; it fell by 2e-13 J).
+    let rounding = 1e-12 * e0.iter().map(|e| e.abs()).sum::<f64>();
+    assert!(rise <= rounding, "energy grew in a static bed: by {rise:.3e} J (rounding {rounding:.1e} J)");
     // The bulk does not creep: 99 % of the particles move less than 1 µm in 0.2 s. (Free
     // spheres on the surface may still roll: the model has no rolling resistance.)
     assert!(p99 < 1e-6, "static bed crept: 99th percentile {p99} m");

@@ -232,10 +232,15 @@ fn pair_state() -> impl Strategy<Value = (Body, Body, Vec3, f64)> {
 proptest! {
     #![proptest_config(ProptestConfig { cases: 2000, ..ProptestConfig::default() })]
 
-    /// The midpoint update never creates energy in a dissipative contact: over a step the
-    /// work of the tangential force, F_t · v_t dt, never exceeds the drop of the spring's
-    /// energy k_t |δ_t|²/2 (stored before, rotated into the plane, vs. stored after). And the
-    /// tangential force, and the stored spring's force, respect the elastic Coulomb cap.
+    /// The midpoint update creates no energy in a dissipative contact: over a step the spring's
+    /// energy k_t |δ_t|²/2 (stored before, rotated into the plane, vs. stored after) grows by
+    /// no more than the work done against the tangential force, −F_t · v_t dt; sticking,
+    /// exactly by that work less the dashpot's c_t |v_t|² dt; sliding where the spring alone
+    /// is over the cap, by less. (Where only the dashpot pushes the trial force over the cap,
+    /// the Cundall–Strack truncation lengthens the spring to the cap, with either update:
+    /// there the stored spring is checked to sit at the cap.) The tangential force respects
+    /// the elastic Coulomb cap; the stored spring sits at the cap while sliding and within
+    /// it plus the dashpot's share and the half step it is stored ahead while sticking.
     #[test]
     fn midpoint_update_is_passive_and_capped((a, b, spring, dt) in pair_state()) {
         let l = LinearSpringDashpot::table1();
@@ -246,13 +251,22 @@ proptest! {
         let ft = p.force_i - n * p.force_i.dot(&n);
         let limit = l.mu * l.kn * p.overlap;
         prop_assert!(ft.norm() <= limit * (1.0 + 1e-12) + 1e-18, "|F_t| = {} > {}", ft.norm(), limit);
-        prop_assert!(l.kt * h.norm() <= limit * (1.0 + 1e-12) + 1e-18 || ft.norm() < limit * (1.0 - 1e-9),
-            "stored spring {} beyond the cap {limit} while sliding", l.kt * h.norm());
         prop_assert!(h.dot(&n).abs() <= 1e-12 * h.norm() + 1e-30, "stored spring in the tangent plane");
         // Contact-point velocity, as the kernel forms it (lever arms r − δ/2).
         let arm = R - 0.5 * p.overlap;
         let vt_full = (a.velocity - b.velocity) - (a.angular_velocity * arm + b.angular_velocity * arm).cross(&n);
         let vt = vt_full - n * vt_full.dot(&n);
+        // The stored spring: at the cap while sliding (truncated so that it alone gives the
+        // capped force); sticking, |k_t s + c_t v_t| ≤ cap for the spring s the force saw,
+        // and the store is s + v_t dt/2.
+        let ct = 2.0 * l.eta_t * (l.kt * mass() / 2.0).sqrt();
+        let stored = l.kt * h.norm();
+        if ft.norm() >= limit * (1.0 - 1e-9) {
+            prop_assert!((stored - limit).abs() <= 1e-9 * limit + 1e-18, "sliding: stored spring {stored} not at the cap {limit}");
+        } else {
+            let bound = limit + ct * vt.norm() + l.kt * vt.norm() * 0.5 * dt;
+            prop_assert!(stored <= bound * (1.0 + 1e-12) + 1e-18, "sticking: stored spring {stored} beyond {bound}");
+        }
         // Energy balance of the tangential spring over the step: its energy after the step
         // may not exceed its energy before plus the work the bodies do against the
         // tangential force, −F_t · v_t dt. Sticking, the midpoint update gives exactly
@@ -270,7 +284,6 @@ proptest! {
             prop_assert!(e1 - e0 <= work_in + 1e-9 * scale, "energy created: ΔE = {} > work {} (sticking {sticking})", e1 - e0, work_in);
         }
         if sticking {
-            let ct = 2.0 * l.eta_t * (l.kt * mass() / 2.0).sqrt();
             let dissipated = ct * vt.norm_squared() * dt;
             prop_assert!((e1 - e0 - (work_in - dissipated)).abs() <= 1e-9 * scale, "sticking: ΔE = {} ≠ work {} − c_t |v_t|² dt {}", e1 - e0, work_in, dissipated);
         }
