@@ -2,7 +2,8 @@
 //! (frictionless Hooke with a linear dashpot, no history, its stiffness scaled by the
 //! contact's effective radius so that big and small spheres see the same strain), plugged
 //! in through the public [`ContactLaw`] trait, with the loop driven step by step and an
-//! observer of our own.
+//! observer of our own; the bed angle it ends with is compared with the same scene under
+//! Table 1's frictional law.
 //!
 //! ```text
 //! cargo run --release --example custom_law
@@ -90,10 +91,20 @@ fn main() -> drumdem::Result<()> {
     for (t, y) in &heights.0 {
         println!("t = {t:.3} s   centre of mass height y = {y:.5} m");
     }
+    // The same scene under Table 1's frictional law, for comparison.
+    let mut frictional = SimulationBuilder::new()
+        .geometry(Drum::capped(0.02, 0.03, rpm(10.0)))
+        .law(LinearSpringDashpot::table1())
+        .fill(Fill::lattice(300))
+        .seed(3)
+        .threads(1)
+        .build()?;
+    frictional.run_for(sim.time())?;
     println!(
-        "frictionless bed after {:.2} s: bed angle {:.1} deg (a frictional bed would be lifted by ~25 deg)",
+        "after {:.2} s: bed angle {:.1} deg frictionless, {:.1} deg under Table 1's frictional law (same drum and fill)",
         sim.time(),
-        bed_angle_degrees(sim.particles())
+        bed_angle_degrees(sim.particles()),
+        bed_angle_degrees(frictional.particles())
     );
     Ok(())
 }

@@ -142,11 +142,12 @@ fn run<E: Ends>(a: &Args, drum: Drum<E>) -> Result<(), Box<dyn std::error::Error
         sim.threads(),
         t0.elapsed().as_secs_f64()
     );
+    let mut vtk = None;
     if let Some(dir) = &a.vtk {
         let law = *sim.law();
         let out = drumdem::vtk::VtkOutput::new(dir)?.with_surface(geometry).with_contacts(law, geometry);
         let every = cli::steps("--vtk-every", a.vtk_every, sim.dt())?.max(1);
-        sim.attach(every, out)?;
+        vtk = Some(sim.attach(every, out)?);
         println!("writing ParaView frames every {every} steps to {dir}: particles.pvd, surface.pvd, contacts.pvd");
     }
     println!("{:>8} {:>12} {:>11} {:>14} {:>12}", "t [s]", "KE [J]", "angle [deg]", "above axis [%]", "p-steps/s");
@@ -168,6 +169,13 @@ fn run<E: Ends>(a: &Args, drum: Drum<E>) -> Result<(), Box<dyn std::error::Error
             100.0 * lifted(p),
             rate
         );
+    }
+    // A failed ParaView write is an error of the run, not a silent gap in the frames.
+    if let Some(id) = vtk {
+        let out = sim.observer::<drumdem::vtk::VtkOutput>(id).expect("vtk observer");
+        if let Some(e) = out.error() {
+            return Err(format!("ParaView output failed: {e}").into());
+        }
     }
     let wall = start.elapsed().as_secs_f64();
     println!(

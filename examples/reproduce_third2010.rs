@@ -107,6 +107,9 @@ struct Outcome {
     series: Vec<Sample>,
     sampler: AxialSampler,
     wall: f64,
+    /// The run's time step, s, and particle count.
+    dt: f64,
+    particles: usize,
 }
 
 fn run<E: Ends>(o: &Opts, seed: u64) -> Result<Outcome, Box<dyn std::error::Error>>
@@ -198,7 +201,16 @@ where
     let pct = |q: f64| layer.get(((layer.len() as f64 - 1.0) * q).round() as usize).copied().unwrap_or(0.0);
     let surface_speed =
         SurfaceSpeed { mean: layer.iter().sum::<f64>() / layer.len().max(1) as f64, p90: pct(0.9), max: pct(1.0) };
-    Ok(Outcome { label, tracked_radius, surface_speed, series, sampler, wall: t0.elapsed().as_secs_f64() })
+    Ok(Outcome {
+        label,
+        tracked_radius,
+        surface_speed,
+        series,
+        sampler,
+        wall: t0.elapsed().as_secs_f64(),
+        dt: sim.dt(),
+        particles: sim.particles().len(),
+    })
 }
 
 /// A named line of (t, y) points in one colour.
@@ -374,7 +386,8 @@ fn drift_report(periodic: &[Outcome], d_ax: Option<f64>, dir: &Path) -> Result<S
 }
 
 /// Longest window of the capped pulse's straight-line fit, s (the plates lower the slope of
-/// the MSD by 0.1 % over 0–30 s, 4 % over 0–100 s, for D = 1.8e-6 m²/s).
+/// the MSD by about 0.15 % over 0–30 s, which the report prints, and 4.5 % over 0–100 s,
+/// for D = 1.8e-6 m²/s and the pulse's mean radius of 1.5 mm).
 const LINEAR_WINDOW: f64 = 30.0;
 
 /// The capped pulse's confined-diffusion fit. A centre reflects a radius from each plate, so
@@ -530,9 +543,18 @@ fn run_main() -> Result<(), Box<dyn std::error::Error>> {
     // report is interim and says so on its second line.
     let runs: Vec<&Outcome> = capped.iter().chain(periodic.iter()).collect();
     let complete = runs.iter().all(|x| measured(x) >= o.measure - 0.005);
+    // The runs' own time step and particle count (each run's, where they differ).
+    let list = |f: &dyn Fn(&Outcome) -> String| {
+        let mut v: Vec<String> = runs.iter().map(|x| f(x)).collect();
+        v.dedup();
+        v.join(" / ")
+    };
     report.push_str(&format!(
-        "warm-up {} s, measurement {} s requested, dt 1e-5 s, 11 220 particles, tangential update {tangential}\n",
-        o.warm, o.measure
+        "warm-up {} s, measurement {} s requested, dt {} s, {} particles, tangential update {tangential}\n",
+        o.warm,
+        o.measure,
+        list(&|x| format!("{:e}", x.dt)),
+        list(&|x| x.particles.to_string()),
     ));
     report.push_str(&format!(
         "{}: {}\n",
@@ -678,7 +700,7 @@ fn run_main() -> Result<(), Box<dyn std::error::Error>> {
                 ("<dz²>".into(), p.series.iter().map(|s| (s.t, s.msd)).collect(), BLACK),
                 ("<dz>²".into(), p.series.iter().map(|s| (s.t, s.mean * s.mean)).collect(), RGBColor(150, 150, 150)),
                 ("<dz²> - <dz>² (Eq. 4)".into(), p.series.iter().map(|s| (s.t, s.corrected)).collect(), BLUE),
-                ("2 D t, D = 1.8e-6 (Eq. 3)".into(), eq3, RED),
+                ("2 D t, the paper's D = 1.8e-6 (Eq. 3)".into(), eq3, RED),
             ],
         )?;
     }
@@ -708,7 +730,11 @@ fn run_main() -> Result<(), Box<dyn std::error::Error>> {
             "m²",
             &[
                 ("<dz²> (pulse)".into(), pts.clone(), BLACK),
-                ("2 D t, D = 1.8e-6 (Eq. 3)".into(), pts.iter().map(|&(t, _)| (t, 2.0 * D_PAPER * t)).collect(), RED),
+                (
+                    "2 D t, the paper's D = 1.8e-6 (Eq. 3)".into(),
+                    pts.iter().map(|&(t, _)| (t, 2.0 * D_PAPER * t)).collect(),
+                    RED,
+                ),
                 (
                     format!("confined diffusion, fitted D = {d:.3e}"),
                     pts.iter().map(|&(t, _)| (t, confined_msd(*d, t, a, b, l))).collect(),

@@ -163,9 +163,10 @@ fn run<E: Ends>(a: &Args, drum: Drum<E>) -> Result<(), Box<dyn std::error::Error
     let lacey = Lacey::new(0, cell)?.min_per_cell(20);
     let every = cli::steps("--every", a.every, sim.dt())?.max(1);
     let id = sim.attach(every, MixingLog::new(lacey, 2, 10, (0.0, drum.length))?.with_csv(&a.out)?)?;
+    let mut vtk = None;
     if let Some(dir) = &a.vtk {
         let law = *sim.law();
-        sim.attach(every, drumdem::vtk::VtkOutput::new(dir)?.with_surface(drum).with_contacts(law, drum))?;
+        vtk = Some(sim.attach(every, drumdem::vtk::VtkOutput::new(dir)?.with_surface(drum).with_contacts(law, drum))?);
     }
     println!("Lacey cells of {:.1} mm holding at least 20 beads; rotating at {} rpm", cell * 1e3, a.rpm);
     println!("{:>8} {:>8} {:>7} {:>12} {:>12}", "t [s]", "Lacey", "cells", "radial small", "radial large");
@@ -186,6 +187,12 @@ fn run<E: Ends>(a: &Args, drum: Drum<E>) -> Result<(), Box<dyn std::error::Error
         printed = log.rows().len();
     }
     let rot_wall = t_rot.elapsed().as_secs_f64();
+    if let Some(id) = vtk {
+        let out = sim.observer::<drumdem::vtk::VtkOutput>(id).expect("vtk observer");
+        if let Some(e) = out.error() {
+            return Err(format!("ParaView output failed: {e}").into());
+        }
+    }
     let log = sim.observer::<MixingLog>(id).expect("attached");
     if let Some(e) = log.error() {
         return Err(e.into());

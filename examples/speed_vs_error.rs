@@ -579,14 +579,17 @@ fn run_all() -> Res<()> {
         // Observed order: least-squares slope of log error vs log dt over dt <= t_col/20.
         let fit: Vec<(f64, f64)> =
             pts.iter().filter(|p| p.0 >= 20.0 * 0.9999).map(|p| ((t_col / p.0).ln(), p.2.ln())).collect();
-        let nf = fit.len() as f64;
-        let (mx, my) = (fit.iter().map(|p| p.0).sum::<f64>() / nf, fit.iter().map(|p| p.1).sum::<f64>() / nf);
-        let slope = fit.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum::<f64>()
-            / fit.iter().map(|p| (p.0 - mx).powi(2)).sum::<f64>();
-        println!(
-            "| {} | observed order of the restitution error (dt ≤ t_col/20): {slope:.2} | | | | | | | |",
-            s.name()
-        );
+        // Two points at least (none with --drum-only, fewer where a scheme is unstable).
+        if fit.len() >= 2 {
+            let nf = fit.len() as f64;
+            let (mx, my) = (fit.iter().map(|p| p.0).sum::<f64>() / nf, fit.iter().map(|p| p.1).sum::<f64>() / nf);
+            let slope = fit.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum::<f64>()
+                / fit.iter().map(|p| (p.0 - mx).powi(2)).sum::<f64>();
+            println!(
+                "| {} | observed order of the restitution error (dt ≤ t_col/20): {slope:.2} | | | | | | | |",
+                s.name()
+            );
+        }
         series.push((s, pts));
     }
     if !drum_only {
@@ -594,11 +597,21 @@ fn run_all() -> Res<()> {
     }
     let cpu_axis_collisions = thread_times().is_some();
     // Velocity Verlet and symplectic Euler produce the same positions: their curves coincide.
-    let coincide = series[1].1.iter().zip(&series[2].1).map(|(a, b)| (a.2 / b.2 - 1.0).abs()).fold(0.0, f64::max);
-    let same = series[1].1.len() == series[2].1.len() && coincide < 1e-3;
-    println!(
-        "velocity Verlet against symplectic Euler: largest relative difference of the restitution errors {coincide:.1e}"
-    );
+    // Points paired by their t_col/dt (a scheme unstable at some dt has no point there).
+    let pairs: Vec<f64> = series[1]
+        .1
+        .iter()
+        .filter_map(|a| series[2].1.iter().find(|b| b.0 == a.0).map(|b| (a.2 / b.2 - 1.0).abs()))
+        .collect();
+    let coincide = pairs.iter().copied().fold(0.0, f64::max);
+    let same =
+        !pairs.is_empty() && pairs.len() == series[1].1.len() && pairs.len() == series[2].1.len() && coincide < 1e-3;
+    if !pairs.is_empty() {
+        println!(
+            "velocity Verlet against symplectic Euler: largest relative difference of the restitution errors {coincide:.1e} ({} time steps)",
+            pairs.len()
+        );
+    }
 
     // 2. Elastic case.
     // Built in memory, then written atomically (complete or absent).

@@ -363,7 +363,7 @@ where
         println!("timed: {} steps after {} untimed, {wall:.2} s", a.steps, a.warm);
         println!("{:.4e} particle-steps/s", n as f64 * steps / wall);
         println!("ms per step: {:.4}", 1e3 * wall / steps);
-        println!("neighbour rebuilds per 1000 steps: {:.1}", 1000.0 * mine[5] / steps);
+        println!("neighbour rebuilds per 1000 steps (rank 0): {:.1}", 1000.0 * mine[5] / steps);
         for (r, x) in all.chunks(mine.len()).enumerate() {
             println!(
                 "rank {r}: {} owned, {} ghosts ({:.1} %), halo {:.0} B sent per step, exchanges {:.1} % and rebuilds {:.1} % of the time, {} particles migrated in",

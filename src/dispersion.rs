@@ -126,8 +126,10 @@ pub struct Diffusion {
     pub origins: usize,
     /// True when `se` is a lower bound: the regression error of a single origin, or the
     /// spread of origins whose fit windows overlap (their slopes share one trajectory, so
-    /// they scatter less than independent runs would: 4× less at 3 s spacing and a 38 s
-    /// window). Independent runs (seeds) then give the error.
+    /// they scatter less than independent runs would: over 40 replicas in
+    /// `tests/dispersion.rs` the replicas' spread exceeds the reported `se` more than twice
+    /// when the windows overlap, and a reviewer's Monte Carlo found 4× at 3 s spacing and a
+    /// 38 s window). Independent runs (seeds) then give the error.
     pub se_is_lower_bound: bool,
 }
 
@@ -587,7 +589,8 @@ fn ou_g(w: f64, tau: f64) -> f64 {
 /// so the count overstates their weight; weighting by n_eff = count · w / max(w, 2τ)
 /// instead (iterated with the fitted τ) was tried and scattered more over replicas of
 /// three 300 s OU drifts (sd of D 13.5 % against 12.6 % at τ = 1 s, 19.6 % against 18.4 %
-/// at τ = 3 s, 60 replicas each), so the counts are kept. With three runs of 300 s this
+/// at τ = 3 s, 60 replicas each; commit 482f607, the weighting not kept in the code), so
+/// the counts are kept. With three runs of 300 s this
 /// fit gives D within about ±15 % (τ = 1 s) to ±21 % (τ = 3 s), one standard deviation
 /// over 200 replicas (14.5 % and 21.3 %; means 0.985 and 0.974, within their standard
 /// errors of 1.0 and 1.5 % of no bias: `tests/dispersion.rs`,
@@ -720,13 +723,14 @@ mod tests {
     }
 
     /// V(w) of the OU model (no fast part) at the windows the report uses, over `total` s
-    /// of drift.
+    /// of drift: the closed form 2 D [w − τ (1 − e^(−w/τ))], written out here rather than
+    /// taken from the fit's own `ou_g`.
     fn ou_points(d_slow: f64, tau: f64, total: f64) -> Vec<DriftIncrements> {
         [0.1, 0.3, 1.0, 3.0, 10.0, 30.0, 100.0]
             .iter()
             .map(|&w| DriftIncrements {
                 window: w,
-                mean_square: 2.0 * d_slow * ou_g(w, tau),
+                mean_square: 2.0 * d_slow * (w - tau * (1.0 - (-w / tau).exp())),
                 count: (total / w) as usize,
             })
             .collect()

@@ -208,7 +208,9 @@ pub(super) fn contact_batch_lanes<L: ContactLaw>(
 }
 
 /// One lane of [`contact_batch`]: [`contact_kernel`]'s arithmetic, repeated (calling it
-/// measured 1.5–2.5 % slower on the native build); a test holds the two equal bit for bit.
+/// measured 0.7–2.5 % slower on the native build: 0.984, 0.993, 0.985, 0.975 of the twins'
+/// throughput in alternating runs, 19 pairs, commit 8945408); a test holds the two equal bit
+/// for bit.
 #[inline(always)]
 fn contact_lane<L: ContactLaw>(
     law: &L,

@@ -115,15 +115,21 @@ fn history_survives_rebuild() {
             vec3(p.x * 0.999, p.y, z)
         })
         .collect();
+    let before: std::collections::HashSet<(u32, u32)> = nl.pairs().collect();
     nl.rebuild(&g, &moved, &moved, &r, &mut hist);
-    let mut kept = 0;
+    // Every pair listed before and after keeps its tag; every new pair starts from zero.
+    let (mut kept, mut new) = (0, 0);
     for ((i, j), h) in nl.pairs().zip(&hist) {
-        if *h != 0 {
-            assert_eq!(*h, (i as u64) << 32 | j as u64);
+        if before.contains(&(i, j)) {
+            assert_eq!(*h, (i as u64) << 32 | j as u64, "pair ({i}, {j}) lost its history");
             kept += 1;
+        } else {
+            assert_eq!(*h, 0, "new pair ({i}, {j}) has a history");
+            new += 1;
         }
     }
-    assert!(kept > 0);
+    // The move keeps most pairs: a history lost in bulk would show above, pair by pair.
+    assert!(kept > before.len() / 2, "only {kept} of {} pairs survived the move ({new} new)", before.len());
 }
 
 /// The drum, with its minimum image reported as `Custom`: the engine then tests pairs with

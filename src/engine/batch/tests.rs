@@ -44,7 +44,7 @@ fn law() -> LinearSpringDashpot {
 }
 
 /// The batched kernels repeat the scalar kernels' arithmetic lane by lane (sharing the code
-/// cost the native build 1.5–2.5 %); this pins the twins together: a full batch of eight
+/// cost the native build 0.7–2.5 %, commit 8945408); this pins the twins together: a full batch of eight
 /// contacts, and a partial one, give bit for bit what `evaluate_pair` and `evaluate_wall`
 /// give for each contact, springs included.
 #[test]
@@ -114,6 +114,10 @@ fn batched_kernels_match_the_scalar_kernels_bit_for_bit() {
                 let (ff, tt) = evaluate_wall(&law(), a, c, &mut wspring, 1e-5);
                 assert_eq!((get(&wf, l), get(&wt, l)), (ff, tt), "wall force and torque, lane {l} of {used}");
                 assert_eq!(whl[l], wspring, "wall spring, lane {l} of {used}");
+            }
+            // The kernels see only the used lanes: the springs of the others are untouched.
+            for (l, (_, _, h)) in states.iter().enumerate().skip(used) {
+                assert_eq!((hl[l], whl[l]), (*h, *h), "unused lane {l} of {used} changed");
             }
         }
         checked += 1;
