@@ -160,6 +160,10 @@ fn run<E: Ends>(a: &Args, drum: Drum<E>) -> Result<(), Box<dyn std::error::Error
         sim.run_steps(k)?;
         done += k;
         let rate = (n as u64 * k) as f64 / t.elapsed().as_secs_f64();
+        // A failed ParaView write stops the run, not a silent gap in the frames.
+        if let Some(e) = vtk.and_then(|id| sim.observer::<drumdem::vtk::VtkOutput>(id)).and_then(|o| o.error()) {
+            return Err(format!("ParaView output failed: {e}").into());
+        }
         let p = sim.particles();
         println!(
             "{:>8.3} {:>12.4e} {:>11.2} {:>14.2} {:>12.3e}",
@@ -169,13 +173,6 @@ fn run<E: Ends>(a: &Args, drum: Drum<E>) -> Result<(), Box<dyn std::error::Error
             100.0 * lifted(p),
             rate
         );
-    }
-    // A failed ParaView write is an error of the run, not a silent gap in the frames.
-    if let Some(id) = vtk {
-        let out = sim.observer::<drumdem::vtk::VtkOutput>(id).expect("vtk observer");
-        if let Some(e) = out.error() {
-            return Err(format!("ParaView output failed: {e}").into());
-        }
     }
     let wall = start.elapsed().as_secs_f64();
     println!(

@@ -543,11 +543,15 @@ fn run_main() -> Result<(), Box<dyn std::error::Error>> {
     // report is interim and says so on its second line.
     let runs: Vec<&Outcome> = capped.iter().chain(periodic.iter()).collect();
     let complete = runs.iter().all(|x| measured(x) >= o.measure - 0.005);
-    // The runs' own time step and particle count (each run's, where they differ).
+    // The runs' own time step and particle count: one value when all runs agree, else each
+    // run's, named.
     let list = |f: &dyn Fn(&Outcome) -> String| {
-        let mut v: Vec<String> = runs.iter().map(|x| f(x)).collect();
-        v.dedup();
-        v.join(" / ")
+        let v: Vec<String> = runs.iter().map(|x| f(x)).collect();
+        if v.iter().all(|s| *s == v[0]) {
+            v[0].clone()
+        } else {
+            runs.iter().zip(&v).map(|(x, s)| format!("{} {s}", x.label)).collect::<Vec<_>>().join(", ")
+        }
     };
     report.push_str(&format!(
         "warm-up {} s, measurement {} s requested, dt {} s, {} particles, tangential update {tangential}\n",
@@ -601,7 +605,7 @@ fn run_main() -> Result<(), Box<dyn std::error::Error>> {
             if parts.is_empty() { String::new() } else { format!(" (the same fit over {})", parts.join(", ")) },
             d_text(f.at_walls),
             early.map_or("n/a".into(), |d| format!("{} ({} origins)", with_error(&d), d.origins)),
-            plate_bias.map_or(String::new(), |b| format!(" (the plates alone take {:+.1} % off a straight line over this window)", 100.0 * (b - 1.0))),
+            plate_bias.map_or(String::new(), |b| format!(" (the plates alone lower a straight line's slope by {:.2} % over this window)", 100.0 * (1.0 - b))),
             wall(c),
         ));
     }

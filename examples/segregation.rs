@@ -179,6 +179,10 @@ fn run<E: Ends>(a: &Args, drum: Drum<E>) -> Result<(), Box<dyn std::error::Error
         let k = every.min(total - done);
         sim.run_steps(k)?;
         done += k;
+        // A failed ParaView write stops the run, not a silent gap in the frames.
+        if let Some(e) = vtk.and_then(|v| sim.observer::<drumdem::vtk::VtkOutput>(v)).and_then(|o| o.error()) {
+            return Err(format!("ParaView output failed: {e}").into());
+        }
         let log = sim.observer::<MixingLog>(id).expect("attached");
         for r in &log.rows()[printed..] {
             let (m, c) = r.lacey.map_or((f64::NAN, 0), |l| (l.index, l.cells));
@@ -187,12 +191,6 @@ fn run<E: Ends>(a: &Args, drum: Drum<E>) -> Result<(), Box<dyn std::error::Error
         printed = log.rows().len();
     }
     let rot_wall = t_rot.elapsed().as_secs_f64();
-    if let Some(id) = vtk {
-        let out = sim.observer::<drumdem::vtk::VtkOutput>(id).expect("vtk observer");
-        if let Some(e) = out.error() {
-            return Err(format!("ParaView output failed: {e}").into());
-        }
-    }
     let log = sim.observer::<MixingLog>(id).expect("attached");
     if let Some(e) = log.error() {
         return Err(e.into());

@@ -320,7 +320,8 @@ fn every_integrator_converges_to_the_closed_form_restitution() {
         let vv = restitution_with(VelocityVerlet::new(), dt);
         let se = restitution_with(SymplecticEuler::new(), dt);
         println!("dt={dt:e}: AB3 {ab3:.6}, VV {vv:.6}, SE {se:.6} (closed form {e0:.6})");
-        // Measured: 0.07 % (AB3) and 0.5 % (VV, SE) at 1e-5 s, 0.05 % (VV, SE) at 1e-6 s.
+        // Measured relative errors: AB3 6.6e-4 at 1e-5 s, 3.7e-6 at 1e-6 s; VV and SE
+        // 4.8e-3 and 4.5e-4.
         let tol = if dt > 5e-6 { 0.01 } else { 1e-3 };
         for (name, e) in [("AB3", ab3), ("VV", vv), ("SE", se)] {
             assert!((e / e0 - 1.0).abs() < tol, "{name} at dt={dt}: e={e}");

@@ -251,9 +251,10 @@ mod drift_walk {
     fn three_runs_of_300_s_give_d_within_the_replica_scatter() {
         // The campaign's case: three seeds of 300 s, windows 0.1–100 s with at least 5
         // windows each. Over 200 replicas of an OU drift the fitted D is unbiased (within
-        // three standard errors of the mean, about 2.5 %) and scatters by the figure
-        // fit_drift_walk's docs and docs/reproduction.md give, to within three standard
-        // errors of a standard deviation from 200 draws (about 15 %).
+        // three standard errors of the mean: 3 % at τ = 1 s, 4.5 % at 3 s) and scatters by
+        // the figure fit_drift_walk's docs and docs/reproduction.md give, to within three
+        // standard errors of a standard deviation from 200 draws (about 15 %, by normal
+        // theory; the ratios are somewhat skewed, and the seeds fixed).
         let (d, reps) = (2e-7, 200u64);
         for (tau, documented_sd) in [(1.0, SD_AT_TAU_1), (3.0, SD_AT_TAU_3)] {
             let ratios: Vec<f64> = (0..reps)

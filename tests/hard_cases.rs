@@ -119,10 +119,11 @@ fn time_step_above_the_stability_limit_is_refused_or_reported() {
 /// Mechanical energy of a bed in a capped drum of radius `radius` and length `length`
 /// under Table 1's law (J): kinetic, gravitational (from the simulation's g), the normal
 /// springs' k_n δ²/2 of every pair and of the shell and plates, and the tangential springs'
-/// k_t |s|²/2 of every pair and wall history. (The midpoint update stores springs half a
-/// step ahead: in a bed at rest that is far below what is checked.)
+/// k_t |s|²/2 of every pair and wall history. The sum is a bookkeeping of the discrete state,
+/// exact only to the stored springs' half-step lead (the midpoint update) and the
+/// integrator's phase error, both of the order of ω dt times the energy in motion.
 fn mechanical_energy(sim: &Simulation<LinearSpringDashpot, Drum<Capped>>, radius: f64, length: f64) -> [f64; 4] {
-    let (p, law, g) = (sim.particles(), sim.law(), sim.gravity());
+    let (p, law, wall_law, g) = (sim.particles(), sim.law(), sim.wall_law(), sim.gravity());
     let kinetic = p.kinetic_energy();
     let gravity: f64 = p.positions().iter().zip(p.masses()).map(|(x, m)| -m * g.dot(x)).sum();
     let pairs: f64 = sim.contacts().iter().map(|c| 0.5 * law.kn * c.overlap * c.overlap).sum();
@@ -133,11 +134,11 @@ fn mechanical_energy(sim: &Simulation<LinearSpringDashpot, Drum<Capped>>, radius
         .map(|(x, &r)| {
             let shell = ((x.x * x.x + x.y * x.y).sqrt() + r - radius).max(0.0);
             let plates = (r - x.z).max(0.0).powi(2) + (x.z + r - length).max(0.0).powi(2);
-            0.5 * law.kn * (shell * shell + plates)
+            0.5 * wall_law.kn * (shell * shell + plates)
         })
         .sum();
-    let springs: f64 =
-        sim.pair_history().iter().chain(sim.wall_history()).map(|s| 0.5 * law.kt * s.norm_squared()).sum();
+    let springs = sim.pair_history().iter().map(|s| 0.5 * law.kt * s.norm_squared()).sum::<f64>()
+        + sim.wall_history().iter().map(|s| 0.5 * wall_law.kt * s.norm_squared()).sum::<f64>();
     [kinetic, gravity, pairs + walls, springs]
 }
 
@@ -157,8 +158,8 @@ fn deep_static_bed_does_not_creep_or_gain_energy() {
     let e0 = mechanical_energy(&sim, 0.025, 0.02);
     let mut ke_max: f64 = 0.0;
     let mut rise: f64 = f64::NEG_INFINITY;
-    for _ in 0..20 {
-        sim.run_steps(1000).unwrap();
+    for _ in 0..200 {
+        sim.run_steps(100).unwrap();
         ke_max = ke_max.max(sim.particles().kinetic_energy());
         rise = rise.max(total(mechanical_energy(&sim, 0.025, 0.02)) - total(e0));
     }
@@ -175,11 +176,15 @@ fn deep_static_bed_does_not_creep_or_gain_energy() {
         "KE settled {ke0:.3e} J, largest over 20 000 more steps {ke_max:.3e} J; displacement median {p50:.2e} m, 99th percentile {p99:.2e} m, max {max:.2e} m"
     );
     assert!(ke0 < 1e-8, "bed did not settle: {ke0}");
-    // The dissipative contacts never create energy: its total (kinetic energy alone may grow,
-    // fed by the springs and gravity) never rises above the settled value beyond rounding
-    // (1e-12 of the magnitudes summed, 2.7e-15 J here; it fell by 2e-13 J).
-    let rounding = 1e-12 * e0.iter().map(|e| e.abs()).sum::<f64>();
-    assert!(rise <= rounding, "energy grew in a static bed: by {rise:.3e} J (rounding {rounding:.1e} J)");
+    // The dissipative contacts create no energy: over the 0.2 s the total (kinetic energy
+    // alone may grow, fed by the springs and gravity: it more than doubled) falls, and
+    // sampled every 100 steps it never rises above the settled value by more than a tenth of
+    // the energy in motion, the bookkeeping's own imprecision (measured: it fell by 2.0e-13
+    // J, and rose at most 8.4e-15 J above the settled value, 4.6 % of the settled kinetic
+    // energy; a dashpot of the wrong sign would feed it without bound).
+    assert!(total(e1) < total(e0), "energy grew in a static bed: {:.3e} J", total(e1) - total(e0));
+    let allowance = 0.1 * ke0;
+    assert!(rise <= allowance, "energy rose {rise:.3e} J above the settled value (allowed {allowance:.1e} J)");
     // The bulk does not creep: 99 % of the particles move less than 1 µm in 0.2 s. (Free
     // spheres on the surface may still roll: the model has no rolling resistance.)
     assert!(p99 < 1e-6, "static bed crept: 99th percentile {p99} m");
