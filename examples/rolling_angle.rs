@@ -105,18 +105,26 @@ fn build<L: ContactLaw>(a: &Args, law: L) -> drumdem::Result<Simulation<L, Drum<
         .build()
 }
 
-/// Runs (`measure`) or only builds the slice of each μ_r under the model: the bed angle's
-/// mean (°), standard error (°) and wall time (s), or zeros when only built.
-fn each(a: &Args, mu_r: f64, measure: bool) -> drumdem::Result<(f64, f64, f64)> {
-    let law = LinearSpringDashpot::table1();
-    match (a.model, measure) {
-        ("epsd", true) => run(a, ElasticPlasticRolling::new(law, mu_r)),
-        ("epsd2", true) => run(a, ElasticPlasticRolling::epsd2(law, mu_r)),
-        (_, true) => run(a, ConstantRollingTorque::new(law, mu_r)),
-        ("epsd", false) => build(a, ElasticPlasticRolling::new(law, mu_r)).map(|_| (0.0, 0.0, 0.0)),
-        ("epsd2", false) => build(a, ElasticPlasticRolling::epsd2(law, mu_r)).map(|_| (0.0, 0.0, 0.0)),
-        (_, false) => build(a, ConstantRollingTorque::new(law, mu_r)).map(|_| (0.0, 0.0, 0.0)),
-    }
+/// `body` with `law` bound to Table 1's law with the model's rolling resistance of `mu_r`
+/// (each model is its own type, so the body is monomorphised for each).
+macro_rules! with_model {
+    ($a:expr, $mu_r:expr, |$law:ident| $body:expr) => {{
+        let table1 = LinearSpringDashpot::table1();
+        match $a.model {
+            "epsd" => {
+                let $law = ElasticPlasticRolling::new(table1, $mu_r);
+                $body
+            }
+            "epsd2" => {
+                let $law = ElasticPlasticRolling::epsd2(table1, $mu_r);
+                $body
+            }
+            _ => {
+                let $law = ConstantRollingTorque::new(table1, $mu_r);
+                $body
+            }
+        }
+    }};
 }
 
 /// Mean bed angle (°) and its standard error by batch means, from samples every 0.01 s.
@@ -158,11 +166,11 @@ fn run_all(a: Args) -> Result<(), Box<dyn std::error::Error>> {
     println!("|---|---|---|---|---|");
     // Every coefficient built (the time-step check included) before the first run.
     for &mu_r in &a.mu_r {
-        each(&a, mu_r, false).map_err(|e| format!("--mu-r {mu_r}: {e}"))?;
+        with_model!(a, mu_r, |law| build(&a, law).map(|_| ())).map_err(|e| format!("--mu-r {mu_r}: {e}"))?;
     }
     let mut pts = Vec::new();
     for &mu_r in &a.mu_r {
-        let (m, se, wall) = each(&a, mu_r, true)?;
+        let (m, se, wall) = with_model!(a, mu_r, |law| run(&a, law))?;
         println!("| {model} | {mu_r} | {m:.2} | {se:.2} | {wall:.0} |");
         writeln!(csv, "{model},{mu_r},{m},{se},{wall}")?;
         pts.push((mu_r, m, se));
