@@ -42,8 +42,8 @@ use std::time::Instant;
 
 use drumdem::contact::TangentialUpdate;
 use drumdem::dispersion::{
-    AxialSampler, DriftIncrements, DriftWalk, Sample, Tracked, confined_msd, drift_increments, drift_sense,
-    fit_confined, fit_drift_walk, fit_line, write_csv,
+    AxialSampler, DriftIncrements, DriftWalk, Sample, Tracked, WindowScatter, confined_msd, drift_increments,
+    drift_sense, fit_confined, fit_drift_walk, fit_line, window_scatter, write_csv,
 };
 use drumdem::prelude::*;
 use drumdem::{Ends, Geometry, Observer};
@@ -390,6 +390,20 @@ fn drift_report(periodic: &[Outcome], d_ax: Option<f64>, dir: &Path) -> Result<S
 /// for D = 1.8e-6 m²/s and the pulse's mean radius of 1.5 mm).
 const LINEAR_WINDOW: f64 = 30.0;
 
+/// Length of the consecutive windows that give each run its own error of D_ax, s: long
+/// against the drift's velocity autocorrelation time (about 1 s), ten of them in 300 s.
+const ERROR_WINDOW: f64 = 30.0;
+
+/// Half the slope of origin 0's corrected variance over `lo..=hi` s: D_ax of a window.
+fn corrected_half_slope(series: &[Sample], lo: f64, hi: f64) -> Option<f64> {
+    fit_line(series.iter().map(|s| (s.t, s.corrected)), lo - 0.005, hi + 0.005).map(|f| 0.5 * f.slope)
+}
+
+/// The windows' count, mean, sd and se, in m²/s.
+fn windows_text(w: &WindowScatter) -> String {
+    format!("{} windows of {:.0} s: mean {:.3e} m²/s, sd {:.1e}, se {:.1e}", w.windows, w.window, w.mean, w.sd, w.se)
+}
+
 /// The capped pulse's confined-diffusion fit. A centre reflects a radius from each plate, so
 /// the centres diffuse in [r̄, L − r̄] (r̄ the pulse's mean radius): the pulse and the length
 /// in the fit are shifted and shortened by it. With the plates at 0 and L the fit comes out
@@ -424,6 +438,20 @@ impl<'a> CappedFit<'a> {
         fit_confined(&p, a, b, l, 1e-9, 1e-3)
     }
 
+    /// D_ax of each window `lo..=hi`: `d` scaled by the pulse's measured MSD slope over the
+    /// slope of the confined solution with `d` there (what D would make the solution's slope
+    /// match, to first order), for the run's own error.
+    fn windows(&self, d: f64, t_end: f64) -> Option<WindowScatter> {
+        let (a, b, l) = self.geometry;
+        window_scatter(t_end, ERROR_WINDOW, |lo, hi| {
+            let inside = || self.points.iter().copied().filter(|q| q.0 >= lo - 0.005 && q.0 <= hi + 0.005);
+            let measured = fit_line(inside(), lo - 0.005, hi + 0.005)?.slope;
+            let model =
+                fit_line(inside().map(|(t, _)| (t, confined_msd(d, t, a, b, l))), lo - 0.005, hi + 0.005)?.slope;
+            (model > 0.0).then(|| d * measured / model)
+        })
+    }
+
     /// Half the slope of the confined solution with `d` over 0–`w` s, over `d`: what the
     /// plates alone do to a straight-line fit of that window.
     fn linear_bias(&self, d: f64, w: f64) -> Option<f64> {
@@ -431,6 +459,60 @@ impl<'a> CappedFit<'a> {
         let f = fit_line(self.points.iter().map(|&(t, _)| (t, confined_msd(d, t, a, b, l))), 0.0, w)?;
         Some(0.5 * f.slope / d)
     }
+}
+
+/// Each run's own error of D_ax from its consecutive windows, and the capped run against the
+/// periodic seeds' mean by the whole-curve fits with those errors (the seeds' sd, from three
+/// values, is itself uncertain by about ±50 %, and the capped run has no seeds of its own).
+fn own_errors(
+    capped: Option<&CappedFit<'_>>,
+    capped_windows: Option<&WindowScatter>,
+    periodic: &[Outcome],
+    periodic_windows: &[Option<WindowScatter>],
+    whole_curve: &[f64],
+) -> String {
+    let mut parts = Vec::new();
+    if let (Some(f), Some(w)) = (capped, capped_windows) {
+        parts.push(format!(
+            "{} {} (each window's D: the confined solution's slope with the fitted D scaled to the measured one)",
+            f.run.label,
+            windows_text(w)
+        ));
+    }
+    for (p, w) in periodic.iter().zip(periodic_windows) {
+        if let Some(w) = w {
+            parts.push(format!("{} {} (half the slope of the corrected variance)", p.label, windows_text(w)));
+        }
+    }
+    if parts.is_empty() {
+        return String::new();
+    }
+    let mut r = format!(
+        "own errors of D_ax from consecutive windows (se = sd / √windows: the error of one run's fit over its whole length when the windows are independent): {}\n",
+        parts.join("; ")
+    );
+    // The whole-curve comparison, where every periodic seed has its windows.
+    let ses: Vec<f64> = periodic_windows.iter().flatten().map(|w| w.se).collect();
+    let capped_d = capped.and_then(|f| f.d);
+    if let (Some(c), Some(cw)) = (capped_d, capped_windows)
+        && ses.len() == whole_curve.len()
+        && ses.len() >= 2
+    {
+        let n = ses.len() as f64;
+        let mean = whole_curve.iter().sum::<f64>() / n;
+        let mean_se = ses.iter().map(|s| s * s).sum::<f64>().sqrt() / n;
+        let sd = (whole_curve.iter().map(|d| (d - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
+        let combined = (cw.se * cw.se + mean_se * mean_se).sqrt();
+        r.push_str(&format!(
+            "capped against the periodic seeds (whole-curve fits, errors from the windows): capped {c:.3e} m²/s (± {:.1e}), periodic mean {mean:.3e} m²/s (± {mean_se:.1e}; the seeds' sd / √{} gives {:.1e}); difference {:+.2e} ± {combined:.1e} m²/s, {:.1} standard errors\n",
+            cw.se,
+            ses.len(),
+            sd / n.sqrt(),
+            c - mean,
+            (c - mean).abs() / combined.max(f64::MIN_POSITIVE),
+        ));
+    }
+    r
 }
 
 fn main() {
@@ -578,6 +660,12 @@ fn run_main() -> Result<(), Box<dyn std::error::Error>> {
     // The capped pulse's MSD and its confined-diffusion fit, for the report and Fig. 4.
     let length = Drum::<Capped>::table1().length;
     let capped_fit = capped.as_ref().map(|c| CappedFit::new(c, length));
+    // Each run's own error of D_ax from its consecutive windows.
+    let capped_windows = capped_fit.as_ref().and_then(|f| f.d.and_then(|d| f.windows(d, measured(f.run))));
+    let periodic_windows: Vec<Option<WindowScatter>> = periodic
+        .iter()
+        .map(|p| window_scatter(measured(p), ERROR_WINDOW, |lo, hi| corrected_half_slope(&p.series, lo, hi)))
+        .collect();
     if let Some(f) = &capped_fit {
         let c = f.run;
         let m = measured(c);
@@ -678,13 +766,20 @@ fn run_main() -> Result<(), Box<dyn std::error::Error>> {
             "periodic seeds, corrected D_ax ({what}): mean {mean:.3e} m²/s, spread (sd) {sd:.1e} over {} seeds{}\n",
             values.len(),
             capped_d.map_or(String::new(), |c| format!(
-                "; capped {c:.3e} m²/s, {:.1} sd from the mean (the seeds' sd; the capped value's own error is not known from one run); against the paper's 1.8e-6: capped {:+.1} %, periodic mean {:+.1} %",
+                "; capped {c:.3e} m²/s, {:.1} sd from the mean (the seeds' sd; for the run's own errors see the windows below); against the paper's 1.8e-6: capped {:+.1} %, periodic mean {:+.1} %",
                 (c - mean).abs() / sd.max(f64::MIN_POSITIVE),
                 100.0 * (c / D_PAPER - 1.0),
                 100.0 * (mean / D_PAPER - 1.0)
             )),
         ));
     }
+    report.push_str(&own_errors(
+        capped_fit.as_ref(),
+        capped_windows.as_ref(),
+        &periodic,
+        &periodic_windows,
+        &whole_curve,
+    ));
     // The inflation is MSD over the periodic seeds' corrected variance: their D_ax.
     let d_ax = (!corrected.is_empty()).then(|| corrected.iter().sum::<f64>() / corrected.len() as f64).or(capped_d);
     report.push_str(&drift_report(&periodic, d_ax, &o.dir)?);

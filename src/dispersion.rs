@@ -23,6 +23,8 @@
 //!   windows ([`drift_increments`]), a fast-plus-correlated walk fitted to it
 //!   ([`fit_drift_walk`]: the bed's effective diffusion coefficient and its velocity
 //!   autocorrelation time), and how often the drift changes sense ([`drift_sense`]).
+//! * a run's own error from its consecutive windows ([`window_scatter`]): one run has one
+//!   trajectory, and windows much longer than its correlation time are independent samples.
 //!
 //! ```
 //! use drumdem::dispersion::{Sample, drift_increments, drift_sense, fit_drift_walk};
@@ -691,6 +693,72 @@ pub fn drift_sense(series: &[Sample], h: f64) -> DriftSense {
         }
     }
     out
+}
+
+/// A quantity measured in consecutive windows of one run: their mean, their scatter and the
+/// standard error that scatter implies ([`window_scatter`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
+pub struct WindowScatter {
+    /// Number of whole windows used.
+    pub windows: usize,
+    /// Window length, s.
+    pub window: f64,
+    /// Mean of the windows' values.
+    pub mean: f64,
+    /// Sample standard deviation of the windows' values.
+    pub sd: f64,
+    /// Standard error of their mean, `sd / √windows`.
+    pub se: f64,
+}
+
+/// Measures a run's own error from its consecutive windows `[k w, (k + 1) w]`, `k = 0, 1, …`,
+/// as many as fit in `0..=t_end` (s): `value(lo, hi)` gives the quantity in one window
+/// (say, half the slope of the corrected variance: D_ax), and the result is their mean,
+/// standard deviation and the standard error of the mean.
+///
+/// The samples of one run are strongly correlated, so a regression's own error says little;
+/// windows much longer than the correlation time are independent, and their scatter does.
+/// When the curve is a steady slope plus noise whose increments are uncorrelated over a
+/// window (a random walk about the line), the least-squares slope of a window of length `w`
+/// has variance 1.2 q / w and that of the whole run 1.2 q / T (q the noise's growth rate
+/// of variance), so `se` is then also the standard error of the least-squares slope over the
+/// whole run, `T = windows · w` (checked by Monte Carlo in `tests/dispersion.rs`).
+///
+/// `None` with fewer than three windows or more than a million, a `w` or `t_end` that is
+/// not finite and positive, or a window whose `value` is `None` or not finite.
+///
+/// ```
+/// use drumdem::dispersion::{fit_line, window_scatter};
+/// // MSD = 2 D t with D = 1.8e-6 m²/s, sampled every 0.01 s for 90 s.
+/// let p: Vec<(f64, f64)> = (0..=9_000).map(|k| k as f64 * 0.01).map(|t| (t, 3.6e-6 * t)).collect();
+/// let half_slope = |lo: f64, hi: f64| fit_line(p.iter().copied(), lo, hi + 0.005).map(|f| 0.5 * f.slope);
+/// let s = window_scatter(90.0, 30.0, half_slope).expect("three windows");
+/// assert_eq!(s.windows, 3);
+/// assert!((s.mean - 1.8e-6).abs() < 1e-15 && s.se < 1e-15);
+/// ```
+pub fn window_scatter(t_end: f64, w: f64, mut value: impl FnMut(f64, f64) -> Option<f64>) -> Option<WindowScatter> {
+    if !(t_end.is_finite() && t_end > 0.0 && w.is_finite() && w > 0.0) {
+        return None;
+    }
+    // Whole windows only; a hair of slack so that t_end = 3 w gives three.
+    let n = (t_end / w * (1.0 + 1e-9)).floor();
+    if !(3.0..=1e6).contains(&n) {
+        return None;
+    }
+    let n = n as usize;
+    let mut v = Vec::with_capacity(n);
+    for k in 0..n {
+        let x = value(k as f64 * w, (k + 1) as f64 * w)?;
+        if !x.is_finite() {
+            return None;
+        }
+        v.push(x);
+    }
+    let nf = n as f64;
+    let mean = v.iter().sum::<f64>() / nf;
+    let sd = (v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (nf - 1.0)).sqrt();
+    Some(WindowScatter { windows: n, window: w, mean, sd, se: sd / nf.sqrt() })
 }
 
 /// Writes a series as CSV: `t_s,mean_dz_m,msd_m2,corrected_var_m2`, atomically

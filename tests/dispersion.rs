@@ -378,3 +378,85 @@ fn the_confined_msd_is_free_diffusion_before_the_walls_are_felt() {
     println!("series at d t = 3e-12 m²: {r}");
     assert!((r - 1.0).abs() < 1e-6, "{r}");
 }
+
+mod window_scatter {
+    //! A run's own error from its consecutive windows, against the scatter of replicas.
+
+    use drumdem::dispersion::{fit_line, window_scatter};
+    use rand::SeedableRng;
+    use rand_chacha::ChaCha8Rng;
+    use rand_distr::{Distribution, Normal};
+
+    /// A curve 2 D t plus a random walk growing its variance by `q` per second, sampled every
+    /// `dt` from 0 to `t_end`: a stand-in for one run's corrected variance.
+    fn noisy_line(d: f64, q: f64, dt: f64, t_end: f64, seed: u64) -> Vec<(f64, f64)> {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let kick = Normal::new(0.0, (q * dt).sqrt()).unwrap();
+        let n = (t_end / dt).round() as usize;
+        let mut y = 0.0;
+        (0..=n)
+            .map(|k| {
+                let p = (k as f64 * dt, y);
+                y += 2.0 * d * dt + kick.sample(&mut rng);
+                p
+            })
+            .collect()
+    }
+
+    fn half_slope(p: &[(f64, f64)], lo: f64, hi: f64) -> Option<f64> {
+        fit_line(p.iter().copied(), lo - 1e-9, hi + 1e-9).map(|f| 0.5 * f.slope)
+    }
+
+    #[test]
+    fn the_windows_error_is_the_scatter_of_whole_run_fits() {
+        // 1000 replicas of a 300 s run cut into ten 30 s windows. The replicas' scatter of the
+        // least-squares D over the whole run against the windows' standard error (root mean
+        // square over replicas): the same by theory, here to within the sampling (2.3 % for
+        // this many replicas; 6 % allowed). Taking the windows' sd itself for the whole run's
+        // error (no √windows) would give 0.32.
+        let (d, q, reps) = (1.8e-6, 8e-14, 1000u64);
+        let (mut whole, mut se2, mut means) = (Vec::new(), 0.0, 0.0);
+        for seed in 0..reps {
+            let p = noisy_line(d, q, 0.1, 300.0, seed);
+            whole.push(half_slope(&p, 0.0, 300.0).unwrap());
+            let s = window_scatter(300.0, 30.0, |lo, hi| half_slope(&p, lo, hi)).expect("ten windows");
+            assert_eq!(s.windows, 10);
+            se2 += s.se * s.se / reps as f64;
+            means += s.mean / reps as f64;
+        }
+        let n = reps as f64;
+        let m = whole.iter().sum::<f64>() / n;
+        let sd = (whole.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
+        let ratio = sd / se2.sqrt();
+        // Theory: the whole run's half-slope has variance 1.2 q / T / 4.
+        let theory = (1.2 * q / 300.0 / 4.0).sqrt();
+        println!("whole-run sd {sd:.3e} (theory {theory:.3e}), windows' rms se {:.3e}, ratio {ratio:.3}", se2.sqrt());
+        assert!((ratio - 1.0).abs() < 0.06, "ratio {ratio:.3}");
+        assert!((sd / theory - 1.0).abs() < 0.07, "whole-run sd {sd:.3e} against {theory:.3e}");
+        // The windows' mean is unbiased: within three standard errors of the replicas' mean.
+        assert!((means - d).abs() < 3.0 * se2.sqrt() / n.sqrt(), "mean {means:.4e}");
+        assert!((m - d).abs() < 3.0 * sd / n.sqrt(), "whole-run mean {m:.4e}");
+    }
+
+    #[test]
+    fn too_few_windows_or_bad_input_give_none() {
+        let ok = |_: f64, _: f64| Some(1.0);
+        assert!(window_scatter(89.0, 30.0, ok).is_none(), "two whole windows");
+        assert_eq!(window_scatter(90.0, 30.0, ok).map(|s| s.windows), Some(3));
+        assert_eq!(window_scatter(90.0, 30.0, ok).map(|s| s.sd), Some(0.0));
+        for (t, w) in
+            [(f64::NAN, 1.0), (10.0, 0.0), (10.0, -1.0), (f64::INFINITY, 1.0), (10.0, f64::NAN), (1e300, 1e-300)]
+        {
+            assert!(window_scatter(t, w, ok).is_none(), "t_end {t}, w {w}");
+        }
+        assert!(window_scatter(90.0, 30.0, |lo, _| (lo < 30.0).then_some(1.0)).is_none(), "a window without a value");
+        assert!(window_scatter(90.0, 30.0, |lo, _| Some(if lo > 50.0 { f64::NAN } else { 1.0 })).is_none());
+        // The windows are consecutive and whole: [0, 30], [30, 60], [60, 90].
+        let mut seen = Vec::new();
+        window_scatter(100.0, 30.0, |lo, hi| {
+            seen.push((lo, hi));
+            Some(lo)
+        });
+        assert_eq!(seen, [(0.0, 30.0), (30.0, 60.0), (60.0, 90.0)]);
+    }
+}
