@@ -261,45 +261,48 @@ mod invariants {
         (-scale..scale, -scale..scale, -scale..scale).prop_map(|(a, b, c)| vec3(a, b, c))
     }
 
-    fn body(x: Vec3, v: Vec3, w: Vec3) -> Body {
-        Body::new(x, v, w, R, mass())
+    /// A sphere of radius `r` of the test material.
+    fn body_r(x: Vec3, v: Vec3, w: Vec3, r: f64) -> Body {
+        Body::new(x, v, w, r, mass() * (r / R).powi(3))
     }
 
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(200))]
 
-        /// One Hertz–Mindlin contact: opposite forces, zero total torque about the origin,
-        /// a non-negative normal force, and a stored spring whose force is within the
-        /// Coulomb limit μ F_n (the midpoint update stores the spring half a step ahead of the
-        /// one the force saw: within k_t |v_t| dt/2 more).
+        /// One Hertz–Mindlin contact of two spheres of unequal sizes (and masses): opposite
+        /// forces, zero total torque about the origin, a non-negative normal force, and a
+        /// stored spring whose force is within the Coulomb limit μ F_n (the midpoint update
+        /// stores the spring half a step ahead of the one the force saw: within
+        /// k_t |v_t| dt/2 more).
         #[test]
         fn hertz_mindlin_contact_invariants(
             dir in v3(1.0), overlap in 1e-7..1e-4f64, vi in v3(0.5), vj in v3(0.5),
             wi in v3(300.0), wj in v3(300.0), spring in v3(1e-5), e in 0.3..1.0f64,
+            ri in 1.0e-3..2.0e-3f64, rj in 1.0e-3..2.0e-3f64,
         ) {
             prop_assume!(dir.norm() > 1e-3);
             let n = dir.normalize();
-            let (xi, xj) = (n * (R - 0.5 * overlap), -n * (R - 0.5 * overlap));
+            let (ai, aj) = (ri - 0.5 * overlap, rj - 0.5 * overlap);
+            let (xi, xj) = (n * ai, -n * aj);
             let l = law(e);
             let mut h = spring;
-            let p = evaluate_pair(&l, &body(xi, vi, wi), &body(xj, vj, wj), &mut h, 1e-5);
+            let p = evaluate_pair(&l, &body_r(xi, vi, wi, ri), &body_r(xj, vj, wj, rj), &mut h, 1e-5);
             // Newton's third law from j's side (evaluate_pair's force_j is −force_i by
             // construction): the swapped contact, history reversed.
             let mut hr = -spring;
-            let q = evaluate_pair(&l, &body(xj, vj, wj), &body(xi, vi, wi), &mut hr, 1e-5);
+            let q = evaluate_pair(&l, &body_r(xj, vj, wj, rj), &body_r(xi, vi, wi, ri), &mut hr, 1e-5);
             let torques = p.torque_i.norm() + p.torque_j.norm() + 1e-30;
             prop_assert!((p.force_i + q.force_i).norm() <= 1e-12 * p.force_i.norm() + 1e-30);
             prop_assert!((q.torque_i - p.torque_j).norm() <= 1e-12 * torques);
             prop_assert!((q.torque_j - p.torque_i).norm() <= 1e-12 * torques);
             prop_assert!((h + hr).norm() <= 1e-12 * h.norm() + 1e-30);
             let total = xi.cross(&p.force_i) + p.torque_i + xj.cross(&p.force_j) + p.torque_j;
-            prop_assert!(total.norm() <= 1e-12 * (p.force_i.norm() * R + 1e-30), "{}", total);
+            prop_assert!(total.norm() <= 1e-12 * (p.force_i.norm() * ri.max(rj) + 1e-30), "{}", total);
             let fn_mag = p.force_i.dot(&n);
             prop_assert!(fn_mag >= -1e-12 * p.force_i.norm());
-            let kt = 8.0 * l.effective_shear_modulus() * (0.5 * R * overlap).sqrt();
+            let kt = 8.0 * l.effective_shear_modulus() * (ri * rj / (ri + rj) * overlap).sqrt();
             prop_assert!(h.dot(&n).abs() <= 1e-9 * h.norm() + 1e-30, "spring off the tangent plane");
-            let a = R - 0.5 * overlap;
-            let v = (vi - vj) - (wi * a + wj * a).cross(&n);
+            let v = (vi - vj) - (wi * ai + wj * aj).cross(&n);
             let vt = v - n * v.dot(&n);
             let ahead = kt * vt.norm() * 0.5e-5;
             prop_assert!(kt * h.norm() <= (0.5 * fn_mag.max(0.0) + ahead) * (1.0 + 1e-9) + 1e-18);

@@ -249,8 +249,13 @@ fn both_sides<L: ContactLaw>(law: &L, a: &Body, b: &Body, h: L::History, dt: f64
 }
 
 fn body(x: Vec3, v: Vec3, w: Vec3) -> Body {
-    let m = 2500.0 * 4.0 / 3.0 * std::f64::consts::PI * R.powi(3);
-    Body::new(x, v, w, R, m)
+    body_r(x, v, w, R)
+}
+
+/// A glass sphere of radius `r`.
+fn body_r(x: Vec3, v: Vec3, w: Vec3, r: f64) -> Body {
+    let m = 2500.0 * 4.0 / 3.0 * std::f64::consts::PI * r.powi(3);
+    Body::new(x, v, w, r, m)
 }
 
 fn v3(scale: f64) -> impl Strategy<Value = Vec3> {
@@ -260,19 +265,21 @@ fn v3(scale: f64) -> impl Strategy<Value = Vec3> {
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(300))]
 
-    /// Newton's third law and angular momentum: the forces are opposite and the total
-    /// torque about the origin, r_i × F_i + τ_i + r_j × F_j + τ_j, vanishes, rolling torques
-    /// included; and the constant torque never does positive work on the relative rolling.
+    /// Newton's third law and angular momentum, for spheres of unequal sizes: the forces are
+    /// opposite and the total torque about the origin, r_i × F_i + τ_i + r_j × F_j + τ_j,
+    /// vanishes, rolling torques included; and the constant torque never does positive work
+    /// on the relative rolling.
     #[test]
     fn rolling_torques_conserve_momentum_and_dissipate(
         dir in v3(1.0), overlap in 1e-7..1e-4f64, vi in v3(0.5), vj in v3(0.5), wi in v3(300.0), wj in v3(300.0),
         mu_r in 0.0..0.5f64, epsd in any::<bool>(), epsd2 in any::<bool>(),
+        ri in 1.0e-3..2.0e-3f64, rj in 1.0e-3..2.0e-3f64,
     ) {
         prop_assume!(dir.norm() > 1e-3);
         let n = dir.normalize();
-        let xi = n * (R - 0.5 * overlap);
-        let xj = -n * (R - 0.5 * overlap);
-        let (a, b) = (body(xi, vi, wi), body(xj, vj, wj));
+        let xi = n * (ri - 0.5 * overlap);
+        let xj = -n * (rj - 0.5 * overlap);
+        let (a, b) = (body_r(xi, vi, wi, ri), body_r(xj, vj, wj, rj));
         let dt = 1e-5;
         let (p, q) = if epsd {
             let law = if epsd2 {
@@ -286,15 +293,15 @@ proptest! {
             let (p, q) = both_sides(&law, &a, &b, vec3(1e-6, -2e-6, 0.5e-6), dt);
             // Power of the rolling torque alone: the total torque minus that of the force.
             let plain = evaluate_pair(&LinearSpringDashpot::table1(), &a, &b, &mut vec3(1e-6, -2e-6, 0.5e-6), dt);
-            let (ri, rj) = (p.torque_i - plain.torque_i, p.torque_j - plain.torque_j);
-            // To rounding: ri and rj are differences of torques of the size of the plain
+            let (tr_i, tr_j) = (p.torque_i - plain.torque_i, p.torque_j - plain.torque_j);
+            // To rounding: tr_i and tr_j are differences of torques of the size of the plain
             // law's, so their rounding error scales with those (with F_n = 0 the rolling
-            // torque is zero and ri, rj are that rounding alone).
-            let noise = ri.norm() + plain.torque_i.norm() + plain.torque_j.norm();
-            prop_assert!(ri.dot(&wi) + rj.dot(&wj) <= 1e-12 * (noise * (wi.norm() + wj.norm()) + 1e-30));
+            // torque is zero and tr_i, tr_j are that rounding alone).
+            let noise = tr_i.norm() + plain.torque_i.norm() + plain.torque_j.norm();
+            prop_assert!(tr_i.dot(&wi) + tr_j.dot(&wj) <= 1e-12 * (noise * (wi.norm() + wj.norm()) + 1e-30));
             // |τ_r| ≤ μ_r R* F_n, to the rounding of F_n recomputed from the force.
-            let bound = mu_r * 0.5 * R * (p.force_i.dot(&n).max(0.0) + 1e-12 * p.force_i.norm());
-            prop_assert!(ri.norm() <= bound * (1.0 + 1e-12) + 1e-12 * noise + 1e-30);
+            let bound = mu_r * ri * rj / (ri + rj) * (p.force_i.dot(&n).max(0.0) + 1e-12 * p.force_i.norm());
+            prop_assert!(tr_i.norm() <= bound * (1.0 + 1e-12) + 1e-12 * noise + 1e-30);
             (p, q)
         };
         // Newton's third law from j's side (evaluate_pair's force_j is −force_i by
@@ -304,7 +311,7 @@ proptest! {
         prop_assert!((q.torque_i - p.torque_j).norm() <= 1e-12 * torques, "{} against {}", q.torque_i, p.torque_j);
         prop_assert!((q.torque_j - p.torque_i).norm() <= 1e-12 * torques, "{} against {}", q.torque_j, p.torque_i);
         let l = xi.cross(&p.force_i) + p.torque_i + xj.cross(&p.force_j) + p.torque_j;
-        let scale = p.force_i.norm() * R + p.torque_i.norm() + p.torque_j.norm() + 1e-30;
+        let scale = p.force_i.norm() * ri.max(rj) + p.torque_i.norm() + p.torque_j.norm() + 1e-30;
         prop_assert!(l.norm() <= 1e-12 * scale, "angular momentum not conserved: {}", l);
     }
 }
