@@ -94,9 +94,18 @@ fn a_contact_law_panic_on_any_thread_reaches_the_caller() {
                 .unwrap();
             sim.run_steps(200).unwrap();
             ARMED.store(true, Ordering::Relaxed);
-            let r = catch_unwind(AssertUnwindSafe(|| sim.run_steps(100)));
+            // A thread panics only once it evaluates a contact, and work stealing decides
+            // which thread takes which chunk: a busy machine could leave one thread idle for
+            // a while, so rounds of 100 steps go on (20 at most) until the panic comes.
+            let mut panicked = false;
+            for _ in 0..20 {
+                if catch_unwind(AssertUnwindSafe(|| sim.run_steps(100))).is_err() {
+                    panicked = true;
+                    break;
+                }
+            }
             ARMED.store(false, Ordering::Relaxed);
-            assert!(r.is_err(), "the law's panic on {on_thread:?} must reach the caller");
+            assert!(panicked, "the law's panic on {on_thread:?} must reach the caller");
             sim.run_steps(50).unwrap();
         }
     });
