@@ -42,8 +42,8 @@ use std::time::Instant;
 
 use drumdem::contact::TangentialUpdate;
 use drumdem::dispersion::{
-    AxialSampler, DriftIncrements, DriftWalk, Sample, Tracked, WindowScatter, confined_msd, drift_increments,
-    drift_sense, fit_confined, fit_drift_walk, fit_line, window_scatter, write_csv,
+    AxialSampler, DriftIncrements, DriftWalk, FitError, Sample, Tracked, confined_fit_error, confined_msd,
+    drift_increments, drift_sense, fit_confined, fit_drift_walk, fit_line, window_scatter, write_csv,
 };
 use drumdem::prelude::*;
 use drumdem::{Ends, Geometry, Observer};
@@ -399,11 +399,6 @@ fn corrected_half_slope(series: &[Sample], lo: f64, hi: f64) -> Option<f64> {
     fit_line(series.iter().map(|s| (s.t, s.corrected)), lo - 0.005, hi + 0.005).map(|f| 0.5 * f.slope)
 }
 
-/// The windows' count, mean, sd and se, in m²/s.
-fn windows_text(w: &WindowScatter) -> String {
-    format!("{} windows of {:.0} s: mean {:.3e} m²/s, sd {:.1e}, se {:.1e}", w.windows, w.window, w.mean, w.sd, w.se)
-}
-
 /// The capped pulse's confined-diffusion fit. A centre reflects a radius from each plate, so
 /// the centres diffuse in [r̄, L − r̄] (r̄ the pulse's mean radius): the pulse and the length
 /// in the fit are shifted and shortened by it. With the plates at 0 and L the fit comes out
@@ -438,18 +433,10 @@ impl<'a> CappedFit<'a> {
         fit_confined(&p, a, b, l, 1e-9, 1e-3)
     }
 
-    /// D_ax of each window `lo..=hi`: `d` scaled by the pulse's measured MSD slope over the
-    /// slope of the confined solution with `d` there (what D would make the solution's slope
-    /// match, to first order), for the run's own error.
-    fn windows(&self, d: f64, t_end: f64) -> Option<WindowScatter> {
+    /// The fit's own error from the run's windows ([`confined_fit_error`]).
+    fn error(&self) -> Option<FitError> {
         let (a, b, l) = self.geometry;
-        window_scatter(t_end, ERROR_WINDOW, |lo, hi| {
-            let inside = || self.points.iter().copied().filter(|q| q.0 >= lo - 0.005 && q.0 <= hi + 0.005);
-            let measured = fit_line(inside(), lo - 0.005, hi + 0.005)?.slope;
-            let model =
-                fit_line(inside().map(|(t, _)| (t, confined_msd(d, t, a, b, l))), lo - 0.005, hi + 0.005)?.slope;
-            (model > 0.0).then(|| d * measured / model)
-        })
+        confined_fit_error(&self.points, self.d?, a, b, l, ERROR_WINDOW)
     }
 
     /// Half the slope of the confined solution with `d` over 0–`w` s, over `d`: what the
@@ -463,56 +450,75 @@ impl<'a> CappedFit<'a> {
 
 /// Each run's own error of D_ax from its consecutive windows, and the capped run against the
 /// periodic seeds' mean by the whole-curve fits with those errors (the seeds' sd, from three
-/// values, is itself uncertain by about ±50 %, and the capped run has no seeds of its own).
-fn own_errors(
-    capped: Option<&CappedFit<'_>>,
-    capped_windows: Option<&WindowScatter>,
-    periodic: &[Outcome],
-    periodic_windows: &[Option<WindowScatter>],
-    whole_curve: &[f64],
-) -> String {
+/// values, is itself uncertain by about ±50 %; one run's error from n windows by about
+/// 1/√(2(n − 1))).
+fn own_errors(capped: Option<&CappedFit<'_>>, periodic: &[Outcome]) -> String {
     let mut parts = Vec::new();
-    if let (Some(f), Some(w)) = (capped, capped_windows) {
+    let capped_error = capped.and_then(CappedFit::error);
+    if let (Some(f), Some(e)) = (capped, &capped_error) {
         parts.push(format!(
-            "{} {} (each window's D: the confined solution's slope with the fitted D scaled to the measured one)",
-            f.run.label,
-            windows_text(w)
+            "{} confined fit: se {:.1e} m²/s from {} windows of {:.0} s (their half-slopes stray from the fitted solution's by {:.1e} m²/s rms)",
+            f.run.label, e.se, e.windows, e.window, e.rms_residual
         ));
     }
-    for (p, w) in periodic.iter().zip(periodic_windows) {
-        if let Some(w) = w {
-            parts.push(format!("{} {} (half the slope of the corrected variance)", p.label, windows_text(w)));
+    // Per seed: origin 0's whole-curve fit and its error from the windows, scaled from the
+    // windows' span to the fit's (a line's slope error goes as 1/√length).
+    let mut seeds = Vec::new();
+    let mut missing = Vec::new();
+    for p in periodic {
+        let m = measured(p);
+        let whole = fit_line(p.series.iter().map(|s| (s.t, s.corrected)), 0.0, m + 0.005).map(|f| 0.5 * f.slope);
+        let w = window_scatter(m, ERROR_WINDOW, |lo, hi| corrected_half_slope(&p.series, lo, hi));
+        match (whole, w) {
+            (Some(d), Some(w)) => {
+                let se = w.se * (w.windows as f64 * w.window / m).sqrt();
+                parts.push(format!(
+                    "{} whole-curve fit: se {se:.1e} m²/s from {} windows of {:.0} s (their D: mean {:.3e}, sd {:.1e} m²/s)",
+                    p.label, w.windows, w.window, w.mean, w.sd
+                ));
+                seeds.push((d, se));
+            }
+            _ => missing.push(p.label.clone()),
         }
     }
     if parts.is_empty() {
         return String::new();
     }
-    let mut r = format!(
-        "own errors of D_ax from consecutive windows (se = sd / √windows: the error of one run's fit over its whole length when the windows are independent): {}\n",
-        parts.join("; ")
-    );
-    // The whole-curve comparison, where every periodic seed has its windows.
-    let ses: Vec<f64> = periodic_windows.iter().flatten().map(|w| w.se).collect();
+    let mut r = format!("own errors of D_ax from consecutive windows: {}\n", parts.join("; "));
     let capped_d = capped.and_then(|f| f.d);
-    if let (Some(c), Some(cw)) = (capped_d, capped_windows)
-        && ses.len() == whole_curve.len()
-        && ses.len() >= 2
-    {
-        let n = ses.len() as f64;
-        let mean = whole_curve.iter().sum::<f64>() / n;
-        let mean_se = ses.iter().map(|s| s * s).sum::<f64>().sqrt() / n;
-        let sd = (whole_curve.iter().map(|d| (d - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
-        let combined = (cw.se * cw.se + mean_se * mean_se).sqrt();
-        r.push_str(&format!(
-            "capped against the periodic seeds (whole-curve fits, errors from the windows): capped {c:.3e} m²/s (± {:.1e}), periodic mean {mean:.3e} m²/s (± {mean_se:.1e}; the seeds' sd / √{} gives {:.1e}); difference {:+.2e} ± {combined:.1e} m²/s, {:.1} standard errors\n",
-            cw.se,
-            ses.len(),
-            sd / n.sqrt(),
-            c - mean,
-            (c - mean).abs() / combined.max(f64::MIN_POSITIVE),
-        ));
+    match (capped_d, &capped_error) {
+        (Some(c), Some(ce)) if missing.is_empty() && seeds.len() >= 2 => {
+            let n = seeds.len() as f64;
+            let mean = seeds.iter().map(|s| s.0).sum::<f64>() / n;
+            let mean_se = seeds.iter().map(|s| s.1 * s.1).sum::<f64>().sqrt() / n;
+            let sd = (seeds.iter().map(|s| (s.0 - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
+            let combined = (ce.se * ce.se + mean_se * mean_se).sqrt();
+            r.push_str(&format!(
+                "capped against the periodic seeds (whole-curve fits, errors from the windows): capped {c:.3e} m²/s (± {:.1e}), periodic mean {mean:.3e} m²/s (± {mean_se:.1e}; the seeds' sd / √{} gives {:.1e}); difference {:+.2e} ± {combined:.1e} m²/s, {:.1} standard errors\n",
+                ce.se,
+                seeds.len(),
+                sd / n.sqrt(),
+                c - mean,
+                (c - mean).abs() / combined.max(f64::MIN_POSITIVE),
+            ));
+        }
+        _ => r.push_str(&format!(
+            "capped against the periodic seeds by their own errors: not compared ({})\n",
+            if !missing.is_empty() {
+                format!("fewer than three {ERROR_WINDOW:.0} s windows or no fit: {}", missing.join(", "))
+            } else if capped_error.is_none() {
+                "no capped fit with an error".to_string()
+            } else {
+                "fewer than two periodic seeds".to_string()
+            }
+        )),
     }
     r
+}
+
+/// The measurement a run has reached, s: its last sample's time.
+fn measured(x: &Outcome) -> f64 {
+    x.series.last().map_or(0.0, |s| s.t)
 }
 
 fn main() {
@@ -620,7 +626,6 @@ fn run_main() -> Result<(), Box<dyn std::error::Error>> {
         TangentialUpdate::Explicit => "explicit (first order)",
         _ => "midpoint (second order)",
     };
-    let measured = |x: &Outcome| x.series.last().map_or(0.0, |s| s.t);
     // Each run's measured length against the requested one: until every run has it, the
     // report is interim and says so on its second line.
     let runs: Vec<&Outcome> = capped.iter().chain(periodic.iter()).collect();
@@ -660,12 +665,6 @@ fn run_main() -> Result<(), Box<dyn std::error::Error>> {
     // The capped pulse's MSD and its confined-diffusion fit, for the report and Fig. 4.
     let length = Drum::<Capped>::table1().length;
     let capped_fit = capped.as_ref().map(|c| CappedFit::new(c, length));
-    // Each run's own error of D_ax from its consecutive windows.
-    let capped_windows = capped_fit.as_ref().and_then(|f| f.d.and_then(|d| f.windows(d, measured(f.run))));
-    let periodic_windows: Vec<Option<WindowScatter>> = periodic
-        .iter()
-        .map(|p| window_scatter(measured(p), ERROR_WINDOW, |lo, hi| corrected_half_slope(&p.series, lo, hi)))
-        .collect();
     if let Some(f) = &capped_fit {
         let c = f.run;
         let m = measured(c);
@@ -773,13 +772,7 @@ fn run_main() -> Result<(), Box<dyn std::error::Error>> {
             )),
         ));
     }
-    report.push_str(&own_errors(
-        capped_fit.as_ref(),
-        capped_windows.as_ref(),
-        &periodic,
-        &periodic_windows,
-        &whole_curve,
-    ));
+    report.push_str(&own_errors(capped_fit.as_ref(), &periodic));
     // The inflation is MSD over the periodic seeds' corrected variance: their D_ax.
     let d_ax = (!corrected.is_empty()).then(|| corrected.iter().sum::<f64>() / corrected.len() as f64).or(capped_d);
     report.push_str(&drift_report(&periodic, d_ax, &o.dir)?);

@@ -23,8 +23,9 @@
 //!   windows ([`drift_increments`]), a fast-plus-correlated walk fitted to it
 //!   ([`fit_drift_walk`]: the bed's effective diffusion coefficient and its velocity
 //!   autocorrelation time), and how often the drift changes sense ([`drift_sense`]).
-//! * a run's own error from its consecutive windows ([`window_scatter`]): one run has one
-//!   trajectory, and windows much longer than its correlation time are independent samples.
+//! * a run's own error from its consecutive windows ([`window_scatter`], and
+//!   [`confined_fit_error`] for the confined fit): one run has one trajectory, and windows
+//!   much longer than its correlation time are independent samples.
 //!
 //! ```
 //! use drumdem::dispersion::{Sample, drift_increments, drift_sense, fit_drift_walk};
@@ -723,7 +724,10 @@ pub struct WindowScatter {
 /// window (a random walk about the line), the least-squares slope of a window of length `w`
 /// has variance 1.2 q / w and that of the whole run 1.2 q / T (q the noise's growth rate
 /// of variance), so `se` is then also the standard error of the least-squares slope over the
-/// whole run, `T = windows · w` (checked by Monte Carlo in `tests/dispersion.rs`).
+/// whole run, `T = windows · w` (checked by Monte Carlo in `tests/dispersion.rs`), in
+/// expectation: one run's `se` from n windows is itself uncertain by about 1/√(2(n − 1)),
+/// 24 % for ten windows (compare a difference against a t distribution with n − 1 degrees of
+/// freedom). A window may end up to 1e-9 · `t_end` past `t_end` (rounding of sample times).
 ///
 /// `None` with fewer than three windows or more than a million, a `w` or `t_end` that is
 /// not finite and positive, or a window whose `value` is `None` or not finite.
@@ -759,6 +763,107 @@ pub fn window_scatter(t_end: f64, w: f64, mut value: impl FnMut(f64, f64) -> Opt
     let mean = v.iter().sum::<f64>() / nf;
     let sd = (v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (nf - 1.0)).sqrt();
     Some(WindowScatter { windows: n, window: w, mean, sd, se: sd / nf.sqrt() })
+}
+
+/// The standard error of a whole-run fit, estimated from the run's own windows
+/// ([`confined_fit_error`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
+pub struct FitError {
+    /// Number of whole windows whose residuals gave the noise.
+    pub windows: usize,
+    /// Window length, s.
+    pub window: f64,
+    /// Standard error of the fitted D, m²/s.
+    pub se: f64,
+    /// Root mean square over the windows of the measured half-slope minus the fitted
+    /// solution's, m²/s: how far single windows stray from the fit.
+    pub rms_residual: f64,
+}
+
+/// The error of the confined-diffusion fit `d` ([`fit_confined`] of `points` (t, MSD) with
+/// the same `a`, `b`, `l`), from the run's own windows of length `w` (s).
+///
+/// One run's MSD is the solution plus noise that accumulates along the run (a random walk
+/// about the curve, of a strength that may change with time). In each whole window the
+/// noise's strength q_k follows from the window's residual slope r_k (measured minus the
+/// solution's): a least-squares slope over w has variance 1.2 q / w, so q_k = w r_k² / 1.2.
+/// The fit, linearised, is δd = Σ_i g_i δy_i with g_i = f_D(t_i) / Σ f_D² (f_D = ∂ MSD / ∂D,
+/// a central difference), and a random walk's δy_i = ∫_0^{t_i} ξ, so
+/// Var d = Σ_i q(t_i) (t_i − t_{i−1}) G_i², G_i = Σ_{j ≥ i} g_j; the factor n / (n − 1)
+/// makes up for residuals taken from the fit itself. Points past the last whole window take
+/// its q. Over 400 synthetic runs of 240 s in 30 s windows (`tests/dispersion.rs`) the fits
+/// scatter 0.96 times this se (root mean square over the runs) with noise of steady
+/// strength and 0.94 times with noise growing in proportion to t; an equal-weight mean of
+/// the windows' D would claim 1.35 and 1.95 times the fits' scatter. One run's se from n
+/// windows is uncertain by roughly 1/√(2(n − 1)).
+///
+/// `None` with fewer than three whole windows, a `d` or `w` that is not finite and positive,
+/// points not sorted by time or starting before 0, a pulse [`confined_msd`] refuses, or a
+/// solution that does not grow with D.
+///
+/// ```
+/// use drumdem::dispersion::{confined_fit_error, confined_msd, fit_confined};
+/// let (a, b, l) = (0.0245, 0.1245, 0.149);
+/// let p: Vec<(f64, f64)> = (0..=120).map(|k| k as f64).map(|t| (t, confined_msd(1.8e-6, t, a, b, l))).collect();
+/// let d = fit_confined(&p, a, b, l, 1e-7, 1e-4).expect("a fit");
+/// let e = confined_fit_error(&p, d, a, b, l, 30.0).expect("four windows");
+/// assert_eq!(e.windows, 4);
+/// assert!(e.se < 1e-3 * d, "noiseless points: {e:?}");
+/// ```
+pub fn confined_fit_error(points: &[(f64, f64)], d: f64, a: f64, b: f64, l: f64, w: f64) -> Option<FitError> {
+    if !(d.is_finite() && d > 0.0 && w.is_finite() && w > 0.0) {
+        return None;
+    }
+    let first = points.first()?.0;
+    // (NaN times fail these too.)
+    if first.is_nan() || first < 0.0 || points.windows(2).any(|p| p[1].0.is_nan() || p[1].0 < p[0].0) {
+        return None;
+    }
+    let t_end = points.last()?.0;
+    let h = 1e-3 * d;
+    let model: Vec<f64> = points.iter().map(|&(t, _)| confined_msd(d, t, a, b, l)).collect();
+    let sens: Vec<f64> = points
+        .iter()
+        .map(|&(t, _)| (confined_msd(d + h, t, a, b, l) - confined_msd(d - h, t, a, b, l)) / (2.0 * h))
+        .collect();
+    if model.iter().chain(&sens).any(|x| !x.is_finite()) {
+        return None;
+    }
+    let norm = sens.iter().map(|f| f * f).sum::<f64>();
+    if norm.is_nan() || norm <= 0.0 {
+        return None;
+    }
+    // Each whole window's noise strength from its residual slope.
+    let mut q = Vec::new();
+    window_scatter(t_end, w, |lo, hi| {
+        let tol = 1e-9 * hi;
+        let inside = |t: f64| t >= lo - tol && t <= hi + tol;
+        let measured = fit_line(points.iter().copied(), lo - tol, hi + tol)?.slope;
+        let solution =
+            fit_line(points.iter().zip(&model).map(|(p, &m)| (p.0, m)).filter(|p| inside(p.0)), lo - tol, hi + tol)?
+                .slope;
+        let r = measured - solution;
+        q.push(w * r * r / 1.2);
+        Some(0.5 * r)
+    })
+    .map(|residuals| {
+        let n = q.len();
+        // Σ_i q(t_i) Δt_i G_i², G_i the tail sums of g_i = f_D(t_i) / Σ f_D², from the end.
+        let mut var = 0.0;
+        let mut tail = 0.0;
+        for i in (0..points.len()).rev() {
+            tail += sens[i] / norm;
+            let t = points[i].0;
+            let prev = if i == 0 { 0.0 } else { points[i - 1].0 };
+            // The window holding the interval's middle (the last one for points past it).
+            let k = (0.5 * (t + prev) / w).floor().clamp(0.0, (n - 1) as f64) as usize;
+            var += q[k] * (t - prev) * tail * tail;
+        }
+        let nf = n as f64;
+        let rms_residual = (residuals.mean * residuals.mean + residuals.sd * residuals.sd * (nf - 1.0) / nf).sqrt();
+        FitError { windows: n, window: w, se: (var * nf / (nf - 1.0)).sqrt(), rms_residual }
+    })
 }
 
 /// Writes a series as CSV: `t_s,mean_dz_m,msd_m2,corrected_var_m2`, atomically

@@ -382,7 +382,7 @@ fn the_confined_msd_is_free_diffusion_before_the_walls_are_felt() {
 mod window_scatter {
     //! A run's own error from its consecutive windows, against the scatter of replicas.
 
-    use drumdem::dispersion::{fit_line, window_scatter};
+    use drumdem::dispersion::{confined_fit_error, confined_msd, fit_confined, fit_line, window_scatter};
     use rand::SeedableRng;
     use rand_chacha::ChaCha8Rng;
     use rand_distr::{Distribution, Normal};
@@ -436,6 +436,90 @@ mod window_scatter {
         // The windows' mean is unbiased: within three standard errors of the replicas' mean.
         assert!((means - d).abs() < 3.0 * se2.sqrt() / n.sqrt(), "mean {means:.4e}");
         assert!((m - d).abs() < 3.0 * sd / n.sqrt(), "whole-run mean {m:.4e}");
+    }
+
+    #[test]
+    fn the_windows_statistics_are_the_sample_mean_sd_and_se() {
+        // Values 1, 2, 3, 4 in four windows: mean 2.5, sd √(5/3) (n − 1 in the denominator),
+        // se sd / 2.
+        let s = window_scatter(4.0, 1.0, |lo, _| Some(lo + 1.0)).unwrap();
+        assert_eq!((s.windows, s.window, s.mean), (4, 1.0, 2.5));
+        assert!((s.sd - (5.0f64 / 3.0).sqrt()).abs() < 1e-15, "sd {}", s.sd);
+        assert!((s.se - (5.0f64 / 3.0).sqrt() / 2.0).abs() < 1e-15, "se {}", s.se);
+    }
+
+    /// The capped pulse of the reproduction: centres between walls a radius in, the pulse
+    /// the central 0.1 m of the 0.152 m drum, both shifted by that radius.
+    const PULSE: (f64, f64, f64) = (0.026 - 1.5e-3, 0.126 - 1.5e-3, 0.152 - 3e-3);
+
+    /// Replicas of a 240 s confined-pulse MSD (D = 1.8e-6, sampled every second) plus a
+    /// random walk whose variance grows at `q(t)` per second: the whole-run confined fits'
+    /// scatter over the rms of their estimated se.
+    fn confined_replicas(q: impl Fn(f64) -> f64, reps: u64) -> f64 {
+        let (d, (a, b, l)) = (1.8e-6, PULSE);
+        let (mut fits, mut se2) = (Vec::new(), 0.0);
+        for seed in 0..reps {
+            let mut rng = ChaCha8Rng::seed_from_u64(1000 + seed);
+            let unit = Normal::new(0.0, 1.0).unwrap();
+            let mut noise = 0.0;
+            let p: Vec<(f64, f64)> = (0..=240)
+                .map(|k| {
+                    let t = k as f64;
+                    let y = confined_msd(d, t, a, b, l) + noise;
+                    noise += q(t).sqrt() * unit.sample(&mut rng);
+                    (t, y)
+                })
+                .collect();
+            let fit = fit_confined(&p, a, b, l, 1e-7, 1e-4).expect("a fit");
+            let e = confined_fit_error(&p, fit, a, b, l, 30.0).expect("eight windows");
+            assert_eq!(e.windows, 8);
+            fits.push(fit);
+            se2 += e.se * e.se / reps as f64;
+        }
+        let n = reps as f64;
+        let m = fits.iter().sum::<f64>() / n;
+        let sd = (fits.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
+        println!("fits: mean {m:.4e}, sd {sd:.3e}; rms se {:.3e}", se2.sqrt());
+        // The fit is unbiased at this noise: its mean within three standard errors of D.
+        assert!((m - d).abs() < 3.0 * sd / n.sqrt(), "fit mean {m:.4e}");
+        sd / se2.sqrt()
+    }
+
+    #[test]
+    fn the_confined_fit_error_is_the_scatter_of_whole_run_fits() {
+        // confined_fit_error's docs quote these ratios: 400 replicas, noise of steady
+        // strength and noise growing in proportion to t (the same on average over the run).
+        // Sampling alone moves the ratio by about 4 %; 12 % allowed. An equal-weight mean of
+        // the windows' D (se = sd / √windows) gave 0.74 and 0.51 here: the fit leans on the
+        // early windows, where the solution is most sensitive to D, and the late ones scatter.
+        let reps = 400;
+        for (what, steady) in [("steady", true), ("growing", false)] {
+            let ratio = if steady {
+                confined_replicas(|_| 2e-12, reps)
+            } else {
+                confined_replicas(|t| 2e-12 * t / 120.0, reps)
+            };
+            println!("{what} noise: whole fits' sd / rms se = {ratio:.3}");
+            assert!((ratio - 1.0).abs() < 0.12, "{what}: ratio {ratio:.3}");
+        }
+    }
+
+    #[test]
+    fn the_confined_fit_error_refuses_bad_input() {
+        let (a, b, l) = PULSE;
+        let p: Vec<(f64, f64)> = (0..=100).map(|k| (k as f64, confined_msd(1.8e-6, k as f64, a, b, l))).collect();
+        let e = confined_fit_error(&p, 1.8e-6, a, b, l, 30.0).expect("three windows");
+        assert_eq!(e.windows, 3);
+        assert!(e.se < 1e-12 && e.rms_residual < 1e-12, "exact points: {e:?}");
+        assert!(confined_fit_error(&p[..80], 1.8e-6, a, b, l, 30.0).is_none(), "two windows");
+        for d in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+            assert!(confined_fit_error(&p, d, a, b, l, 30.0).is_none(), "d {d}");
+        }
+        assert!(confined_fit_error(&p, 1.8e-6, b, a, l, 30.0).is_none(), "a pulse inside out");
+        let mut unsorted = p.clone();
+        unsorted.swap(3, 4);
+        assert!(confined_fit_error(&unsorted, 1.8e-6, a, b, l, 30.0).is_none());
+        assert!(confined_fit_error(&[], 1.8e-6, a, b, l, 30.0).is_none());
     }
 
     #[test]
