@@ -791,16 +791,23 @@ pub struct FitError {
 /// The fit, linearised, is δd = Σ_i g_i δy_i with g_i = f_D(t_i) / Σ f_D² (f_D = ∂ MSD / ∂D,
 /// a central difference), and a random walk's δy_i = ∫_0^{t_i} ξ, so
 /// Var d = Σ_i q(t_i) (t_i − t_{i−1}) G_i², G_i = Σ_{j ≥ i} g_j; the factor n / (n − 1)
-/// makes up for residuals taken from the fit itself. Points past the last whole window take
-/// its q. Over 400 synthetic runs of 240 s in 30 s windows (`tests/dispersion.rs`) the fits
+/// makes up, roughly, for residuals taken from the fit itself. Points past the last whole
+/// window take its q. Over 400 synthetic runs of 240 s in 30 s windows (`tests/dispersion.rs`) the fits
 /// scatter 0.96 times this se (root mean square over the runs) with noise of steady
 /// strength and 0.94 times with noise growing in proportion to t; an equal-weight mean of
-/// the windows' D would claim 1.35 and 1.95 times the fits' scatter. One run's se from n
-/// windows is uncertain by roughly 1/√(2(n − 1)).
+/// the windows' D would claim 1.35 and 1.95 times the fits' scatter.
+///
+/// Limits: the fit leans on a few early windows, so one run's se has only about five
+/// degrees of freedom (uncertain by some 30–35 %; judge a difference against a t
+/// distribution with about 5). A systematic misfit of the model (a start-up transient, a D
+/// that varies along the axis, the walls' position) shows up in the residuals and inflates
+/// q, while its bias of D itself is in no se: compare fits over parts of the run for that.
+/// Between the walls the real fluctuation is bounded rather than a growing walk, so late
+/// windows may overstate it.
 ///
 /// `None` with fewer than three whole windows, a `d` or `w` that is not finite and positive,
 /// points not sorted by time or starting before 0, a pulse [`confined_msd`] refuses, or a
-/// solution that does not grow with D.
+/// solution insensitive to D (every ∂ MSD / ∂D zero).
 ///
 /// ```
 /// use drumdem::dispersion::{confined_fit_error, confined_msd, fit_confined};
@@ -848,7 +855,7 @@ pub fn confined_fit_error(points: &[(f64, f64)], d: f64, a: f64, b: f64, l: f64,
         Some(0.5 * r)
     })
     .map(|residuals| {
-        let n = q.len();
+        let n = residuals.windows;
         // Σ_i q(t_i) Δt_i G_i², G_i the tail sums of g_i = f_D(t_i) / Σ f_D², from the end.
         let mut var = 0.0;
         let mut tail = 0.0;

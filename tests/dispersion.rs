@@ -505,6 +505,36 @@ mod window_scatter {
     }
 
     #[test]
+    fn the_confined_fit_error_follows_its_formula() {
+        // The solution plus a continuous ramp of known slope ρ_k in each of three 30 s
+        // windows, fitted with the true D: the residual slopes are the ρ_k, so
+        // q_k = 30 ρ_k² / 1.2 and Var D = 3/2 Σ_i q_k(i) Δt_i G_i² (G_i the tail sums of
+        // f_D / Σ f_D², f_D by the same central difference), evaluated here on its own.
+        let (d, (a, b, l)) = (1.8e-6, PULSE);
+        let rho = [2e-8, -5e-8, 1e-7];
+        let ramp = |t: f64| (0..3).map(|k| rho[k] * (t - 30.0 * k as f64).clamp(0.0, 30.0)).sum::<f64>();
+        let p: Vec<(f64, f64)> =
+            (0..=90).map(|k| k as f64).map(|t| (t, confined_msd(d, t, a, b, l) + ramp(t))).collect();
+        let e = confined_fit_error(&p, d, a, b, l, 30.0).expect("three windows");
+        let h = 1e-3 * d;
+        let f_d: Vec<f64> = p
+            .iter()
+            .map(|&(t, _)| (confined_msd(d + h, t, a, b, l) - confined_msd(d - h, t, a, b, l)) / (2.0 * h))
+            .collect();
+        let norm: f64 = f_d.iter().map(|f| f * f).sum();
+        let mut var = 0.0;
+        for i in 1..p.len() {
+            let g_tail: f64 = f_d[i..].iter().sum::<f64>() / norm;
+            let q = 30.0 * rho[(i - 1) / 30].powi(2) / 1.2;
+            var += q * (p[i].0 - p[i - 1].0) * g_tail * g_tail;
+        }
+        let se = (1.5 * var).sqrt();
+        assert!((e.se / se - 1.0).abs() < 1e-9, "se {:e} against {se:e}", e.se);
+        let rms = (rho.iter().map(|r| (0.5 * r).powi(2)).sum::<f64>() / 3.0).sqrt();
+        assert!((e.rms_residual / rms - 1.0).abs() < 1e-6, "rms residual {:e} against {rms:e}", e.rms_residual);
+    }
+
+    #[test]
     fn the_confined_fit_error_refuses_bad_input() {
         let (a, b, l) = PULSE;
         let p: Vec<(f64, f64)> = (0..=100).map(|k| (k as f64, confined_msd(1.8e-6, k as f64, a, b, l))).collect();
