@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The reproduction campaign of Third et al. (2010) at the paper's length: the capped run and
-# periodic seeds 1, 2 and 3, each 10 s of warm-up + 300 s of measurement, one thread each,
-# niced, in the background, resuming from runs/third2010/<ends>/<ends>_seed<k>/run.ckpt.
+# periodic seeds 1, 2 and 3, each 10 s of warm-up + 300 s of measurement, one thread each
+# (the last unfinished one: every core), niced, in the background, resuming from runs/third2010/<ends>/<ends>_seed<k>/run.ckpt.
 #
 #   scripts/campaign.sh start     build the binary (CAMPAIGN_COMMIT below), start (or resume)
 #                                 every run not running
@@ -113,9 +113,28 @@ cost() { # label log
         }' "$2"
 }
 
-args() { # ends seed
+args() { # ends seed threads
     echo --warm $WARM --measure $MEASURE --origin-every $ORIGINS --only "$1" --seeds "$2" \
-        --threads 1 --quiet --log --dir "$ROOT/$1"
+        --threads "$3" --quiet --log --dir "$ROOT/$1"
+}
+
+# Simulated time of a run's checkpoint, s (framing in src/checkpoint.rs: 20 bytes, then the
+# scene fingerprint with its u64 length, the step u64 and the time f64), or "none".
+ckpt_time() { # ends seed
+    local ck
+    ck="$ROOT/$1/$(label "$1" "$2")/run.ckpt"
+    python3 -c "import struct,sys; b=open(sys.argv[1],'rb').read(4096); n=struct.unpack_from('<Q',b,20)[0]; print('%.2f' % struct.unpack_from('<d',b,28+n+8)[0])" "$ck" 2>/dev/null || echo none
+}
+# Runs whose checkpoint has not reached warm-up + measurement.
+unfinished() {
+    local n=0 r t
+    for r in $RUNS; do
+        t=$(ckpt_time "${r%:*}" "${r#*:}")
+        if [[ $t == none ]] || python3 -c "import sys; sys.exit(0 if float(sys.argv[1]) < float(sys.argv[2]) - 1e-6 else 1)" "$t" "$((WARM + MEASURE))"; then
+            n=$((n + 1))
+        fi
+    done
+    echo $n
 }
 
 case "${1:-status}" in
@@ -124,13 +143,23 @@ build)
     ;;
 start)
     build
+    # One thread per run while several are unfinished; the last one alone takes every core
+    # (its bits do not depend on the thread count). A run started with one thread keeps it:
+    # `stop` and `start` again give it the cores once the others are done.
+    threads=1
+    if [[ $(unfinished) -le 1 ]]; then threads=$(nproc); fi
     for r in $RUNS; do
         e=${r%:*} s=${r#*:} pf=$(pidfile "$e" "$s")
         if alive "$pf"; then echo "$(label "$e" "$s"): running (pid $(cat "$pf"))"; continue; fi
+        t=$(ckpt_time "$e" "$s")
+        if [[ $t != none ]] && python3 -c "import sys; sys.exit(0 if float(sys.argv[1]) >= float(sys.argv[2]) - 1e-6 else 1)" "$t" "$((WARM + MEASURE))"; then
+            echo "$(label "$e" "$s"): complete (t = $t s), not restarted"
+            continue
+        fi
         log="$ROOT/$(label "$e" "$s").log"
-        echo "# $(date -u +%FT%TZ) start, binary built at commit $(git -C "$SRC" describe --always --dirty) (campaign scheme; tree at $(git describe --always --dirty)): $BIN $(args "$e" "$s")" >>"$log"
+        echo "# $(date -u +%FT%TZ) start, binary built at commit $(git -C "$SRC" describe --always --dirty) (campaign scheme; tree at $(git describe --always --dirty)): $BIN $(args "$e" "$s" "$threads")" >>"$log"
         # shellcheck disable=SC2046
-        nohup nice -n 19 "$BIN" $(args "$e" "$s") >>"$log" 2>&1 </dev/null &
+        nohup nice -n 19 "$BIN" $(args "$e" "$s" "$threads") >>"$log" 2>&1 </dev/null &
         echo $! >"$pf.tmp" && mv -f "$pf.tmp" "$pf"
         echo "$(label "$e" "$s"): started (pid $!), log $log"
     done
@@ -144,9 +173,7 @@ status)
             state="$state, log replaced in the tree (stop recovers it)"
         fi
         ck="$ROOT/$e/$l/run.ckpt"
-        # Simulated time from the checkpoint's header (framing in src/checkpoint.rs: 20 bytes,
-        # then the scene fingerprint with its u64 length, the step u64 and the time f64).
-        t=$(python3 -c "import struct,sys; b=open(sys.argv[1],'rb').read(4096); n=struct.unpack_from('<Q',b,20)[0]; print('%.2f' % struct.unpack_from('<d',b,28+n+8)[0])" "$ck" 2>/dev/null || echo none)
+        t=$(ckpt_time "$e" "$s")
         echo "$l: $state; checkpoint at t = $t s of $((WARM + MEASURE)) s, saved $(date -u -r "$ck" +%FT%TZ 2>/dev/null || echo never)"
         if [[ -f $ROOT/$l.log ]]; then cost "$l" "$ROOT/$l.log"; fi
     done
