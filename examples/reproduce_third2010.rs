@@ -467,7 +467,7 @@ fn own_errors(capped: Option<&CappedFit<'_>>, periodic: &[Outcome]) -> String {
     let mut missing = Vec::new();
     for p in periodic {
         let m = measured(p);
-        let whole = fit_line(p.series.iter().map(|s| (s.t, s.corrected)), 0.0, m + 0.005).map(|f| 0.5 * f.slope);
+        let whole = corrected_half_slope(&p.series, 0.0, m);
         let w = window_scatter(m, ERROR_WINDOW, |lo, hi| corrected_half_slope(&p.series, lo, hi));
         match (whole, w) {
             (Some(d), Some(w)) => {
@@ -489,9 +489,8 @@ fn own_errors(capped: Option<&CappedFit<'_>>, periodic: &[Outcome]) -> String {
     match (capped_d, &capped_error) {
         (Some(c), Some(ce)) if missing.is_empty() && seeds.len() >= 2 => {
             let n = seeds.len() as f64;
-            let mean = seeds.iter().map(|s| s.0).sum::<f64>() / n;
+            let (mean, sd) = mean_sd(&seeds.iter().map(|s| s.0).collect::<Vec<_>>());
             let mean_se = seeds.iter().map(|s| s.1 * s.1).sum::<f64>().sqrt() / n;
-            let sd = (seeds.iter().map(|s| (s.0 - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
             let combined = (ce.se * ce.se + mean_se * mean_se).sqrt();
             r.push_str(&format!(
                 "capped against the periodic seeds (whole-curve fits, errors from the windows): capped {c:.3e} m²/s (± {:.1e}), periodic mean {mean:.3e} m²/s (± {mean_se:.1e}; the seeds' sd / √{} gives {:.1e}); difference {:+.2e} ± {combined:.1e} m²/s, {:.1} standard errors\n",
@@ -514,6 +513,13 @@ fn own_errors(capped: Option<&CappedFit<'_>>, periodic: &[Outcome]) -> String {
         )),
     }
     r
+}
+
+/// Mean and sample standard deviation (n − 1) of at least two values.
+fn mean_sd(x: &[f64]) -> (f64, f64) {
+    let n = x.len() as f64;
+    let mean = x.iter().sum::<f64>() / n;
+    (mean, (x.iter().map(|d| (d - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt())
 }
 
 /// The measurement a run has reached, s: its last sample's time.
@@ -758,9 +764,7 @@ fn run_main() -> Result<(), Box<dyn std::error::Error>> {
         if values.len() < 2 {
             continue;
         }
-        let n = values.len() as f64;
-        let mean = values.iter().sum::<f64>() / n;
-        let sd = (values.iter().map(|d| (d - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
+        let (mean, sd) = mean_sd(values);
         report.push_str(&format!(
             "periodic seeds, corrected D_ax ({what}): mean {mean:.3e} m²/s, spread (sd) {sd:.1e} over {} seeds{}\n",
             values.len(),

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The reproduction campaign of Third et al. (2010) at the paper's length: the capped run and
 # periodic seeds 1, 2 and 3, each 10 s of warm-up + 300 s of measurement, one thread each
-# (the last unfinished one: every core), niced, in the background, resuming from runs/third2010/<ends>/<ends>_seed<k>/run.ckpt.
+# (the last unfinished one: every core), niced, in the background, resuming from
+# runs/third2010/<ends>/<ends>_seed<k>/run.ckpt.
 #
 #   scripts/campaign.sh start     build the binary (CAMPAIGN_COMMIT below), start (or resume)
 #                                 every run not running
@@ -125,15 +126,16 @@ ckpt_time() { # ends seed
     ck="$ROOT/$1/$(label "$1" "$2")/run.ckpt"
     python3 -c "import struct,sys; b=open(sys.argv[1],'rb').read(4096); n=struct.unpack_from('<Q',b,20)[0]; print('%.2f' % struct.unpack_from('<d',b,28+n+8)[0])" "$ck" 2>/dev/null || echo none
 }
-# Runs whose checkpoint has not reached warm-up + measurement.
+# A run whose checkpoint has reached warm-up + measurement.
+complete() { # ends seed
+    local t
+    t=$(ckpt_time "$1" "$2")
+    [[ $t != none ]] && python3 -c "import sys; sys.exit(0 if float(sys.argv[1]) >= float(sys.argv[2]) - 1e-6 else 1)" "$t" "$((WARM + MEASURE))"
+}
+# How many runs are not complete.
 unfinished() {
-    local n=0 r t
-    for r in $RUNS; do
-        t=$(ckpt_time "${r%:*}" "${r#*:}")
-        if [[ $t == none ]] || python3 -c "import sys; sys.exit(0 if float(sys.argv[1]) < float(sys.argv[2]) - 1e-6 else 1)" "$t" "$((WARM + MEASURE))"; then
-            n=$((n + 1))
-        fi
-    done
+    local n=0 r
+    for r in $RUNS; do complete "${r%:*}" "${r#*:}" || n=$((n + 1)); done
     echo $n
 }
 
@@ -151,9 +153,8 @@ start)
     for r in $RUNS; do
         e=${r%:*} s=${r#*:} pf=$(pidfile "$e" "$s")
         if alive "$pf"; then echo "$(label "$e" "$s"): running (pid $(cat "$pf"))"; continue; fi
-        t=$(ckpt_time "$e" "$s")
-        if [[ $t != none ]] && python3 -c "import sys; sys.exit(0 if float(sys.argv[1]) >= float(sys.argv[2]) - 1e-6 else 1)" "$t" "$((WARM + MEASURE))"; then
-            echo "$(label "$e" "$s"): complete (t = $t s), not restarted"
+        if complete "$e" "$s"; then
+            echo "$(label "$e" "$s"): complete (t = $(ckpt_time "$e" "$s") s), not restarted"
             continue
         fi
         log="$ROOT/$(label "$e" "$s").log"

@@ -841,21 +841,19 @@ pub fn confined_fit_error(points: &[(f64, f64)], d: f64, a: f64, b: f64, l: f64,
     if norm.is_nan() || norm <= 0.0 {
         return None;
     }
-    // Each whole window's noise strength from its residual slope.
-    let mut q = Vec::new();
+    // Each whole window's residual slope (measured minus the solution's), in window order.
+    let mut r = Vec::new();
     window_scatter(t_end, w, |lo, hi| {
         let tol = 1e-9 * hi;
-        let inside = |t: f64| t >= lo - tol && t <= hi + tol;
         let measured = fit_line(points.iter().copied(), lo - tol, hi + tol)?.slope;
-        let solution =
-            fit_line(points.iter().zip(&model).map(|(p, &m)| (p.0, m)).filter(|p| inside(p.0)), lo - tol, hi + tol)?
-                .slope;
-        let r = measured - solution;
-        q.push(w * r * r / 1.2);
-        Some(0.5 * r)
+        let solution = fit_line(points.iter().zip(&model).map(|(p, &m)| (p.0, m)), lo - tol, hi + tol)?.slope;
+        r.push(measured - solution);
+        Some(measured - solution)
     })
     .map(|residuals| {
         let n = residuals.windows;
+        // Each window's noise strength: a slope over w has variance 1.2 q / w.
+        let q: Vec<f64> = r.iter().map(|x| w * x * x / 1.2).collect();
         // Σ_i q(t_i) Δt_i G_i², G_i the tail sums of g_i = f_D(t_i) / Σ f_D², from the end.
         let mut var = 0.0;
         let mut tail = 0.0;
@@ -868,7 +866,7 @@ pub fn confined_fit_error(points: &[(f64, f64)], d: f64, a: f64, b: f64, l: f64,
             var += q[k] * (t - prev) * tail * tail;
         }
         let nf = n as f64;
-        let rms_residual = (residuals.mean * residuals.mean + residuals.sd * residuals.sd * (nf - 1.0) / nf).sqrt();
+        let rms_residual = 0.5 * (r.iter().map(|x| x * x).sum::<f64>() / nf).sqrt();
         FitError { windows: n, window: w, se: (var * nf / (nf - 1.0)).sqrt(), rms_residual }
     })
 }
