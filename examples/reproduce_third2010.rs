@@ -36,6 +36,8 @@
 #[allow(dead_code)]
 #[path = "common/cli.rs"]
 mod cli;
+#[path = "common/plot.rs"]
+mod plot;
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -242,7 +244,7 @@ fn draw_chart(
         .x_label_area_size(40)
         .y_label_area_size(80)
         .build_cartesian_2d(0.0..xmax, (ymin - pad)..(ymax + pad))?;
-    ch.configure_mesh().x_desc("t (s)").y_desc(y_label).y_label_formatter(&tick_label).draw()?;
+    ch.configure_mesh().x_desc("t (s)").y_desc(y_label).y_label_formatter(&plot::tick_label).draw()?;
     for (name, pts, c) in curves {
         let c = *c;
         ch.draw_series(LineSeries::new(pts.iter().copied(), c.stroke_width(2)))?
@@ -252,14 +254,6 @@ fn draw_chart(
     ch.configure_series_labels().border_style(BLACK).background_style(WHITE).draw()?;
     root.present()?;
     Ok(())
-}
-
-/// plotters' own format of an f64 tick (5 decimals at most), except that a tick which
-/// rounds to zero prints as `0.0`: a range that starts just below zero puts its zero tick
-/// at −0.0, which the default prints as `-0.0`.
-fn tick_label(y: &f64) -> String {
-    let y = if y.abs() < 0.5e-5 { 0.0 } else { *y };
-    plotters::data::float::FloatPrettyPrinter { allow_scientific: false, min_decimal: 1, max_decimal: 5 }.print(y)
 }
 
 /// CPU time of this process so far, s: the sum over its threads of the time on a CPU

@@ -26,6 +26,8 @@ use std::time::Instant;
 #[allow(dead_code)]
 #[path = "common/cli.rs"]
 mod cli;
+#[path = "common/plot.rs"]
+mod plot;
 
 use drumdem::Ends;
 use drumdem::mixing::{Lacey, MixingLog};
@@ -244,17 +246,11 @@ fn lacey_svg(rows: &[(f64, f64, f64, f64)], rpm: f64) -> Result<String, Box<dyn 
             .x_label_area_size(42)
             .y_label_area_size(52)
             .build_cartesian_2d(0.0..t_max, y_lo..1.1)?;
-        // A tick that rounds to zero prints as 0.0, not plotters' -0.0 (the range starts below 0).
-        let tick = |y: &f64| {
-            let y = if y.abs() < 0.5e-5 { 0.0 } else { *y };
-            plotters::data::float::FloatPrettyPrinter { allow_scientific: false, min_decimal: 1, max_decimal: 5 }
-                .print(y)
-        };
         chart
             .configure_mesh()
             .x_desc("time after the start of rotation (s)")
             .y_desc("index")
-            .y_label_formatter(&tick)
+            .y_label_formatter(&plot::tick_label)
             .draw()?;
         let series = |k: usize| {
             rows.iter().filter(move |r| [r.1, r.2, r.3][k].is_finite()).map(move |r| (r.0, [r.1, r.2, r.3][k]))
