@@ -184,9 +184,9 @@ impl AxialSampler {
     /// particles with ids `ids` (any order; the tracked set is chosen at the first sample).
     /// Fails, recording nothing, when `ids` and `z` differ in length or a tracked id is
     /// missing.
-    pub fn record_values(&mut self, t: f64, ids: &[u32], z: &[f64]) -> crate::Result<()> {
+    pub fn record_values(&mut self, t: f64, ids: &[u32], z: &[f64]) -> crate::error::Result<()> {
         if ids.len() != z.len() {
-            return Err(crate::Error::OutOfRange {
+            return Err(crate::error::Error::OutOfRange {
                 name: "axial samples",
                 value: z.len() as f64,
                 range: "one coordinate per id",
@@ -207,7 +207,7 @@ impl AxialSampler {
         let z: Vec<f64> = match self.ids.iter().map(|id| index.get(id).map(|&i| z[i])).collect::<Option<Vec<f64>>>() {
             Some(z) => z,
             None => {
-                return Err(crate::Error::OutOfRange {
+                return Err(crate::error::Error::OutOfRange {
                     name: "axial samples",
                     value: ids.len() as f64,
                     range: "every tracked particle id present",
@@ -343,7 +343,7 @@ impl Observer for AxialSampler {
         Some(w.finish())
     }
 
-    fn load(&mut self, bytes: &[u8]) -> crate::Result<()> {
+    fn load(&mut self, bytes: &[u8]) -> crate::error::Result<()> {
         let mut r = crate::checkpoint::Reader::open(bytes)?;
         let ids = r.u32s(None, "tracked ids")?;
         let samples_seen = r.u64()? as usize;
@@ -355,7 +355,7 @@ impl Observer for AxialSampler {
             let flat = r.f64s(None, "series")?;
             // Four numbers per sample, and no origin with more samples than were taken.
             if flat.len() % 4 != 0 || flat.len() / 4 > samples_seen {
-                return Err(crate::Error::Checkpoint {
+                return Err(crate::error::Error::Checkpoint {
                     reason: format!(
                         "axial sampler: an origin's series holds {} numbers, not 4 per sample for at most {samples_seen} samples",
                         flat.len()
@@ -873,7 +873,7 @@ pub fn confined_fit_error(points: &[(f64, f64)], d: f64, a: f64, b: f64, l: f64,
 
 /// Writes a series as CSV: `t_s,mean_dz_m,msd_m2,corrected_var_m2`, atomically
 /// ([`crate::fs::write_atomic_with`]: the file is complete or keeps its old contents).
-pub fn write_csv(path: impl AsRef<std::path::Path>, series: &[Sample]) -> crate::Result<()> {
+pub fn write_csv(path: impl AsRef<std::path::Path>, series: &[Sample]) -> crate::error::Result<()> {
     crate::fs::write_atomic_with(path, |f| {
         writeln!(f, "t_s,mean_dz_m,msd_m2,corrected_var_m2")?;
         for s in series {

@@ -101,7 +101,7 @@ where
 /// A time-stepping scheme for translational and rotational motion of spheres.
 pub trait Integrator: Clone + Send + Sync + std::fmt::Debug + 'static {
     /// True when [`Integrator::step`] itself reports non-finite state
-    /// ([`crate::Error::NonFiniteState`]); otherwise the simulation checks after each step.
+    /// ([`crate::error::Error::NonFiniteState`]); otherwise the simulation checks after each step.
     const CHECKS_FINITE: bool = false;
     /// True when nothing moves the particles after the step's
     /// [`ForceField::compute_and_update`] returns: the simulation then takes the next step's
@@ -172,7 +172,7 @@ fn finite_sum(x: &Vec3, v: &Vec3, w: &Vec3) -> f64 {
 }
 
 /// Reports the first particle (by index) with a non-finite position, velocity or angular
-/// velocity as [`crate::Error::NonFiniteState`] (step 0: the simulation fills in the step).
+/// velocity as [`crate::error::Error::NonFiniteState`] (step 0: the simulation fills in the step).
 pub(crate) fn first_non_finite(p: &Particles) -> Result<()> {
     for i in 0..p.len() {
         for (what, v) in [
@@ -181,7 +181,7 @@ pub(crate) fn first_non_finite(p: &Particles) -> Result<()> {
             ("angular velocity", &p.angular_velocities[i]),
         ] {
             if !crate::math::is_finite(v) {
-                return Err(crate::Error::NonFiniteState { id: p.ids[i], what, step: 0 });
+                return Err(crate::error::Error::NonFiniteState { id: p.ids[i], what, step: 0 });
             }
         }
     }
@@ -338,18 +338,18 @@ impl Integrator for AdamsBashforth3 {
     fn load(&mut self, r: &mut StateReader<'_, '_>, n: usize) -> Result<()> {
         let level = r.u64()?;
         if level > 2 {
-            return Err(crate::Error::checkpoint(format!("Adams-Bashforth level {level}")));
+            return Err(crate::error::Error::checkpoint(format!("Adams-Bashforth level {level}")));
         }
         let flat = r.vecs(None, "AB3 history")?;
         if !(flat.is_empty() || flat.len() == 6 * n) {
-            return Err(crate::Error::checkpoint(format!(
+            return Err(crate::error::Error::checkpoint(format!(
                 "AB3 history for {} particles, expected {n}",
                 flat.len() / 6
             )));
         }
         // A finite state with a NaN history would fail only at the first step.
         if let Some(k) = flat.iter().position(|v| !v.iter().all(|c| c.is_finite())) {
-            return Err(crate::Error::checkpoint(format!(
+            return Err(crate::error::Error::checkpoint(format!(
                 "AB3 history: a non-finite value for the particle at index {} (entry {})",
                 k / 6,
                 k % 6

@@ -49,8 +49,8 @@ pub struct DataAtom {
     pub init: ParticleInit,
 }
 
-/// Errors reading a data file are [`crate::Error::DataFile`] (with the file and line) and
-/// [`crate::Error::Io`]; this alias is kept for code written against earlier versions.
+/// Errors reading a data file are [`crate::error::Error::DataFile`] (with the file and line) and
+/// [`crate::error::Error::Io`]; this alias is kept for code written against earlier versions.
 #[deprecated(since = "0.2.0", note = "data-file errors are `drumdem::Error` (`Error::DataFile`, `Error::Io`)")]
 pub type DataError = Error;
 
@@ -261,8 +261,8 @@ fn parse(text: &str, path: &Path) -> Result<Vec<DataAtom>> {
 pub fn write_lammps_data(
     path: impl AsRef<Path>,
     particles: &Particles,
-    lo: crate::Vec3,
-    hi: crate::Vec3,
+    lo: crate::math::Vec3,
+    hi: crate::math::Vec3,
 ) -> Result<()> {
     for (name, v) in [("box lo", lo), ("box hi", hi)] {
         if let Some(&value) = v.iter().find(|x| !x.is_finite()) {

@@ -62,6 +62,7 @@ pub mod fs;
 pub mod geometry;
 pub mod integrator;
 pub mod io;
+pub mod limits;
 pub mod math;
 pub mod measure;
 pub mod mixing;

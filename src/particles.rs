@@ -343,7 +343,7 @@ impl SizeDistribution {
 pub struct Species {
     /// Name, for messages and output.
     pub name: String,
-    /// Density, kg/m³, in (0, [`crate::scene::MAX_DENSITY`]].
+    /// Density, kg/m³, in (0, [`crate::limits::MAX_DENSITY`]].
     pub density: f64,
     /// Diameters of this species' particles in a fill.
     pub sizes: SizeDistribution,
@@ -376,7 +376,7 @@ impl Species {
             value,
             range: range.to_string(),
         };
-        if !(self.density.is_finite() && self.density > 0.0 && self.density <= crate::scene::MAX_DENSITY) {
+        if !(self.density.is_finite() && self.density > 0.0 && self.density <= crate::limits::MAX_DENSITY) {
             return Err(bad("density (kg/m³)", self.density, "(0, 1e6] kg/m³"));
         }
         if !(self.volume_fraction.is_finite() && self.volume_fraction >= 0.0) {
@@ -524,7 +524,7 @@ impl Particles {
             }
             let density = match (q.density, densities.get(usize::from(q.species))) {
                 (Some(rho), _) => {
-                    if !(rho.is_finite() && rho > 0.0 && rho <= crate::scene::MAX_DENSITY) {
+                    if !(rho.is_finite() && rho > 0.0 && rho <= crate::limits::MAX_DENSITY) {
                         return Err(bad("density (kg/m³)", rho, "(0, 1e6] kg/m³"));
                     }
                     rho

@@ -252,13 +252,7 @@ pub struct Scene {
     pub species: Vec<SpeciesSpec>,
 }
 
-/// Largest distance a particle may cross per time step at the initial speed, or the shell's
-/// rim at its speed, as a fraction of the smallest diameter.
-pub const MAX_STEP_FRACTION: f64 = 0.1;
-/// Largest density accepted, kg/m³ (the densest element, osmium, is 22 590 kg/m³).
-pub const MAX_DENSITY: f64 = 1e6;
-/// Largest magnitude of gravity accepted, m/s² (about 1000 g).
-pub const MAX_GRAVITY: f64 = 1e4;
+pub use crate::limits::{MAX_DENSITY, MAX_GRAVITY, MAX_STEP_FRACTION};
 
 fn key_err(key: &str, reason: String) -> Error {
     Error::SceneFile { file: None, key: key.to_string(), reason }

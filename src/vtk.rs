@@ -171,11 +171,15 @@ pub fn write_surface<G: Geometry>(path: impl AsRef<Path>, geometry: &G, angle: f
             range: "none",
         });
     };
-    write_mesh(path.as_ref(), &mesh, time)
+    write_surface_mesh(path, &mesh, time)
 }
 
-/// Writes a surface mesh as polygons (see [`write_surface`]).
-fn write_mesh(path: &Path, mesh: &SurfaceMesh, time: f64) -> Result<()> {
+/// Writes a surface mesh as polygons, with its velocities (m/s) as point data
+/// `surface_velocity` and its own scalars, `time` (s) as the file's time (see
+/// [`write_surface`]; [`AnySimulation::surface`](crate::simulation::AnySimulation::surface)
+/// gives the mesh of any simulation).
+pub fn write_surface_mesh(path: impl AsRef<Path>, mesh: &SurfaceMesh, time: f64) -> Result<()> {
+    let path = path.as_ref();
     let pts: Vec<f64> = mesh.points.iter().flat_map(|p| [p.x, p.y, p.z]).collect();
     let vel: Vec<f64> = mesh.velocities.iter().flat_map(|v| [v.x, v.y, v.z]).collect();
     let (mut conn, mut offs) = (Vec::new(), Vec::new());
@@ -233,7 +237,7 @@ pub fn write_contacts(
         // A network of other particles (or of these before a rebuild reordered them) names
         // indices this set may not have.
         let (Some(&a), true) = (p.positions().get(c.i as usize), (c.j as usize) < p.len()) else {
-            return Err(crate::Error::OutOfLimit {
+            return Err(crate::error::Error::OutOfLimit {
                 name: "contact line's particle index",
                 value: f64::from(c.i.max(c.j)),
                 range: format!("[0, {}): the particles given hold {}", p.len(), p.len()),
@@ -395,7 +399,7 @@ impl Observer for VtkOutput {
         {
             let name = format!("surface_{:08}.vtp", frame.step);
             r = r
-                .and_then(|()| write_mesh(&dir.join(&name), &mesh, frame.time))
+                .and_then(|()| write_surface_mesh(dir.join(&name), &mesh, frame.time))
                 .and_then(|()| list_frame(dir, "surface.pvd", &mut extra.frames, frame.time, name));
         }
         if let Some(extra) = contacts {

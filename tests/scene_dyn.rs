@@ -49,6 +49,6 @@ fn observers_checkpoints_and_speed_changes_go_through_the_trait_object() {
     b.restore_checkpoint(&dir.join("a.ckpt")).unwrap();
     assert_eq!(a.state_hash(), b.state_hash());
     a.set_drum_speed(0.0).unwrap();
-    a.write_surface_vtk(&dir.join("drum.vtp")).unwrap();
+    drumdem::vtk::write_surface_mesh(dir.join("drum.vtp"), &a.surface().unwrap(), a.time()).unwrap();
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -25,6 +25,7 @@
 //! for the law, so it costs nothing when a scene does not use it.
 
 mod hertz;
+pub(crate) mod kernel;
 mod linear;
 mod rolling;
 mod table;
@@ -34,9 +35,9 @@ pub use linear::{CoulombCap, LinearSpringDashpot, TangentialUpdate, cutoff_colli
 pub use rolling::{ConstantRollingTorque, ElasticPlasticRolling, RollingStiffness};
 pub use table::PairTable;
 
-use crate::engine::{pair_kernel, wall_kernel};
 use crate::error::Result;
 use crate::math::Vec3;
+use kernel::{pair_kernel, wall_kernel};
 
 /// What a contact law needs to know about one contact.
 ///

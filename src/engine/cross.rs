@@ -6,11 +6,12 @@
 
 use rayon::prelude::*;
 
-use super::batch::{BatchForces, ContactBatch, LANES, contact_batch, touching};
+use super::batch::{BatchForces, ContactBatch, LANES, contact_batch};
 use super::guard::Worst;
 use super::raw::team::Team;
 use super::{Shared, cut};
 use crate::contact::ContactLaw;
+use crate::contact::kernel::touching;
 use crate::geometry::Geometry;
 use crate::math::{Vec3, vec3};
 

@@ -29,6 +29,7 @@ mod pass;
 mod plan;
 #[allow(unsafe_code)]
 pub(crate) mod raw;
+mod times;
 mod update;
 mod walls;
 
@@ -37,15 +38,15 @@ use std::time::Instant;
 use rayon::prelude::*;
 
 #[cfg(any(test, feature = "internals"))]
-pub use batch::touching;
+pub use crate::contact::kernel::touching;
 #[cfg(test)]
 pub(crate) use batch::touching_pairs;
 #[cfg(feature = "internals")]
 pub use batch::{BatchForces, ContactBatch, LANES, Lanes, WallBatch, contact_batch, wall_batch};
-pub(crate) use batch::{pair_kernel, wall_kernel};
 pub(crate) use cross::PairResult;
 use guard::Other;
 use pass::{Pass, Phase2, Shared, cut};
+pub use times::StageTimes;
 
 use crate::contact::ContactLaw;
 use crate::error::{Error, Result};
@@ -54,7 +55,6 @@ use crate::integrator::{ForceField, Integrator, ParticleUpdate};
 use crate::math::{Vec3, vec3};
 use crate::neighbour::NeighbourList;
 use crate::particles::Particles;
-use crate::simulation::StageTimes;
 
 /// Minimum items per parallel work item in the force loops.
 const MIN_LEN: usize = 256;

@@ -10,8 +10,9 @@
 //! reset, so a particle off every frictional wall holds no wall history.
 
 use super::Shared;
-use super::batch::{LANES, WallBatch, wall_batch, wall_kernel};
+use super::batch::{LANES, WallBatch, wall_batch};
 use crate::contact::ContactLaw;
+use crate::contact::kernel::wall_kernel;
 use crate::geometry::{Geometry, WallContact};
 use crate::math::{Vec3, vec3};
 

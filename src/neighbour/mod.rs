@@ -494,10 +494,10 @@ impl NeighbourList {
     }
 
     /// Reads a list written by [`Self::save`] for `n` particles.
-    pub(crate) fn load(&mut self, r: &mut crate::checkpoint::Reader<'_>, n: usize) -> crate::Result<()> {
+    pub(crate) fn load(&mut self, r: &mut crate::checkpoint::Reader<'_>, n: usize) -> crate::error::Result<()> {
         let skin = r.f64()?;
         if skin != self.skin {
-            return Err(crate::Error::checkpoint(format!("skin {skin} m, the simulation has {} m", self.skin)));
+            return Err(crate::error::Error::checkpoint(format!("skin {skin} m, the simulation has {} m", self.skin)));
         }
         let builds = r.u64()?;
         let row_start = if builds == 0 { r.u32s(None, "row starts")? } else { r.u32s(Some(n + 1), "row starts")? };
@@ -517,7 +517,7 @@ impl NeighbourList {
                 first[row.clone()].iter().all(|&f| f as usize == i) && second[row].windows(2).all(|p| p[0] < p[1])
             });
         if !ok {
-            return Err(crate::Error::checkpoint("inconsistent pair list"));
+            return Err(crate::error::Error::checkpoint("inconsistent pair list"));
         }
         *self = NeighbourList { skin, row_start, first, second, reference, builds, ..Default::default() };
         Ok(())

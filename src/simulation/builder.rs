@@ -7,9 +7,9 @@ use crate::engine::{Engine, EngineSettings};
 use crate::error::{Error, Result, check_finite, check_positive};
 use crate::geometry::{FreeSpace, Geometry};
 use crate::integrator::{AdamsBashforth3, Integrator};
+use crate::limits::MAX_DENSITY;
 use crate::math::Vec3;
 use crate::particles::{Fill, ParticleInit, Particles, SizeDistribution, Species, fill_particles};
-use crate::scene::MAX_DENSITY;
 
 /// Largest axial distance a particle may cover in one time step in a periodic geometry, as
 /// a fraction of the period: [`SimulationBuilder::build`] refuses a fill speed bound or an

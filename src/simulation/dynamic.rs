@@ -9,7 +9,7 @@ use std::path::Path;
 use super::{Frame, Observer, ObserverId, Simulation, StageTimes};
 use crate::contact::ContactLaw;
 use crate::error::Result;
-use crate::geometry::Geometry;
+use crate::geometry::{Geometry, SurfaceMesh};
 use crate::integrator::Integrator;
 use crate::particles::Particles;
 
@@ -63,9 +63,10 @@ pub trait AnySimulation: Send {
     fn stage_times(&self) -> StageTimes;
     /// Approximate heap memory, bytes ([`Simulation::memory_bytes`]).
     fn memory_bytes(&self) -> usize;
-    /// Writes the container's surface for ParaView at the current angle
-    /// ([`crate::vtk::write_surface`]).
-    fn write_surface_vtk(&self, path: &Path) -> Result<()>;
+    /// The container's surface at the current angle ([`Geometry::surface`] at
+    /// [`Simulation::phase`]); `None` for a geometry with none to draw. `drumdem::vtk`'s
+    /// `write_surface_mesh` writes it for ParaView.
+    fn surface(&self) -> Option<SurfaceMesh>;
     /// One line naming the geometry, law and integrator.
     fn describe(&self) -> String;
 }
@@ -134,8 +135,8 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> AnySimulation for Simulation<L, 
     fn memory_bytes(&self) -> usize {
         Simulation::memory_bytes(self)
     }
-    fn write_surface_vtk(&self, path: &Path) -> Result<()> {
-        crate::vtk::write_surface(path, self.geometry(), self.phase(), self.time())
+    fn surface(&self) -> Option<SurfaceMesh> {
+        self.geometry().surface(self.phase())
     }
     fn describe(&self) -> String {
         format!("{:?} with {:?}, {}", self.geometry(), self.law(), self.integrator().name())

@@ -31,6 +31,7 @@ pub use restart::CheckpointSource;
 
 use crate::contact::{ContactLaw, LinearSpringDashpot};
 use crate::engine::Engine;
+pub use crate::engine::StageTimes;
 use crate::error::{Error, Result, check_finite};
 use crate::geometry::{FreeSpace, Geometry};
 use crate::integrator::{AdamsBashforth3, Integrator};
@@ -83,32 +84,6 @@ pub(crate) fn steps_named(name: &'static str, seconds: f64, dt: f64) -> Result<u
 
 /// Gravity of Table 1: 9.81 m/s² along −y, perpendicular to the drum axis.
 pub const TABLE1_GRAVITY: Vec3 = Vec3::new(0.0, -9.81, 0.0);
-
-/// Wall-clock time spent in each stage of the step since the simulation was built, s.
-///
-/// Measured with `std::time::Instant` around each stage (a few calls per step, negligible).
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
-#[non_exhaustive]
-pub struct StageTimes {
-    /// Periodic wrap and the displacement check of the rebuild criterion, when they run as
-    /// a pass of their own (with the crate's integrators they run inside `forces`).
-    pub wrap: f64,
-    /// Neighbour-list rebuilds, history carried over.
-    pub rebuild: f64,
-    /// Pair contact forces, wall contacts and gravity, and the integrator update, wrap and
-    /// displacement check fused into the same pass (`ForceField::compute_and_update`).
-    pub forces: f64,
-    /// Everything else in the step: the integrator's updates, the finite-state check,
-    /// observers.
-    pub other: f64,
-}
-
-impl StageTimes {
-    /// Sum of all stages, s.
-    pub fn total(&self) -> f64 {
-        self.wrap + self.rebuild + self.forces + self.other
-    }
-}
 
 /// One active contact, as reported by [`Simulation::contacts`].
 #[derive(Debug, Clone, Copy, PartialEq)]

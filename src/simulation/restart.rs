@@ -159,7 +159,7 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
     /// Every value is checked as strictly as the builder checks its input, and nothing is
     /// changed if one fails: ids (each of `0..n` exactly once); radii (finite, > 0); masses,
     /// inverse masses and inverse moments of inertia (finite, > 0, consistent with the
-    /// radius for a solid sphere, and a density of at most [`crate::scene::MAX_DENSITY`]);
+    /// radius for a solid sphere, and a density of at most [`crate::limits::MAX_DENSITY`]);
     /// positions inside the geometry ([`Geometry::contains`], and within the periodic cell);
     /// finite velocities, angular velocities, forces, torques and contact histories; an
     /// axial speed of at most [`super::MAX_AXIAL_STEP_FRACTION`] × period / dt; a finite time
@@ -418,7 +418,7 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
                 return Err(bad("mass (kg)", m, "(0, inf) kg".into()));
             }
             let density = m / crate::particles::sphere_mass(1.0, r);
-            if !(density > 0.0 && density <= crate::scene::MAX_DENSITY) {
+            if !(density > 0.0 && density <= crate::limits::MAX_DENSITY) {
                 return Err(bad("density (kg/m³) = mass / volume", density, "(0, 1e6] kg/m³".into()));
             }
             let consistent = |inv: f64, of: f64| inv.is_finite() && inv > 0.0 && (inv * of - 1.0).abs() <= 1e-12;

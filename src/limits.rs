@@ -1,0 +1,11 @@
+//! Physical and size limits that every way into a simulation (the builder, scene files, data
+//! files, checkpoints) checks against: one place, the bottom floor, so that no input path has
+//! a limit of its own.
+
+/// Largest distance a particle may cross per time step at the initial speed, or the shell's
+/// rim at its speed, as a fraction of the smallest diameter.
+pub const MAX_STEP_FRACTION: f64 = 0.1;
+/// Largest density accepted, kg/m³ (the densest element, osmium, is 22 590 kg/m³).
+pub const MAX_DENSITY: f64 = 1e6;
+/// Largest magnitude of gravity accepted, m/s² (about 1000 g).
+pub const MAX_GRAVITY: f64 = 1e4;
