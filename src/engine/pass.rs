@@ -7,7 +7,7 @@ use std::time::Instant;
 use rayon::prelude::*;
 
 use super::guard::{self, Worst};
-use super::{Engine, PairResult, cross, pairs, update, walls};
+use super::{Forces, PairResult, cross, pairs, update, walls};
 use crate::contact::ContactLaw;
 use crate::geometry::{Geometry, WallClock};
 use crate::integrator::ParticleUpdate;
@@ -15,7 +15,7 @@ use crate::math::Vec3;
 use crate::neighbour::NeighbourList;
 use crate::particles::Particles;
 
-impl<L: ContactLaw, G: Geometry> Engine<L, G> {
+impl<L: ContactLaw, G: Geometry> Forces<'_, L, G> {
     /// Contact forces, wall forces and gravity, accumulated per particle in ascending pair
     /// order whatever the blocking, so the result is bitwise independent of thread count.
     ///
@@ -32,19 +32,19 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
         T: Send,
         U: Fn(ParticleUpdate<'_>, &mut T) -> bool + Sync,
     {
-        let nl = &self.neighbours;
-        let blocks = &self.blocks;
+        let nl = &self.contacts.neighbours;
+        let blocks = &self.engine.blocks;
         let shared = Shared {
-            law: &self.law,
-            wall_law: &self.wall_law,
-            geometry: &self.geometry,
+            law: &self.model.law,
+            wall_law: &self.model.wall_law,
+            geometry: &self.model.geometry,
             dt,
-            frac: self.max_overlap_fraction,
-            gravity: self.gravity,
-            clock: WallClock::new(self.time, self.angle),
-            wall_slots: self.wall_slots,
-            slot_of: &self.slot_of,
-            period: self.geometry.period().unwrap_or(0.0),
+            frac: self.model.max_overlap_fraction,
+            gravity: self.model.gravity,
+            clock: WallClock::new(self.clock.time, self.clock.angle),
+            wall_slots: self.contacts.wall_slots,
+            slot_of: &self.contacts.slot_of,
+            period: self.model.geometry.period().unwrap_or(0.0),
             neighbours: nl,
             first: nl.first(),
             second: nl.second(),
@@ -53,14 +53,14 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
             ids: &p.ids,
             species: &p.species,
             blocks,
-            boundary: &self.boundary,
-            boundary_start: &self.boundary_start,
+            boundary: &self.engine.boundary,
+            boundary_start: &self.engine.boundary_start,
         };
 
         // Split the per-pair history by block.
         let mut hist_chunks: Vec<&mut [L::History]> = Vec::with_capacity(blocks.len());
         {
-            let mut rest: &mut [L::History] = &mut self.pair_history;
+            let mut rest: &mut [L::History] = &mut self.contacts.pair_history;
             let mut at = 0;
             for b in 0..blocks.len() {
                 let r = shared.pair_range(b);
@@ -77,25 +77,25 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
             &shared,
             (&p.positions, &p.velocities, &p.angular_velocities),
             &mut hist_chunks,
-            &mut self.boundary_results,
-            self.team.as_ref(),
+            &mut self.engine.boundary_results,
+            self.engine.team.as_ref(),
         );
 
         // Phase 2: blocks in parallel, accumulating directly, then the update.
-        let mut lists = std::mem::take(&mut self.pair_lists);
+        let mut lists = std::mem::take(&mut self.engine.pair_lists);
         lists.resize_with(blocks.len(), Vec::new);
-        let mut previous = std::mem::take(&mut self.previous_lists);
+        let mut previous = std::mem::take(&mut self.engine.previous_lists);
         previous.resize_with(blocks.len(), Vec::new);
         let phase2 = Phase2 {
             s: &shared,
-            results: &self.boundary_results,
-            incoming: &self.incoming,
-            incoming_start: &self.incoming_start,
+            results: &self.engine.boundary_results,
+            incoming: &self.engine.incoming,
+            incoming_start: &self.engine.incoming_start,
             reference: nl.reference(),
             inv_masses: &p.inv_masses,
             inv_inertias: &p.inv_inertias,
             // Stays false if the pass panics half way.
-            lists_valid: std::mem::take(&mut self.lists_valid),
+            lists_valid: std::mem::take(&mut self.engine.lists_valid),
             owned: self.owned.unwrap_or((0, p.positions.len())),
         };
         let (mut e_rest, update) = match update {
@@ -113,20 +113,20 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
             let mut im_rest: &mut [i32] = &mut p.images;
             let mut f_rest: &mut [Vec3] = &mut p.forces;
             let mut t_rest: &mut [Vec3] = &mut p.torques;
-            let mut w_rest: &mut [L::History] = &mut self.wall_history;
+            let mut w_rest: &mut [L::History] = &mut self.contacts.wall_history;
             let lists = lists.iter_mut().zip(previous.iter_mut());
             for ((b, hist), (list, prev)) in hist_chunks.into_iter().enumerate().zip(lists) {
                 let len = (blocks[b].1 - blocks[b].0) as usize;
                 let (x, v, o) = (cut(&mut x_rest, len), cut(&mut v_rest, len), cut(&mut o_rest, len));
                 let (f, tq) = (cut(&mut f_rest, len), cut(&mut t_rest, len));
-                let (im, wh) = (cut(&mut im_rest, len), cut(&mut w_rest, len * self.wall_slots));
+                let (im, wh) = (cut(&mut im_rest, len), cut(&mut w_rest, len * self.contacts.wall_slots));
                 let e = e_rest.as_mut().map(|rest| cut(rest, len));
                 items.push(BlockData { b, hist, x, v, o, im, f, tq, wh, e, list, prev });
             }
         }
         let block = |data: BlockData<'_, L::History, T>| phase2.block(data, update);
         let none = Pass { worst: Worst::NONE, finite: true, displacement2: 0.0 };
-        let pass = match &self.team {
+        let pass = match &self.engine.team {
             Some(team) => {
                 let timed = |item: BlockData<'_, L::History, T>| {
                     let t0 = Instant::now();
@@ -134,8 +134,8 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
                     (pass, t0.elapsed().as_secs_f64())
                 };
                 let out = team.map(items, timed);
-                if self.block_busy.len() == out.len() {
-                    for (acc, (_, secs)) in self.block_busy.iter_mut().zip(&out) {
+                if self.engine.block_busy.len() == out.len() {
+                    for (acc, (_, secs)) in self.engine.block_busy.iter_mut().zip(&out) {
                         *acc += secs;
                     }
                 }
@@ -143,9 +143,9 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
             }
             None => items.into_par_iter().map(block).reduce(|| none, Pass::combine),
         };
-        self.pair_lists = lists;
-        self.previous_lists = previous;
-        self.lists_valid = true;
+        self.engine.pair_lists = lists;
+        self.engine.previous_lists = previous;
+        self.engine.lists_valid = true;
         Pass { worst: Worst::max(worst, pass.worst), ..pass }
     }
 }
@@ -164,7 +164,8 @@ pub(super) struct Shared<'a, L, G> {
     pub(super) gravity: Vec3,
     /// Where the walls are: time and container angle at the start of the step.
     pub(super) clock: WallClock,
-    /// Wall-history slots per particle, and each wall's slot (see [`Engine::wall_history`]).
+    /// Wall-history slots per particle, and each wall's slot (see
+    /// [`ContactState::wall_history`](crate::neighbour::ContactState)).
     pub(super) wall_slots: usize,
     pub(super) slot_of: &'a [u16],
     /// Axial period, m (0 without one).

@@ -6,13 +6,13 @@
 
 use super::{Engine, PairResult};
 use crate::contact::ContactLaw;
-use crate::geometry::Geometry;
+use crate::neighbour::NeighbourList;
 
-impl<L: ContactLaw, G: Geometry> Engine<L, G> {
+impl<L: ContactLaw> Engine<L> {
     /// Splits the particles into contiguous blocks for the parallel force loop and indexes
     /// the pairs that cross from one block into a later one. Needs a built pair list (see
     /// [`Self::replan`]).
-    pub(super) fn plan_blocks(&mut self, n: usize) {
+    pub(super) fn plan_blocks(&mut self, nl: &NeighbourList, n: usize) {
         self.lists_valid = false;
         let threads = rayon::current_num_threads();
         // A team runs one block per thread (balanced by weight below, fewest cross-block
@@ -33,7 +33,7 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
                 scale.push((hi as usize, k.clamp(0.5, 2.0)));
             }
         }
-        let pairs = |i: usize| 2 + self.neighbours.row_start(i + 1) - self.neighbours.row_start(i);
+        let pairs = |i: usize| 2 + nl.row_start(i + 1) - nl.row_start(i);
         let weight: Vec<f64> = {
             let mut at = 0;
             (0..n)
@@ -63,12 +63,12 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
         self.block_busy = vec![0.0; self.blocks.len()];
         self.block_weight =
             self.blocks.iter().map(|&(lo, hi)| (lo as usize..hi as usize).map(pairs).sum::<usize>() as f64).collect();
-        let (first, second) = (self.neighbours.first(), self.neighbours.second());
+        let (first, second) = (nl.first(), nl.second());
         self.boundary.clear();
         self.boundary_start.clear();
         for &(lo, hi) in &self.blocks {
             self.boundary_start.push(self.boundary.len() as u32);
-            for k in self.neighbours.row_start(lo as usize)..self.neighbours.row_start(hi as usize) {
+            for k in nl.row_start(lo as usize)..nl.row_start(hi as usize) {
                 debug_assert!(first[k] >= lo && first[k] < hi);
                 if second[k] >= hi {
                     self.boundary.push(k as u32);

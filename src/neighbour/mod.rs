@@ -10,7 +10,11 @@
 //! Contact history lives in an array aligned with the pair list; [`NeighbourList::rebuild`]
 //! carries each surviving pair's history over to its new slot.
 
+mod contacts;
+
 use rayon::prelude::*;
+
+pub(crate) use contacts::ContactState;
 
 use crate::geometry::{Aabb, Geometry};
 use crate::math::{Vec3, vec3};

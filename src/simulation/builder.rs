@@ -3,12 +3,13 @@
 
 use super::{MAX_THREADS, Simulation, TABLE1_GRAVITY};
 use crate::contact::{CollisionScale, ContactLaw, LinearSpringDashpot};
-use crate::engine::{Engine, EngineSettings};
+use crate::engine::{Engine, ForceModel};
 use crate::error::{Error, Result, check_finite, check_positive};
 use crate::geometry::{FreeSpace, Geometry};
 use crate::integrator::{AdamsBashforth3, Integrator};
 use crate::limits::MAX_DENSITY;
 use crate::math::Vec3;
+use crate::neighbour::ContactState;
 use crate::particles::{Fill, ParticleInit, Particles, SizeDistribution, Species, fill_particles};
 
 /// Largest axial distance a particle may cover in one time step in a periodic geometry, as
@@ -177,6 +178,13 @@ pub struct SimulationBuilder<
     law: L,
     wall_law: Option<L>,
     integrator: I,
+    /// Everything that is not a part: moved whole by the setters that change a part's type.
+    settings: Settings,
+}
+
+/// The builder's settings apart from its parts (geometry, law, integrator).
+#[derive(Debug, Clone)]
+struct Settings {
     density: Option<f64>,
     sizes: Option<SizeDistribution>,
     species: Vec<Species>,
@@ -210,22 +218,24 @@ impl SimulationBuilder {
             law: LinearSpringDashpot::table1(),
             wall_law: None,
             integrator: AdamsBashforth3::new(),
-            density: None,
-            sizes: None,
-            species: Vec::new(),
-            fill: None,
-            explicit: Vec::new(),
-            gravity: TABLE1_GRAVITY,
-            dt: 1e-5,
-            seed: 0,
-            threads: 0,
-            skin: 0.3e-3,
-            steps_per_collision: 30,
-            allow_large_dt: false,
-            max_overlap_fraction: 0.5,
-            spatial_sort: true,
-            impact_speed: 1.0,
-            wall_law_dropped: false,
+            settings: Settings {
+                density: None,
+                sizes: None,
+                species: Vec::new(),
+                fill: None,
+                explicit: Vec::new(),
+                gravity: TABLE1_GRAVITY,
+                dt: 1e-5,
+                seed: 0,
+                threads: 0,
+                skin: 0.3e-3,
+                steps_per_collision: 30,
+                allow_large_dt: false,
+                max_overlap_fraction: 0.5,
+                spatial_sort: true,
+                impact_speed: 1.0,
+                wall_law_dropped: false,
+            },
         }
     }
 
@@ -244,22 +254,7 @@ impl<L: ContactLaw, G: Geometry, I: Integrator + Clone> SimulationBuilder<L, G, 
             law: self.law,
             wall_law: self.wall_law,
             integrator: self.integrator,
-            density: self.density,
-            sizes: self.sizes,
-            species: self.species,
-            fill: self.fill,
-            explicit: self.explicit,
-            gravity: self.gravity,
-            dt: self.dt,
-            seed: self.seed,
-            threads: self.threads,
-            skin: self.skin,
-            steps_per_collision: self.steps_per_collision,
-            allow_large_dt: self.allow_large_dt,
-            max_overlap_fraction: self.max_overlap_fraction,
-            spatial_sort: self.spatial_sort,
-            impact_speed: self.impact_speed,
-            wall_law_dropped: self.wall_law_dropped,
+            settings: self.settings,
         }
     }
 
@@ -267,28 +262,14 @@ impl<L: ContactLaw, G: Geometry, I: Integrator + Clone> SimulationBuilder<L, G, 
     /// afterwards) for particle–wall contacts. Call it before [`Self::wall_law`]: a wall
     /// law set earlier would be dropped, so [`Self::build`] then refuses with
     /// [`Error::WallLawDropped`].
-    pub fn law<L2: ContactLaw>(self, law: L2) -> SimulationBuilder<L2, G, I> {
+    pub fn law<L2: ContactLaw>(mut self, law: L2) -> SimulationBuilder<L2, G, I> {
+        self.settings.wall_law_dropped |= self.wall_law.is_some();
         SimulationBuilder {
             geometry: self.geometry,
             law,
             wall_law: None,
             integrator: self.integrator,
-            density: self.density,
-            sizes: self.sizes,
-            species: self.species,
-            fill: self.fill,
-            explicit: self.explicit,
-            gravity: self.gravity,
-            dt: self.dt,
-            seed: self.seed,
-            threads: self.threads,
-            skin: self.skin,
-            steps_per_collision: self.steps_per_collision,
-            allow_large_dt: self.allow_large_dt,
-            max_overlap_fraction: self.max_overlap_fraction,
-            spatial_sort: self.spatial_sort,
-            impact_speed: self.impact_speed,
-            wall_law_dropped: self.wall_law_dropped || self.wall_law.is_some(),
+            settings: self.settings,
         }
     }
 
@@ -299,22 +280,7 @@ impl<L: ContactLaw, G: Geometry, I: Integrator + Clone> SimulationBuilder<L, G, 
             law: self.law,
             wall_law: self.wall_law,
             integrator,
-            density: self.density,
-            sizes: self.sizes,
-            species: self.species,
-            fill: self.fill,
-            explicit: self.explicit,
-            gravity: self.gravity,
-            dt: self.dt,
-            seed: self.seed,
-            threads: self.threads,
-            skin: self.skin,
-            steps_per_collision: self.steps_per_collision,
-            allow_large_dt: self.allow_large_dt,
-            max_overlap_fraction: self.max_overlap_fraction,
-            spatial_sort: self.spatial_sort,
-            impact_speed: self.impact_speed,
-            wall_law_dropped: self.wall_law_dropped,
+            settings: self.settings,
         }
     }
 
@@ -322,7 +288,7 @@ impl<L: ContactLaw, G: Geometry, I: Integrator + Clone> SimulationBuilder<L, G, 
     /// drop it).
     pub fn wall_law(mut self, law: L) -> Self {
         self.wall_law = Some(law);
-        self.wall_law_dropped = false;
+        self.settings.wall_law_dropped = false;
         self
     }
     /// Particle density of a one-species scene, kg/m³, in (0, [`crate::scene::MAX_DENSITY`]]
@@ -330,13 +296,13 @@ impl<L: ContactLaw, G: Geometry, I: Integrator + Clone> SimulationBuilder<L, G, 
     /// overflow). Default 2500 kg/m³. With [`Self::species`], each species has its own and
     /// [`Self::build`] refuses this one.
     pub fn density(mut self, rho: f64) -> Self {
-        self.density = Some(rho);
+        self.settings.density = Some(rho);
         self
     }
     /// Size distribution used by [`Self::fill`] in a one-species scene (default: Table 1's).
     /// With [`Self::species`], each species has its own and [`Self::build`] refuses this one.
     pub fn sizes(mut self, sizes: SizeDistribution) -> Self {
-        self.sizes = Some(sizes);
+        self.settings.sizes = Some(sizes);
         self
     }
     /// Adds a species (numbered 0, 1, … in the order added): its density, its sizes and its
@@ -344,14 +310,14 @@ impl<L: ContactLaw, G: Geometry, I: Integrator + Clone> SimulationBuilder<L, G, 
     /// of [`Self::density`] and [`Self::sizes`]. Particles added with
     /// [`Self::add_particle`] name their species ([`ParticleInit::with_species`]).
     pub fn species(mut self, species: Species) -> Self {
-        self.species.push(species);
+        self.settings.species.push(species);
         self
     }
     /// Fills the container with a lattice of particles (after any explicit particles). In a
     /// periodic geometry the fill's speed bound ([`Fill::speed`]) must not exceed
     /// [`MAX_AXIAL_STEP_FRACTION`] × period / dt.
     pub fn fill(mut self, fill: Fill) -> Self {
-        self.fill = Some(fill);
+        self.settings.fill = Some(fill);
         self
     }
     /// Adds one particle; explicit particles get ids 0, 1, … in the order added.
@@ -361,61 +327,61 @@ impl<L: ContactLaw, G: Geometry, I: Integrator + Clone> SimulationBuilder<L, G, 
     /// radius, and, in a periodic geometry, an axial speed above
     /// [`MAX_AXIAL_STEP_FRACTION`] × period / dt.
     pub fn add_particle(mut self, p: ParticleInit) -> Self {
-        self.explicit.push(p);
+        self.settings.explicit.push(p);
         self
     }
     /// Adds particles; ids continue from the particles added so far.
     pub fn add_particles(mut self, ps: impl IntoIterator<Item = ParticleInit>) -> Self {
-        self.explicit.extend(ps);
+        self.settings.explicit.extend(ps);
         self
     }
     /// Gravity, m/s².
     pub fn gravity(mut self, g: Vec3) -> Self {
-        self.gravity = g;
+        self.settings.gravity = g;
         self
     }
     /// Time step, s.
     pub fn dt(mut self, dt: f64) -> Self {
-        self.dt = dt;
+        self.settings.dt = dt;
         self
     }
     /// Seed of the initial state.
     pub fn seed(mut self, seed: u64) -> Self {
-        self.seed = seed;
+        self.settings.seed = seed;
         self
     }
     /// Number of rayon threads (0 = all available, at most 1024). Results do not depend on it.
     pub fn threads(mut self, threads: usize) -> Self {
-        self.threads = threads;
+        self.settings.threads = threads;
         self
     }
     /// Verlet skin, m (> 0): the list is rebuilt when a particle has moved half of it.
     pub fn skin(mut self, skin: f64) -> Self {
-        self.skin = skin;
+        self.settings.skin = skin;
         self
     }
     /// Required steps per collision for the time-step check (default 30).
     pub fn steps_per_collision(mut self, n: u32) -> Self {
-        self.steps_per_collision = n;
+        self.settings.steps_per_collision = n;
         self
     }
     /// Opts out of the time-step check, for studies of large time steps.
     pub fn allow_large_dt(mut self) -> Self {
-        self.allow_large_dt = true;
+        self.settings.allow_large_dt = true;
         self
     }
     /// Largest overlap, as a fraction of the smaller radius, before a step fails
     /// (default 0.5, allowed (0, 1]). [`Self::build`] applies it to the initial state too:
     /// two particles that overlap by more are refused there, naming both.
     pub fn max_overlap_fraction(mut self, f: f64) -> Self {
-        self.max_overlap_fraction = f;
+        self.settings.max_overlap_fraction = f;
         self
     }
 
     /// Whether to reorder particles by cell at each neighbour rebuild (default `true`).
     /// Sorting improves memory locality; indices then change at rebuilds while ids stay.
     pub fn spatial_sort(mut self, on: bool) -> Self {
-        self.spatial_sort = on;
+        self.settings.spatial_sort = on;
         self
     }
 
@@ -424,13 +390,13 @@ impl<L: ContactLaw, G: Geometry, I: Integrator + Clone> SimulationBuilder<L, G, 
     /// does not depend on it; a Hertz law's does (t_c ∝ v^(−1/5)): set the fastest impact
     /// the scene will see.
     pub fn impact_speed(mut self, v: f64) -> Self {
-        self.impact_speed = v;
+        self.settings.impact_speed = v;
         self
     }
 
     /// Validates everything and returns the simulation.
     pub fn build(self) -> Result<Simulation<L, G, I>> {
-        if self.wall_law_dropped {
+        if self.settings.wall_law_dropped {
             return Err(Error::WallLawDropped);
         }
         self.law.validate()?;
@@ -445,8 +411,8 @@ impl<L: ContactLaw, G: Geometry, I: Integrator + Clone> SimulationBuilder<L, G, 
             return Err(Error::TangentialUpdateMismatch { integrator: self.integrator.name() });
         }
         // The species: those given, or one of `density` and `sizes`.
-        let species = if self.species.is_empty() {
-            let density = self.density.unwrap_or(2500.0);
+        let species = if self.settings.species.is_empty() {
+            let density = self.settings.density.unwrap_or(2500.0);
             check_positive("density", density)?;
             if density > MAX_DENSITY {
                 return Err(Error::OutOfRange {
@@ -455,44 +421,44 @@ impl<L: ContactLaw, G: Geometry, I: Integrator + Clone> SimulationBuilder<L, G, 
                     range: "(0, 1e6] kg/m³ (scene::MAX_DENSITY; osmium, the densest element, is 22 590 kg/m³)",
                 });
             }
-            vec![Species::new("default", density, self.sizes.unwrap_or_else(SizeDistribution::table1))]
+            vec![Species::new("default", density, self.settings.sizes.unwrap_or_else(SizeDistribution::table1))]
         } else {
-            if let Some(rho) = self.density {
+            if let Some(rho) = self.settings.density {
                 return Err(Error::OutOfLimit {
                     name: "builder density (kg/m³)",
                     value: rho,
                     range: "none: with species() each species has its own density; drop density()".into(),
                 });
             }
-            if let Some(d) = self.sizes {
+            if let Some(d) = self.settings.sizes {
                 return Err(Error::OutOfLimit {
                     name: "builder sizes' largest diameter (m)",
                     value: d.max_diameter,
                     range: "none: with species() each species has its own sizes; drop sizes()".into(),
                 });
             }
-            if self.species.len() >= usize::from(crate::contact::Kinematics::WALL_SPECIES) {
+            if self.settings.species.len() >= usize::from(crate::contact::Kinematics::WALL_SPECIES) {
                 return Err(Error::OutOfRange {
                     name: "number of species",
-                    value: self.species.len() as f64,
+                    value: self.settings.species.len() as f64,
                     range: "[1, 65534]",
                 });
             }
-            for (k, sp) in self.species.iter().enumerate() {
+            for (k, sp) in self.settings.species.iter().enumerate() {
                 sp.validate(k)?;
             }
-            self.species.clone()
+            self.settings.species.clone()
         };
         let densities: Vec<f64> = species.iter().map(|s| s.density).collect();
-        check_positive("time step dt", self.dt)?;
+        check_positive("time step dt", self.settings.dt)?;
         // The geometry's own dimensions first (a drum of length ≤ 0 is named as such, not
         // through the axial speed limit it implies); the sizes it must hold are checked below.
         self.geometry.validate(0.0, 0.0)?;
         // In a periodic geometry, no particle may cross a set fraction of the period in one
         // step (the image counter and the minimum image assume far less).
-        let axial_limit = axial_speed_limit(&self.geometry, self.dt);
-        let axial_range = |low: &str, l: f64, limit: f64| axial_speed_range(low, l, limit, self.dt);
-        if let (Some(fill), Some((l, limit))) = (&self.fill, axial_limit)
+        let axial_limit = axial_speed_limit(&self.geometry, self.settings.dt);
+        let axial_range = |low: &str, l: f64, limit: f64| axial_speed_range(low, l, limit, self.settings.dt);
+        if let (Some(fill), Some((l, limit))) = (&self.settings.fill, axial_limit)
             && fill.speed.abs() > limit
         {
             return Err(Error::OutOfLimit {
@@ -501,42 +467,42 @@ impl<L: ContactLaw, G: Geometry, I: Integrator + Clone> SimulationBuilder<L, G, 
                 range: axial_range("0", l, limit),
             });
         }
-        check_positive("skin", self.skin)?;
-        for c in self.gravity.iter() {
+        check_positive("skin", self.settings.skin)?;
+        for c in self.settings.gravity.iter() {
             check_finite("gravity", *c)?;
         }
-        check_finite("max overlap fraction", self.max_overlap_fraction)?;
-        if !(self.max_overlap_fraction > 0.0 && self.max_overlap_fraction <= 1.0) {
+        check_finite("max overlap fraction", self.settings.max_overlap_fraction)?;
+        if !(self.settings.max_overlap_fraction > 0.0 && self.settings.max_overlap_fraction <= 1.0) {
             return Err(Error::OutOfRange {
                 name: "max overlap fraction",
-                value: self.max_overlap_fraction,
+                value: self.settings.max_overlap_fraction,
                 range: "(0, 1]",
             });
         }
-        if self.steps_per_collision == 0 {
+        if self.settings.steps_per_collision == 0 {
             return Err(Error::NotPositive { name: "steps per collision", value: 0.0 });
         }
-        if self.threads > MAX_THREADS {
-            return Err(Error::OutOfRange { name: "threads", value: self.threads as f64, range: "[0, 1024]" });
+        if self.settings.threads > MAX_THREADS {
+            return Err(Error::OutOfRange { name: "threads", value: self.settings.threads as f64, range: "[0, 1024]" });
         }
-        if self.explicit.is_empty() && self.fill.is_none() {
+        if self.settings.explicit.is_empty() && self.settings.fill.is_none() {
             return Err(Error::NoParticles);
         }
         // Explicit particles are checked first, then the geometry for the largest size.
-        let mut particles = Particles::from_inits(&self.explicit, &densities, self.geometry.period())?;
+        let mut particles = Particles::from_inits(&self.settings.explicit, &densities, self.geometry.period())?;
         let mut r_max = particles.radii.iter().copied().fold(0.0, f64::max);
-        if self.fill.is_some() {
+        if self.settings.fill.is_some() {
             for sp in &species {
-                if self.species.is_empty() {
+                if self.settings.species.is_empty() {
                     sp.sizes.validate()?;
                 }
                 r_max = r_max.max(0.5 * sp.sizes.max_diameter);
             }
         }
-        self.geometry.validate(r_max, 2.0 * r_max + self.skin)?;
-        if let Some(fill) = &self.fill {
-            let mut inits = self.explicit.clone();
-            inits.extend(fill_particles(&self.geometry, fill, &species, &self.gravity, self.seed)?);
+        self.geometry.validate(r_max, 2.0 * r_max + self.settings.skin)?;
+        if let Some(fill) = &self.settings.fill {
+            let mut inits = self.settings.explicit.clone();
+            inits.extend(fill_particles(&self.geometry, fill, &species, &self.settings.gravity, self.settings.seed)?);
             particles = Particles::from_inits(&inits, &densities, self.geometry.period())?;
         }
         if particles.is_empty() {
@@ -546,7 +512,7 @@ impl<L: ContactLaw, G: Geometry, I: Integrator + Clone> SimulationBuilder<L, G, 
         let species_count = particles.species.iter().map(|&s| usize::from(s) + 1).max().unwrap_or(1).max(species.len());
         self.law.check_species(species_count)?;
         wall_law.check_species(species_count)?;
-        for (k, q) in self.explicit.iter().enumerate() {
+        for (k, q) in self.settings.explicit.iter().enumerate() {
             if !self.geometry.contains(&q.position) {
                 let x = q.position;
                 return Err(Error::ParticleOutside { id: k as u32, x: x.x, y: x.y, z: x.z });
@@ -562,42 +528,44 @@ impl<L: ContactLaw, G: Geometry, I: Integrator + Clone> SimulationBuilder<L, G, 
                 range: axial_range(&format!("-{limit:.3e}"), l, limit),
             });
         }
-        check_positive("impact speed", self.impact_speed)?;
-        let dt_rule = (!self.allow_large_dt)
-            .then_some(TimeStepRule { steps_per_collision: self.steps_per_collision, impact_speed: self.impact_speed });
+        check_positive("impact speed", self.settings.impact_speed)?;
+        let dt_rule = (!self.settings.allow_large_dt).then_some(TimeStepRule {
+            steps_per_collision: self.settings.steps_per_collision,
+            impact_speed: self.settings.impact_speed,
+        });
         if let Some(rule) = &dt_rule {
-            rule.check(&self.law, &wall_law, &particles, self.dt)?;
-            check_rim_speed(&self.geometry, self.geometry.angular_velocity(), self.dt, &particles.radii)?;
+            rule.check(&self.law, &wall_law, &particles, self.settings.dt)?;
+            check_rim_speed(&self.geometry, self.geometry.angular_velocity(), self.settings.dt, &particles.radii)?;
         }
         for i in 0..particles.len() {
             let (z, im) = (particles.positions[i].z, &mut particles.images[i]);
             particles.positions[i].z = self.geometry.wrap(z, im);
         }
-        check_initial_overlaps(&self.geometry, &particles, self.max_overlap_fraction)?;
+        check_initial_overlaps(&self.geometry, &particles, self.settings.max_overlap_fraction)?;
         let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(self.threads)
+            .num_threads(self.settings.threads)
             .build()
-            .map_err(|e| Error::ThreadPool { threads: self.threads, reason: e.to_string() })?;
+            .map_err(|e| Error::ThreadPool { threads: self.settings.threads, reason: e.to_string() })?;
         let n = particles.len();
-        let engine = Engine::new(
-            EngineSettings {
-                geometry: self.geometry,
-                law: self.law,
-                wall_law,
-                gravity: self.gravity,
-                dt: self.dt,
-                max_overlap_fraction: self.max_overlap_fraction,
-                skin: self.skin,
-                spatial_sort: self.spatial_sort,
-            },
-            n,
-        )?;
+        let contacts = ContactState::new(&self.geometry.walls(), self.settings.skin, n)?;
+        let model = ForceModel {
+            geometry: self.geometry,
+            law: self.law,
+            wall_law,
+            gravity: self.settings.gravity,
+            max_overlap_fraction: self.settings.max_overlap_fraction,
+            spatial_sort: self.settings.spatial_sort,
+        };
         Ok(Simulation {
-            engine,
+            model,
+            contacts,
+            engine: Engine::default(),
             particles,
             integrator: self.integrator,
+            dt: self.settings.dt,
             time: 0.0,
             step: 0,
+            owned: None,
             phase: 0.0,
             pool: std::sync::Arc::new(pool),
             observers: Vec::new(),

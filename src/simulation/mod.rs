@@ -30,13 +30,13 @@ pub use observer::{Frame, Observer, ObserverId};
 pub use restart::CheckpointSource;
 
 use crate::contact::{ContactLaw, LinearSpringDashpot};
-use crate::engine::Engine;
 pub use crate::engine::StageTimes;
+use crate::engine::{Clock, Engine, ForceModel, Forces, Prepared};
 use crate::error::{Error, Result, check_finite};
 use crate::geometry::{FreeSpace, Geometry};
 use crate::integrator::{AdamsBashforth3, Integrator};
 use crate::math::Vec3;
-use crate::neighbour::NeighbourList;
+use crate::neighbour::{ContactState, NeighbourList};
 use crate::particles::Particles;
 
 /// Most threads a simulation may ask for (far past any core count; a pool of tens of
@@ -104,10 +104,20 @@ pub struct ContactInfo {
 /// [`Simulation::particles`].
 pub struct Simulation<L: ContactLaw = LinearSpringDashpot, G: Geometry = FreeSpace, I: Integrator = AdamsBashforth3> {
     pub(crate) particles: Particles,
-    pub(crate) engine: Engine<L, G>,
+    /// The parameters of the force pass (geometry, laws, gravity, guard).
+    pub(crate) model: ForceModel<L, G>,
+    /// The pair list and the contact histories aligned with it.
+    pub(crate) contacts: ContactState<L::History>,
+    /// Scratch space of the force pass only (see [`Engine`]).
+    pub(crate) engine: Engine<L>,
     pub(crate) integrator: I,
+    /// The time step, s.
+    pub(crate) dt: f64,
     pub(crate) time: f64,
     pub(crate) step: u64,
+    /// The particles this process owns and moves, `[lo, hi)`; `None`: all of them (set only
+    /// by the `mpi` domain, whose other particles are ghosts).
+    pub(crate) owned: Option<(usize, usize)>,
     /// Rotation angle of the shell, rad (integrated, so speed changes keep it continuous).
     pub(crate) phase: f64,
     pool: std::sync::Arc<rayon::ThreadPool>,
@@ -120,8 +130,8 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> std::fmt::Debug for Simulation<L
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("Simulation")
             .field("particles", &self.particles.len())
-            .field("geometry", &self.engine.geometry)
-            .field("law", &self.engine.law)
+            .field("geometry", &self.model.geometry)
+            .field("law", &self.model.law)
             .field("integrator", &self.integrator.name())
             .field("time", &self.time)
             .field("step", &self.step)
@@ -160,7 +170,7 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
         pool.install(|| {
             if n > 1 && crate::engine::raw::team::Team::worthwhile() {
                 self.engine.team = Some(crate::engine::raw::team::Team::start());
-                self.engine.replan(self.particles.len());
+                self.engine.replan(&self.contacts.neighbours, self.particles.len());
             }
             // The team ends (its threads return to the pool) however the steps end, a panic
             // (in an observer, a user's law or integrator) included.
@@ -172,7 +182,7 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
                 })
             }));
             if self.engine.team.take().is_some() {
-                self.engine.replan(self.particles.len());
+                self.engine.replan(&self.contacts.neighbours, self.particles.len());
             }
             r.unwrap_or_else(|payload| std::panic::resume_unwind(payload))
         })
@@ -189,12 +199,25 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
 
     fn step_unmeasured(&mut self) -> Result<()> {
         self.engine.completed_on_error = false;
-        self.engine.step = self.step;
-        self.engine.time = self.time;
-        self.engine.angle = self.phase;
-        let dt = self.engine.dt;
-        self.engine.prepare(&mut self.particles, &mut self.integrator);
-        let stepped = self.integrator.step(&mut self.particles, &mut self.engine, dt).and_then(|()| {
+        let dt = self.dt;
+        let clock = Clock { step: self.step, time: self.time, angle: self.phase };
+        let mut forces = Forces {
+            engine: &mut self.engine,
+            model: &self.model,
+            contacts: &mut self.contacts,
+            clock,
+            owned: self.owned,
+        };
+        if let Prepared::Sort(order) = forces.prepare::<I>(&mut self.particles) {
+            // Every per-particle array follows the sort, then the list is rebuilt for it.
+            let t0 = Instant::now();
+            self.particles.permute(&order);
+            self.integrator.permute(&order);
+            forces.contacts.permute(&order);
+            forces.engine.times.rebuild += t0.elapsed().as_secs_f64();
+            forces.rebuild(&self.particles, Some(&order));
+        }
+        let stepped = self.integrator.step(&mut self.particles, &mut forces, dt).and_then(|()| {
             if I::CHECKS_FINITE { Ok(()) } else { crate::integrator::first_non_finite(&self.particles) }
         });
         if let Err(Error::NonFiniteState { id, what, .. }) = stepped {
@@ -206,7 +229,7 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
         // Also after an overlap found by a fused force-and-update pass: the step is complete.
         self.step += 1;
         self.time = self.step as f64 * dt;
-        self.phase += self.engine.geometry.angular_velocity() * dt;
+        self.phase += self.model.geometry.angular_velocity() * dt;
         stepped?;
         self.notify();
         Ok(())
@@ -222,7 +245,7 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
     }
 
     fn steps_in(&self, name: &'static str, seconds: f64) -> Result<u64> {
-        steps_named(name, seconds, self.engine.dt)
+        steps_named(name, seconds, self.dt)
     }
 
     /// Runs until the bed has settled: until the kinetic energy per unit mass (translational
@@ -246,7 +269,7 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
         let total = self.steps_in("settling time limit (s)", max_seconds)?;
         let start = self.time;
         let mass: f64 = self.particles().masses().iter().sum();
-        let chunk = ((0.005 / self.engine.dt).round() as u64).max(1);
+        let chunk = ((0.005 / self.dt).round() as u64).max(1);
         let mut taken = 0u64;
         loop {
             let n = chunk.min(total - taken);
@@ -263,13 +286,8 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
         if self.observers.is_empty() {
             return;
         }
-        let frame = Frame {
-            step: self.step,
-            time: self.time,
-            dt: self.engine.dt,
-            phase: self.phase,
-            particles: &self.particles,
-        };
+        let frame =
+            Frame { step: self.step, time: self.time, dt: self.dt, phase: self.phase, particles: &self.particles };
         for (interval, obs) in self.observers.iter_mut().flatten() {
             if self.step.is_multiple_of(*interval) {
                 obs.observe(&frame);
@@ -287,13 +305,8 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
             return Err(Error::OutOfRange { name: "observer interval (steps)", value: 0.0, range: "[1, 2^64)" });
         }
         let mut boxed: Box<dyn Observer> = Box::new(observer);
-        let frame = Frame {
-            step: self.step,
-            time: self.time,
-            dt: self.engine.dt,
-            phase: self.phase,
-            particles: &self.particles,
-        };
+        let frame =
+            Frame { step: self.step, time: self.time, dt: self.dt, phase: self.phase, particles: &self.particles };
         boxed.observe(&frame);
         self.observers.push(Some((interval, boxed)));
         Ok(ObserverId(self.observers.len() - 1))
@@ -305,10 +318,14 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
     pub(crate) fn twin(&self) -> Result<Self> {
         Ok(Simulation {
             particles: self.particles.clone(),
-            engine: self.engine.twin(self.particles.len())?,
+            model: self.model.clone(),
+            contacts: self.contacts.clone(),
+            engine: Engine::default(),
             integrator: self.integrator.clone(),
+            dt: self.dt,
             time: self.time,
             step: self.step,
+            owned: self.owned,
             phase: self.phase,
             pool: std::sync::Arc::clone(&self.pool),
             observers: Vec::new(),
@@ -316,12 +333,34 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
         })
     }
 
+    /// Wraps positions into the periodic cell and returns the largest squared displacement
+    /// since the last neighbour build (the `mpi` domain's rebuild test).
+    #[cfg_attr(not(feature = "mpi"), allow(dead_code))]
+    pub(crate) fn wrap_and_displacement(&mut self) -> f64 {
+        crate::engine::wrap_and_displacement(&self.model.geometry, &self.contacts.neighbours, &mut self.particles)
+    }
+
+    /// Rebuilds the pair list now (`previous`: the order the particles were just permuted
+    /// by, for the histories to follow) and re-plans the blocks.
+    #[cfg_attr(not(feature = "mpi"), allow(dead_code))]
+    pub(crate) fn rebuild_list(&mut self, previous: Option<&[u32]>) {
+        let clock = Clock { step: self.step, time: self.time, angle: self.phase };
+        let mut forces = Forces {
+            engine: &mut self.engine,
+            model: &self.model,
+            contacts: &mut self.contacts,
+            clock,
+            owned: self.owned,
+        };
+        forces.rebuild(&self.particles, previous);
+    }
+
     /// Re-plans the force blocks on the simulation's pool (after its particles changed).
     #[cfg_attr(not(feature = "mpi"), allow(dead_code))]
     pub(crate) fn replan(&mut self) {
         let pool = std::sync::Arc::clone(&self.pool);
         let n = self.particles.len();
-        pool.install(|| self.engine.replan(n));
+        pool.install(|| self.engine.replan(&self.contacts.neighbours, n));
     }
 
     /// The attached observer `id`, if it is of type `T`.
@@ -359,19 +398,19 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
     }
     /// Time step, s.
     pub fn dt(&self) -> f64 {
-        self.engine.dt
+        self.dt
     }
     /// The geometry.
     pub fn geometry(&self) -> &G {
-        &self.engine.geometry
+        &self.model.geometry
     }
     /// The particle–particle law.
     pub fn law(&self) -> &L {
-        &self.engine.law
+        &self.model.law
     }
     /// The particle–wall law.
     pub fn wall_law(&self) -> &L {
-        &self.engine.wall_law
+        &self.model.wall_law
     }
     /// The integrator.
     pub fn integrator(&self) -> &I {
@@ -379,11 +418,11 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
     }
     /// Gravity, m/s².
     pub fn gravity(&self) -> Vec3 {
-        self.engine.gravity
+        self.model.gravity
     }
     /// The neighbour list (pairs, rebuild count).
     pub fn neighbours(&self) -> &NeighbourList {
-        &self.engine.neighbours
+        &self.contacts.neighbours
     }
     /// Number of rayon threads the simulation runs on.
     pub fn threads(&self) -> usize {
@@ -391,30 +430,30 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
     }
     /// Contact history of each pair in the neighbour list, in list order.
     pub fn pair_history(&self) -> &[L::History] {
-        &self.engine.pair_history
+        &self.contacts.pair_history
     }
     /// Wall-contact histories: [`Self::wall_slots`] per particle, particle by particle (slot
     /// `s` of the particle at index `i` is element `i * wall_slots + s`), one slot per
     /// frictional wall of the geometry in [`Geometry::walls`] order, walls of one history
     /// group ([`crate::geometry::Wall::in_history_group`]) sharing the slot of its first.
     pub fn wall_history(&self) -> &[L::History] {
-        &self.engine.wall_history
+        &self.contacts.wall_history
     }
     /// Wall-history slots per particle: the geometry's frictional walls outside a history
     /// group, plus its groups (at least one).
     pub fn wall_slots(&self) -> usize {
-        self.engine.wall_slots()
+        self.contacts.wall_slots
     }
 
     /// Particle–particle pairs that overlap in the current state.
     pub fn contacts(&self) -> Vec<ContactInfo> {
         let p = &self.particles;
-        self.engine
+        self.contacts
             .neighbours
             .pairs()
             .filter_map(|(i, j)| {
                 let (i, j) = (i as usize, j as usize);
-                let d = self.engine.geometry.min_image(p.positions[i] - p.positions[j]);
+                let d = self.model.geometry.min_image(p.positions[i] - p.positions[j]);
                 let overlap = p.radii[i] + p.radii[j] - d.norm();
                 (overlap > 0.0).then(|| ContactInfo { id_i: p.ids[i], id_j: p.ids[j], overlap })
             })
@@ -428,7 +467,10 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
         // ids, 8 vectors (the 5 columns and 3 of the engine), 3 scalars, images, the sort key,
         // and the species (u16).
         let per_particle = 4 + 8 * 24 + 3 * 8 + 4 + 4 + 2;
-        p.len() * per_particle + self.engine.memory_bytes() + self.integrator.memory_bytes()
+        p.len() * per_particle
+            + self.contacts.memory_bytes()
+            + self.engine.memory_bytes()
+            + self.integrator.memory_bytes()
     }
 }
 
@@ -442,9 +484,9 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
     pub fn set_drum_speed(&mut self, omega: f64) -> Result<()> {
         check_finite("drum angular velocity", omega)?;
         if self.dt_rule.is_some() {
-            builder::check_rim_speed(&self.engine.geometry, omega, self.dt(), &self.particles().radii)?;
+            builder::check_rim_speed(&self.model.geometry, omega, self.dt(), &self.particles().radii)?;
         }
-        self.engine.geometry.set_angular_velocity(omega)
+        self.model.geometry.set_angular_velocity(omega)
     }
 }
 

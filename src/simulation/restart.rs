@@ -6,7 +6,7 @@ use crate::contact::ContactLaw;
 use crate::error::{Error, Result};
 use crate::geometry::Geometry;
 use crate::integrator::Integrator;
-use crate::neighbour::NeighbourList;
+use crate::neighbour::ContactState;
 
 impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
     /// Everything the run needs to continue, as checkpoint bytes (see [`crate::checkpoint`]).
@@ -32,9 +32,7 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
         w.f64(self.time);
         w.f64(self.phase);
         self.particles.save_columns(w);
-        self.engine.neighbours.save(w);
-        w.histories(&self.engine.pair_history);
-        w.histories(&self.engine.wall_history);
+        self.contacts.save(w);
         self.integrator.save(&mut crate::checkpoint::StateWriter(w));
         w.u64(observers.len() as u64);
         for o in observers {
@@ -99,15 +97,15 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
             }
             values.clear();
         };
-        let (first, second) = (self.engine.neighbours.first(), self.engine.neighbours.second());
-        for (k, x) in self.engine.pair_history.iter().enumerate() {
+        let (first, second) = (self.contacts.neighbours.first(), self.contacts.neighbours.second());
+        for (k, x) in self.contacts.pair_history.iter().enumerate() {
             x.store(&mut values);
             history(&mut values, &[p.ids[first[k] as usize], p.ids[second[k] as usize]], &mut eat);
         }
         // With one slot per particle (every geometry of the crate) the slot is not hashed, so
         // the hash is the one recorded before walls had slots.
-        let slots = self.engine.wall_slots();
-        for (k, x) in self.engine.wall_history.iter().enumerate() {
+        let slots = self.contacts.wall_slots;
+        for (k, x) in self.contacts.wall_history.iter().enumerate() {
             x.store(&mut values);
             if slots == 1 {
                 history(&mut values, &[p.ids[k]], &mut eat);
@@ -266,7 +264,7 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
             CheckpointSource::Path(path) => crate::checkpoint::Reader::open_file(path)?,
         };
         let mut c = self.read_checkpoint(r, true)?;
-        let dt = self.engine.dt;
+        let dt = self.dt;
         let (mut step, mut time) = (c.step, c.time);
         if c.dt != dt {
             c.integrator.reset();
@@ -287,7 +285,7 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
         self.install(c, step, time, phase);
         // Pairs that touch across a moved seam or wall were never listed: rebuild (the
         // springs of the pairs that remain are carried over as at any rebuild).
-        self.engine.stale_list = stale;
+        self.contacts.stale_list = stale;
         Ok(())
     }
 
@@ -295,27 +293,21 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
     fn install(&mut self, c: Loaded<L::History, I>, step: u64, time: f64, phase: f64) {
         self.integrator = c.integrator;
         self.particles = c.particles;
-        self.engine.neighbours = c.neighbours;
-        self.engine.pair_history = c.pair_history;
-        self.engine.wall_history = c.wall_history;
+        self.contacts = c.contacts;
         self.step = step;
         self.time = time;
         self.phase = phase;
         self.engine.invalidate();
-        self.engine.stale_list = false;
-        let pool = std::sync::Arc::clone(&self.pool);
-        let n = self.particles.len();
-        pool.install(|| self.engine.replan(n));
+        self.replan();
     }
 
     /// Reads and checks a whole checkpoint without changing anything. `continuing`: the
     /// settings may differ (see [`Self::restore_state_from`]); otherwise they must match.
     fn read_checkpoint(&self, mut r: crate::checkpoint::Reader<'_>, continuing: bool) -> Result<Loaded<L::History, I>> {
-        use crate::checkpoint::HistoryData;
         let fp = r.bytes()?;
         let fp = String::from_utf8_lossy(&fp);
         let ours = self.fingerprint();
-        let dt_written = if fp == ours { self.engine.dt } else { compare_scenes(&fp, &ours, continuing)? };
+        let dt_written = if fp == ours { self.dt } else { compare_scenes(&fp, &ours, continuing)? };
         let geometry_changed = fp != ours
             && match (scene_fields(&fp), scene_fields(&ours)) {
                 (Some(a), Some(b)) => a.iter().zip(&b).any(|((f, x), (_, y))| *f == "geometry" && x != y),
@@ -324,14 +316,9 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
         let n = self.particles.len();
         let step = r.u64()?;
         let time = r.f64()?;
-        let phase = if r.version() >= 2 { r.f64()? } else { self.engine.geometry.angular_velocity() * time };
+        let phase = if r.version() >= 2 { r.f64()? } else { self.model.geometry.angular_velocity() * time };
         let p = crate::particles::Particles::load_columns(&mut r, n, self.particles.period)?;
-        let mut nl = NeighbourList::new(self.engine.neighbours.skin());
-        nl.load(&mut r, n)?;
-        let hl = <L::History as HistoryData>::LEN;
-        let ph = r.f64s(Some(nl.len() * hl), "pair history")?;
-        let slots = self.engine.wall_slots();
-        let wh = r.f64s(Some(n * slots * hl), "wall history")?;
+        let contacts = self.contacts.read(&mut r, n)?;
         let mut integrator = self.integrator.clone();
         integrator.load(&mut crate::checkpoint::StateReader(&mut r), n)?;
         let n_obs = r.u64()?;
@@ -348,27 +335,14 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
         r.done()?;
         self.check_clock(step, time, phase, dt_written)?;
         self.check_particles(&p)?;
-        let bad = |field, value: f64| Error::CheckpointValue { id: None, field, value, range: "finite numbers".into() };
-        if let Some(v) = ph.iter().chain(&wh).copied().find(|v| !v.is_finite()) {
-            return Err(bad("contact history", v));
-        }
-        if let Some(v) = nl.reference().unwrap_or(&[]).iter().flat_map(|x| x.iter().copied()).find(|v| !v.is_finite()) {
-            return Err(bad("neighbour-list reference position", v));
-        }
-        // `count` histories of `hl` values each (a law without history stores none).
-        let unpack = |values: &[f64], count: usize| -> Vec<L::History> {
-            if hl == 0 { vec![L::History::default(); count] } else { values.chunks(hl).map(L::History::load).collect() }
-        };
-        let pair_history = unpack(&ph, nl.len());
+        contacts.check_finite()?;
         Ok(Loaded {
             dt: dt_written,
             step,
             time,
             phase,
             particles: p,
-            neighbours: nl,
-            pair_history,
-            wall_history: unpack(&wh, n * slots),
+            contacts,
             integrator,
             observers,
             geometry_changed,
@@ -398,8 +372,8 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
     /// Every particle's values, as strictly as the builder checks them.
     fn check_particles(&self, p: &crate::particles::Particles) -> Result<()> {
         let n = p.len();
-        let geometry = &self.engine.geometry;
-        let dt = self.engine.dt;
+        let geometry = &self.model.geometry;
+        let dt = self.dt;
         let axial_limit = super::builder::axial_speed_limit(geometry, dt);
         let mut seen = vec![false; n];
         for i in 0..n {
@@ -465,16 +439,16 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
         }
         // The laws must cover every species in the file.
         let count = p.species.iter().map(|&s| usize::from(s) + 1).max().unwrap_or(1);
-        self.engine.law.check_species(count)?;
-        self.engine.wall_law.check_species(count)?;
+        self.model.law.check_species(count)?;
+        self.model.wall_law.check_species(count)?;
         // The sizes and masses as the builder checks them: larger spheres than this
         // geometry was built for (a periodic cell under two cutoffs loses contacts across
         // the seam) or lighter ones than its time step allows.
         let r_max = p.radii.iter().copied().fold(0.0, f64::max);
         let unfit = |e: Error| Error::checkpoint(format!("its particles do not fit this simulation: {e}"));
-        geometry.validate(r_max, 2.0 * r_max + self.engine.neighbours.skin()).map_err(unfit)?;
+        geometry.validate(r_max, 2.0 * r_max + self.contacts.neighbours.skin()).map_err(unfit)?;
         if let Some(rule) = &self.dt_rule {
-            rule.check(&self.engine.law, &self.engine.wall_law, p, dt).map_err(unfit)?;
+            rule.check(&self.model.law, &self.model.wall_law, p, dt).map_err(unfit)?;
             // Smaller spheres than the build's lower the shell speed the time step allows.
             super::builder::check_rim_speed(geometry, geometry.angular_velocity(), dt, &p.radii).map_err(unfit)?;
         }
@@ -486,14 +460,14 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
     fn fingerprint(&self) -> String {
         format!(
             "drumdem scene: {:?}; law {:?}; wall law {:?}; integrator {}; dt {:?}; gravity {:?}; skin {:?}; max overlap {:?}; {} particles",
-            self.engine.geometry,
-            self.engine.law,
-            self.engine.wall_law,
+            self.model.geometry,
+            self.model.law,
+            self.model.wall_law,
             self.integrator.name(),
-            self.engine.dt,
-            [self.engine.gravity.x, self.engine.gravity.y, self.engine.gravity.z],
-            self.engine.neighbours.skin(),
-            self.engine.max_overlap_fraction,
+            self.dt,
+            [self.model.gravity.x, self.model.gravity.y, self.model.gravity.z],
+            self.contacts.neighbours.skin(),
+            self.model.max_overlap_fraction,
             self.particles.len()
         )
     }
@@ -507,9 +481,7 @@ struct Loaded<H, I> {
     time: f64,
     phase: f64,
     particles: crate::particles::Particles,
-    neighbours: NeighbourList,
-    pair_history: Vec<H>,
-    wall_history: Vec<H>,
+    contacts: ContactState<H>,
     integrator: I,
     /// The observers' states (empty when continuing under changed settings).
     observers: Vec<Option<Vec<u8>>>,
