@@ -5,7 +5,19 @@
 //! cargo run --release --example reproduce_third2010 -- [--warm S] [--measure S] [--full]
 //!       [--seeds 1,2,3] [--threads N] [--dir DIR] [--checkpoint-every S] [--only capped|periodic]
 //!       [--quiet] [--log] [--report-only] [--origin-every S] [--tangential explicit|midpoint]
+//!       [--dt S] [--allow-large-dt] [--integrator ab3|verlet] [--length M] [--wall-mu MU]
+//!       [--cap elastic|total] [--law linear|hertz]
 //! ```
+//! The study options (issue 35, `scripts/study.sh`) vary one thing of Table 1 each: `--dt`
+//! the time step (s, default 1e-5; one that gives fewer than 30 steps per collision needs
+//! `--allow-large-dt`), `--integrator` Adams–Bashforth 3 (default) or velocity Verlet (which
+//! takes the explicit tangential update, the consistent one for it), `--length` the periodic
+//! cell's length (m, default 0.152; the fill scales with it, 11 220 · L / 0.152 particles on
+//! the paper's cross-section; periodic runs only), `--wall-mu` the shell's friction
+//! coefficient (default μ = 0.7, the particles'), `--cap` the Coulomb limit (`elastic`,
+//! μ k_n δ_n, the paper's; `total`, μ F_n with the damped normal force) and `--law hertz`
+//! Hertz–Mindlin with the materials of `peers/liggghts/props_hertz.in` (E = 5e6 Pa, ν = 0.3,
+//! e = 0.6, μ = 0.7).
 //! `--tangential` picks the law's tangential-spring update ([`TangentialUpdate`]): `explicit`
 //! (the default here: LAMMPS' first-order update, the one the campaign's checkpoints began
 //! with, so that they restore and continue with the same scheme) or `midpoint` (the
@@ -42,13 +54,13 @@ mod plot;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use drumdem::contact::TangentialUpdate;
+use drumdem::contact::{CoulombCap, TangentialUpdate};
 use drumdem::dispersion::{
     AxialSampler, DriftIncrements, DriftWalk, FitError, Sample, Tracked, confined_fit_error, confined_msd,
     drift_increments, drift_sense, fit_confined, fit_drift_walk, fit_line, window_scatter, write_csv,
 };
 use drumdem::prelude::*;
-use drumdem::{Ends, Geometry, Observer};
+use drumdem::{ContactLaw, Ends, Geometry, Integrator, Observer};
 use indicatif::{ProgressBar, ProgressStyle};
 use plotters::prelude::*;
 
@@ -91,7 +103,20 @@ struct Opts {
     origin_every: Option<f64>,
     /// The law's tangential update.
     tangential: TangentialUpdate,
+    /// The time step, s.
+    dt: f64,
+    allow_large_dt: bool,
+    verlet: bool,
+    /// Drum (periodic cell) length, m.
+    length: f64,
+    /// The shell's friction coefficient (`None`: the particles' μ).
+    wall_mu: Option<f64>,
+    cap: CoulombCap,
+    hertz: bool,
 }
+
+/// The drum of Table 1 at the run's length.
+const L_PAPER: f64 = 0.152;
 
 /// Speeds of the top 10 % of the bed (the flowing layer) at the end of a run, m/s.
 struct SurfaceSpeed {
@@ -127,9 +152,41 @@ where
         return Err(format!("{label}: --report-only, but there is no checkpoint {}", ckpt.display()).into());
     }
     cli::out_dir("--dir", &dir)?;
-    // Table 1's law with the chosen update (the builder's `table1` has the crate's default).
-    let law = LinearSpringDashpot::table1().with_tangential(o.tangential);
-    let mut sim = SimulationBuilder::table1(Drum::<E>::table1()).law(law).seed(seed).threads(o.threads).build()?;
+    let drum = Drum::<E> { length: o.length, ..Drum::<E>::table1() };
+    let count = (Fill::table1().count as f64 * o.length / L_PAPER).round() as usize;
+    let base = SimulationBuilder::table1(drum).fill(Fill::lattice(count)).dt(o.dt).seed(seed).threads(o.threads);
+    let base = if o.allow_large_dt { base.allow_large_dt() } else { base };
+    if o.hertz {
+        let glass = Material::new("soft glass (peers/liggghts/props_hertz.in)", 5e6, 0.3, 0.6, 0.7);
+        let law = HertzMindlin::mixed(&glass, &glass)?.with_tangential(o.tangential);
+        let wall = match o.wall_mu {
+            None => law,
+            Some(mu) => HertzMindlin::new(law.effective_youngs_modulus(), law.effective_shear_modulus(), law.restitution(), mu)
+                .with_tangential(o.tangential),
+        };
+        let b = base.law(law).wall_law(wall);
+        if o.verlet { measure_run(o, &label, b.integrator(VelocityVerlet::new()).build()?) } else { measure_run(o, &label, b.build()?) }
+    } else {
+        let law = LinearSpringDashpot { cap: o.cap, ..LinearSpringDashpot::table1().with_tangential(o.tangential) };
+        let wall = LinearSpringDashpot { mu: o.wall_mu.unwrap_or(law.mu), ..law };
+        let b = base.law(law).wall_law(wall);
+        if o.verlet { measure_run(o, &label, b.integrator(VelocityVerlet::new()).build()?) } else { measure_run(o, &label, b.build()?) }
+    }
+}
+
+/// The run of [`run`] once its simulation is built: attach the sampler, resume, advance with
+/// checkpoints, and read out.
+fn measure_run<L: ContactLaw, E: Ends, I: Integrator>(
+    o: &Opts,
+    label: &str,
+    mut sim: Simulation<L, Drum<E>, I>,
+) -> Result<Outcome, Box<dyn std::error::Error>>
+where
+    Drum<E>: Geometry,
+{
+    let label = label.to_string();
+    let dir = o.dir.join(&label);
+    let ckpt = dir.join("run.ckpt");
     let tracked = if E::PERIODIC { Tracked::All } else { Tracked::Pulse { lo: PULSE.0, hi: PULSE.1 } };
     let sample_every = (0.01 / sim.dt()).round() as u64; // 0.01 s
     // 10 origins, a tenth of the measurement apart unless --origin-every says otherwise.
@@ -156,7 +213,8 @@ where
         .into());
     }
     let t0 = Instant::now();
-    let steps = |t: f64| (t / 1e-5).round() as u64;
+    let dt = sim.dt();
+    let steps = |t: f64| (t / dt).round() as u64;
     let bar = if o.quiet { ProgressBar::hidden() } else { ProgressBar::new(steps(total)) };
     bar.set_style(
         ProgressStyle::with_template("{prefix} {bar:30} {msg} {per_sec:>12} steps  ETA {eta}").expect("template"),
@@ -213,6 +271,28 @@ where
         dt: sim.dt(),
         particles: sim.particles().len(),
     })
+}
+
+/// The study options that differ from Table 1, for the report's first line (empty for the
+/// paper's scene, so that its report reads as before).
+fn study_settings(o: &Opts) -> String {
+    let mut s = String::new();
+    if o.hertz {
+        s.push_str(", law Hertz-Mindlin (E 5e6 Pa, nu 0.3, e 0.6, mu 0.7)");
+    }
+    if o.verlet {
+        s.push_str(", integrator velocity Verlet");
+    }
+    if o.length != L_PAPER {
+        s.push_str(&format!(", periodic cell L = {} m", cli::show(o.length)));
+    }
+    if let Some(mu) = o.wall_mu {
+        s.push_str(&format!(", shell friction mu_w = {}", cli::show(mu)));
+    }
+    if o.cap == CoulombCap::TotalNormal {
+        s.push_str(", Coulomb limit mu F_n (total normal force)");
+    }
+    s
 }
 
 /// A named line of (t, y) points in one colour.
@@ -551,6 +631,13 @@ fn run_main() -> Result<(), Box<dyn std::error::Error>> {
         report_only: false,
         origin_every: None,
         tangential: TangentialUpdate::Explicit,
+        dt: 1e-5,
+        allow_large_dt: false,
+        verlet: false,
+        length: L_PAPER,
+        wall_mu: None,
+        cap: CoulombCap::Elastic,
+        hertz: false,
     };
     let mut it = std::env::args().skip(1);
     while let Some(a) = it.next() {
@@ -590,8 +677,51 @@ fn run_main() -> Result<(), Box<dyn std::error::Error>> {
                     t => return Err(format!("--tangential must be explicit or midpoint, not {t}").into()),
                 }
             }
+            "--dt" => o.dt = cli::number("--dt", &v()?)?,
+            "--allow-large-dt" => o.allow_large_dt = true,
+            "--integrator" => {
+                o.verlet = match v()?.as_str() {
+                    "ab3" => false,
+                    "verlet" => true,
+                    t => return Err(format!("--integrator must be ab3 or verlet, not {t}").into()),
+                }
+            }
+            "--length" => o.length = cli::number("--length", &v()?)?,
+            "--wall-mu" => o.wall_mu = Some(cli::number("--wall-mu", &v()?)?),
+            "--cap" => {
+                o.cap = match v()?.as_str() {
+                    "elastic" => CoulombCap::Elastic,
+                    "total" => CoulombCap::TotalNormal,
+                    t => return Err(format!("--cap must be elastic or total, not {t}").into()),
+                }
+            }
+            "--law" => {
+                o.hertz = match v()?.as_str() {
+                    "linear" => false,
+                    "hertz" => true,
+                    t => return Err(format!("--law must be linear or hertz, not {t}").into()),
+                }
+            }
             other => return Err(format!("unknown argument {other}").into()),
         }
+    }
+    if !(o.dt > 0.0 && o.dt <= 1e-3) {
+        return Err(format!("--dt must lie in (0, 1e-3] s, got {} s", cli::show(o.dt)).into());
+    }
+    if !(o.length >= 0.01 && o.length <= 1.0) {
+        return Err(format!("--length must lie in [0.01, 1] m, got {} m", cli::show(o.length)).into());
+    }
+    if o.length != L_PAPER && o.only.as_deref() != Some("periodic") {
+        return Err("--length other than 0.152 m needs --only periodic (the capped pulse is the paper's 0.1 m)".into());
+    }
+    if let Some(mu) = o.wall_mu.filter(|m| !(m.is_finite() && *m >= 0.0 && *m <= 10.0)) {
+        return Err(format!("--wall-mu must lie in [0, 10], got {}", cli::show(mu)).into());
+    }
+    if o.verlet && o.tangential == TangentialUpdate::Midpoint {
+        return Err("--integrator verlet takes --tangential explicit (the midpoint update is AB3's)".into());
+    }
+    if o.hertz && o.cap != CoulombCap::Elastic {
+        return Err("--cap is an option of the linear law, not of --law hertz".into());
     }
     // Each seed has its own run directory: a seed given twice would resume the first one's
     // checkpoint and count the same run twice in the spread.
@@ -607,16 +737,16 @@ fn run_main() -> Result<(), Box<dyn std::error::Error>> {
     }
     // In whole steps of Table 1's dt, at most 2^53 (a huge value would saturate the step
     // count and never end); time origins no further apart than the measurement is long.
-    cli::steps("--warm", o.warm, 1e-5)?;
-    cli::steps("--measure", o.measure, 1e-5)?;
+    cli::steps("--warm", o.warm, o.dt)?;
+    cli::steps("--measure", o.measure, o.dt)?;
     if let Some(s) = o.origin_every.filter(|&s| s > o.measure) {
         return Err(
             format!("--origin-every {} s is longer than --measure {} s", cli::show(s), cli::show(o.measure)).into()
         );
     }
     // Table 1's time step: a checkpoint interval below it would never advance the run.
-    if !(o.every >= 1e-5 && o.every.is_finite()) {
-        return Err("--checkpoint-every must be finite and at least the time step, 1e-5 s".into());
+    if !(o.every >= o.dt && o.every.is_finite()) {
+        return Err(format!("--checkpoint-every must be finite and at least the time step, {} s", cli::show(o.dt)).into());
     }
     cli::out_dir("--dir", &o.dir)?;
     let mut report = String::new();
@@ -649,11 +779,12 @@ fn run_main() -> Result<(), Box<dyn std::error::Error>> {
         }
     };
     report.push_str(&format!(
-        "warm-up {} s, measurement {} s requested, dt {} s, {} particles, tangential update {tangential}\n",
+        "warm-up {} s, measurement {} s requested, dt {} s, {} particles, tangential update {tangential}{}\n",
         o.warm,
         o.measure,
         list(&|x| format!("{:e}", x.dt)),
         list(&|x| x.particles.to_string()),
+        study_settings(&o),
     ));
     report.push_str(&format!(
         "{}: {}\n",

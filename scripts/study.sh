@@ -28,10 +28,17 @@ ORIGINS=3 # s between the 10 time origins of the dispersion statistics
 # and --dir, which the script adds). Groups:
 #   paper    the current default scheme (AB3, dt = 1e-5 s, midpoint tangential update) at the
 #            paper's scale, 10 s warm-up + 100 s of measurement: issue 35 item 3.
+#   pilot    the same scheme in the short periodic cell (L = 0.03 m, 2 214 particles), four
+#            seeds, 10 s + 30 s: the seeds' scatter of D_ax per measured second, from which
+#            the study's lengths and seed counts are chosen.
 RUNS=(
     "paper_capped_seed1|paper|--warm 10 --measure 100 --only capped --seeds 1 --tangential midpoint"
     "paper_periodic_seed1|paper|--warm 10 --measure 100 --only periodic --seeds 1 --tangential midpoint"
     "paper_periodic_seed2|paper|--warm 10 --measure 100 --only periodic --seeds 2 --tangential midpoint"
+    "pilot_L030_seed1|pilot|--warm 10 --measure 30 --only periodic --seeds 1 --tangential midpoint --length 0.03"
+    "pilot_L030_seed2|pilot|--warm 10 --measure 30 --only periodic --seeds 2 --tangential midpoint --length 0.03"
+    "pilot_L030_seed3|pilot|--warm 10 --measure 30 --only periodic --seeds 3 --tangential midpoint --length 0.03"
+    "pilot_L030_seed4|pilot|--warm 10 --measure 30 --only periodic --seeds 4 --tangential midpoint --length 0.03"
 )
 
 field() { # entry index
