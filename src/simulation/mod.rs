@@ -19,6 +19,7 @@
 mod builder;
 mod dynamic;
 mod observer;
+mod progress;
 mod restart;
 
 use std::any::Any;
@@ -27,6 +28,7 @@ use std::time::Instant;
 pub use builder::{MAX_AXIAL_STEP_FRACTION, MAX_RIM_STEP_FRACTION, SimulationBuilder};
 pub use dynamic::AnySimulation;
 pub use observer::{Frame, Observer, ObserverId};
+pub use progress::Progress;
 pub use restart::CheckpointSource;
 
 use crate::contact::{ContactLaw, LinearSpringDashpot};
