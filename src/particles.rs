@@ -500,6 +500,32 @@ pub fn sphere_mass(rho: f64, r: f64) -> f64 {
 }
 
 impl Particles {
+    /// Particles from explicit states that did not come from a simulation (a LIGGGHTS or
+    /// LAMMPS dump, [`crate::io::read_dump`]; an experiment's tracked particles), for the
+    /// measures of `drumdem::measure`, `drumdem::mixing` and `drumdem::dispersion`. Ids are
+    /// `0..` in the order given; `density` (kg/m³, in (0, 1e6]) is that of every particle
+    /// without its own ([`ParticleInit::with_density`]); species as given. No periodic
+    /// cell: positions are taken as unwrapped. Refused like the builder's particles: a
+    /// radius or density that is not a finite number > 0, species 65535.
+    ///
+    /// ```
+    /// use drumdem::prelude::*;
+    /// let p = Particles::new(
+    ///     &[ParticleInit::at_rest(vec3(0.0, -0.04, 0.0), 1.5e-3), ParticleInit::at_rest(vec3(0.01, -0.04, 0.0), 1.5e-3).with_species(1)],
+    ///     2500.0,
+    /// )?;
+    /// assert_eq!(p.len(), 2);
+    /// assert_eq!(p.species(), &[0, 1]);
+    /// # Ok::<(), drumdem::Error>(())
+    /// ```
+    pub fn new(states: &[ParticleInit], density: f64) -> Result<Self> {
+        if !(density.is_finite() && density > 0.0 && density <= crate::limits::MAX_DENSITY) {
+            return Err(Error::OutOfRange { name: "density (kg/m³)", value: density, range: "(0, 1e6] kg/m³" });
+        }
+        let species = states.iter().map(|q| usize::from(q.species)).max().unwrap_or(0);
+        Self::from_inits(states, &vec![density; species + 1], None)
+    }
+
     /// Builds storage from explicit initial states; ids are `0..`. `densities[k]` is the
     /// density of species k (kg/m³); a particle with its own density may be of a species
     /// beyond them.

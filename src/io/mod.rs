@@ -1,5 +1,8 @@
 //! Reading and writing the formats DEM users already have.
 //!
+//! [`read_dump`] reads a snapshot of a LAMMPS / LIGGGHTS `dump custom` text file (id, type,
+//! position, radius or diameter, velocities) into particle states, to measure it here.
+//!
 //! [`read_lammps_data`] reads a LAMMPS / LIGGGHTS data file of spheres (`atom_style sphere`
 //! or `granular`: `id type diameter density x y z` in the Atoms section, `id vx vy vz ωx ωy
 //! ωz` in the Velocities section), so a state prepared with those codes (for example the
@@ -28,12 +31,16 @@
 //! # Ok::<(), drumdem::Error>(())
 //! ```
 
+mod dump;
+
 use std::collections::BTreeMap;
 use std::path::Path;
 
 use crate::error::{Error, Result};
 use crate::math::vec3;
 use crate::particles::{ParticleInit, Particles};
+
+pub use dump::{DumpAtom, DumpSnapshot, parse_dump, read_dump};
 
 /// One sphere read from a data file.
 #[derive(Debug, Clone, Copy, PartialEq)]
