@@ -95,7 +95,7 @@ fn mutate_text(rng: &mut Rng, text: &str) -> String {
 
 #[test]
 fn scene_toml_never_panics() {
-    let base = include_str!("../examples/table1.toml");
+    let base = include_str!("../../examples/table1.toml");
     let seeds = [
         base,
         "[drum]\nradius_m = 0.02\nlength_m = 0.02\nends = \"capped\"\n[particles]\ncount = 50\n",
