@@ -1,10 +1,14 @@
 //! Property tests of one contact's invariants, on random pair states:
 //! Newton's third law, conservation of angular momentum about any point, no attraction,
-//! the Coulomb bound |F_t| ≤ μ k_n δ_n, zero force when apart, objectivity under rotation and
+//! the Coulomb bound |F_t| ≤ μ k_n δ_n (every law and option: its own cap, issue 36), zero
+//! force when apart, objectivity under rotation and
 //! translation, and the stored tangential spring lying in the tangent plane.
 
 use drumdem::checkpoint::HistoryData;
-use drumdem::contact::{evaluate_pair, evaluate_wall};
+use drumdem::contact::{
+    ConstantRollingTorque, ContactLaw, ElasticPlasticRolling, FrictionLimit, HertzMindlin, Material, PairTable,
+    evaluate_pair, evaluate_wall,
+};
 use drumdem::geometry::{WallContact, WallId};
 use drumdem::prelude::*;
 use nalgebra::{Rotation3, Unit};
@@ -54,6 +58,84 @@ fn law() -> LinearSpringDashpot {
     LinearSpringDashpot::table1()
 }
 
+/// What a law's Coulomb cap bounds, and by how much.
+#[derive(Debug, Clone, Copy)]
+enum Cap {
+    /// The whole tangential force by μ k_n δ_n (the paper's cap).
+    Elastic { mu: f64, kn: f64 },
+    /// The whole tangential force by μ F_n.
+    Total { mu: f64 },
+    /// LIGGGHTS' spring-only test: the stored spring's force k_t |δ_t| by μ F_n, plus the
+    /// half step k_t |v_t| dt/2 the midpoint update stores ahead (the dashpot is unlimited).
+    SpringOnly { mu: f64 },
+}
+
+/// One pair contact of `law`, under `cap`: |F_t| (or the spring's force) within the cap.
+fn obeys_cap<L: ContactLaw<History = Vec3>>(law: &L, cap: Cap, a: &Body, b: &Body, h: Vec3) -> Result<(), String> {
+    let mut hist = h;
+    let dt = 1e-5;
+    let f = evaluate_pair(law, a, b, &mut hist, dt);
+    if f.overlap <= 0.0 {
+        return Ok(());
+    }
+    let n = (a.position - b.position).normalize();
+    let f_n = f.force_i.dot(&n);
+    let ft = (f.force_i - n * f_n).norm();
+    let tol = |limit: f64| limit * (1.0 + 1e-12) + 1e-18;
+    let (what, value, limit) = match cap {
+        Cap::Elastic { mu, kn } => ("|Ft|", ft, mu * kn * f.overlap),
+        Cap::Total { mu } => ("|Ft|", ft, mu * f_n.max(0.0)),
+        Cap::SpringOnly { mu } => {
+            let (ai, aj) = (a.radius - 0.5 * f.overlap, b.radius - 0.5 * f.overlap);
+            let v = (a.velocity - b.velocity) - (a.angular_velocity * ai + b.angular_velocity * aj).cross(&n);
+            let vt = v - n * v.dot(&n);
+            let m = a.mass * b.mass / (a.mass + b.mass);
+            let k = drumdem::contact::Kinematics::new(n, f.overlap, v, m).with_radii(a.radius, b.radius);
+            let kt = law.tangential_stiffness(&k).unwrap();
+            ("k_t |spring|", kt * hist.norm(), mu * f_n.max(0.0) + kt * vt.norm() * 0.5 * dt)
+        }
+    };
+    if value <= tol(limit) { Ok(()) } else { Err(format!("{cap:?}: {what} = {value:e} > {limit:e}")) }
+}
+
+/// Every law of the crate with every option that changes its Coulomb cap or spring update,
+/// each with its cap, checked on one contact.
+fn every_law_obeys_its_cap(a: &Body, b: &Body, h: Vec3, mu: f64) -> Result<(), String> {
+    let glass = Material::new("glass", 5e6, 0.45, 0.8, mu);
+    let hertz = HertzMindlin::mixed(&glass, &glass).unwrap();
+    for update in [TangentialUpdate::Midpoint, TangentialUpdate::Explicit] {
+        for cap in [CoulombCap::Elastic, CoulombCap::TotalNormal] {
+            let l = LinearSpringDashpot { mu, cap, ..LinearSpringDashpot::table1() }.with_tangential(update);
+            let c = match cap {
+                CoulombCap::Elastic => Cap::Elastic { mu, kn: l.kn },
+                _ => Cap::Total { mu },
+            };
+            obeys_cap(&l, c, a, b, h)?;
+            obeys_cap(&PairTable::new(1, l), c, a, b, h)?;
+            obeys_cap(&ConstantRollingTorque::new(l, 0.1), c, a, b, h)?;
+        }
+        let total = hertz.with_tangential(update);
+        obeys_cap(&total, Cap::Total { mu }, a, b, h)?;
+        obeys_cap(&PairTable::new(1, total), Cap::Total { mu }, a, b, h)?;
+        obeys_cap(&ConstantRollingTorque::new(total, 0.1), Cap::Total { mu }, a, b, h)?;
+        let spring_only = total.with_friction_limit(FrictionLimit::SpringOnly);
+        obeys_cap(&spring_only, Cap::SpringOnly { mu }, a, b, h)?;
+    }
+    // ElasticPlasticRolling keeps a history of its own beside the law's.
+    for l in [LinearSpringDashpot { mu, cap: CoulombCap::TotalNormal, ..LinearSpringDashpot::table1() }] {
+        let r = ElasticPlasticRolling::new(l, 0.1);
+        let mut hist = (h, Vec3::zeros());
+        let f = evaluate_pair(&r, a, b, &mut hist, 1e-5);
+        let n = (a.position - b.position).normalize();
+        let f_n = f.force_i.dot(&n);
+        let ft = (f.force_i - n * f_n).norm();
+        if f.overlap > 0.0 && ft > mu * f_n.max(0.0) * (1.0 + 1e-12) + 1e-18 {
+            return Err(format!("epsd around μ F_n: |Ft| = {ft:e} > {:e}", mu * f_n));
+        }
+    }
+    Ok(())
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(512))]
 
@@ -100,6 +182,20 @@ proptest! {
         let ft = f.force_i - n * f.force_i.dot(&n);
         let limit = l.mu * l.kn * f.overlap.max(0.0);
         prop_assert!(ft.norm() <= limit * (1.0 + 1e-12) + 1e-18, "|Ft| = {} > {}", ft.norm(), limit);
+    }
+
+    /// Issue 36: the Coulomb cap of every law and option bounds what it says it bounds,
+    /// the whole tangential force (spring plus dashpot) for all but LIGGGHTS' spring-only
+    /// test, on random pair states and springs from zero (a fresh contact, where the dashpot
+    /// alone may exceed the cap) to far past the cap.
+    #[test]
+    fn every_law_and_option_obeys_its_coulomb_cap(
+        (a, b, h) in pair_state(),
+        mu in 0.0..1.5f64,
+        scale in prop_oneof![Just(0.0), (-5.0..2.0f64).prop_map(|e| 10f64.powf(e))],
+    ) {
+        let r = every_law_obeys_its_cap(&a, &b, h * scale, mu);
+        prop_assert!(r.is_ok(), "{}", r.unwrap_err());
     }
 
     #[test]

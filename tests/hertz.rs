@@ -2,7 +2,7 @@
 //! undamped impact, and the restitution its damping gives against a fine-step integration of
 //! the same equation, for sphere–sphere and sphere–wall impacts at several speeds and e.
 
-use drumdem::contact::{CollisionScale, HertzMindlin, Material};
+use drumdem::contact::{CollisionScale, FrictionLimit, HertzMindlin, Material};
 use drumdem::prelude::*;
 
 const R: f64 = 1.5e-3;
@@ -114,6 +114,77 @@ fn impact(l: HertzMindlin, v: f64, wall: bool, steps_per_contact: f64) -> Impact
     let p = sim.particles();
     let v_out = if wall { p.velocities()[0].z } else { p.velocities()[1].x - p.velocities()[0].x };
     Impact { time: touching_steps as f64 * dt, overlap: max_overlap, force: max_force, restitution: v_out / v }
+}
+
+/// An oblique impact of two equal spheres at closing speed `vn` (normal) and `vt`
+/// (tangential), restitution `e`, μ = 0.5, 200 steps per contact time, run by the engine
+/// under `limit`: the largest |F_t| / (μ F_n) over the contact's steps (the force of the
+/// evaluation at the start of each step, decomposed along the line of centres then), and
+/// the tangential impulse over μ times the normal one, J_t / (μ J_n), both summed over
+/// those evaluations (|F_t| dt and F_n dt).
+fn oblique(limit: FrictionLimit, e: f64, vn: f64, vt: f64) -> (f64, f64) {
+    let l = law(e).with_friction_limit(limit);
+    let dt = l.hertz_contact_time(0.5 * mass(), 0.5 * R, vn) / 200.0;
+    let gap = 3.0 * vn * dt;
+    let mut sim = SimulationBuilder::new()
+        .law(l)
+        .gravity(Vec3::zeros())
+        .dt(dt)
+        .impact_speed(vn)
+        .threads(1)
+        .add_particle(ParticleInit::at_rest(vec3(-R - gap / 2.0, 0.0, 0.0), R).with_velocity(vec3(
+            0.5 * vn,
+            0.5 * vt,
+            0.0,
+        )))
+        .add_particle(ParticleInit::at_rest(vec3(R + gap / 2.0, 0.0, 0.0), R).with_velocity(vec3(
+            -0.5 * vn,
+            -0.5 * vt,
+            0.0,
+        )))
+        .build()
+        .unwrap();
+    let (mut worst, mut steps, mut jn, mut jt) = (0.0f64, 0, 0.0, 0.0);
+    for _ in 0..2000 {
+        let x = sim.particles().positions();
+        let n = (x[0] - x[1]).normalize();
+        sim.step().unwrap();
+        let f = sim.particles().forces()[0];
+        let f_n = f.dot(&n); // the push on particle 0, away from particle 1
+        if f_n > 0.0 {
+            steps += 1;
+            let f_t = (f - n * f_n).norm();
+            worst = worst.max(f_t / (0.5 * f_n));
+            (jn, jt) = (jn + f_n * dt, jt + f_t * dt);
+        }
+    }
+    assert!(steps > 50, "the contact lasted {steps} steps");
+    let x = sim.particles().positions();
+    assert!((x[1] - x[0]).norm() > 2.0 * R, "the impact ended");
+    (worst, jt / (0.5 * jn))
+}
+
+#[test]
+fn an_oblique_impact_keeps_the_total_tangential_force_within_mu_fn_at_every_step() {
+    // 45°, e = 0.8: the contact sticks for most of its duration, and early on (F_n small,
+    // the dashpot large) LIGGGHTS' spring-only test lets the total exceed μ F_n.
+    let (total, _) = oblique(FrictionLimit::Total, 0.8, 0.5, 0.5);
+    let (spring_only, _) = oblique(FrictionLimit::SpringOnly, 0.8, 0.5, 0.5);
+    println!("45°, e = 0.8: largest |Ft|/(mu Fn) = {total:.6} (total limit), {spring_only:.3} (spring only)");
+    assert!(total <= 1.0 + 1e-12, "|Ft| reached {total} mu Fn");
+    assert!(spring_only > 1.5, "the spring-only test is the old law: {spring_only}");
+    // 85°, sliding: the tangential impulse stays within μ times the normal one with the
+    // total limit; the spring-only test adds the dashpot while the spring is below it.
+    let (total, jt) = oblique(FrictionLimit::Total, 0.8, 0.2, 0.2 * 85f64.to_radians().tan());
+    let (_, jt_spring) = oblique(FrictionLimit::SpringOnly, 0.8, 0.2, 0.2 * 85f64.to_radians().tan());
+    println!(
+        "85°, e = 0.8: J_t/(mu J_n) = {jt:.6} (total limit, |Ft|/(mu Fn) <= {total:.6}), {jt_spring:.5} (spring only)"
+    );
+    assert!(total <= 1.0 + 1e-12);
+    // Sliding but for the last steps of the contact (where F_n falls to zero): J_t just
+    // below μ J_n with the total limit, above it with the spring-only test.
+    assert!(jt <= 1.0 + 1e-12 && jt > 0.95, "J_t / (mu J_n) = {jt}");
+    assert!(jt_spring > 1.05, "{jt_spring}");
 }
 
 /// LIGGGHTS' Hertz normal law, written out here from its documentation rather than taken
@@ -302,6 +373,15 @@ mod invariants {
             prop_assert!(fn_mag >= -1e-12 * p.force_i.norm());
             let kt = 8.0 * l.effective_shear_modulus() * (ri * rj / (ri + rj) * overlap).sqrt();
             prop_assert!(h.dot(&n).abs() <= 1e-9 * h.norm() + 1e-30, "spring off the tangent plane");
+            // The default bounds the whole tangential force by μ F_n (issue 36).
+            let ft = p.force_i - n * fn_mag;
+            prop_assert!(ft.norm() <= 0.5 * fn_mag.max(0.0) * (1.0 + 1e-12) + 1e-18, "|Ft| {} > mu Fn {}", ft.norm(), 0.5 * fn_mag);
+            // LIGGGHTS' test bounds the stored spring's force instead (the midpoint update
+            // stores it half a step ahead of the one the force saw: within k_t |v_t| dt/2).
+            let mut h = spring;
+            let lg = l.with_friction_limit(FrictionLimit::SpringOnly);
+            let p = evaluate_pair(&lg, &body_r(xi, vi, wi, ri), &body_r(xj, vj, wj, rj), &mut h, 1e-5);
+            let fn_mag = p.force_i.dot(&n);
             let v = (vi - vj) - (wi * ai + wj * aj).cross(&n);
             let vt = v - n * v.dot(&n);
             let ahead = kt * vt.norm() * 0.5e-5;

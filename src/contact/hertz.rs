@@ -87,9 +87,13 @@ fn check_restitution<F: Fn(&'static str, f64, &str) -> Error>(bad: &F, e: f64) -
 ///   √(S_n m*), S_n = 2 E* √(R* δ);
 /// * tangential: a spring **δ**_t = ∫ **v**_t dt kept per contact (rotated into the tangent
 ///   plane each step, like [`super::LinearSpringDashpot`]'s), stiffness
-///   k_t = S_t = 8 G* √(R* δ), damping γ_t = −2 √(5/6) β √(S_t m*); the spring force
-///   k_t |**δ**_t| is limited to μ F_n (the spring truncated to the limit, and then no
-///   damping, as LIGGGHTS does), otherwise **F**_t = −k_t **δ**_t − γ_t **v**_t;
+///   k_t = S_t = 8 G* √(R* δ), damping γ_t = −2 √(5/6) β √(S_t m*); the trial force
+///   **F**_t = −k_t **δ**_t − γ_t **v**_t is limited by Coulomb's law, how depending on
+///   [`FrictionLimit`]: by default ([`FrictionLimit::Total`], as LAMMPS `pair granular`
+///   does) the whole of it, |**F**_t| ≤ μ F_n, the spring then rescaled so that spring plus
+///   dashpot give the capped force; with [`FrictionLimit::SpringOnly`] (LIGGGHTS) the spring
+///   force k_t |**δ**_t| alone is tested against μ F_n (truncated to it, and then no damping),
+///   so that a sticking contact's dashpot adds to it unlimited;
 /// * β = ln e / √(ln² e + π²) from the coefficient of restitution e.
 ///
 /// The closed forms of an undamped Hertz impact at speed v (tested in
@@ -111,7 +115,7 @@ fn check_restitution<F: Fn(&'static str, f64, &str) -> Error>(bad: &F, e: f64) -
 /// sim.run_steps(100)?;
 /// # Ok::<(), drumdem::Error>(())
 /// ```
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Clone, Copy, PartialEq)]
 pub struct HertzMindlin {
     /// E*, Pa.
     e_star: f64,
@@ -125,6 +129,46 @@ pub struct HertzMindlin {
     damping: f64,
     /// How the tangential spring advances.
     tangential: TangentialUpdate,
+    /// What Coulomb's law bounds.
+    limit: FrictionLimit,
+}
+
+/// What the Coulomb limit μ F_n of [`HertzMindlin`] bounds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[non_exhaustive]
+pub enum FrictionLimit {
+    /// The whole tangential force, spring plus dashpot: |**F**_t| ≤ μ F_n at every
+    /// evaluation (Coulomb's law). When the trial force −k_t **δ**_t − γ_t **v**_t exceeds
+    /// μ F_n it is scaled onto the cone, and the spring is rescaled so that spring plus
+    /// dashpot give exactly that force (**δ**_t = −(**F**_t + γ_t **v**_t)/k_t), as LAMMPS
+    /// `pair granular` (`tangential mindlin`) does. The default.
+    #[default]
+    Total,
+    /// LIGGGHTS' `tangential history` test, for side-by-side runs with it: only the spring
+    /// force k_t |**δ**_t| is compared with μ F_n; while it is below, the dashpot is added
+    /// unlimited (an oblique impact at e = 0.8 reaches |**F**_t| = 17 μ F_n early in the
+    /// contact, `tests/hertz.rs`), above it the spring is truncated to the limit and the
+    /// dashpot dropped. The law of drumdem 0.2.0, bit for bit.
+    SpringOnly,
+}
+
+impl std::fmt::Debug for HertzMindlin {
+    /// The derived text, with the friction limit only where it is not
+    /// [`FrictionLimit::SpringOnly`]: that law's text (a checkpoint's scene fingerprint) is
+    /// the one of drumdem 0.2.0, whose law it is, so those checkpoints restore into it.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let mut d = f.debug_struct("HertzMindlin");
+        d.field("e_star", &self.e_star)
+            .field("g_star", &self.g_star)
+            .field("restitution", &self.restitution)
+            .field("mu", &self.mu)
+            .field("damping", &self.damping)
+            .field("tangential", &self.tangential);
+        if self.limit != FrictionLimit::SpringOnly {
+            d.field("limit", &self.limit);
+        }
+        d.finish()
+    }
 }
 
 impl HertzMindlin {
@@ -147,6 +191,7 @@ impl HertzMindlin {
             mu,
             damping: -2.0 * (5.0f64 / 6.0).sqrt() * beta,
             tangential: TangentialUpdate::Midpoint,
+            limit: FrictionLimit::Total,
         }
     }
 
@@ -174,6 +219,18 @@ impl HertzMindlin {
     pub fn with_tangential(mut self, update: TangentialUpdate) -> Self {
         self.tangential = update;
         self
+    }
+
+    /// The same law with the Coulomb limit applied as `limit` says (default
+    /// [`FrictionLimit::Total`]; [`FrictionLimit::SpringOnly`] is LIGGGHTS' test).
+    pub fn with_friction_limit(mut self, limit: FrictionLimit) -> Self {
+        self.limit = limit;
+        self
+    }
+
+    /// What the Coulomb limit bounds.
+    pub fn friction_limit(&self) -> FrictionLimit {
+        self.limit
     }
 
     /// Effective Young's modulus E*, Pa.
@@ -230,15 +287,34 @@ impl ContactLaw for HertzMindlin {
         let s = project_spring(*spring, n) + vt * seen;
         let limit = self.mu * fn_mag;
         let spring_force = s * -kt;
-        let f2 = spring_force.norm_squared();
-        let ft = if f2 > limit * limit {
-            // Sliding: the spring alone at the limit, no damping.
-            let capped = spring_force * (limit / f2.sqrt());
-            *spring = capped * (-1.0 / kt);
-            capped
-        } else {
-            *spring = if midpoint { s + vt * (dt - seen) } else { s };
-            spring_force - vt * gamma_t
+        let stuck = if midpoint { s + vt * (dt - seen) } else { s };
+        let ft = match self.limit {
+            FrictionLimit::Total => {
+                let trial = spring_force - vt * gamma_t;
+                let t2 = trial.norm_squared();
+                if t2 > limit * limit {
+                    // Sliding: the whole force on the cone, the spring rescaled so that
+                    // spring plus dashpot give it (t2 > 0 here, so the quotient is finite).
+                    let capped = trial * (limit / t2.sqrt());
+                    *spring = (capped + vt * gamma_t) * (-1.0 / kt);
+                    capped
+                } else {
+                    *spring = stuck;
+                    trial
+                }
+            }
+            FrictionLimit::SpringOnly => {
+                let f2 = spring_force.norm_squared();
+                if f2 > limit * limit {
+                    // Sliding: the spring alone at the limit, no damping.
+                    let capped = spring_force * (limit / f2.sqrt());
+                    *spring = capped * (-1.0 / kt);
+                    capped
+                } else {
+                    *spring = stuck;
+                    spring_force - vt * gamma_t
+                }
+            }
         };
         n * fn_mag + ft
     }

@@ -12,7 +12,10 @@ pub enum CoulombCap {
     /// The paper's Eq. 2: |F_t| ≤ μ k_n δ_n (the elastic part of the normal force).
     #[default]
     Elastic,
-    /// |F_t| ≤ μ F_n with the damped normal force (what LAMMPS and LIGGGHTS do).
+    /// |F_t| ≤ μ F_n with the damped normal force, the total tangential force (spring plus
+    /// dashpot) on the cone; a sliding contact's spring is rescaled so that spring plus
+    /// dashpot give the capped force, **δ**_t = −(**F**_t + c_t **v**_t)/k_t, as LAMMPS
+    /// `pair granular` does (before drumdem 0.3 the spring alone was set to the cap).
     TotalNormal,
 }
 
@@ -63,9 +66,10 @@ pub enum TangentialUpdate {
 /// update, first order). When the trial force exceeds the Coulomb limit the force is scaled
 /// to the limit along the trial direction and the spring is truncated to
 /// **δ**_t = −**F**_t / k_t, so that the spring alone gives the capped force
-/// (Cundall–Strack); the truncated spring is what is stored, with either scheme. While
-/// sliding the dashpot therefore only steers the direction; it adds no magnitude beyond the
-/// cap.
+/// (Cundall–Strack; under [`CoulombCap::TotalNormal`] the spring is rescaled so that spring
+/// plus dashpot give it, as LAMMPS does); the truncated spring is what is stored, with
+/// either scheme. Either way the whole tangential force, dashpot included, stays within
+/// the cap.
 ///
 /// `Debug` prints the fields as `#[derive(Debug)]` would, except that `tangential` is left
 /// out when it is [`TangentialUpdate::Explicit`]: the text, part of a checkpoint's scene
@@ -223,10 +227,15 @@ impl ContactLaw for LinearSpringDashpot {
         let sliding = t2 > limit * limit;
         let scale = (limit / t2.sqrt()).min(1.0);
         let ft = trial * scale;
-        // While sliding, truncate the spring so that it alone gives the capped force (at the
-        // evaluation time; a sliding spring stays at the cap, so the half step ahead is the
-        // same spring). Sticking, the store advances by the whole step.
-        let truncated = ft * (-1.0 / self.kt);
+        // While sliding, truncate the spring (at the evaluation time; a sliding spring stays
+        // at the cap, so the half step ahead is the same spring): under the paper's cap so
+        // that it alone gives the capped force, under μ F_n so that spring plus dashpot give
+        // it (LAMMPS `pair granular`). Sticking, the store advances by the whole step.
+        let on_cone = match self.cap {
+            CoulombCap::Elastic => ft,
+            CoulombCap::TotalNormal => ft + vt * ct,
+        };
+        let truncated = on_cone * (-1.0 / self.kt);
         let stuck = if midpoint { ahead } else { s };
         *spring = if sliding { truncated } else { stuck };
         n * fn_mag + ft

@@ -29,7 +29,7 @@ mod linear;
 mod rolling;
 mod table;
 
-pub use hertz::{HertzMindlin, Material};
+pub use hertz::{FrictionLimit, HertzMindlin, Material};
 pub use linear::{CoulombCap, LinearSpringDashpot, TangentialUpdate, cutoff_collision, project_spring};
 pub use rolling::{ConstantRollingTorque, ElasticPlasticRolling, RollingStiffness};
 pub use table::PairTable;
