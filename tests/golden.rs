@@ -32,15 +32,28 @@ fn run<G: Geometry, I: Integrator + Clone>(g: G, integrator: I, threads: usize, 
 }
 
 /// [`run`] with the given law.
-fn run_with<G: Geometry, I: Integrator + Clone>(
-    law: LinearSpringDashpot,
+fn run_with<L: ContactLaw, G: Geometry, I: Integrator + Clone>(
+    law: L,
     g: G,
     integrator: I,
     threads: usize,
     steps: u64,
 ) -> (u64, u64, usize) {
+    run_dt(law, g, integrator, threads, steps, 1e-5)
+}
+
+/// [`run_with`] at time step `dt` (s).
+fn run_dt<L: ContactLaw, G: Geometry, I: Integrator + Clone>(
+    law: L,
+    g: G,
+    integrator: I,
+    threads: usize,
+    steps: u64,
+    dt: f64,
+) -> (u64, u64, usize) {
     let mut sim = SimulationBuilder::new()
         .law(law)
+        .dt(dt)
         .geometry(g)
         .fill(Fill::lattice(1500))
         .seed(11)
@@ -156,4 +169,75 @@ fn the_default_law_is_the_midpoint_update() {
     assert_eq!(sim.law().tangential, TangentialUpdate::Midpoint);
     assert_eq!(*sim.law(), LinearSpringDashpot::table1());
     assert_eq!(LinearSpringDashpot::default().tangential, TangentialUpdate::Midpoint);
+}
+
+// Every other law and option, recorded before the laws were composed from shared parts
+// (normal, tangential spring, rolling): the composition must keep each one's bits.
+
+fn glass() -> HertzMindlin {
+    HertzMindlin::mixed(&Material::new("glass", 5e6, 0.3, 0.6, 0.7), &Material::new("glass", 5e6, 0.3, 0.6, 0.7))
+        .unwrap()
+}
+
+#[test]
+fn linear_total_normal_cap() {
+    let law = LinearSpringDashpot { cap: CoulombCap::TotalNormal, ..LinearSpringDashpot::table1() };
+    check("linear, mu F_n cap", run_with(law, periodic(), AdamsBashforth3::new(), 1, STEPS), 0xf38eef9d9998c430);
+}
+
+#[test]
+fn hertz_mindlin_total_limit() {
+    check("hertz total", run_with(glass(), periodic(), AdamsBashforth3::new(), 1, STEPS), 0x71b7c4eb32bc4b9e);
+}
+
+#[test]
+fn hertz_mindlin_spring_only_explicit_capped() {
+    let law = glass()
+        .with_friction_limit(drumdem::contact::FrictionLimit::SpringOnly)
+        .with_tangential(TangentialUpdate::Explicit);
+    check("hertz spring-only explicit", run_with(law, capped(), AdamsBashforth3::new(), 1, STEPS), 0x7c453be821feb6f3);
+}
+
+#[test]
+fn hertz_mindlin_velocity_verlet() {
+    let law = glass().with_tangential(TangentialUpdate::Explicit);
+    check("hertz verlet", run_with(law, periodic(), VelocityVerlet::new(), 1, STEPS), 0x75ec2b944d58ee92);
+}
+
+#[test]
+fn linear_with_constant_rolling_torque() {
+    let law = ConstantRollingTorque::new(LinearSpringDashpot::table1(), 0.1);
+    check("linear + cdt", run_with(law, capped(), AdamsBashforth3::new(), 1, STEPS), 0xf571ce9fcf262c05);
+}
+
+#[test]
+fn linear_with_elastic_plastic_rolling() {
+    let law = ElasticPlasticRolling::new(LinearSpringDashpot::table1(), 0.1);
+    check("linear + epsd", run_with(law, periodic(), AdamsBashforth3::new(), 1, STEPS), 0xc30125d3461801e6);
+}
+
+#[test]
+fn hertz_with_epsd2_rolling() {
+    let law = ElasticPlasticRolling::epsd2(glass(), 0.1);
+    check("hertz + epsd2", run_dt(law, periodic(), AdamsBashforth3::new(), 1, 2 * STEPS, 5e-6), 0x7f3a8103f9b3393c);
+}
+
+#[test]
+fn pair_table_of_two_species() {
+    let law = PairTable::new(2, LinearSpringDashpot::table1())
+        .pair(0, 1, LinearSpringDashpot { mu: 0.3, ..LinearSpringDashpot::table1() })
+        .wall(1, LinearSpringDashpot { mu: 0.2, kn: 2000.0, ..LinearSpringDashpot::table1() });
+    let mut sim = SimulationBuilder::new()
+        .law(law)
+        .geometry(periodic())
+        .species(Species::new("a", 2500.0, SizeDistribution::monodisperse(3e-3)))
+        .species(Species::new("b", 2000.0, SizeDistribution::uniform_spread(2.5e-3, 0.1)))
+        .dt(5e-6)
+        .fill(Fill::lattice(1500))
+        .seed(11)
+        .threads(1)
+        .build()
+        .unwrap();
+    sim.run_steps(2 * STEPS).unwrap();
+    check("pair table", (sim.state_hash(), sim.neighbours().builds(), sim.contacts().len()), 0xb165be2d3f18cc07);
 }
