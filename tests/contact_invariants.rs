@@ -6,8 +6,8 @@
 
 use drumdem::checkpoint::HistoryData;
 use drumdem::contact::{
-    ConstantRollingTorque, ContactLaw, ElasticPlasticRolling, FrictionLimit, HertzMindlin, Material, PairTable,
-    evaluate_pair, evaluate_wall,
+    Cdt, ConstantRollingTorque, ContactLaw, ElasticPlasticRolling, Epsd, FrictionLimit, HertzMindlin, Material,
+    PairTable, evaluate_pair, evaluate_wall,
 };
 use drumdem::geometry::{WallContact, WallId};
 use drumdem::prelude::*;
@@ -72,6 +72,19 @@ enum Cap {
 
 /// One pair contact of `law`, under `cap`: |F_t| (or the spring's force) within the cap.
 fn obeys_cap<L: ContactLaw<History = Vec3>>(law: &L, cap: Cap, a: &Body, b: &Body, h: Vec3) -> Result<(), String> {
+    obeys_cap_with(law, cap, a, b, h, |h| *h)
+}
+
+/// [`obeys_cap`] for a law whose history holds the spring beside other parts' (a composed
+/// law, `Contact`): `h` is its initial history, `spring` reads the spring out of it.
+fn obeys_cap_with<L: ContactLaw>(
+    law: &L,
+    cap: Cap,
+    a: &Body,
+    b: &Body,
+    h: L::History,
+    spring: impl Fn(&L::History) -> Vec3,
+) -> Result<(), String> {
     let mut hist = h;
     let dt = 1e-5;
     let f = evaluate_pair(law, a, b, &mut hist, dt);
@@ -92,7 +105,7 @@ fn obeys_cap<L: ContactLaw<History = Vec3>>(law: &L, cap: Cap, a: &Body, b: &Bod
             let m = a.mass * b.mass / (a.mass + b.mass);
             let k = drumdem::contact::Kinematics::new(n, f.overlap, v, m).with_radii(a.radius, b.radius);
             let kt = law.tangential_stiffness(&k).unwrap();
-            ("k_t |spring|", kt * hist.norm(), mu * f_n.max(0.0) + kt * vt.norm() * 0.5 * dt)
+            ("k_t |spring|", kt * spring(&hist).norm(), mu * f_n.max(0.0) + kt * vt.norm() * 0.5 * dt)
         }
     };
     if value <= tol(limit) { Ok(()) } else { Err(format!("{cap:?}: {what} = {value:e} > {limit:e}")) }
@@ -113,16 +126,25 @@ fn every_law_obeys_its_cap(a: &Body, b: &Body, h: Vec3, mu: f64) -> Result<(), S
             obeys_cap(&l, c, a, b, h)?;
             obeys_cap(&PairTable::new(1, l), c, a, b, h)?;
             obeys_cap(&ConstantRollingTorque::new(l, 0.1), c, a, b, h)?;
+            // The same law as parts, alone and with each rolling part.
+            obeys_cap_with(&l.composed(), c, a, b, (h, ()), |h| h.0)?;
+            obeys_cap_with(&l.composed().with_rolling(Cdt::new(0.1)), c, a, b, (h, ()), |h| h.0)?;
+            obeys_cap_with(&l.composed().with_rolling(Epsd::new(0.1)), c, a, b, (h, Vec3::zeros()), |h| h.0)?;
         }
         let total = hertz.with_tangential(update);
         obeys_cap(&total, Cap::Total { mu }, a, b, h)?;
         obeys_cap(&PairTable::new(1, total), Cap::Total { mu }, a, b, h)?;
         obeys_cap(&ConstantRollingTorque::new(total, 0.1), Cap::Total { mu }, a, b, h)?;
+        obeys_cap_with(&total.composed().with_rolling(Cdt::new(0.1)), Cap::Total { mu }, a, b, (h, ()), |h| h.0)?;
+        let epsd2 = total.composed().with_rolling(Epsd::epsd2(0.1));
+        obeys_cap_with(&epsd2, Cap::Total { mu }, a, b, (h, Vec3::zeros()), |h| h.0)?;
         let spring_only = total.with_friction_limit(FrictionLimit::SpringOnly);
         obeys_cap(&spring_only, Cap::SpringOnly { mu }, a, b, h)?;
+        obeys_cap_with(&spring_only.composed(), Cap::SpringOnly { mu }, a, b, (h, ()), |h| h.0)?;
     }
     // ElasticPlasticRolling keeps a history of its own beside the law's.
-    for l in [LinearSpringDashpot { mu, cap: CoulombCap::TotalNormal, ..LinearSpringDashpot::table1() }] {
+    {
+        let l = LinearSpringDashpot { mu, cap: CoulombCap::TotalNormal, ..LinearSpringDashpot::table1() };
         let r = ElasticPlasticRolling::new(l, 0.1);
         let mut hist = (h, Vec3::zeros());
         let f = evaluate_pair(&r, a, b, &mut hist, 1e-5);

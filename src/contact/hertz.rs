@@ -1,7 +1,9 @@
 //! Hertz–Mindlin with tangential history, as LIGGGHTS' `pair_style gran model hertz
 //! tangential history` defines it, and the material properties it is built from.
 
-use super::{CollisionScale, ContactLaw, Kinematics, TangentialUpdate, project_spring};
+use super::normal::{HertzNormal, NormalModel};
+use super::tangential::{CoulombForm, HistorySpring, MindlinStiffness};
+use super::{CollisionScale, ContactLaw, Kinematics, TangentialUpdate};
 use crate::error::{Error, Result};
 use crate::math::Vec3;
 
@@ -261,14 +263,31 @@ impl HertzMindlin {
         (15.0 * m * v * v / (16.0 * self.e_star * r.sqrt())).powf(0.4)
     }
 
-    /// Normal force magnitude and the two stiffnesses' common factor √(R* δ).
-    #[inline(always)]
-    fn normal(&self, k: &Kinematics) -> (f64, f64) {
-        let root = (k.effective_radius() * k.overlap).sqrt();
-        let kn = 4.0 / 3.0 * self.e_star * root;
-        let gamma_n = self.damping * (2.0 * self.e_star * root * k.effective_mass).sqrt();
-        let vn = k.velocity.dot(&k.normal);
-        ((kn * k.overlap - gamma_n * vn).max(0.0), root)
+    /// The same law as parts ([`super::Contact`]), to add a rolling or adhesion part to;
+    /// the same bits as this law.
+    pub fn composed(&self) -> super::Contact<HertzNormal, MindlinStiffness> {
+        super::Contact::new(self.normal_part(), self.spring())
+    }
+
+    /// The law's normal part.
+    pub fn normal_part(&self) -> HertzNormal {
+        HertzNormal { e_star: self.e_star, damping: self.damping }
+    }
+
+    /// The law's tangential part: the crate's one history spring with Mindlin's stiffness,
+    /// bounded by μ F_n on the cone ([`FrictionLimit::Total`]) or LIGGGHTS' way
+    /// ([`FrictionLimit::SpringOnly`]).
+    pub fn spring(&self) -> HistorySpring<MindlinStiffness> {
+        HistorySpring {
+            stiffness: MindlinStiffness { g_star: self.g_star, damping: self.damping },
+            mu: self.mu,
+            elastic_bound: false,
+            form: match self.limit {
+                FrictionLimit::Total => CoulombForm::OnCone,
+                FrictionLimit::SpringOnly => CoulombForm::SpringOnly,
+            },
+            update: self.tangential,
+        }
     }
 }
 
@@ -277,51 +296,13 @@ impl ContactLaw for HertzMindlin {
 
     #[inline(always)]
     fn force(&self, k: &Kinematics, spring: &mut Vec3, dt: f64) -> Vec3 {
-        let n = &k.normal;
-        let (fn_mag, root) = self.normal(k);
-        let vt = k.velocity - n * k.velocity.dot(n);
-        let kt = 8.0 * self.g_star * root;
-        let gamma_t = self.damping * (kt * k.effective_mass).sqrt();
-        let midpoint = self.tangential == TangentialUpdate::Midpoint;
-        let seen = if midpoint { 0.5 * dt } else { dt };
-        let s = project_spring(*spring, n) + vt * seen;
-        let limit = self.mu * fn_mag;
-        let spring_force = s * -kt;
-        let stuck = if midpoint { s + vt * (dt - seen) } else { s };
-        let ft = match self.limit {
-            FrictionLimit::Total => {
-                let trial = spring_force - vt * gamma_t;
-                let t2 = trial.norm_squared();
-                if t2 > limit * limit {
-                    // Sliding: the whole force on the cone, the spring rescaled so that
-                    // spring plus dashpot give it (t2 > 0 here, so the quotient is finite).
-                    let capped = trial * (limit / t2.sqrt());
-                    *spring = (capped + vt * gamma_t) * (-1.0 / kt);
-                    capped
-                } else {
-                    *spring = stuck;
-                    trial
-                }
-            }
-            FrictionLimit::SpringOnly => {
-                let f2 = spring_force.norm_squared();
-                if f2 > limit * limit {
-                    // Sliding: the spring alone at the limit, no damping.
-                    let capped = spring_force * (limit / f2.sqrt());
-                    *spring = capped * (-1.0 / kt);
-                    capped
-                } else {
-                    *spring = stuck;
-                    spring_force - vt * gamma_t
-                }
-            }
-        };
-        n * fn_mag + ft
+        let normal = self.normal_part().force(k);
+        k.normal * normal.total + self.spring().force(k, normal.total, normal.elastic, spring, dt)
     }
 
     #[inline(always)]
     fn normal_force(&self, k: &Kinematics) -> f64 {
-        self.normal(k).0
+        self.normal_part().force(k).total
     }
 
     fn normal_stiffness(&self, k: &Kinematics) -> f64 {

@@ -1,6 +1,8 @@
 //! The paper's linear spring–dashpot law with tangential history (Eqs. 1–2 of Third et al.
 //! 2010), its closed-form collision, and the rotation of the tangential spring.
 
+use super::normal::{LinearNormal, NormalModel};
+use super::tangential::{ConstantStiffness, CoulombForm, HistorySpring};
 use super::{CollisionScale, ContactLaw, Kinematics};
 use crate::error::{Error, Result, check_finite, check_positive};
 use crate::math::Vec3;
@@ -138,6 +140,34 @@ impl LinearSpringDashpot {
         Self::table1().with_tangential(TangentialUpdate::Explicit)
     }
 
+    /// The law's normal part.
+    pub fn normal(&self) -> LinearNormal {
+        LinearNormal { kn: self.kn, eta_n: self.eta_n }
+    }
+
+    /// The law's tangential part: the crate's one history spring with a constant k_t, the
+    /// Coulomb limit on μ k_n δ_n (the paper's, [`CoulombForm::TruncateSpring`]) or on μ F_n
+    /// ([`CoulombForm::OnCone`]).
+    pub fn spring(&self) -> HistorySpring<ConstantStiffness> {
+        let (elastic_bound, form) = match self.cap {
+            CoulombCap::Elastic => (true, CoulombForm::TruncateSpring),
+            CoulombCap::TotalNormal => (false, CoulombForm::OnCone),
+        };
+        HistorySpring {
+            stiffness: ConstantStiffness { kt: self.kt, eta_t: self.eta_t },
+            mu: self.mu,
+            elastic_bound,
+            form,
+            update: self.tangential,
+        }
+    }
+
+    /// The same law as parts ([`super::Contact`]), to add a rolling or adhesion part to;
+    /// the same bits as this law.
+    pub fn composed(&self) -> super::Contact<LinearNormal, ConstantStiffness> {
+        super::Contact::new(self.normal(), self.spring())
+    }
+
     /// The same law with the tangential spring advanced by `update`.
     pub fn with_tangential(self, update: TangentialUpdate) -> Self {
         LinearSpringDashpot { tangential: update, ..self }
@@ -174,7 +204,7 @@ pub fn cutoff_collision(kn: f64, zeta: f64, m_eff: f64) -> (f64, f64) {
     (tc, (-beta * tc).exp())
 }
 
-fn check_ratio(name: &'static str, v: f64) -> Result<()> {
+pub(super) fn check_ratio(name: &'static str, v: f64) -> Result<()> {
     check_finite(name, v)?;
     if !(0.0..1.0).contains(&v) {
         return Err(Error::OutOfRange { name, value: v, range: "[0, 1)" });
@@ -197,55 +227,13 @@ impl ContactLaw for LinearSpringDashpot {
 
     #[inline(always)]
     fn force(&self, k: &Kinematics, spring: &mut Vec3, dt: f64) -> Vec3 {
-        let n = &k.normal;
-        let sqrt_m = k.effective_mass.sqrt();
-        let vn = k.velocity.dot(n);
-        let vt = k.velocity - n * vn;
-        let elastic = self.kn * k.overlap;
-        let cn = 2.0 * self.eta_n * (self.kn).sqrt() * sqrt_m;
-        let fn_mag = (elastic - cn * vn).max(0.0);
-
-        // Tangential spring with history.
-        let ct = 2.0 * self.eta_t * (self.kt).sqrt() * sqrt_m;
-        // The force sees the spring advanced by `seen` (the whole step, or half of it); the
-        // store advances by the rest. Both springs are computed and one is selected (a
-        // select, not a branch, and the same for every contact of the law); the explicit
-        // update sees `dt` itself and stores `s`, its bits of before.
-        let midpoint = self.tangential == TangentialUpdate::Midpoint;
-        let seen = if midpoint { 0.5 * dt } else { dt };
-        let s = project_spring(*spring, n) + vt * seen;
-        let ahead = s + vt * (dt - seen);
-        let trial = -(s * self.kt + vt * ct);
-        let limit = self.mu
-            * match self.cap {
-                CoulombCap::Elastic => elastic,
-                CoulombCap::TotalNormal => fn_mag,
-            };
-        // Coulomb cap without a data-dependent branch: scale = min(1, limit / |trial|)
-        // (1 when |trial| = 0, where the quotient is infinite or NaN and `min` keeps 1).
-        let t2 = trial.norm_squared();
-        let sliding = t2 > limit * limit;
-        let scale = (limit / t2.sqrt()).min(1.0);
-        let ft = trial * scale;
-        // While sliding, truncate the spring (at the evaluation time; a sliding spring stays
-        // at the cap, so the half step ahead is the same spring): under the paper's cap so
-        // that it alone gives the capped force, under μ F_n so that spring plus dashpot give
-        // it (LAMMPS `pair granular`). Sticking, the store advances by the whole step.
-        let on_cone = match self.cap {
-            CoulombCap::Elastic => ft,
-            CoulombCap::TotalNormal => ft + vt * ct,
-        };
-        let truncated = on_cone * (-1.0 / self.kt);
-        let stuck = if midpoint { ahead } else { s };
-        *spring = if sliding { truncated } else { stuck };
-        n * fn_mag + ft
+        let normal = self.normal().force(k);
+        k.normal * normal.total + self.spring().force(k, normal.total, normal.elastic, spring, dt)
     }
 
     #[inline(always)]
     fn normal_force(&self, k: &Kinematics) -> f64 {
-        let vn = k.velocity.dot(&k.normal);
-        let cn = 2.0 * self.eta_n * (self.kn * k.effective_mass).sqrt();
-        (self.kn * k.overlap - cn * vn).max(0.0)
+        self.normal().frictionless_force(k)
     }
 
     fn normal_stiffness(&self, _: &Kinematics) -> f64 {
@@ -261,10 +249,7 @@ impl ContactLaw for LinearSpringDashpot {
     }
 
     fn collision_time(&self, c: &CollisionScale) -> f64 {
-        // The classic duration π/ω_d (the longer of the two definitions, as in the paper);
-        // a linear contact's duration depends on neither the radius nor the impact speed.
-        let w0 = (self.kn / c.effective_mass).sqrt();
-        std::f64::consts::PI / (w0 * (1.0 - self.eta_n * self.eta_n).sqrt())
+        self.normal().collision_time(c)
     }
 
     fn validate(&self) -> Result<()> {

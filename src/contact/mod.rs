@@ -24,15 +24,20 @@
 //! implements [`ContactLaw`]; the engine calls it through the batched kernels, monomorphised
 //! for the law, so it costs nothing when a scene does not use it.
 
+pub mod adhesion;
+mod composed;
 mod hertz;
 pub(crate) mod kernel;
 mod linear;
+pub mod normal;
 mod rolling;
 mod table;
+pub mod tangential;
 
+pub use composed::Contact;
 pub use hertz::{FrictionLimit, HertzMindlin, Material};
 pub use linear::{CoulombCap, LinearSpringDashpot, TangentialUpdate, cutoff_collision, project_spring};
-pub use rolling::{ConstantRollingTorque, ElasticPlasticRolling, RollingStiffness};
+pub use rolling::{Cdt, ConstantRollingTorque, ElasticPlasticRolling, Epsd, NoRolling, RollingModel, RollingStiffness};
 pub use table::PairTable;
 
 use crate::error::Result;

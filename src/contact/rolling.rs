@@ -53,6 +53,151 @@ fn check_mu_r(mu_r: f64) -> Result<()> {
     Ok(())
 }
 
+/// A rolling part of a contact law ([`super::Contact`]): a torque on body i (body j takes
+/// the opposite) from the rolling of the two bodies, given the contact's normal force.
+pub trait RollingModel: Clone + Copy + Send + Sync + std::fmt::Debug + PartialEq + 'static {
+    /// What the part keeps per contact (`()` for none).
+    type History: Copy + Default + PartialEq + Send + Sync + std::fmt::Debug + crate::checkpoint::HistoryData + 'static;
+    /// Whether the part gives a torque at all (false: the law has no torque of its own).
+    const TORQUE: bool;
+    /// The torque on i (N m) of the contact `k` with normal force `fn_mag` (N) under `law`
+    /// (whose stiffnesses a rolling spring reads), advancing `history` by `dt` (s).
+    fn torque<L: ContactLaw>(&self, law: &L, k: &Kinematics, fn_mag: f64, history: &mut Self::History, dt: f64)
+    -> Vec3;
+    /// The shortest of `t_col` (the law's collision time, s) and the part's own spring's
+    /// half period at the scale `c`, under `law`.
+    fn collision_time<L: ContactLaw>(&self, law: &L, c: &CollisionScale, t_col: f64) -> f64 {
+        let _ = (law, c);
+        t_col
+    }
+    /// Checks the parameters under `law`.
+    fn validate<L: ContactLaw>(&self, law: &L) -> Result<()>;
+}
+
+/// No rolling resistance.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct NoRolling;
+
+impl RollingModel for NoRolling {
+    type History = ();
+    const TORQUE: bool = false;
+    #[inline(always)]
+    fn torque<L: ContactLaw>(&self, _: &L, _: &Kinematics, _: f64, _: &mut (), _: f64) -> Vec3 {
+        Vec3::zeros()
+    }
+    fn validate<L: ContactLaw>(&self, _: &L) -> Result<()> {
+        Ok(())
+    }
+}
+
+/// LIGGGHTS' `cdt` as a part: a torque μ_r R* F_n against the rolling velocity, limited to a
+/// quarter of what stops the rolling in one step (see [`ConstantRollingTorque`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
+pub struct Cdt {
+    /// Rolling friction coefficient μ_r, in [0, 1].
+    pub mu_r: f64,
+}
+
+impl Cdt {
+    /// Rolling friction coefficient `mu_r`.
+    pub fn new(mu_r: f64) -> Self {
+        Cdt { mu_r }
+    }
+}
+
+impl RollingModel for Cdt {
+    type History = ();
+    const TORQUE: bool = true;
+    #[inline(always)]
+    fn torque<L: ContactLaw>(&self, _: &L, k: &Kinematics, fn_mag: f64, _: &mut (), dt: f64) -> Vec3 {
+        let wr = rolling_velocity(k);
+        let w = wr.norm();
+        let mut tau = self.mu_r * k.effective_radius() * fn_mag;
+        if dt > 0.0 {
+            tau = tau.min(0.25 * w / (dt * inverse_inertia(k)));
+        }
+        if w > 0.0 { wr * (-tau / w) } else { Vec3::zeros() }
+    }
+    fn validate<L: ContactLaw>(&self, _: &L) -> Result<()> {
+        check_mu_r(self.mu_r)
+    }
+}
+
+/// LIGGGHTS' `epsd`, `epsd2` and `epsd3` as a part: the elastic–plastic rolling spring of
+/// [`ElasticPlasticRolling`], kept per contact.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
+pub struct Epsd {
+    /// Rolling friction coefficient μ_r, in [0, 1].
+    pub mu_r: f64,
+    /// Rolling damping ratio η_r, in [0, 1).
+    pub damping_ratio: f64,
+    /// The spring's stiffness.
+    pub stiffness: RollingStiffness,
+}
+
+impl Epsd {
+    /// `epsd`: k_r = 2.25 k_n μ_r² R*², no dashpot.
+    pub fn new(mu_r: f64) -> Self {
+        Epsd { mu_r, damping_ratio: 0.0, stiffness: RollingStiffness::Normal(2.25) }
+    }
+    /// `epsd2`: k_r = k_t R*², no dashpot.
+    pub fn epsd2(mu_r: f64) -> Self {
+        Epsd { mu_r, damping_ratio: 0.0, stiffness: RollingStiffness::Tangential }
+    }
+}
+
+impl RollingModel for Epsd {
+    /// The rolling spring **M**_r, N m.
+    type History = Vec3;
+    const TORQUE: bool = true;
+    #[inline(always)]
+    fn torque<L: ContactLaw>(&self, law: &L, k: &Kinematics, fn_mag: f64, history: &mut Vec3, dt: f64) -> Vec3 {
+        let r = k.effective_radius();
+        let wr = rolling_velocity(k);
+        let kr = match self.stiffness {
+            RollingStiffness::Normal(c) => c * law.normal_stiffness(k) * self.mu_r * self.mu_r * r * r,
+            // Refused at build for a law without one; 0 (no spring) if reached all the same.
+            RollingStiffness::Tangential => law.tangential_stiffness(k).unwrap_or(0.0) * r * r,
+        };
+        let spring = project_spring(*history, &k.normal) - wr * (kr * dt);
+        let limit = self.mu_r * r * fn_mag;
+        let m2 = spring.norm_squared();
+        if m2 > limit * limit {
+            let capped = spring * (limit / m2.sqrt());
+            *history = capped;
+            capped
+        } else {
+            *history = spring;
+            if self.damping_ratio > 0.0 {
+                let cr = 2.0 * self.damping_ratio * (kr / inverse_rolling_inertia(k)).sqrt();
+                spring - wr * cr
+            } else {
+                spring
+            }
+        }
+    }
+    fn collision_time<L: ContactLaw>(&self, law: &L, c: &CollisionScale, t_col: f64) -> f64 {
+        ElasticPlasticRolling {
+            law: law.clone(),
+            mu_r: self.mu_r,
+            damping_ratio: self.damping_ratio,
+            stiffness: self.stiffness,
+        }
+        .rolling_collision_time(c, t_col)
+    }
+    fn validate<L: ContactLaw>(&self, law: &L) -> Result<()> {
+        ElasticPlasticRolling {
+            law: law.clone(),
+            mu_r: self.mu_r,
+            damping_ratio: self.damping_ratio,
+            stiffness: self.stiffness,
+        }
+        .validate_rolling()
+    }
+}
+
 /// Constant directional torque (LIGGGHTS `rolling_friction cdt`): a torque of magnitude
 /// μ_r R* F_n against the relative rolling velocity, added to the law `L`. F_n is the law's
 /// whole normal force, damping included (LIGGGHTS takes its elastic part k_n δ: the two
@@ -111,14 +256,7 @@ impl<L: ContactLaw> ContactLaw for ConstantRollingTorque<L> {
     fn force_and_torque(&self, k: &Kinematics, history: &mut Self::History, dt: f64) -> (Vec3, Vec3) {
         let (f, t) = self.law.force_and_torque(k, history, dt);
         let fn_mag = f.dot(&k.normal).max(0.0);
-        let wr = rolling_velocity(k);
-        let w = wr.norm();
-        let mut tau = self.mu_r * k.effective_radius() * fn_mag;
-        if dt > 0.0 {
-            tau = tau.min(0.25 * w / (dt * inverse_inertia(k)));
-        }
-        let roll = if w > 0.0 { wr * (-tau / w) } else { Vec3::zeros() };
-        (f, t + roll)
+        (f, t + Cdt { mu_r: self.mu_r }.torque(&self.law, k, fn_mag, &mut (), dt))
     }
 
     #[inline(always)]
@@ -248,6 +386,12 @@ impl<L: ContactLaw> ElasticPlasticRolling<L> {
         ElasticPlasticRolling { law, mu_r, damping_ratio: 0.0, stiffness: RollingStiffness::Tangential }
     }
 
+    /// The rolling part alone ([`Epsd`]), for a law composed of parts
+    /// ([`super::Contact`]).
+    pub fn part(&self) -> Epsd {
+        Epsd { mu_r: self.mu_r, damping_ratio: self.damping_ratio, stiffness: self.stiffness }
+    }
+
     /// The same model with the spring `stiffness` (`RollingStiffness::Normal(c)`: LIGGGHTS'
     /// `epsd3` with `coeffRollingStiffness` c).
     pub fn with_stiffness(mut self, stiffness: RollingStiffness) -> Self {
@@ -279,30 +423,7 @@ impl<L: ContactLaw> ContactLaw for ElasticPlasticRolling<L> {
     fn force_and_torque(&self, k: &Kinematics, history: &mut Self::History, dt: f64) -> (Vec3, Vec3) {
         let (f, t) = self.law.force_and_torque(k, &mut history.0, dt);
         let fn_mag = f.dot(&k.normal).max(0.0);
-        let r = k.effective_radius();
-        let wr = rolling_velocity(k);
-        let kr = match self.stiffness {
-            RollingStiffness::Normal(c) => c * self.law.normal_stiffness(k) * self.mu_r * self.mu_r * r * r,
-            // Refused at build for a law without one; 0 (no spring) if reached all the same.
-            RollingStiffness::Tangential => self.law.tangential_stiffness(k).unwrap_or(0.0) * r * r,
-        };
-        let spring = project_spring(history.1, &k.normal) - wr * (kr * dt);
-        let limit = self.mu_r * r * fn_mag;
-        let m2 = spring.norm_squared();
-        let roll = if m2 > limit * limit {
-            let capped = spring * (limit / m2.sqrt());
-            history.1 = capped;
-            capped
-        } else {
-            history.1 = spring;
-            if self.damping_ratio > 0.0 {
-                let cr = 2.0 * self.damping_ratio * (kr / inverse_rolling_inertia(k)).sqrt();
-                spring - wr * cr
-            } else {
-                spring
-            }
-        };
-        (f, t + roll)
+        (f, t + self.part().torque(&self.law, k, fn_mag, &mut history.1, dt))
     }
 
     #[inline(always)]
@@ -345,7 +466,22 @@ impl<L: ContactLaw> ContactLaw for ElasticPlasticRolling<L> {
     /// wrapper reads k_t / k_n of species 0 (and 0 against the walls): wrap each entry
     /// instead, `PairTable<ElasticPlasticRolling<_>>`, to check every pair.
     fn collision_time(&self, c: &CollisionScale) -> f64 {
-        let t = self.law.collision_time(c);
+        self.rolling_collision_time(c, self.law.collision_time(c))
+    }
+
+    fn validate(&self) -> Result<()> {
+        self.law.validate()?;
+        self.validate_rolling()
+    }
+
+    fn check_species(&self, count: usize) -> Result<()> {
+        self.law.check_species(count)
+    }
+}
+
+impl<L: ContactLaw> ElasticPlasticRolling<L> {
+    /// [`ContactLaw::collision_time`] given the law's own `t`.
+    fn rolling_collision_time(&self, c: &CollisionScale, t: f64) -> f64 {
         let q: f64 = if c.wall { 2.5 } else { 0.625 };
         let rho = match self.stiffness {
             RollingStiffness::Normal(coeff) => coeff * self.mu_r * self.mu_r,
@@ -371,8 +507,8 @@ impl<L: ContactLaw> ContactLaw for ElasticPlasticRolling<L> {
         if t_roll < t { t_roll } else { t }
     }
 
-    fn validate(&self) -> Result<()> {
-        self.law.validate()?;
+    /// The rolling parameters' checks (the law's own are [`ContactLaw::validate`]'s).
+    fn validate_rolling(&self) -> Result<()> {
         check_mu_r(self.mu_r)?;
         if !(0.0..1.0).contains(&self.damping_ratio) {
             return Err(Error::OutOfRange {
@@ -403,9 +539,5 @@ impl<L: ContactLaw> ContactLaw for ElasticPlasticRolling<L> {
             }
             _ => Ok(()),
         }
-    }
-
-    fn check_species(&self, count: usize) -> Result<()> {
-        self.law.check_species(count)
     }
 }

@@ -1,0 +1,128 @@
+//! A contact law composed of named parts, as MercuryDPM composes its species: a normal part
+//! ([`LinearNormal`](super::normal::LinearNormal), [`HertzNormal`](super::normal::HertzNormal)),
+//! the one tangential history spring with its stiffness
+//! ([`ConstantStiffness`](super::tangential::ConstantStiffness),
+//! [`MindlinStiffness`](super::tangential::MindlinStiffness)), a rolling part
+//! ([`NoRolling`](super::NoRolling), [`Cdt`](super::Cdt), [`Epsd`](super::Epsd)) and an
+//! adhesion part ([`NoAdhesion`](super::adhesion::NoAdhesion)). Monomorphised: a law pays
+//! only for its parts, and the history is the tuple of theirs.
+
+use super::adhesion::{AdhesionModel, NoAdhesion};
+use super::normal::NormalModel;
+use super::rolling::{NoRolling, RollingModel};
+use super::tangential::{HistorySpring, SpringStiffness};
+use super::{CollisionScale, ContactLaw, Kinematics, TangentialUpdate};
+use crate::error::{Error, Result};
+use crate::math::Vec3;
+
+/// A contact law of parts: normal `N`, tangential spring of stiffness `S`, rolling `R`,
+/// adhesion `A`.
+///
+/// The crate's laws are these compositions: `LinearSpringDashpot::composed` and
+/// `HertzMindlin::composed` give each as one, with the same bits (`tests/law_parts.rs`), and
+/// any other combination is one expression:
+///
+/// ```
+/// use drumdem::prelude::*;
+/// use drumdem::contact::{Cdt, Contact};
+/// // Hertz–Mindlin with LIGGGHTS' constant directional rolling torque, as parts.
+/// let glass = Material::new("glass", 5e6, 0.3, 0.6, 0.7);
+/// let law = HertzMindlin::mixed(&glass, &glass)?.composed().with_rolling(Cdt::new(0.1));
+/// let mut sim = SimulationBuilder::new()
+///     .geometry(Drum::capped(0.03, 0.03, rpm(10.0)))
+///     .law(law)
+///     .fill(Fill::lattice(200))
+///     .dt(5e-6)
+///     .threads(1)
+///     .build()?;
+/// sim.run_steps(100)?;
+/// # Ok::<(), drumdem::Error>(())
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
+pub struct Contact<N, S, R = NoRolling, A = NoAdhesion> {
+    /// The normal part.
+    pub normal: N,
+    /// The tangential history spring.
+    pub tangential: HistorySpring<S>,
+    /// The rolling part.
+    pub rolling: R,
+    /// The adhesion part.
+    pub adhesion: A,
+}
+
+impl<N: NormalModel, S: SpringStiffness> Contact<N, S> {
+    /// A law of the normal part `normal` and the spring `tangential`, without rolling
+    /// resistance or adhesion.
+    pub fn new(normal: N, tangential: HistorySpring<S>) -> Self {
+        Contact { normal, tangential, rolling: NoRolling, adhesion: NoAdhesion }
+    }
+}
+
+impl<N, S, R, A> Contact<N, S, R, A> {
+    /// The same law with the rolling part `rolling`.
+    pub fn with_rolling<R2>(self, rolling: R2) -> Contact<N, S, R2, A> {
+        Contact { normal: self.normal, tangential: self.tangential, rolling, adhesion: self.adhesion }
+    }
+    /// The same law with the adhesion part `adhesion`.
+    pub fn with_adhesion<A2>(self, adhesion: A2) -> Contact<N, S, R, A2> {
+        Contact { normal: self.normal, tangential: self.tangential, rolling: self.rolling, adhesion }
+    }
+}
+
+impl<N: NormalModel, S: SpringStiffness, R: RollingModel, A: AdhesionModel> ContactLaw for Contact<N, S, R, A> {
+    /// The tangential spring (m), then the rolling part's history.
+    type History = (Vec3, R::History);
+    const HAS_TORQUE: bool = R::TORQUE;
+
+    #[inline(always)]
+    fn force(&self, k: &Kinematics, history: &mut Self::History, dt: f64) -> Vec3 {
+        self.force_and_torque(k, history, dt).0
+    }
+
+    #[inline(always)]
+    fn force_and_torque(&self, k: &Kinematics, history: &mut Self::History, dt: f64) -> (Vec3, Vec3) {
+        let mut normal = self.normal.force(k);
+        if A::ACTIVE {
+            normal.total -= self.adhesion.attraction(k, &normal);
+        }
+        let f = k.normal * normal.total + self.tangential.force(k, normal.total, normal.elastic, &mut history.0, dt);
+        if !R::TORQUE {
+            return (f, Vec3::zeros());
+        }
+        let fn_mag = f.dot(&k.normal).max(0.0);
+        (f, self.rolling.torque(self, k, fn_mag, &mut history.1, dt))
+    }
+
+    #[inline(always)]
+    fn normal_force(&self, k: &Kinematics) -> f64 {
+        self.normal.frictionless_force(k)
+    }
+
+    fn normal_stiffness(&self, k: &Kinematics) -> f64 {
+        self.normal.stiffness(k)
+    }
+
+    fn tangential_stiffness(&self, k: &Kinematics) -> Option<f64> {
+        Some(self.tangential.stiffness.stiffness_and_damping(k).0)
+    }
+
+    fn tangential_update(&self) -> Option<TangentialUpdate> {
+        Some(self.tangential.update)
+    }
+
+    fn collision_time(&self, c: &CollisionScale) -> f64 {
+        self.rolling.collision_time(self, c, self.normal.collision_time(c))
+    }
+
+    fn validate(&self) -> Result<()> {
+        self.normal.validate()?;
+        self.tangential.stiffness.validate()?;
+        let mu = self.tangential.mu;
+        if !(mu.is_finite() && mu >= 0.0) {
+            return Err(Error::OutOfRange { name: "friction coefficient mu", value: mu, range: "[0, inf)" });
+        }
+        self.rolling.validate(self)?;
+        self.adhesion.validate()
+    }
+}
