@@ -1,24 +1,26 @@
-//! The reference drum of Third et al. (2010), Table 1: 11 220 spheres, 10 rpm, periodic or
-//! capped ends.
+//! The one runner: any scene file, its stages, outputs and checkpoint, with a progress bar.
+//! With no arguments, the reference drum of Third et al. (2010), Table 1: 11 220 spheres,
+//! 10 rpm, periodic ends, 0.5 s.
 //!
 //! ```text
-//! cargo run --release --example drum -- [--ends periodic|capped] [--seconds S] [--seed N]
-//!                                       [--threads N] [--every S] [--vtk DIR] [--vtk-every S]
-//!                                       [--scene FILE] [--quiet] [--hash]
+//! cargo run --release --example drum -- [--scene FILE] [--seconds S] [--ends periodic|capped]
+//!     [--seed N] [--threads N] [--every S] [--vtk DIR] [--vtk-every S] [--quiet] [--hash]
 //! mpirun -np P target/release/examples/drum [same arguments]   # built with --features mpi
 //! ```
-//! `--hash` prints `state hash <16 hex digits>` after the run: the same for any thread and
-//! rank count. Built with `--features mpi` and run under `mpirun` with more than one rank,
-//! the drum is split into slabs along its axis (`drumdem::mpi`); rank 0 prints the rows
-//! from the gathered state and writes the ParaView frames.
-//! `--scene FILE` reads the scene from a TOML file (`examples/table1.toml` is Table 1; see
-//! `drumdem::scene`); `--ends`, `--seed` and `--threads`, when given, override it.
-//! A progress bar shows simulated time, rate and the remaining wall time; `--quiet` prints
-//! only the summary.
-//! Prints progress with kinetic energy, bed angle and mean axial displacement, and the
-//! throughput in particle-steps per second. `--vtk DIR` writes ParaView frames
-//! (`DIR/particles.pvd`, one `.vtp` per `--vtk-every` seconds, default 0.01 s) and the drum
-//! surface (`DIR/drum.vtp`); see `drumdem::vtk` for rendering spheres by radius.
+//! `--scene FILE` reads the scene (`examples/scenes/*.toml`, `examples/table1.toml`; every
+//! key in `docs/scene-reference.md`): its law, drum, fill, stages (settle, rotate, change
+//! speed) and outputs (ParaView frames, mixing and dispersion CSVs, a checkpoint). With
+//! `[output.checkpoint]` the run saves at the interval and, started again, resumes from the
+//! checkpoint where it stopped. `--seconds S` ends the run at simulated time S (a scene
+//! without `[[stages]]` rotates until then); `--ends`, `--seed` and `--threads`, when
+//! given, override the scene. `--hash` prints `state hash <16 hex digits>` after the run:
+//! the same for any thread and rank count. Under `mpirun` with more than one rank (feature
+//! `mpi`), a scene of the paper's kind (linear law, smooth drum, Adams–Bashforth 3, one
+//! rotation) is split into slabs along the axis (`drumdem::mpi`).
+//!
+//! A progress bar shows simulated time, the stage and the remaining wall time; rows print
+//! the kinetic energy, bed angle, mean axial displacement and throughput every `--every`
+//! seconds; `--quiet` prints only the summary.
 
 use std::io::IsTerminal;
 use std::time::Instant;
@@ -28,77 +30,78 @@ use std::time::Instant;
 mod cli;
 
 use drumdem::measure::{bed_angle_degrees, mean_axial_displacement};
-use drumdem::prelude::*;
-use drumdem::scene::{EndsKind, Scene};
-use drumdem::{Ends, Geometry};
+use drumdem::scene::{EndsKind, Scene, SceneRun, StageKind, VtkSpec};
 use indicatif::{ProgressBar, ProgressStyle};
 
+const HELP: &str = "\
+usage: drum [options]   (no options: Table 1 of Third et al. 2010, periodic, 0.5 s)
+
+  --scene FILE     scene file (TOML; keys in docs/scene-reference.md)       default: Table 1
+  --seconds S      end the run at simulated time S, s (a scene without
+                   [[stages]] rotates until then)                          default: the scene's
+                                                                            stages, or 0.5 s
+  --ends E         periodic | capped (overrides drum.ends)                  default: periodic
+  --seed N         seed of the initial state (overrides particles.seed)     default: 1
+  --threads N      threads, 0 = all cores (overrides run.threads)           default: 0
+  --every S        one row of read-outs every S s of simulated time         default: 0.05 s
+  --vtk DIR        ParaView frames into DIR (particles.pvd, surface.pvd,
+                   drum.vtp)                                                default: none
+  --vtk-every S    interval between ParaView frames, s                      default: 0.01 s
+  --quiet          print only the summary
+  --hash           print the state hash after the run
+  -h, --help       this text";
+
 struct Args {
-    ends: String,
-    seconds: f64,
-    seed: u64,
-    threads: usize,
+    ends: Option<String>,
+    seconds: Option<f64>,
+    seed: Option<u64>,
+    threads: Option<usize>,
     every: f64,
     vtk: Option<String>,
     vtk_every: f64,
     scene: Option<String>,
     quiet: bool,
     hash: bool,
-    ends_given: bool,
-    seed_given: bool,
-    threads_given: bool,
 }
 
 fn parse() -> std::result::Result<Args, String> {
     let mut a = Args {
-        ends: "periodic".into(),
-        seconds: 0.5,
-        seed: 1,
-        threads: 0,
+        ends: None,
+        seconds: None,
+        seed: None,
+        threads: None,
         every: 0.05,
         vtk: None,
         vtk_every: 0.01,
         scene: None,
         quiet: false,
         hash: false,
-        ends_given: false,
-        seed_given: false,
-        threads_given: false,
     };
     let mut it = std::env::args().skip(1);
     while let Some(flag) = it.next() {
         let mut value = || it.next().ok_or(format!("{flag} needs a value"));
         match flag.as_str() {
-            "--ends" => {
-                a.ends = value()?;
-                a.ends_given = true;
-            }
+            "--ends" => a.ends = Some(value()?),
             "--scene" => a.scene = Some(value()?),
             "--quiet" => a.quiet = true,
             "--hash" => a.hash = true,
-            "--seconds" => a.seconds = cli::number("--seconds", &value()?)?,
-            "--seed" => {
-                a.seed = cli::whole("--seed", &value()?)?;
-                a.seed_given = true;
-            }
-            "--threads" => {
-                a.threads = cli::whole("--threads", &value()?)?;
-                a.threads_given = true;
-            }
+            "--seconds" => a.seconds = Some(cli::number("--seconds", &value()?)?),
+            "--seed" => a.seed = Some(cli::whole("--seed", &value()?)?),
+            "--threads" => a.threads = Some(cli::whole("--threads", &value()?)?),
             "--every" => a.every = cli::number("--every", &value()?)?,
             "--vtk" => a.vtk = Some(value()?),
             "--vtk-every" => a.vtk_every = cli::number("--vtk-every", &value()?)?,
             "-h" | "--help" => {
-                println!(
-                    "usage: drum [--ends periodic|capped] [--seconds S] [--seed N] [--threads N] [--every S] [--vtk DIR] [--vtk-every S] [--scene FILE] [--quiet] [--hash]"
-                );
+                println!("{HELP}");
                 std::process::exit(0);
             }
-            other => return Err(format!("unknown argument {other}")),
+            other => return Err(format!("unknown argument {other} (--help lists the options)")),
         }
     }
-    if !(a.seconds >= 0.0 && a.seconds.is_finite()) {
-        return Err(format!("--seconds must be a finite number >= 0, got {}", a.seconds));
+    if let Some(s) = a.seconds
+        && !(s >= 0.0 && s.is_finite())
+    {
+        return Err(format!("--seconds must be a finite number >= 0, got {s}"));
     }
     if !(a.every > 0.0 && a.every.is_finite()) {
         return Err(format!("--every must be > 0, got {}", a.every));
@@ -109,55 +112,64 @@ fn parse() -> std::result::Result<Args, String> {
     Ok(a)
 }
 
-/// The communicator the run is split over (a single process without the `mpi` feature).
-#[cfg(feature = "mpi")]
-type World = drumdem::mpi::SimpleCommunicator;
-#[cfg(not(feature = "mpi"))]
-type World = ();
-
-fn run<E: Ends>(
-    args: &Args,
-    builder: SimulationBuilder<LinearSpringDashpot, Drum<E>>,
-    world: &World,
-) -> std::result::Result<(), Box<dyn std::error::Error>>
-where
-    Drum<E>: Geometry,
-{
-    let t0 = Instant::now();
-    let mut sim = builder.build()?;
-    #[cfg(feature = "mpi")]
-    {
-        use drumdem::mpi::traits::Communicator;
-        if world.size() > 1 {
-            return run_ranks(args, sim, world);
-        }
+/// The scene of the arguments: the file (or Table 1) with the overrides applied.
+fn scene(args: &Args) -> std::result::Result<Scene, Box<dyn std::error::Error>> {
+    let mut scene = match &args.scene {
+        Some(f) => Scene::from_file(f)?,
+        None => Scene::default(),
+    };
+    if let Some(e) = &args.ends {
+        scene.drum.ends = match e.as_str() {
+            "periodic" => EndsKind::Periodic,
+            "capped" => EndsKind::Capped,
+            other => return Err(format!("--ends must be periodic or capped, got {other}").into()),
+        };
     }
-    let _ = world;
-    let drum = *sim.geometry();
-    let n = sim.particles().len();
+    if let Some(s) = args.seed {
+        scene.particles.seed = s;
+    }
+    if let Some(t) = args.threads {
+        scene.run.threads = t;
+    }
+    if let Some(dir) = &args.vtk {
+        cli::out_dir("--vtk", dir)?;
+        let dir = std::env::current_dir()?.join(dir);
+        let mut v = VtkSpec::default();
+        v.dir = dir.display().to_string();
+        v.every_s = args.vtk_every;
+        scene.output.vtk = Some(v);
+    }
+    scene.validate()?;
+    Ok(scene)
+}
+
+fn run(args: &Args, scene: &Scene) -> std::result::Result<(), Box<dyn std::error::Error>> {
+    let t0 = Instant::now();
+    let mut run = SceneRun::new(scene)?;
+    if let Some(s) = args.seconds {
+        run = run.until(s)?;
+    }
+    let (n, dt) = (run.simulation().particles().len(), run.simulation().dt());
     println!(
-        "drumdem reference drum: {n} particles, R = {} m, L = {} m, {} ends, {:.2} rpm, dt = {:e} s, {} threads (built in {:.2} s)",
-        drum.radius,
-        drum.length,
-        E::NAME,
-        drum.omega * 60.0 / std::f64::consts::TAU,
-        sim.dt(),
-        sim.threads(),
+        "drumdem: {n} particles, {}; dt = {:e} s, {} threads (built in {:.2} s)",
+        run.simulation().describe(),
+        dt,
+        run.simulation().threads(),
         t0.elapsed().as_secs_f64()
     );
-    let z0: Vec<f64> = (0..n).map(|i| sim.particles().unwrapped_z(i)).collect();
-    let vtk = match &args.vtk {
-        Some(dir) => {
-            let out = drumdem::vtk::VtkOutput::new(dir)?;
-            drumdem::vtk::write_drum(std::path::Path::new(dir).join("drum.vtp"), &drum, 0.0)?;
-            let every = cli::steps("--vtk-every", args.vtk_every, sim.dt())?.max(1);
-            println!("writing ParaView frames every {every} steps to {dir}/particles.pvd");
-            Some(sim.attach(every, out)?)
-        }
-        None => None,
-    };
-    let total = cli::steps("--seconds", args.seconds, sim.dt())?;
-    let bar = if args.quiet { ProgressBar::hidden() } else { ProgressBar::new(total) };
+    if let Some(path) = run.checkpoint_path()
+        && run.resumed()
+    {
+        println!("resumed from {} at t = {:.4} s", path.display(), run.simulation().time());
+    }
+    if let Some(dir) = &args.vtk {
+        run.simulation().write_surface_vtk(&std::path::Path::new(dir).join("drum.vtp"))?;
+        println!("writing ParaView frames every {} s to {dir}/particles.pvd", args.vtk_every);
+    }
+    let z0: Vec<f64> = (0..n).map(|i| run.simulation().particles().unwrapped_z(i)).collect();
+    let first = run.progress();
+    let to_step = |t: f64| (t / dt).round() as u64;
+    let bar = if args.quiet { ProgressBar::hidden() } else { ProgressBar::new(to_step(first.planned_end)) };
     bar.set_style(
         ProgressStyle::with_template("{bar:30} {msg}  {per_sec:>12} steps  ETA {eta}").expect("valid template"),
     );
@@ -172,54 +184,69 @@ where
             bar.println(line);
         }
     };
-    say(format!(
-        "{:>8} {:>12} {:>10} {:>14} {:>12} {:>14}",
-        "t [s]", "KE [J]", "angle[deg]", "<dz> [m]", "rebuilds", "p-steps/s"
-    ));
-    let chunk = cli::steps("--every", args.every, sim.dt())?.max(1);
-    let start = Instant::now();
-    let mut done = 0;
-    while done < total {
-        let k = chunk.min(total - done);
-        let t = Instant::now();
-        sim.run_steps(k)?;
-        done += k;
-        bar.set_position(done);
-        bar.set_message(format!("t = {:.3} / {:.3} s", sim.time(), args.seconds));
-        let rate = (n as u64 * k) as f64 / t.elapsed().as_secs_f64();
-        let p = sim.particles();
-        say(format!(
-            "{:>8.3} {:>12.4e} {:>10.1} {:>14.3e} {:>12} {:>14.3e}",
-            sim.time(),
-            p.kinetic_energy(),
-            bed_angle_degrees(p),
-            mean_axial_displacement(p, &z0),
-            sim.neighbours().builds(),
-            rate
+    say(format!("{:>8} {:>12} {:>10} {:>14} {:>14}", "t [s]", "KE [J]", "angle[deg]", "<dz> [m]", "p-steps/s"));
+    let chunk = cli::steps("--every", args.every, dt)?.max(1);
+    let (start, start_steps) = (Instant::now(), run.simulation().steps());
+    let (mut t_row, mut steps_row) = (Instant::now(), start_steps);
+    let mut stage = usize::MAX;
+    loop {
+        let p = run.progress();
+        if p.done {
+            break;
+        }
+        if p.stage != stage {
+            stage = p.stage;
+            let st = run.scene().stages.get(p.stage);
+            let what = match (p.kind, st) {
+                (StageKind::Settle, Some(st)) => format!("settle (drum at rest), at most {} s", st.seconds),
+                (_, Some(st)) => {
+                    format!("rotate at {} rpm for {} s", st.speed_rpm.unwrap_or(run.scene().drum.speed_rpm), st.seconds)
+                }
+                _ => format!("rotate at {} rpm", run.scene().drum.speed_rpm),
+            };
+            say(format!("stage {}/{}: {what}, from t = {:.4} s", p.stage + 1, p.stages, p.time));
+        }
+        let steps = run.simulation().steps();
+        let p = run.advance(chunk - steps % chunk)?;
+        let steps = run.simulation().steps();
+        bar.set_length(to_step(p.planned_end).max(steps));
+        bar.set_position(steps);
+        bar.set_message(format!(
+            "t = {:.3} / {:.3} s, stage {}/{}",
+            p.time,
+            p.planned_end,
+            (p.stage + 1).min(p.stages),
+            p.stages
         ));
+        if steps.is_multiple_of(chunk) || p.done {
+            let rate = (n as u64 * (steps - steps_row)) as f64 / t_row.elapsed().as_secs_f64();
+            (t_row, steps_row) = (Instant::now(), steps);
+            let sp = run.simulation().particles();
+            say(format!(
+                "{:>8.3} {:>12.4e} {:>10.1} {:>14.3e} {:>14.3e}",
+                p.time,
+                sp.kinetic_energy(),
+                bed_angle_degrees(sp),
+                mean_axial_displacement(sp, &z0),
+                rate
+            ));
+        }
     }
     bar.finish_and_clear();
     let wall = start.elapsed().as_secs_f64();
-    let ps = (n as u64 * total) as f64 / wall;
+    let total = run.simulation().steps() - start_steps;
     println!(
-        "done: {total} steps of {n} particles in {wall:.1} s: {ps:.3e} particle-steps/s; {:.1} rebuilds per 1000 steps; {} contacts ({:.2} per particle)",
-        1000.0 * sim.neighbours().builds() as f64 / total.max(1) as f64,
-        sim.contacts().len(),
-        2.0 * sim.contacts().len() as f64 / n as f64
+        "done: t = {:.4} s, {total} steps of {n} particles in {wall:.1} s: {:.3e} particle-steps/s",
+        run.simulation().time(),
+        (n as u64 * total) as f64 / wall
     );
-    println!(
-        "pair list: {} pairs ({:.2} per particle)",
-        sim.neighbours().len(),
-        sim.neighbours().len() as f64 / n as f64
-    );
-    if let Some(id) = vtk {
-        let out = sim.observer::<drumdem::vtk::VtkOutput>(id).expect("vtk observer");
-        if let Some(e) = out.error() {
-            eprintln!("warning: ParaView output failed: {e}");
-        }
-        println!("wrote {} ParaView frames", out.frames().len());
+    if run.vtk_frames() > 0 {
+        println!("wrote {} ParaView frames", run.vtk_frames());
     }
-    let st = sim.stage_times();
+    if let Some(path) = run.checkpoint_path() {
+        println!("checkpoint {} (a second run resumes from it)", path.display());
+    }
+    let st = run.simulation().stage_times();
     // (No stage timed at all after a run of 0 s: no shares to print.)
     if st.total() > 0.0 {
         let pct = |x: f64| 100.0 * x / st.total();
@@ -232,89 +259,14 @@ where
         );
     }
     if args.hash {
-        println!("state hash {:016x}", sim.state_hash());
+        println!("state hash {:016x}", run.simulation().state_hash());
     }
     Ok(())
 }
 
-/// The run split over the ranks of `world`: rows from the state gathered on rank 0.
 #[cfg(feature = "mpi")]
-fn run_ranks<E: Ends>(
-    args: &Args,
-    sim: Simulation<LinearSpringDashpot, Drum<E>>,
-    world: &World,
-) -> std::result::Result<(), Box<dyn std::error::Error>>
-where
-    Drum<E>: Geometry,
-{
-    let n = sim.particles().len();
-    let (dt, threads) = (sim.dt(), sim.threads());
-    let z0: Vec<f64> = (0..n).map(|i| sim.particles().unwrapped_z(i)).collect();
-    let mut d = drumdem::mpi::Domain::new(sim, world)?;
-    let root = d.rank() == 0;
-    if root {
-        println!("drumdem reference drum: {n} particles, {} ends, {} ranks of {threads} threads", E::NAME, d.size());
-    }
-    let vtk = match &args.vtk {
-        Some(dir) => {
-            let every = cli::steps("--vtk-every", args.vtk_every, dt)?.max(1);
-            let out = drumdem::vtk::VtkOutput::new(dir)?;
-            if root {
-                drumdem::vtk::write_drum(std::path::Path::new(dir).join("drum.vtp"), d.local().geometry(), 0.0)?;
-            }
-            d.attach(every, out)?
-        }
-        None => None,
-    };
-    if root && !args.quiet {
-        println!("{:>8} {:>12} {:>10} {:>14} {:>14}", "t [s]", "KE [J]", "angle[deg]", "<dz> [m]", "p-steps/s");
-    }
-    let chunk = cli::steps("--every", args.every, dt)?.max(1);
-    let total = cli::steps("--seconds", args.seconds, dt)?;
-    let start = Instant::now();
-    let mut done = 0;
-    while done < total {
-        let k = chunk.min(total - done);
-        let t = Instant::now();
-        d.run_steps(k)?;
-        done += k;
-        let rate = (n as u64 * k) as f64 / t.elapsed().as_secs_f64();
-        if let Some(view) = d.gather()?.filter(|_| !args.quiet) {
-            let p = view.particles();
-            println!(
-                "{:>8.3} {:>12.4e} {:>10.1} {:>14.3e} {:>14.3e}",
-                view.time(),
-                p.kinetic_energy(),
-                bed_angle_degrees(p),
-                mean_axial_displacement(p, &z0),
-                rate
-            );
-        }
-    }
-    let wall = start.elapsed().as_secs_f64();
-    let hash = if args.hash { Some(d.state_hash()?) } else { None };
-    if root {
-        let s = d.stats();
-        println!(
-            "done: {total} steps of {n} particles in {wall:.1} s: {:.3e} particle-steps/s; rank 0: {} owned, {} ghosts, {} rebuilds",
-            (n as u64 * total) as f64 / wall,
-            s.owned,
-            s.ghosts,
-            s.rebuilds
-        );
-        if let Some(id) = vtk {
-            let out = d.observer::<drumdem::vtk::VtkOutput>(id).expect("vtk observer");
-            if let Some(e) = out.error() {
-                eprintln!("warning: ParaView output failed: {e}");
-            }
-            println!("wrote {} ParaView frames", out.frames().len());
-        }
-        if let Some(h) = hash {
-            println!("state hash {h:016x}");
-        }
-    }
-    Ok(())
-}
+#[path = "drum/ranks.rs"]
+mod ranks;
 
 fn main() {
     let args = match parse() {
@@ -332,32 +284,17 @@ fn main() {
             std::process::exit(1);
         }
     };
-    #[cfg(feature = "mpi")]
-    let world = universe.world();
-    #[cfg(not(feature = "mpi"))]
-    let world = ();
     let r = (|| -> std::result::Result<(), Box<dyn std::error::Error>> {
-        let mut scene = match &args.scene {
-            Some(f) => Scene::from_file(f)?,
-            None => Scene::default(),
-        };
-        if args.ends_given || args.scene.is_none() {
-            scene.drum.ends = match args.ends.as_str() {
-                "periodic" => EndsKind::Periodic,
-                "capped" => EndsKind::Capped,
-                other => return Err(format!("--ends must be periodic or capped, got {other}").into()),
-            };
+        let scene = scene(&args)?;
+        #[cfg(feature = "mpi")]
+        {
+            use drumdem::mpi::traits::Communicator;
+            let world = universe.world();
+            if world.size() > 1 {
+                return ranks::run(&args, &scene, &world);
+            }
         }
-        if args.seed_given || args.scene.is_none() {
-            scene.particles.seed = args.seed;
-        }
-        if args.threads_given || args.scene.is_none() {
-            scene.run.threads = args.threads;
-        }
-        match scene.drum.ends {
-            EndsKind::Periodic => run(&args, scene.periodic_builder()?, &world),
-            EndsKind::Capped => run(&args, scene.capped_builder()?, &world),
-        }
+        run(&args, &scene)
     })();
     if let Err(e) = r {
         eprintln!("error: {e}");

@@ -4,16 +4,20 @@
 //! simulation inside the box is the monomorphised `Simulation<L, G, I>` a Rust program
 //! would build, with the same bits.
 //!
-//! **What is compiled.** Every combination is a copy of the engine (about 3 s of release
-//! build each), so the dispatch compiles those that make sense, not the whole product:
+//! **What is compiled.** Every combination is a copy of the engine (about 2 s of release
+//! build each), so the default build compiles those that make sense, not the whole product
+//! (22 copies; the table is the `compiled!` invocation below):
 //!
-//! | law | shells × ends | integrators |
-//! |---|---|---|
-//! | plain (one law for every pair; a wall law of its own), no rolling resistance | smooth × periodic, capped | all three |
-//! | same | lifters × periodic, capped | Adams–Bashforth 3 |
-//! | a pair table, or any rolling resistance | smooth × periodic, capped | Adams–Bashforth 3 |
+//! | law | rolling | shells × ends | integrators |
+//! |---|---|---|---|
+//! | linear, one law for every pair (a wall law of its own allowed) | none | smooth, lifters × periodic, capped | all three (lifters: Adams–Bashforth 3) |
+//! | linear, one law | cdt, epsd, epsd2, epsd3 | smooth × both | Adams–Bashforth 3 |
+//! | hertz, one law | any | smooth × both | Adams–Bashforth 3 |
+//! | a pair table (linear or hertz) | none | smooth × both | Adams–Bashforth 3 |
 //!
-//! Another combination is refused naming the key and this table; Rust builds it
+//! The cargo feature `scene-all` compiles every law and rolling model with every shell under
+//! Adams–Bashforth 3, and the plain laws without rolling under every integrator (56
+//! copies). Another combination is refused naming the key and this table; Rust builds any
 //! (`SimulationBuilder`).
 
 use std::marker::PhantomData;
@@ -233,11 +237,11 @@ macro_rules! compiled {
 
 #[cfg(not(feature = "scene-all"))]
 compiled! {
-    // base law                         no rolling   cdt       epsd, epsd2, epsd3
-    LinearSpringDashpot             => Full,        Refused,  SmoothAb3;
-    HertzMindlin                    => SmoothAb3,   Refused,  SmoothAb3;
-    PairTable<LinearSpringDashpot>  => SmoothAb3,   Refused,  Refused;
-    PairTable<HertzMindlin>         => SmoothAb3,   Refused,  Refused;
+    // base law                         no rolling   cdt        epsd, epsd2, epsd3
+    LinearSpringDashpot             => Full,        SmoothAb3, SmoothAb3;
+    HertzMindlin                    => SmoothAb3,   SmoothAb3, SmoothAb3;
+    PairTable<LinearSpringDashpot>  => SmoothAb3,   Refused,   Refused;
+    PairTable<HertzMindlin>         => SmoothAb3,   Refused,   Refused;
 }
 
 #[cfg(feature = "scene-all")]

@@ -172,7 +172,7 @@ impl SceneRun {
         }
         let vtk = match &scene.output.vtk {
             Some(v) => Some(VtkRequest {
-                dir: dir.join("vtk"),
+                dir: dir.join(&v.dir),
                 every: every(v.every_s)?,
                 surface: v.surface,
                 chains: v.force_chains,
@@ -272,6 +272,16 @@ impl SceneRun {
     /// The scene.
     pub fn scene(&self) -> &Scene {
         &self.scene
+    }
+
+    /// Number of ParaView frames written so far (0 without `[output.vtk]`).
+    pub fn vtk_frames(&self) -> usize {
+        self.vtk.as_ref().map_or(0, |v| v.lock().frames().len())
+    }
+
+    /// The checkpoint file, when `[output.checkpoint]` is given.
+    pub fn checkpoint_path(&self) -> Option<&Path> {
+        self.checkpoint.as_ref().map(|(p, _)| p.as_path())
     }
 
     /// Whether [`Self::new`] resumed from the scene's checkpoint.

@@ -55,7 +55,7 @@ impl Default for DrumSpec {
 #[serde(default, deny_unknown_fields)]
 #[non_exhaustive]
 pub struct LifterSpec {
-    /// Number of lifters, evenly spaced, in [1, 64].
+    /// Number of lifters, evenly spaced, in [1, 1000].
     pub count: u16,
     /// Radial height, m, in (0, radius).
     pub height_m: f64,
@@ -379,6 +379,8 @@ impl Default for OutputSpec {
 #[serde(default, deny_unknown_fields)]
 #[non_exhaustive]
 pub struct VtkSpec {
+    /// The frames' directory, relative to `output.dir` (or absolute).
+    pub dir: String,
     /// Interval between frames, s.
     pub every_s: f64,
     /// Also the container's surface, turning with each frame.
@@ -389,7 +391,7 @@ pub struct VtkSpec {
 
 impl Default for VtkSpec {
     fn default() -> Self {
-        VtkSpec { every_s: 0.01, surface: true, force_chains: false }
+        VtkSpec { dir: "vtk".into(), every_s: 0.01, surface: true, force_chains: false }
     }
 }
 

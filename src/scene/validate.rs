@@ -302,6 +302,9 @@ impl Scene {
         }
         if let Some(v) = &o.vtk {
             interval("output.vtk.every_s", v.every_s, dt)?;
+            if v.dir.is_empty() {
+                return Err(key_err("output.vtk.dir", "must name a directory".into()));
+            }
         }
         if let Some(c) = &o.checkpoint {
             interval("output.checkpoint.every_s", c.every_s, dt)?;
