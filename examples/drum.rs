@@ -44,8 +44,7 @@ usage: drum [options]   (no options: Table 1 of Third et al. 2010, periodic, 0.5
   --seed N         seed of the initial state (overrides particles.seed)     default: 1
   --threads N      threads, 0 = all cores (overrides run.threads)           default: 0
   --every S        one row of read-outs every S s of simulated time         default: 0.05 s
-  --vtk DIR        ParaView frames into DIR (particles.pvd, surface.pvd,
-                   drum.vtp)                                                default: none
+  --vtk DIR        ParaView frames into DIR (particles.pvd, surface.pvd)   default: none
   --vtk-every S    interval between ParaView frames, s                      default: 0.01 s
   --quiet          print only the summary
   --hash           print the state hash after the run
@@ -163,8 +162,7 @@ fn run(args: &Args, scene: &Scene) -> std::result::Result<(), Box<dyn std::error
         println!("resumed from {} at t = {:.4} s", path.display(), run.simulation().time());
     }
     if let Some(dir) = &args.vtk {
-        run.simulation().write_surface_vtk(&std::path::Path::new(dir).join("drum.vtp"))?;
-        println!("writing ParaView frames every {} s to {dir}/particles.pvd", args.vtk_every);
+        println!("writing ParaView frames every {} s to {dir}/particles.pvd and surface.pvd", args.vtk_every);
     }
     let z0: Vec<f64> = (0..n).map(|i| run.simulation().particles().unwrapped_z(i)).collect();
     let first = run.progress();

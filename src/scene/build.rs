@@ -141,13 +141,13 @@ impl Scene {
     }
 
     /// The periodic drum of `[drum]`.
-    pub(crate) fn periodic_drum(&self) -> Drum<crate::Periodic> {
+    pub(crate) fn periodic_drum(&self) -> Drum<crate::geometry::Periodic> {
         let d = &self.drum;
         Drum::periodic(d.radius_m, d.length_m, rpm(d.speed_rpm))
     }
 
     /// The capped drum of `[drum]`.
-    pub(crate) fn capped_drum(&self) -> Drum<crate::Capped> {
+    pub(crate) fn capped_drum(&self) -> Drum<crate::geometry::Capped> {
         let d = &self.drum;
         Drum::capped(d.radius_m, d.length_m, rpm(d.speed_rpm))
     }
@@ -263,6 +263,7 @@ pub(crate) struct Full;
 #[cfg_attr(not(feature = "scene-all"), allow(dead_code))]
 pub(crate) struct ShellsAb3;
 /// The smooth drum under Adams–Bashforth 3 only.
+#[cfg_attr(feature = "scene-all", allow(dead_code))]
 pub(crate) struct SmoothAb3;
 /// Not compiled (feature `scene-all` compiles it).
 #[cfg_attr(feature = "scene-all", allow(dead_code))]
@@ -306,7 +307,8 @@ impl Breadth for Refused {
 }
 
 /// Why a combination is not compiled.
-fn not_compiled(s: &Scene, key: &str, value: &str, allowed: &str) -> crate::Error {
+#[cfg_attr(feature = "scene-all", allow(dead_code))]
+fn not_compiled(s: &Scene, key: &str, value: &str, allowed: &str) -> crate::error::Error {
     let law = if s.contact.rolling != "none" {
         format!("contact.normal = \"{}\", contact.rolling = \"{}\"", s.contact.normal, s.contact.rolling)
     } else {

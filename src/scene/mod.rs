@@ -87,7 +87,7 @@ mod tests;
 mod validate;
 
 pub use registry::{INTEGRATORS, NORMAL_MODELS, ROLLING_MODELS, SHELLS, TANGENTIAL_MODELS};
-pub use run::{Progress, SceneRun};
+pub use run::{SceneProgress, SceneRun};
 pub use spec::{
     CapKind, CheckpointSpec, ContactSpec, DispersionSpec, DrumSpec, EndsKind, FillKind, LifterSpec, MaterialSpec,
     MixingSpec, OutputSpec, PairSpec, ParticleSpec, RunSpec, Scene, SpeciesSpec, StageKind, StageSpec, TrackedKind,

@@ -119,7 +119,7 @@ impl Observer for Position {
 /// What [`SceneRun::advance`] reports.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[non_exhaustive]
-pub struct Progress {
+pub struct SceneProgress {
     /// The stage now running (0-based; the number of stages once done).
     pub stage: usize,
     /// Number of stages.
@@ -168,7 +168,7 @@ impl SceneRun {
             || scene.output.mixing.is_some()
             || scene.output.dispersion.is_some();
         if needs_dir {
-            std::fs::create_dir_all(&dir).map_err(|e| crate::Error::io(&dir, e))?;
+            std::fs::create_dir_all(&dir).map_err(|e| crate::error::Error::io(&dir, e))?;
         }
         let vtk = match &scene.output.vtk {
             Some(v) => Some(VtkRequest {
@@ -299,7 +299,7 @@ impl SceneRun {
     }
 
     /// Where the run stands.
-    pub fn progress(&self) -> Progress {
+    pub fn progress(&self) -> SceneProgress {
         let p = *self.pos.lock();
         let dt = self.sim.dt();
         let k = (p.stage as usize).min(self.plan.len());
@@ -312,13 +312,13 @@ impl SceneRun {
         }
         let done = k >= self.plan.len() || self.end_step.is_some_and(|e| self.sim.steps() >= e);
         let kind = self.plan[k.min(self.plan.len() - 1)].kind;
-        Progress { stage: k, stages: self.plan.len(), kind, time: self.sim.time(), planned_end, done }
+        SceneProgress { stage: k, stages: self.plan.len(), kind, time: self.sim.time(), planned_end, done }
     }
 
     /// Runs at most `max_steps` steps (≥ 1), within the current stage: a stage that ends
     /// starts the next one (its drum speed set) at the next call. Writes the checkpoint when
     /// its interval is reached, and the outputs' files once the run is over.
-    pub fn advance(&mut self, max_steps: u64) -> Result<Progress> {
+    pub fn advance(&mut self, max_steps: u64) -> Result<SceneProgress> {
         if self.progress().done {
             self.finish()?;
             return Ok(self.progress());
@@ -402,7 +402,9 @@ impl SceneRun {
     /// A failed output write stops the run.
     fn check_outputs(&self) -> Result<()> {
         let failed = |what: &str, e: Option<&str>| match e {
-            Some(e) => Err(crate::Error::io(&self.scene.output.dir, std::io::Error::other(format!("{what}: {e}")))),
+            Some(e) => {
+                Err(crate::error::Error::io(&self.scene.output.dir, std::io::Error::other(format!("{what}: {e}"))))
+            }
             None => Ok(()),
         };
         if let Some(v) = &self.vtk {

@@ -22,7 +22,7 @@ fn interval(key: &str, seconds: f64, dt: f64) -> Result<()> {
 
 impl Scene {
     /// Range checks that name the key (the builder checks the rest again); see the
-    /// [module documentation](self) and `docs/scene-reference.md` for the limits.
+    /// [module documentation](crate::scene) and `docs/scene-reference.md` for the limits.
     pub fn validate(&self) -> Result<()> {
         super::build::check_names(self)?;
         let d = &self.drum;
