@@ -161,16 +161,26 @@ where
         let law = HertzMindlin::mixed(&glass, &glass)?.with_tangential(o.tangential);
         let wall = match o.wall_mu {
             None => law,
-            Some(mu) => HertzMindlin::new(law.effective_youngs_modulus(), law.effective_shear_modulus(), law.restitution(), mu)
-                .with_tangential(o.tangential),
+            Some(mu) => {
+                HertzMindlin::new(law.effective_youngs_modulus(), law.effective_shear_modulus(), law.restitution(), mu)
+                    .with_tangential(o.tangential)
+            }
         };
         let b = base.law(law).wall_law(wall);
-        if o.verlet { measure_run(o, &label, b.integrator(VelocityVerlet::new()).build()?) } else { measure_run(o, &label, b.build()?) }
+        if o.verlet {
+            measure_run(o, &label, b.integrator(VelocityVerlet::new()).build()?)
+        } else {
+            measure_run(o, &label, b.build()?)
+        }
     } else {
         let law = LinearSpringDashpot { cap: o.cap, ..LinearSpringDashpot::table1().with_tangential(o.tangential) };
         let wall = LinearSpringDashpot { mu: o.wall_mu.unwrap_or(law.mu), ..law };
         let b = base.law(law).wall_law(wall);
-        if o.verlet { measure_run(o, &label, b.integrator(VelocityVerlet::new()).build()?) } else { measure_run(o, &label, b.build()?) }
+        if o.verlet {
+            measure_run(o, &label, b.integrator(VelocityVerlet::new()).build()?)
+        } else {
+            measure_run(o, &label, b.build()?)
+        }
     }
 }
 
@@ -746,7 +756,9 @@ fn run_main() -> Result<(), Box<dyn std::error::Error>> {
     }
     // Table 1's time step: a checkpoint interval below it would never advance the run.
     if !(o.every >= o.dt && o.every.is_finite()) {
-        return Err(format!("--checkpoint-every must be finite and at least the time step, {} s", cli::show(o.dt)).into());
+        return Err(
+            format!("--checkpoint-every must be finite and at least the time step, {} s", cli::show(o.dt)).into()
+        );
     }
     cli::out_dir("--dir", &o.dir)?;
     let mut report = String::new();
