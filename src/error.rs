@@ -257,6 +257,17 @@ pub enum Error {
         /// Step at which it was detected.
         step: u64,
     },
+    /// A counter of the state (the neighbour list's build count) would pass its limit: a
+    /// checked increment that refused to wrap.
+    #[error("{name} = {value} cannot advance: at most {limit}")]
+    CounterLimit {
+        /// Which counter.
+        name: &'static str,
+        /// Its value.
+        value: u64,
+        /// Its largest allowed value.
+        limit: u64,
+    },
     /// A scene file has an unknown key, a malformed value or a value out of range.
     #[error("{}`{key}`: {reason}", file_prefix(file.as_deref()))]
     SceneFile {

@@ -222,6 +222,13 @@ fn parse(text: &str, path: &Path) -> Result<Vec<DataAtom>> {
                 let a = atoms.get_mut(&id).ok_or_else(|| err(line, format!("velocity for unknown atom {id}")))?;
                 a.init.velocity = vec3(v[0], v[1], v[2]);
                 a.init.angular_velocity = vec3(v[3], v[4], v[5]);
+                // A spin whose surface outruns sound in steel is a corrupt file, not a state
+                // (crate::simulation::MAX_SPIN_SURFACE_SPEED).
+                if let Some((w, range)) =
+                    crate::simulation::limits::check_spin(&a.init.angular_velocity, a.init.radius, None)
+                {
+                    return Err(err(line, format!("atom {id}: angular velocity {w:e} rad/s outside {range}")));
+                }
             }
             Section::Other => {}
         }

@@ -1048,7 +1048,7 @@ impl Halo {
         self.owned = (own_lo, own_lo + m);
         sim.engine.owned = Some(self.owned);
         self.gidx = gidx;
-        sim.engine.rebuild(&sim.particles, Some(&previous));
+        sim.engine.rebuild(&sim.particles, Some(&previous))?;
         // Springs of pairs that no member owned here before: from the migrants' owners.
         let nl = &sim.engine.neighbours;
         let ids = &sim.particles.ids;

@@ -312,7 +312,16 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
         }
     }
 
-    pub(crate) fn rebuild(&mut self, p: &Particles, previous: Option<&[u32]>) {
+    pub(crate) fn rebuild(&mut self, p: &Particles, previous: Option<&[u32]>) -> Result<()> {
+        // The build count, checked before it advances (a restore accepts at most MAX_BUILDS).
+        let builds = self.neighbours.builds();
+        if builds.checked_add(1).is_none_or(|b| b >= crate::simulation::MAX_BUILDS) {
+            return Err(Error::CounterLimit {
+                name: "neighbour-list build count",
+                value: builds,
+                limit: crate::simulation::MAX_BUILDS - 1,
+            });
+        }
         self.unwrapped.clear();
         self.unwrapped.extend((0..p.len()).map(|i| p.unwrapped_position(i)));
         self.neighbours.rebuild_reordered(
@@ -326,11 +335,12 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
             |h: L::History| crate::checkpoint::HistoryData::reversed(&h),
         );
         self.plan_blocks(p.len());
+        Ok(())
     }
 
     /// Start of a step: wrap, check the rebuild criterion, and when a rebuild is due, first
     /// reorder particles (and the integrator's history) by cell.
-    pub(crate) fn prepare<I: Integrator>(&mut self, p: &mut Particles, integrator: &mut I) {
+    pub(crate) fn prepare<I: Integrator>(&mut self, p: &mut Particles, integrator: &mut I) -> Result<()> {
         let t0 = Instant::now();
         let disp2 = match self.pending_displacement.take().filter(|_| I::UPDATE_ENDS_STEP) {
             Some(d) => d,
@@ -348,15 +358,16 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
                 } else {
                     crate::particles::permute_chunks(&mut self.wall_history, &order, self.wall_slots);
                 }
-                self.rebuild(p, Some(&order));
+                self.rebuild(p, Some(&order))?;
             } else {
-                self.rebuild(p, None);
+                self.rebuild(p, None)?;
             }
         }
         self.times.rebuild += t1.elapsed().as_secs_f64();
         // Only an integrator that evaluates forces before moving anything may skip the
         // test in its evaluation.
         self.prepared = I::FORCES_BEFORE_MOVING;
+        Ok(())
     }
 
     /// Re-plans the blocks for the current threading, once a pair list exists.
@@ -379,7 +390,7 @@ impl<L: ContactLaw, G: Geometry> Engine<L, G> {
             let t1 = Instant::now();
             self.times.wrap += (t1 - t0).as_secs_f64();
             if std::mem::take(&mut self.stale_list) || self.neighbours.needs_rebuild(disp2) {
-                self.rebuild(p, None);
+                self.rebuild(p, None)?;
             }
             self.times.rebuild += t1.elapsed().as_secs_f64();
         }

@@ -1,7 +1,8 @@
 //! Phase 2c: the integrator's update, fused into the force pass. Once a block's forces are
 //! final (pairs, walls, gravity), the block reads and writes only its own particles, so the
 //! integrator moves them right away; then the periodic wrap and the largest displacement
-//! since the last neighbour build, for the next step's rebuild test.
+//! since the last neighbour build, for the next step's rebuild test. The finiteness the
+//! pass reports covers the state after the wrap.
 
 use super::guard::Worst;
 use super::{Pass, Phase2};
@@ -57,6 +58,9 @@ where
         );
         let xi = &mut x[il];
         xi.z = geometry.wrap(xi.z, &mut im[il]);
+        // The wrap makes a NaN of its own when the image count would leave the range of
+        // `i32` (see `Geometry::wrap`): checked after it, so no step returns `Ok` with it.
+        finite &= xi.z.is_finite();
         if let Some(reference) = refb {
             let u = vec3(xi.x, xi.y, xi.z + im[il] as f64 * period);
             disp2 = disp2.max((u - reference[il]).norm_squared());

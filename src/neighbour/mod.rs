@@ -433,7 +433,9 @@ impl NeighbourList {
 
         self.reference.clear();
         self.reference.extend_from_slice(unwrapped);
-        self.builds += 1;
+        // Checked by the engine before it builds (an error at the limit); a list built
+        // directly cannot reach 2^64 builds, and would stay there rather than wrap.
+        self.builds = self.builds.saturating_add(1);
         // The old rows and history become the spares of the next rebuild.
         (self.spare_row_start, self.spare_second, *spare) = (old_row_start, old_second, old_history);
     }
@@ -500,6 +502,15 @@ impl NeighbourList {
             return Err(crate::Error::checkpoint(format!("skin {skin} m, the simulation has {} m", self.skin)));
         }
         let builds = r.u64()?;
+        if builds >= crate::simulation::MAX_BUILDS {
+            return Err(crate::Error::CheckpointValue {
+                id: None,
+                field: "neighbour-list build count",
+                value: builds as f64,
+                range: "[0, 2^53) (simulation::MAX_BUILDS, the step count's limit; a run builds once in tens of steps)"
+                    .into(),
+            });
+        }
         let row_start = if builds == 0 { r.u32s(None, "row starts")? } else { r.u32s(Some(n + 1), "row starts")? };
         let first = r.u32s(None, "pairs")?;
         let second = r.u32s(Some(first.len()), "pairs")?;

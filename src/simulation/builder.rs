@@ -562,6 +562,21 @@ impl<L: ContactLaw, G: Geometry, I: Integrator + Clone> SimulationBuilder<L, G, 
                 range: axial_range(&format!("-{limit:.3e}"), l, limit),
             });
         }
+        // Spins: a surface speed far past any material's, or (with the time-step check) a
+        // turn of more than MAX_SPIN_STEP_ANGLE per step.
+        let spin_dt = (!self.allow_large_dt).then_some(self.dt);
+        for i in 0..particles.len() {
+            if let Some((value, range)) =
+                super::limits::check_spin(&particles.angular_velocities[i], particles.radii[i], spin_dt)
+            {
+                return Err(Error::InvalidParticle {
+                    id: particles.ids[i],
+                    field: "angular velocity (rad/s)",
+                    value,
+                    range,
+                });
+            }
+        }
         check_positive("impact speed", self.impact_speed)?;
         let dt_rule = (!self.allow_large_dt)
             .then_some(TimeStepRule { steps_per_collision: self.steps_per_collision, impact_speed: self.impact_speed });

@@ -12,12 +12,14 @@
 //! | `simulation/builder.rs` | [`SimulationBuilder`]: settings and their validation |
 //! | `simulation/observer.rs` | [`Observer`], [`Frame`], [`ObserverId`] |
 //! | `simulation/restart.rs` | checkpoints, restore, [`Simulation::state_hash`] |
+//! | `simulation/limits.rs` | bounds on spins, stored forces, image counts and counters |
 //! | `simulation/dynamic.rs` | [`AnySimulation`]: any simulation behind a trait object |
 //!
 //! The forces and the fused integrator update are the crate-internal `engine` module.
 
 mod builder;
 mod dynamic;
+pub(crate) mod limits;
 mod observer;
 mod restart;
 
@@ -26,6 +28,7 @@ use std::time::Instant;
 
 pub use builder::{MAX_AXIAL_STEP_FRACTION, MAX_RIM_STEP_FRACTION, SimulationBuilder};
 pub use dynamic::AnySimulation;
+pub use limits::{MAX_BUILDS, MAX_IMAGE_COUNT, MAX_SPIN_STEP_ANGLE, MAX_SPIN_SURFACE_SPEED, MAX_STEP_SPEED_CHANGE};
 pub use observer::{Frame, Observer, ObserverId};
 pub use restart::CheckpointSource;
 
@@ -218,7 +221,7 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
         self.engine.time = self.time;
         self.engine.angle = self.phase;
         let dt = self.engine.dt;
-        self.engine.prepare(&mut self.particles, &mut self.integrator);
+        self.engine.prepare(&mut self.particles, &mut self.integrator)?;
         let stepped = self.integrator.step(&mut self.particles, &mut self.engine, dt).and_then(|()| {
             if I::CHECKS_FINITE { Ok(()) } else { crate::integrator::first_non_finite(&self.particles) }
         });

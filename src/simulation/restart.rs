@@ -161,7 +161,11 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
     /// inverse masses and inverse moments of inertia (finite, > 0, consistent with the
     /// radius for a solid sphere, and a density of at most [`crate::scene::MAX_DENSITY`]);
     /// positions inside the geometry ([`Geometry::contains`], and within the periodic cell);
-    /// finite velocities, angular velocities, forces, torques and contact histories; an
+    /// finite velocities, angular velocities, forces, torques and contact histories; spins,
+    /// stored forces and torques within [`super::MAX_SPIN_SURFACE_SPEED`],
+    /// [`super::MAX_SPIN_STEP_ANGLE`] and [`super::MAX_STEP_SPEED_CHANGE`]; image counts
+    /// within ±[`super::MAX_IMAGE_COUNT`] (0 unless periodic); a neighbour build count below
+    /// [`super::MAX_BUILDS`]; an
     /// axial speed of at most [`super::MAX_AXIAL_STEP_FRACTION`] × period / dt; a finite time
     /// and shell angle; `time = step · dt` (to rounding); `step` below [`super::MAX_STEPS`];
     /// a finite integrator history; and, as the builder checks them, the restored sizes
@@ -440,6 +444,12 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
                 if let Some(c) = v.iter().copied().find(|c| !c.is_finite()) {
                     return Err(bad(field, c, "finite numbers".into()));
                 }
+            }
+            let spin_dt = self.dt_rule.map(|_| dt);
+            if let Some((field, value, range)) =
+                super::limits::check_restored(p, i, dt, spin_dt, geometry.period().is_some())
+            {
+                return Err(bad(field, value, range));
             }
             let x = p.positions[i];
             if !geometry.contains(&x) {
