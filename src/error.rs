@@ -268,6 +268,28 @@ pub enum Error {
         /// Its largest allowed value.
         limit: u64,
     },
+    /// A scene would need more memory than the machine has available or the builder's
+    /// [`crate::SimulationBuilder::memory_limit`] allows, by an estimate made before
+    /// anything large is allocated.
+    #[error(
+        "a scene of {particles} particles needs about {} GB of memory ({parts}), more than the {} GB that \
+         {source_of_limit} allows; use fewer or larger particles, or free memory",
+        gb(*estimate),
+        gb(*limit)
+    )]
+    OutOfMemory {
+        /// Particles in the scene.
+        particles: usize,
+        /// The estimate, bytes.
+        estimate: f64,
+        /// The limit, bytes.
+        limit: f64,
+        /// Where the limit comes from (`MemAvailable` in `/proc/meminfo`, a cgroup's limit,
+        /// or the builder's setting).
+        source_of_limit: &'static str,
+        /// The estimate's parts, each in GB.
+        parts: String,
+    },
     /// A scene file has an unknown key, a malformed value or a value out of range.
     #[error("{}`{key}`: {reason}", file_prefix(file.as_deref()))]
     SceneFile {
@@ -379,6 +401,11 @@ fn file_prefix(path: Option<&Path>) -> String {
 fn num(v: f64) -> String {
     let a = v.abs();
     if v != 0.0 && a.is_finite() && !(1e-6..1e9).contains(&a) { format!("{v:e}") } else { format!("{v}") }
+}
+
+/// Bytes as GB (10⁹ bytes), 4 significant digits after the point.
+fn gb(bytes: f64) -> String {
+    format!("{:.4}", bytes / 1e9)
 }
 
 fn particle_prefix(id: Option<u32>) -> String {

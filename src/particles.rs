@@ -69,6 +69,9 @@ macro_rules! particle_columns {
                 $(self.$name.extend_from_slice(&other.$name);)*
             }
 
+            /// Bytes per particle of every column together (the memory estimate's).
+            pub(crate) const COLUMN_BYTES: usize = 0 $(+ std::mem::size_of::<$ty>())*;
+
             /// Writes every column, in declaration order.
             pub(crate) fn save_columns(&self, w: &mut crate::checkpoint::Writer) {
                 $(Column::save(&self.$name, w);)*
@@ -730,17 +733,19 @@ const RANDOM_FILL_MEAN_TRIES: usize = 1_000;
 
 /// Generates a fill's initial state: lattice sites or random places in `geometry`, sizes
 /// from the species, velocities uniform per component with zero net momentum.
-/// Deterministic in `seed`.
+/// Deterministic in `seed`. `before_listing` runs once the fill is known to fit, before its
+/// sites or particles are allocated (the builder's memory check).
 pub(crate) fn fill_particles<G: Geometry>(
     geometry: &G,
     fill: &Fill,
     species: &[Species],
     gravity: &Vec3,
     seed: u64,
+    before_listing: impl FnOnce() -> Result<()>,
 ) -> Result<Vec<ParticleInit>> {
     match fill.arrangement {
-        Arrangement::Lattice => lattice_fill(geometry, fill, species, gravity, seed),
-        Arrangement::Random { region } => random_fill(geometry, fill, species, region, seed),
+        Arrangement::Lattice => lattice_fill(geometry, fill, species, gravity, seed, before_listing),
+        Arrangement::Random { region } => random_fill(geometry, fill, species, region, seed, before_listing),
     }
 }
 
@@ -751,6 +756,7 @@ fn random_fill<G: Geometry>(
     species: &[Species],
     region: Option<crate::geometry::Aabb>,
     seed: u64,
+    before_listing: impl FnOnce() -> Result<()>,
 ) -> Result<Vec<ParticleInit>> {
     check_speed(fill)?;
     let bounds = geometry.bounds().ok_or_else(|| in_free_space(fill))?;
@@ -825,6 +831,7 @@ fn random_fill<G: Geometry>(
             reason: format!("at random: more than {MAX_ENUMERATED_SITES:e} particles in one fill"),
         });
     }
+    before_listing()?;
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut out: Vec<ParticleInit> = (0..fill.count)
         .map(|_| {
@@ -1002,6 +1009,7 @@ fn lattice_fill<G: Geometry>(
     species: &[Species],
     gravity: &Vec3,
     seed: u64,
+    before_listing: impl FnOnce() -> Result<()>,
 ) -> Result<Vec<ParticleInit>> {
     let d_max = max_diameter(species);
     let r_max = 0.5 * d_max;
@@ -1037,6 +1045,7 @@ fn lattice_fill<G: Geometry>(
             });
         }
     }
+    before_listing()?;
     let sites = geometry.lattice_sites(spacing, r_max, gravity).ok_or_else(|| in_free_space(fill))?;
     if sites.len() < fill.count {
         return Err(Error::FillImpossible {

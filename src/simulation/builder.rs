@@ -72,69 +72,6 @@ pub(crate) fn axial_speed_range(low: &str, l: f64, limit: f64, dt: f64) -> Strin
     )
 }
 
-/// Refuses two particles that overlap by more than `max_fraction` × the smaller radius,
-/// naming both. A cell list of cells at least the largest diameter wide (periodic along z
-/// where the geometry is): O(N) for a dense packing, not O(N²).
-pub(crate) fn check_initial_overlaps<G: Geometry>(geometry: &G, p: &Particles, max_fraction: f64) -> Result<()> {
-    use std::collections::HashMap;
-    let n = p.len();
-    let r_max = p.radii.iter().copied().fold(0.0, f64::max);
-    if n < 2 || r_max <= 0.0 {
-        return Ok(());
-    }
-    let cell = 2.0 * r_max;
-    // Along a periodic axis: a whole number of cells per period, each at least `cell` long.
-    let periodic = geometry.period().map(|l| {
-        let nz = ((l / cell).floor() as i64).max(1);
-        (nz, l / nz as f64)
-    });
-    let key = |x: &Vec3| -> [i64; 3] {
-        let z = match periodic {
-            Some((nz, cz)) => ((x.z / cz).floor() as i64).rem_euclid(nz),
-            None => (x.z / cell).floor() as i64,
-        };
-        [(x.x / cell).floor() as i64, (x.y / cell).floor() as i64, z]
-    };
-    let mut cells: HashMap<[i64; 3], Vec<u32>> = HashMap::new();
-    for (i, x) in p.positions.iter().enumerate() {
-        cells.entry(key(x)).or_default().push(i as u32);
-    }
-    let mut around: Vec<[i64; 3]> = Vec::with_capacity(27);
-    for i in 0..n {
-        let c = key(&p.positions[i]);
-        around.clear();
-        for dx in -1..=1i64 {
-            for dy in -1..=1i64 {
-                for dz in -1..=1i64 {
-                    let mut k = [c[0].saturating_add(dx), c[1].saturating_add(dy), c[2].saturating_add(dz)];
-                    if let Some((nz, _)) = periodic {
-                        k[2] = k[2].rem_euclid(nz);
-                    }
-                    if !around.contains(&k) {
-                        around.push(k);
-                    }
-                }
-            }
-        }
-        for k in &around {
-            for &j in cells.get(k).map(Vec::as_slice).unwrap_or(&[]) {
-                let j = j as usize;
-                if j <= i {
-                    continue;
-                }
-                let d = geometry.min_image(p.positions[i] - p.positions[j]).norm();
-                let overlap = p.radii[i] + p.radii[j] - d;
-                let radius = p.radii[i].min(p.radii[j]);
-                if overlap > max_fraction * radius {
-                    let (a, b) = (p.ids[i].min(p.ids[j]), p.ids[i].max(p.ids[j]));
-                    return Err(Error::InitialOverlap { id: a, other: b, overlap, radius, max_fraction });
-                }
-            }
-        }
-    }
-    Ok(())
-}
-
 /// Composes and validates a [`Simulation`].
 ///
 /// Defaults: free space, Table 1 contact law for pairs and walls, Adams–Bashforth 3,
@@ -192,6 +129,7 @@ pub struct SimulationBuilder<
     max_overlap_fraction: f64,
     spatial_sort: bool,
     impact_speed: f64,
+    memory_limit: Option<u64>,
     /// `wall_law` was called before `law` (which drops it): refused at `build`.
     wall_law_dropped: bool,
 }
@@ -225,6 +163,7 @@ impl SimulationBuilder {
             max_overlap_fraction: 0.5,
             spatial_sort: true,
             impact_speed: 1.0,
+            memory_limit: None,
             wall_law_dropped: false,
         }
     }
@@ -259,6 +198,7 @@ impl<L: ContactLaw, G: Geometry, I: Integrator + Clone> SimulationBuilder<L, G, 
             max_overlap_fraction: self.max_overlap_fraction,
             spatial_sort: self.spatial_sort,
             impact_speed: self.impact_speed,
+            memory_limit: self.memory_limit,
             wall_law_dropped: self.wall_law_dropped,
         }
     }
@@ -288,6 +228,7 @@ impl<L: ContactLaw, G: Geometry, I: Integrator + Clone> SimulationBuilder<L, G, 
             max_overlap_fraction: self.max_overlap_fraction,
             spatial_sort: self.spatial_sort,
             impact_speed: self.impact_speed,
+            memory_limit: self.memory_limit,
             wall_law_dropped: self.wall_law_dropped || self.wall_law.is_some(),
         }
     }
@@ -314,6 +255,7 @@ impl<L: ContactLaw, G: Geometry, I: Integrator + Clone> SimulationBuilder<L, G, 
             max_overlap_fraction: self.max_overlap_fraction,
             spatial_sort: self.spatial_sort,
             impact_speed: self.impact_speed,
+            memory_limit: self.memory_limit,
             wall_law_dropped: self.wall_law_dropped,
         }
     }
@@ -428,6 +370,59 @@ impl<L: ContactLaw, G: Geometry, I: Integrator + Clone> SimulationBuilder<L, G, 
         self
     }
 
+    /// Largest memory the simulation may need, bytes (default: no limit of its own). Before
+    /// the fill or anything else large is allocated, [`Self::build`] estimates what the
+    /// scene needs (the fill's sites, the particles, the pair list and contact histories,
+    /// the integrator's history, the initial overlap check) and refuses it with
+    /// [`Error::OutOfMemory`], the estimate and its parts, when it exceeds the least of this
+    /// limit and the memory the machine has available (`MemAvailable` in `/proc/meminfo`,
+    /// and the cgroup's `memory.max` less `memory.current`, on Linux).
+    pub fn memory_limit(mut self, bytes: u64) -> Self {
+        self.memory_limit = Some(bytes);
+        self
+    }
+
+    /// The memory [`Self::build`] estimates the scene needs, bytes, from its settings (an
+    /// estimate: a settled bed lists fewer pairs than it assumes).
+    pub fn memory_estimate(&self) -> f64 {
+        self.estimate_memory().total()
+    }
+
+    fn estimate_memory(&self) -> super::memory::Estimate {
+        let n = self.explicit.len().saturating_add(self.fill.as_ref().map_or(0, |f| f.count));
+        let fill_d = if self.species.is_empty() {
+            self.sizes.unwrap_or_else(SizeDistribution::table1).max_diameter
+        } else {
+            self.species.iter().map(|s| s.sizes.max_diameter).fold(0.0, f64::max)
+        };
+        let explicit_r = self.explicit.iter().map(|q| q.radius).fold(0.0, f64::max);
+        let r_max = if self.fill.is_some() { explicit_r.max(0.5 * fill_d) } else { explicit_r };
+        // The lattice's sites in the bounding box, as the fill counts them (at most its own
+        // limit of 1e8, beyond which it refuses).
+        let lattice_sites = match (&self.fill, self.geometry.bounds()) {
+            (Some(f @ Fill { arrangement: crate::particles::Arrangement::Lattice, .. }), Some(b)) => {
+                let spacing = f.spacing.unwrap_or(1.05 * fill_d);
+                let e = b.max - b.min;
+                (0..3).map(|a| (e[a] / spacing).floor() + 1.0).product::<f64>().min(1e8)
+            }
+            _ => 0.0,
+        };
+        let walls = self.geometry.walls();
+        let mut groups: Vec<_> = walls.iter().filter(|w| w.frictional).filter_map(|w| w.history_group).collect();
+        groups.sort_unstable();
+        groups.dedup();
+        let ungrouped = walls.iter().filter(|w| w.frictional && w.history_group.is_none()).count();
+        super::memory::estimate(&super::memory::Scale {
+            particles: n,
+            r_max: if r_max.is_finite() && r_max > 0.0 { r_max } else { 1.0 },
+            skin: if self.skin.is_finite() && self.skin > 0.0 { self.skin } else { 0.0 },
+            history_bytes: std::mem::size_of::<L::History>(),
+            wall_slots: (ungrouped + groups.len()).max(1),
+            integrator_values: self.integrator.particle_state_len(),
+            lattice_sites: if lattice_sites.is_finite() { lattice_sites } else { 1e8 },
+        })
+    }
+
     /// Validates everything and returns the simulation.
     pub fn build(self) -> Result<Simulation<L, G, I>> {
         if self.wall_law_dropped {
@@ -522,6 +517,12 @@ impl<L: ContactLaw, G: Geometry, I: Integrator + Clone> SimulationBuilder<L, G, 
         if self.explicit.is_empty() && self.fill.is_none() {
             return Err(Error::NoParticles);
         }
+        // Nothing large is allocated before the memory the scene needs is known to fit (with
+        // a fill, once the fill is known to fit the container).
+        let memory = || super::memory::check(&self.estimate_memory(), self.memory_limit, super::memory::available());
+        if self.fill.is_none() {
+            memory()?;
+        }
         // Explicit particles are checked first, then the geometry for the largest size.
         let mut particles = Particles::from_inits(&self.explicit, &densities, self.geometry.period())?;
         let mut r_max = particles.radii.iter().copied().fold(0.0, f64::max);
@@ -536,7 +537,7 @@ impl<L: ContactLaw, G: Geometry, I: Integrator + Clone> SimulationBuilder<L, G, 
         self.geometry.validate(r_max, 2.0 * r_max + self.skin)?;
         if let Some(fill) = &self.fill {
             let mut inits = self.explicit.clone();
-            inits.extend(fill_particles(&self.geometry, fill, &species, &self.gravity, self.seed)?);
+            inits.extend(fill_particles(&self.geometry, fill, &species, &self.gravity, self.seed, memory)?);
             particles = Particles::from_inits(&inits, &densities, self.geometry.period())?;
         }
         if particles.is_empty() {
@@ -588,7 +589,7 @@ impl<L: ContactLaw, G: Geometry, I: Integrator + Clone> SimulationBuilder<L, G, 
             let (z, im) = (particles.positions[i].z, &mut particles.images[i]);
             particles.positions[i].z = self.geometry.wrap(z, im);
         }
-        check_initial_overlaps(&self.geometry, &particles, self.max_overlap_fraction)?;
+        super::overlaps::check_initial_overlaps(&self.geometry, &particles, self.max_overlap_fraction)?;
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(self.threads)
             .build()

@@ -13,6 +13,8 @@
 //! | `simulation/observer.rs` | [`Observer`], [`Frame`], [`ObserverId`] |
 //! | `simulation/restart.rs` | checkpoints, restore, [`Simulation::state_hash`] |
 //! | `simulation/limits.rs` | bounds on spins, stored forces, image counts and counters |
+//! | `simulation/memory.rs` | the memory a scene needs, estimated before the build allocates |
+//! | `simulation/overlaps.rs` | the initial overlap check, through a sorted cell list |
 //! | `simulation/dynamic.rs` | [`AnySimulation`]: any simulation behind a trait object |
 //!
 //! The forces and the fused integrator update are the crate-internal `engine` module.
@@ -20,7 +22,9 @@
 mod builder;
 mod dynamic;
 pub(crate) mod limits;
+mod memory;
 mod observer;
+mod overlaps;
 mod restart;
 
 use std::any::Any;
