@@ -4,7 +4,7 @@
 //! ```text
 //! cargo run --release --example drum -- [--ends periodic|capped] [--seconds S] [--seed N]
 //!                                       [--threads N] [--every S] [--vtk DIR] [--vtk-every S]
-//!                                       [--scene FILE] [--quiet] [--hash]
+//!                                       [--scene FILE] [--quiet] [--hash] [--warn-output]
 //! mpirun -np P target/release/examples/drum [same arguments]   # built with --features mpi
 //! ```
 //! `--hash` prints `state hash <16 hex digits>` after the run: the same for any thread and
@@ -18,7 +18,9 @@
 //! Prints progress with kinetic energy, bed angle and mean axial displacement, and the
 //! throughput in particle-steps per second. `--vtk DIR` writes ParaView frames
 //! (`DIR/particles.pvd`, one `.vtp` per `--vtk-every` seconds, default 0.01 s) and the drum
-//! surface (`DIR/drum.vtp`); see `drumdem::vtk` for rendering spheres by radius.
+//! surface (`DIR/drum.vtp`); see `drumdem::vtk` for rendering spheres by radius. A frame
+//! that cannot be written (a full disk) stops the run with the error and exit status 1;
+//! `--warn-output` prints a warning instead and goes on.
 
 use std::io::IsTerminal;
 use std::time::Instant;
@@ -44,6 +46,7 @@ struct Args {
     scene: Option<String>,
     quiet: bool,
     hash: bool,
+    warn_output: bool,
     ends_given: bool,
     seed_given: bool,
     threads_given: bool,
@@ -61,6 +64,7 @@ fn parse() -> std::result::Result<Args, String> {
         scene: None,
         quiet: false,
         hash: false,
+        warn_output: false,
         ends_given: false,
         seed_given: false,
         threads_given: false,
@@ -76,6 +80,7 @@ fn parse() -> std::result::Result<Args, String> {
             "--scene" => a.scene = Some(value()?),
             "--quiet" => a.quiet = true,
             "--hash" => a.hash = true,
+            "--warn-output" => a.warn_output = true,
             "--seconds" => a.seconds = cli::number("--seconds", &value()?)?,
             "--seed" => {
                 a.seed = cli::whole("--seed", &value()?)?;
@@ -107,6 +112,12 @@ fn parse() -> std::result::Result<Args, String> {
         return Err(format!("--vtk-every must be > 0, got {}", a.vtk_every));
     }
     Ok(a)
+}
+
+/// What a ParaView frame that cannot be written does: stop the run with the error (exit
+/// status 1), or with `--warn-output` print a warning and go on.
+fn output_policy(args: &Args) -> drumdem::OutputFailure {
+    if args.warn_output { drumdem::OutputFailure::Warn } else { drumdem::OutputFailure::Stop }
 }
 
 /// The communicator the run is split over (a single process without the `mpi` feature).
@@ -148,7 +159,7 @@ where
     let z0: Vec<f64> = (0..n).map(|i| sim.particles().unwrapped_z(i)).collect();
     let vtk = match &args.vtk {
         Some(dir) => {
-            let out = drumdem::vtk::VtkOutput::new(dir)?;
+            let out = drumdem::vtk::VtkOutput::new(dir)?.on_failure(output_policy(args));
             drumdem::vtk::write_drum(std::path::Path::new(dir).join("drum.vtp"), &drum, 0.0)?;
             let every = cli::steps("--vtk-every", args.vtk_every, sim.dt())?.max(1);
             println!("writing ParaView frames every {every} steps to {dir}/particles.pvd");
@@ -258,7 +269,7 @@ where
     let vtk = match &args.vtk {
         Some(dir) => {
             let every = cli::steps("--vtk-every", args.vtk_every, dt)?.max(1);
-            let out = drumdem::vtk::VtkOutput::new(dir)?;
+            let out = drumdem::vtk::VtkOutput::new(dir)?.on_failure(output_policy(args));
             if root {
                 drumdem::vtk::write_drum(std::path::Path::new(dir).join("drum.vtp"), d.local().geometry(), 0.0)?;
             }

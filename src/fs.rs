@@ -12,6 +12,14 @@
 //! 3. it is renamed over the target (atomic on POSIX file systems within one folder);
 //! 4. the folder is `fsync`ed (on Unix), so the rename itself survives a power cut.
 //!
+//! Temporary files of this naming pattern left by a process that is gone (killed during a
+//! write) are removed at the first write into their folder by a later process: before it
+//! creates its own temporary file, a process looks once per folder for `.<name>.<pid>.<n>.tmp`
+//! files whose process id no longer runs (on Linux: no `/proc/<pid>`) and that have not been
+//! modified for [`STALE_AFTER`] (so that a live writer seen from another PID namespace keeps
+//! its file), and removes them. Other files, and anything where `/proc` cannot be read, are
+//! left alone.
+//!
 //! When any step fails the temporary file is removed and the error is an
 //! [`Error::Io`] that names the target and keeps the operating system's
 //! [`std::io::ErrorKind`] (a full disk reads `StorageFull`, a missing folder `NotFound`).
@@ -49,6 +57,62 @@ use crate::error::{Error, Result};
 /// Counter that makes temporary names unique within the process.
 static COUNTER: AtomicU64 = AtomicU64::new(0);
 
+/// How long a temporary file of a process that is gone must have been left unmodified
+/// before a later write into its folder removes it: 60 s.
+pub const STALE_AFTER: std::time::Duration = std::time::Duration::from_secs(60);
+
+/// Folders this process has already swept for stale temporary files.
+static SWEPT: std::sync::Mutex<Vec<PathBuf>> = std::sync::Mutex::new(Vec::new());
+
+/// The process id in a temporary name of ours, `.<name>.<pid>.<n>.tmp`.
+fn temporary_pid(file_name: &str) -> Option<u32> {
+    let rest = file_name.strip_prefix('.')?.strip_suffix(".tmp")?;
+    let mut parts = rest.rsplitn(3, '.');
+    let n = parts.next()?;
+    let pid = parts.next()?;
+    let name = parts.next()?;
+    let digits = |t: &str| !t.is_empty() && t.bytes().all(|b| b.is_ascii_digit());
+    (digits(n) && digits(pid) && !name.is_empty()).then(|| pid.parse().ok()).flatten()
+}
+
+/// Removes, once per folder and process, the temporary files of our pattern in `dir` whose
+/// process is gone and which have not been modified for [`STALE_AFTER`]; returns how many.
+/// Nothing is removed where `/proc` cannot tell whether a process runs.
+pub(crate) fn sweep_stale_temporaries(dir: &Path) -> usize {
+    let key = std::fs::canonicalize(dir).unwrap_or_else(|_| dir.to_path_buf());
+    {
+        let mut swept = SWEPT.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+        if swept.contains(&key) {
+            return 0;
+        }
+        swept.push(key);
+    }
+    if !Path::new("/proc/self").exists() {
+        return 0;
+    }
+    let Ok(entries) = std::fs::read_dir(dir) else { return 0 };
+    let own = std::process::id();
+    let mut removed = 0;
+    for entry in entries.flatten() {
+        let name = entry.file_name();
+        let Some(pid) = name.to_str().and_then(temporary_pid) else { continue };
+        if pid == own || Path::new("/proc").join(pid.to_string()).exists() {
+            continue;
+        }
+        let old_enough = entry
+            .metadata()
+            .ok()
+            .filter(std::fs::Metadata::is_file)
+            .and_then(|m| m.modified().ok())
+            .and_then(|t| t.elapsed().ok())
+            .is_some_and(|age| age >= STALE_AFTER);
+        if old_enough && std::fs::remove_file(entry.path()).is_ok() {
+            removed += 1;
+        }
+    }
+    removed
+}
+
 /// Writes `bytes` to `path` atomically (see the [module documentation](self)).
 pub fn write_atomic(path: impl AsRef<Path>, bytes: &[u8]) -> Result<()> {
     write_atomic_with(path, |w| w.write_all(bytes))
@@ -70,6 +134,7 @@ pub fn write_atomic_with(
         Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
         _ => PathBuf::from("."),
     };
+    sweep_stale_temporaries(&dir);
     let (tmp, file) = create_temporary(&dir, name).map_err(fail)?;
     let written = (|| {
         let mut w = BufWriter::new(file);
@@ -165,6 +230,43 @@ mod tests {
         assert_eq!(err.path(), Some(target.as_path()));
         assert_eq!(std::fs::read(&target).unwrap(), b"good");
         assert_eq!(entries(&dir), ["a.csv"]);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn the_temporary_name_pattern_is_recognised_and_nothing_else() {
+        assert_eq!(temporary_pid(".particles_00000100.vtp.4242.7.tmp"), Some(4242));
+        assert_eq!(temporary_pid(".a.b.c.1.0.tmp"), Some(1));
+        for other in ["particles.vtp", ".4242.7.tmp", "x.4242.7.tmp", ".run.ckpt.42x.7.tmp", ".run.ckpt.42.7.tmpx"] {
+            assert_eq!(temporary_pid(other), None, "{other}");
+        }
+    }
+
+    #[test]
+    fn a_stale_temporary_of_a_process_that_is_gone_is_removed_at_the_next_write() {
+        let dir = scratch("stale");
+        // A process that has ended: its id no longer runs.
+        let mut child = std::process::Command::new("true").spawn().unwrap();
+        let gone = child.id();
+        child.wait().unwrap();
+        let old = std::time::SystemTime::now() - STALE_AFTER - std::time::Duration::from_secs(5);
+        let make = |name: &str, mtime: std::time::SystemTime| {
+            let f = File::create(dir.join(name)).unwrap();
+            f.set_modified(mtime).unwrap();
+        };
+        let stale = format!(".frame.vtp.{gone}.3.tmp");
+        let recent = format!(".frame.vtp.{gone}.4.tmp");
+        let alive = format!(".frame.vtp.{}.5.tmp", std::process::id());
+        make(&stale, old);
+        make(&recent, std::time::SystemTime::now());
+        make(&alive, old);
+        make("notes.tmp", old);
+        write_atomic(dir.join("frame.vtp"), b"x").unwrap();
+        // Only the old temporary of the ended process is gone; ours, a recent one (a writer
+        // perhaps in another PID namespace) and files of other names stay.
+        let mut want = vec![alive, recent, "frame.vtp".to_string(), "notes.tmp".to_string()];
+        want.sort();
+        assert_eq!(entries(&dir), want);
         std::fs::remove_dir_all(&dir).unwrap();
     }
 

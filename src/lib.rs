@@ -87,7 +87,8 @@ pub use integrator::{AdamsBashforth3, ForceField, Integrator, SymplecticEuler, V
 pub use math::{Vec3, vec3};
 pub use particles::{Arrangement, Fill, ParticleInit, Particles, SizeDistribution, Species};
 pub use simulation::{
-    AnySimulation, CheckpointSource, Frame, Observer, ObserverId, Settling, Simulation, SimulationBuilder, StageTimes,
+    AnySimulation, CheckpointSource, Frame, Observer, ObserverId, OutputFailure, Settling, Simulation,
+    SimulationBuilder, StageTimes,
 };
 
 /// The engine's batched kernels, for the crate's own benchmarks (cargo feature `internals`).

@@ -250,8 +250,10 @@ fn profile_body(p: &Particles, k: usize, bins: usize, z_min: f64, z_max: f64) ->
 /// - `axial_profile.csv`: `time_s,bin,z_m,fraction_0,fraction_1,...`, one row per slice.
 ///
 /// Both are rewritten whole at each call, through a temporary file and a rename
-/// ([`crate::fs`]), so a reader never sees half a file; I/O errors do not stop the run and
-/// the first is kept in [`MixingLog::error`]. Rows are kept across a restart
+/// ([`crate::fs`]), so a reader never sees half a file. A write that fails stops the run by
+/// default (the step returns the error, [`crate::OutputFailure::Stop`]);
+/// [`MixingLog::on_failure`]`(`[`crate::OutputFailure::Warn`]`)` prints the first failure and
+/// goes on. The first is kept in [`MixingLog::error`]. Rows are kept across a restart
 /// ([`Observer::save`]).
 ///
 /// ```
@@ -285,6 +287,9 @@ pub struct MixingLog {
     rows: Vec<MixingRow>,
     profiles: Vec<(f64, Vec<Vec<f64>>)>,
     error: Option<String>,
+    policy: crate::OutputFailure,
+    /// A failure not yet taken by the simulation.
+    pending: Option<Error>,
 }
 
 /// One row of a [`MixingLog`].
@@ -307,7 +312,18 @@ impl MixingLog {
             return Err(Error::OutOfRange { name: "species in a mixing log", value: 0.0, range: "[1, 65535]" });
         }
         check_profile(species, bins, z_range.0, z_range.1)?;
-        Ok(MixingLog { lacey, species, bins, z_range, dir: None, rows: Vec::new(), profiles: Vec::new(), error: None })
+        Ok(MixingLog {
+            lacey,
+            species,
+            bins,
+            z_range,
+            dir: None,
+            rows: Vec::new(),
+            profiles: Vec::new(),
+            error: None,
+            policy: crate::OutputFailure::Stop,
+            pending: None,
+        })
     }
 
     /// The same, writing `mixing.csv` and `axial_profile.csv` into `dir` (created).
@@ -326,6 +342,13 @@ impl MixingLog {
     /// The axial profiles so far: (time in s, a row of fractions per slice).
     pub fn profiles(&self) -> &[(f64, Vec<Vec<f64>>)] {
         &self.profiles
+    }
+
+    /// The same, with `policy` for a CSV file that cannot be written (default
+    /// [`crate::OutputFailure::Stop`]).
+    pub fn on_failure(mut self, policy: crate::OutputFailure) -> Self {
+        self.policy = policy;
+        self
     }
 
     /// The first I/O error met, if any.
@@ -384,12 +407,14 @@ impl Observer for MixingLog {
         if let Some(dir) = &self.dir {
             let r = crate::fs::write_atomic(dir.join("mixing.csv"), self.mixing_csv().as_bytes())
                 .and_then(|()| crate::fs::write_atomic(dir.join("axial_profile.csv"), self.profile_csv().as_bytes()));
-            if let Err(e) = r
-                && self.error.is_none()
-            {
-                self.error = Some(e.to_string());
+            if let Err(e) = r {
+                crate::simulation::output_failed(e, self.policy, &mut self.error, &mut self.pending, "mixing CSV");
             }
         }
+    }
+
+    fn take_failure(&mut self) -> Option<Error> {
+        self.pending.take()
     }
 
     fn save(&self) -> Option<Vec<u8>> {

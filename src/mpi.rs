@@ -796,7 +796,8 @@ impl Halo {
             view.particles = all;
             (view.step, view.time, view.phase) = (sim.step, sim.time, sim.phase);
             if notify {
-                view.notify();
+                // A failed output on rank 0 ends its run; the job then ends with it.
+                view.notify()?;
             }
         }
         Ok(())

@@ -17,7 +17,7 @@ use crate::contact::ContactLaw;
 use crate::geometry::{Drum, Ends, Geometry, SurfaceMesh};
 use crate::network::ContactLine;
 use crate::particles::{Particles, VtkArray};
-use crate::simulation::{Frame, Observer};
+use crate::simulation::{Frame, Observer, OutputFailure};
 
 enum Block<'a> {
     F64(&'a [f64], usize, &'a str),
@@ -290,7 +290,11 @@ fn xml_escape(s: &str) -> String {
 /// `particles.pvd` only once it is complete on disk, and the collection is replaced by a
 /// rename, so after a kill or a full disk it still parses and lists only complete frames.
 ///
-/// I/O errors do not stop the simulation; the first one is kept in [`VtkOutput::error`].
+/// A frame that cannot be written stops the run by default: the step after which it failed
+/// returns the error ([`OutputFailure::Stop`]; the frames before it stay listed and
+/// complete). With [`VtkOutput::on_failure`]`(`[`OutputFailure::Warn`]`)` the first failure
+/// is printed to stderr and the run goes on. Either way the first one is kept in
+/// [`VtkOutput::error`].
 ///
 /// ```
 /// use drumdem::prelude::*;
@@ -315,6 +319,9 @@ pub struct VtkOutput {
     dir: PathBuf,
     frames: Vec<(f64, String)>,
     error: Option<String>,
+    policy: OutputFailure,
+    /// A failure not yet taken by the simulation (under [`OutputFailure::Stop`]).
+    pending: Option<Error>,
     surface: Option<Extra<f64, Option<SurfaceMesh>>>,
     contacts: Option<Extra<Particles, Vec<ContactLine>>>,
 }
@@ -342,7 +349,15 @@ impl VtkOutput {
     pub fn new(dir: impl Into<PathBuf>) -> Result<Self> {
         let dir = dir.into();
         std::fs::create_dir_all(&dir).map_err(|e| Error::io(&dir, e))?;
-        Ok(VtkOutput { dir, frames: Vec::new(), error: None, surface: None, contacts: None })
+        Ok(VtkOutput {
+            dir,
+            frames: Vec::new(),
+            error: None,
+            policy: OutputFailure::Stop,
+            pending: None,
+            surface: None,
+            contacts: None,
+        })
     }
 
     /// The same, also writing the geometry's surface with each frame, turned by the
@@ -361,6 +376,13 @@ impl VtkOutput {
             make: Box::new(move |p: &Particles| crate::network::contact_network(p, &law, &geometry)),
             frames: Vec::new(),
         });
+        self
+    }
+
+    /// The same, with `policy` for a frame that cannot be written (default
+    /// [`OutputFailure::Stop`]).
+    pub fn on_failure(mut self, policy: OutputFailure) -> Self {
+        self.policy = policy;
         self
     }
 
@@ -386,7 +408,7 @@ fn list_frame(dir: &Path, pvd: &str, frames: &mut Vec<(f64, String)>, time: f64,
 
 impl Observer for VtkOutput {
     fn observe(&mut self, frame: &Frame<'_>) {
-        let VtkOutput { dir, frames, error, surface, contacts } = self;
+        let VtkOutput { dir, frames, error, surface, contacts, policy, pending } = self;
         let name = format!("particles_{:08}.vtp", frame.step);
         let mut r = write_particles(dir.join(&name), frame.particles, frame.time)
             .and_then(|()| list_frame(dir, "particles.pvd", frames, frame.time, name));
@@ -405,10 +427,12 @@ impl Observer for VtkOutput {
                 .and_then(|()| write_contacts(dir.join(&name), frame.particles, &net, frame.time))
                 .and_then(|()| list_frame(dir, "contacts.pvd", &mut extra.frames, frame.time, name));
         }
-        if let Err(e) = r
-            && error.is_none()
-        {
-            *error = Some(e.to_string());
+        if let Err(e) = r {
+            crate::simulation::output_failed(e, *policy, error, pending, "ParaView frame");
         }
+    }
+
+    fn take_failure(&mut self) -> Option<Error> {
+        self.pending.take()
     }
 }

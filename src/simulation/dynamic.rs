@@ -77,6 +77,9 @@ impl Observer for Boxed {
     fn observe(&mut self, frame: &Frame<'_>) {
         self.0.observe(frame)
     }
+    fn take_failure(&mut self) -> Option<crate::Error> {
+        self.0.take_failure()
+    }
     fn save(&self) -> Option<Vec<u8>> {
         self.0.save()
     }

@@ -33,7 +33,8 @@ use std::time::Instant;
 pub use builder::{MAX_AXIAL_STEP_FRACTION, MAX_RIM_STEP_FRACTION, SimulationBuilder};
 pub use dynamic::AnySimulation;
 pub use limits::{MAX_BUILDS, MAX_IMAGE_COUNT, MAX_SPIN_STEP_ANGLE, MAX_SPIN_SURFACE_SPEED, MAX_STEP_SPEED_CHANGE};
-pub use observer::{Frame, Observer, ObserverId};
+pub(crate) use observer::output_failed;
+pub use observer::{Frame, Observer, ObserverId, OutputFailure};
 pub use restart::CheckpointSource;
 
 use crate::contact::{ContactLaw, LinearSpringDashpot};
@@ -240,8 +241,7 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
         self.time = self.step as f64 * dt;
         self.phase += self.engine.geometry.angular_velocity() * dt;
         stepped?;
-        self.notify();
-        Ok(())
+        self.notify()
     }
 
     /// Advances by `seconds` of simulated time (s, finite and ≥ 0; rounded to whole steps).
@@ -291,9 +291,11 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
         }
     }
 
-    pub(crate) fn notify(&mut self) {
+    /// Calls the observers due at this step; the first failure one of them reports
+    /// ([`Observer::take_failure`]) is returned once all of them have been called.
+    pub(crate) fn notify(&mut self) -> Result<()> {
         if self.observers.is_empty() {
-            return;
+            return Ok(());
         }
         let frame = Frame {
             step: self.step,
@@ -302,18 +304,24 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
             phase: self.phase,
             particles: &self.particles,
         };
+        let mut failure = None;
         for (interval, obs) in self.observers.iter_mut().flatten() {
             if self.step.is_multiple_of(*interval) {
                 obs.observe(&frame);
+                if let Some(e) = obs.take_failure() {
+                    failure.get_or_insert(e);
+                }
             }
         }
+        failure.map_or(Ok(()), Err)
     }
 
     /// Attaches an observer called every `interval` steps (≥ 1). It is called once right
     /// away with the current state.
     ///
     /// An interval of 0 is refused ([`Error::OutOfRange`]) and the observer is dropped
-    /// without being called.
+    /// without being called. A failure the first call reports ([`Observer::take_failure`],
+    /// an output folder that cannot be written) is returned; the observer stays attached.
     pub fn attach(&mut self, interval: u64, observer: impl Observer) -> Result<ObserverId> {
         if interval == 0 {
             return Err(Error::OutOfRange { name: "observer interval (steps)", value: 0.0, range: "[1, 2^64)" });
@@ -327,8 +335,12 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
             particles: &self.particles,
         };
         boxed.observe(&frame);
+        let failure = boxed.take_failure();
         self.observers.push(Some((interval, boxed)));
-        Ok(ObserverId(self.observers.len() - 1))
+        match failure {
+            Some(e) => Err(e),
+            None => Ok(ObserverId(self.observers.len() - 1)),
+        }
     }
 
     /// A copy of this simulation's state and settings on the same thread pool, without its

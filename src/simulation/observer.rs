@@ -62,6 +62,13 @@ pub struct Frame<'a> {
 pub trait Observer: Any + Send {
     /// Called after every `interval`-th step (and once at attach time, with the state then).
     fn observe(&mut self, frame: &Frame<'_>);
+    /// A failure that must stop the run (an output file that could not be written, under
+    /// [`OutputFailure::Stop`]), taken by the simulation right after each call of
+    /// [`Observer::observe`]: the step (or [`crate::Simulation::attach`]) then returns it,
+    /// with the state after the step. Default: none.
+    fn take_failure(&mut self) -> Option<crate::Error> {
+        None
+    }
     /// State to keep in a checkpoint (default: none, for stateless observers).
     fn save(&self) -> Option<Vec<u8>> {
         None
@@ -82,3 +89,44 @@ impl<F: FnMut(&Frame<'_>) + Send + 'static> Observer for F {
 /// Handle to an attached observer.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub struct ObserverId(pub(crate) usize);
+
+/// What an output observer ([`crate::vtk::VtkOutput`], [`crate::mixing::MixingLog`]) does
+/// when a file cannot be written (a full disk, a folder removed).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[non_exhaustive]
+pub enum OutputFailure {
+    /// Stop the run: the step after which the write failed returns the error
+    /// ([`crate::Error::Io`], naming the file and keeping the operating system's error
+    /// kind). The default: no run ends with a silent gap in its output.
+    #[default]
+    Stop,
+    /// Warn and go on: the first failure is printed to stderr (once) and kept for the
+    /// observer's `error()`; the run continues, later frames are still attempted.
+    Warn,
+}
+
+/// What an output observer does with a write that failed under `policy`: the first failure
+/// is kept (as text) in `first`; under [`OutputFailure::Stop`] the error waits in `pending`
+/// for [`Observer::take_failure`], under [`OutputFailure::Warn`] the first one is printed.
+pub(crate) fn output_failed(
+    e: crate::Error,
+    policy: OutputFailure,
+    first: &mut Option<String>,
+    pending: &mut Option<crate::Error>,
+    what: &str,
+) {
+    let is_first = first.is_none();
+    if is_first {
+        *first = Some(e.to_string());
+    }
+    match policy {
+        OutputFailure::Warn => {
+            if is_first {
+                eprintln!("warning: {what} not written, going on (OutputFailure::Warn): {e}");
+            }
+        }
+        _ => {
+            pending.get_or_insert(e);
+        }
+    }
+}
