@@ -9,6 +9,10 @@
 //! cargo run --release --example custom_law
 //! ```
 
+#[allow(dead_code)]
+#[path = "common/cli.rs"]
+mod cli;
+
 use drumdem::prelude::*;
 
 /// Frictionless Hooke: F = max(0, k δ − c v_n) n with k = k_r R*/R_ref, R* the contact's
@@ -70,6 +74,13 @@ impl drumdem::Observer for Heights {
 fn main() -> drumdem::Result<()> {
     // A fixed scene: any argument is a mistake, not something to ignore.
     if let Some(a) = std::env::args().nth(1) {
+        if a == "-h" || a == "--help" {
+            cli::help(
+                "A contact law written outside the crate (frictionless Hooke), driven step by step with an observer.",
+                "custom_law",
+                &[],
+            );
+        }
         eprintln!("error: custom_law takes no arguments, got {a}");
         std::process::exit(2);
     }

@@ -93,12 +93,30 @@ fn parse() -> std::result::Result<Args, String> {
             "--every" => a.every = cli::number("--every", &value()?)?,
             "--vtk" => a.vtk = Some(value()?),
             "--vtk-every" => a.vtk_every = cli::number("--vtk-every", &value()?)?,
-            "-h" | "--help" => {
-                println!(
-                    "usage: drum [--ends periodic|capped] [--seconds S] [--seed N] [--threads N] [--every S] [--vtk DIR] [--vtk-every S] [--scene FILE] [--quiet] [--hash]"
-                );
-                std::process::exit(0);
-            }
+            "-h" | "--help" => cli::help(
+                "The reference drum of Third et al. (2010), Table 1: 11 220 spheres at 10 rpm.",
+                "drum [--ends periodic|capped] [--seconds S] [--seed N] [--threads N] [--every S] [--vtk DIR] \
+                 [--vtk-every S] [--scene FILE] [--quiet] [--hash] [--warn-output]",
+                &[
+                    ("--ends periodic|capped", "the drum's ends (default periodic)"),
+                    ("--seconds S", "simulated time to run, s (default 0.5)"),
+                    ("--seed N", "seed of the lattice fill's velocities (default 1)"),
+                    ("--threads N", "threads, 0 = all cores (default 0)"),
+                    ("--every S", "simulated time between printed rows, s (default 0.05)"),
+                    ("--vtk DIR", "write ParaView frames and the drum's surface into DIR (default: none)"),
+                    ("--vtk-every S", "simulated time between frames, s (default 0.01)"),
+                    (
+                        "--scene FILE",
+                        "read the scene from a TOML file (default: Table 1); --ends, --seed, --threads override it",
+                    ),
+                    ("--quiet", "print only the summary"),
+                    ("--hash", "print the state hash after the run"),
+                    (
+                        "--warn-output",
+                        "a frame that cannot be written warns and the run goes on (default: the run stops, exit 1)",
+                    ),
+                ],
+            ),
             other => return Err(format!("unknown argument {other}")),
         }
     }

@@ -74,12 +74,28 @@ fn parse() -> Result<Args, String> {
             "--vtk-every" => a.vtk_every = num(value()?, "--vtk-every")?,
             "--compare" => a.compare = cli::whole("--compare", &value()?)?,
             "--warm" => a.warm = num(value()?, "--warm")?,
-            "-h" | "--help" => {
-                println!(
-                    "usage: lifters [--seconds S] [--lifters N] [--rpm R] [--height M] [--thickness M] [--ends periodic|capped] [--threads N] [--every S] [--vtk DIR] [--vtk-every S] [--compare K] [--warm S]"
-                );
-                std::process::exit(0);
-            }
+            "-h" | "--help" => cli::help(
+                "The reference drum with lifters turning with the shell.",
+                "lifters [--seconds S] [--lifters N] [--rpm R] [--height M] [--thickness M] [--ends periodic|capped] \
+                 [--threads N] [--every S] [--vtk DIR] [--vtk-every S] [--compare K] [--warm S]",
+                &[
+                    ("--seconds S", "simulated time to run, s (default 0.3)"),
+                    ("--lifters N", "number of lifter bars (default 6)"),
+                    ("--rpm R", "drum speed, rpm (default 10)"),
+                    ("--height M", "lifter height, m (default 0.010)"),
+                    ("--thickness M", "lifter thickness, m (default 0.005)"),
+                    ("--ends periodic|capped", "the drum's ends (default periodic)"),
+                    ("--threads N", "threads, 0 = all cores (default 0)"),
+                    ("--every S", "simulated time between printed rows, s (default 0.05)"),
+                    ("--vtk DIR", "write ParaView frames, surface and contacts into DIR (default: none)"),
+                    ("--vtk-every S", "simulated time between frames, s (default 0.01)"),
+                    (
+                        "--compare K",
+                        "time K alternating pairs of runs, lifters against the smooth drum (default 0: one run)",
+                    ),
+                    ("--warm S", "untimed settling of each run of --compare, s (default 0.5)"),
+                ],
+            ),
             other => return Err(format!("unknown argument {other}")),
         }
     }

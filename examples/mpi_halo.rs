@@ -9,6 +9,10 @@
 //! Prints, for messages of 0 B to 8 MB to each other rank, the mean time of one exchange,
 //! and the mean time of a 2-value `MPI_Allreduce(max)`.
 
+#[allow(dead_code)]
+#[path = "common/cli.rs"]
+mod cli;
+
 use std::time::Instant;
 
 use drumdem::mpi::traits::*;
@@ -27,6 +31,11 @@ fn main() {
                     std::process::exit(2);
                 }
             },
+            "-h" | "--help" => cli::help(
+                "Latency and bandwidth of the MPI domain's exchanges (docs/scaling.md); run under mpirun.",
+                "mpirun -np P mpi_halo [--reps N]",
+                &[("--reps N", "repetitions of each exchange, > 0 (default 2000)")],
+            ),
             other => {
                 eprintln!("error: unknown argument {other}");
                 std::process::exit(2);

@@ -590,6 +590,27 @@ fn run_main() -> Result<(), Box<dyn std::error::Error>> {
                     t => return Err(format!("--tangential must be explicit or midpoint, not {t}").into()),
                 }
             }
+            "-h" | "--help" => cli::help(
+                "Reproduces Third et al. (2010): axial dispersion with capped and periodic ends (docs/reproduction.md).",
+                "reproduce_third2010 [--warm S] [--measure S] [--full] [--seeds 1,2,3] [--threads N] [--dir DIR] \
+                 [--checkpoint-every S] [--only capped|periodic] [--quiet] [--log] [--report-only] [--origin-every S] \
+                 [--tangential explicit|midpoint]",
+                &[
+                    ("--warm S", "warm-up before the measurement, s (default 0.2)"),
+                    ("--measure S", "measurement, s (default 0.3)"),
+                    ("--full", "the paper's lengths: --warm 20 --measure 300"),
+                    ("--seeds A,B,...", "seeds of the periodic runs (default 1,2,3)"),
+                    ("--threads N", "threads, 0 = all cores (default 0)"),
+                    ("--dir DIR", "where the runs, figures and results.txt go (default out/reproduce)"),
+                    ("--checkpoint-every S", "simulated time between checkpoints, s (default 1)"),
+                    ("--only capped|periodic", "run only the capped drum or only the periodic seeds (default both)"),
+                    ("--quiet", "print only the results"),
+                    ("--log", "one line per checkpoint (simulated, wall and CPU seconds), also with --quiet"),
+                    ("--report-only", "report from the runs' checkpoints without advancing them"),
+                    ("--origin-every S", "spacing of the 10 time origins, s, >= 0.01 (default: a tenth of --measure)"),
+                    ("--tangential explicit|midpoint", "tangential spring update (default explicit)"),
+                ],
+            ),
             other => return Err(format!("unknown argument {other}").into()),
         }
     }

@@ -70,6 +70,21 @@ fn parse() -> Result<Args, String> {
             "--dt" => a.dt = num(value()?, "--dt")?,
             "--threads" => a.threads = cli::whole("--threads", &value()?)?,
             "--out" => a.out = value()?.into(),
+            "-h" | "--help" => cli::help(
+                "The bed angle against the rolling friction coefficient.",
+                "rolling_angle [--mu-r A,B,...] [--settle S] [--measure S] [--length M] [--model cdt|epsd|epsd2] [--dt S] \
+                 [--threads N] [--out DIR]",
+                &[
+                    ("--mu-r A,B,...", "rolling friction coefficients, one run each (default 0,0.05,0.1,0.2)"),
+                    ("--settle S", "simulated time before measuring, s (default 2)"),
+                    ("--measure S", "simulated time of the measurement, s (default 4)"),
+                    ("--length M", "periodic drum length, m (default 0.03)"),
+                    ("--model cdt|epsd|epsd2", "rolling resistance model (default cdt)"),
+                    ("--dt S", "time step, s (default 1e-5)"),
+                    ("--threads N", "threads, 0 = all cores (default 0)"),
+                    ("--out DIR", "where rolling_angle.csv and .svg go (default out/rolling_angle)"),
+                ],
+            ),
             other => return Err(format!("unknown argument {other}")),
         }
     }

@@ -75,12 +75,23 @@ fn parse() -> Result<Args, String> {
             "--seed" => a.seed = cli::whole("--seed", &value()?)?,
             "--out" => a.out = PathBuf::from(value()?),
             "--vtk" => a.vtk = Some(value()?),
-            "-h" | "--help" => {
-                println!(
-                    "usage: segregation [--seconds S] [--rpm R] [--ends periodic|capped] [--length M] [--threads N] [--every S] [--settle S] [--seed N] [--out DIR] [--vtk DIR]"
-                );
-                std::process::exit(0);
-            }
+            "-h" | "--help" => cli::help(
+                "A poured 2 mm / 4 mm mixture forming a radial core (docs/segregation.md).",
+                "segregation [--seconds S] [--rpm R] [--ends periodic|capped] [--length M] [--threads N] [--every S] \
+                 [--settle S] [--seed N] [--out DIR] [--vtk DIR]",
+                &[
+                    ("--seconds S", "simulated rotation, s (default 0.3)"),
+                    ("--rpm R", "drum speed, rpm (default 10)"),
+                    ("--ends periodic|capped", "the drum's ends (default periodic)"),
+                    ("--length M", "drum length, m (default 0.03)"),
+                    ("--threads N", "threads, 0 = all cores (default 0)"),
+                    ("--every S", "simulated time between rows of the mixing log, s (default 0.1)"),
+                    ("--settle S", "longest settling of the poured bed before rotating, s (default 1)"),
+                    ("--seed N", "seed of the poured fill (default 1)"),
+                    ("--out DIR", "where the CSV files, figures and run.txt go (default out/segregation)"),
+                    ("--vtk DIR", "write ParaView frames into DIR (default: none)"),
+                ],
+            ),
             other => return Err(format!("unknown argument {other}")),
         }
     }

@@ -505,6 +505,15 @@ fn run_all() -> Res<()> {
             "--out" => out = it.next().ok_or("--out needs a directory")?.into(),
             "--quick" => quick = true,
             "--drum-only" => drum_only = true,
+            "-h" | "--help" => cli::help(
+                "Integrator and time-step study: cost against error (docs/speed-vs-error.md).",
+                "speed_vs_error [--out DIR] [--quick] [--drum-only]",
+                &[
+                    ("--out DIR", "where the CSV files and figures go (default out/speed_vs_error)"),
+                    ("--quick", "fewer repeats per timing (at least 3 and 0.02 s of stepping, not 7 and 0.25 s)"),
+                    ("--drum-only", "only the drum runs: the binary-collision sections run no case"),
+                ],
+            ),
             other => return Err(format!("unknown argument {other}").into()),
         }
     }

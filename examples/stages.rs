@@ -34,6 +34,16 @@ fn run() -> std::result::Result<(), Box<dyn std::error::Error>> {
             "--rotate" => rotate = cli::number("--rotate", &v()?)?,
             "--dir" => dir = v()?,
             "--scene" => scene_file = Some(v()?),
+            "-h" | "--help" => cli::help(
+                "Settle at rest, checkpoint, then rotate from the checkpoint (stage 1 is skipped when DIR/settled.ckpt exists).",
+                "stages [--settle S] [--rotate S] [--dir DIR] [--scene FILE]",
+                &[
+                    ("--settle S", "simulated settling with the drum at rest, s (default 0.3)"),
+                    ("--rotate S", "simulated rotation from the checkpoint, s (default 0.5)"),
+                    ("--dir DIR", "where settled.ckpt goes (default out/stages)"),
+                    ("--scene FILE", "read the scene from a TOML file (default: Table 1)"),
+                ],
+            ),
             other => return Err(format!("unknown argument {other}").into()),
         }
     }

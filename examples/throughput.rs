@@ -127,6 +127,35 @@ fn parse() -> std::result::Result<Args, String> {
             "--hash" => a.hash = true,
             "--warm-checkpoint" => a.warm_checkpoint = Some(value()?),
             "--write-data" => a.write_data = Some(cli::out_file("--write-data", value()?)?.display().to_string()),
+            "-h" | "--help" => cli::help(
+                "Throughput of the reference drum in steady rotation, particle-steps per second.",
+                "throughput [--threads N] [--steps N] [--warm N] [--state FILE | --lattice | --scale F] \
+                 [--ends periodic|capped] [--skin M] [--frictionless] [--tangential explicit|midpoint] \
+                 [--law linear|hertz] [--long K] [--hash] [--warm-checkpoint FILE] [--write-data FILE]",
+                &[
+                    ("--threads N", "threads (default 1)"),
+                    ("--steps N", "timed steps (default 10000)"),
+                    ("--warm N", "untimed steps before them (default 2000)"),
+                    ("--state FILE", "start from this LAMMPS data file (default peers/data/state_spun_pbc.data)"),
+                    ("--lattice", "start from the paper's lattice, rotated 1 s untimed"),
+                    (
+                        "--scale F",
+                        "F x 11 220 particles, radius and length scaled by F^(1/3), from the lattice (default 1: none)",
+                    ),
+                    ("--ends periodic|capped", "the drum's ends (default periodic)"),
+                    ("--skin M", "Verlet skin, m (default 3e-4)"),
+                    ("--frictionless", "the linear law without friction"),
+                    ("--tangential explicit|midpoint", "tangential spring update (default explicit)"),
+                    ("--law linear|hertz", "contact law (default linear, Table 1)"),
+                    ("--long K", "a K times longer drum with K x 11 220 particles, from the lattice (default 1: none)"),
+                    ("--hash", "print the state hash after the run"),
+                    (
+                        "--warm-checkpoint FILE",
+                        "save the state after the warm-up to FILE, or restore it where FILE exists (default: none)",
+                    ),
+                    ("--write-data FILE", "write the state after the warm-up as a LAMMPS data file (default: none)"),
+                ],
+            ),
             other => return Err(format!("unknown argument {other}")),
         }
     }

@@ -67,3 +67,19 @@ pub fn out_file(flag: &str, file: impl AsRef<Path>) -> Result<PathBuf, String> {
     }
     Ok(file.to_path_buf())
 }
+
+/// One flag of an example's `--help`: the flag with its value, and what it sets (with its
+/// units and default).
+pub type Flag = (&'static str, &'static str);
+
+/// `--help`: what the example does, its usage, and one line per flag (units and defaults),
+/// printed to stdout; then the process exits with status 0.
+pub fn help(about: &str, usage: &str, flags: &[Flag]) -> ! {
+    println!("{about}\n\nusage: {usage}\n\nflags:");
+    let width = flags.iter().map(|(f, _)| f.len()).max().unwrap_or(0).max("-h, --help".len());
+    for (flag, what) in flags {
+        println!("  {flag:<width$}  {what}");
+    }
+    println!("  {:<width$}  print this help and exit", "-h, --help");
+    std::process::exit(0)
+}
