@@ -122,15 +122,20 @@ fn every_law_obeys_its_cap(a: &Body, b: &Body, h: Vec3, mu: f64) -> Result<(), S
         obeys_cap(&spring_only, Cap::SpringOnly { mu }, a, b, h)?;
     }
     // ElasticPlasticRolling keeps a history of its own beside the law's.
-    for l in [LinearSpringDashpot { mu, cap: CoulombCap::TotalNormal, ..LinearSpringDashpot::table1() }] {
+    for cap in [CoulombCap::Elastic, CoulombCap::TotalNormal] {
+        let l = LinearSpringDashpot { mu, cap, ..LinearSpringDashpot::table1() };
         let r = ElasticPlasticRolling::new(l, 0.1);
         let mut hist = (h, Vec3::zeros());
         let f = evaluate_pair(&r, a, b, &mut hist, 1e-5);
         let n = (a.position - b.position).normalize();
         let f_n = f.force_i.dot(&n);
         let ft = (f.force_i - n * f_n).norm();
-        if f.overlap > 0.0 && ft > mu * f_n.max(0.0) * (1.0 + 1e-12) + 1e-18 {
-            return Err(format!("epsd around μ F_n: |Ft| = {ft:e} > {:e}", mu * f_n));
+        let limit = match cap {
+            CoulombCap::Elastic => mu * l.kn * f.overlap.max(0.0),
+            _ => mu * f_n.max(0.0),
+        };
+        if f.overlap > 0.0 && ft > limit * (1.0 + 1e-12) + 1e-18 {
+            return Err(format!("epsd around {cap:?}: |Ft| = {ft:e} > {limit:e}"));
         }
     }
     Ok(())

@@ -54,7 +54,7 @@ fn every_example_lists_its_flags_with_defaults_on_help() {
             let line = text.lines().find(|l| l.trim_start().starts_with(&format!("{flag} ")) || l.trim() == flag);
             let line = line.unwrap_or_else(|| panic!("{name} --help does not list {flag}:\n{text}"));
             // A flag with a value (an upper-case placeholder or a choice) names its default.
-            let value = line.trim_start().split_whitespace().nth(1).unwrap_or("");
+            let value = line.split_whitespace().nth(1).unwrap_or("");
             let takes_value = value.chars().next().is_some_and(|c| c.is_ascii_uppercase()) || value.contains('|');
             if takes_value {
                 assert!(line.contains("default"), "{name}: {flag} takes a value but states no default: {line}");
