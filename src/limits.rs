@@ -9,3 +9,9 @@ pub const MAX_STEP_FRACTION: f64 = 0.1;
 pub const MAX_DENSITY: f64 = 1e6;
 /// Largest magnitude of gravity accepted, m/s² (about 1000 g).
 pub const MAX_GRAVITY: f64 = 1e4;
+
+/// Bound on the neighbour-list build count: a restore accepts counts below it, and a build
+/// that would reach it fails with [`crate::error::Error::CounterLimit`] (the increment is
+/// checked, never wrapped). 2^53, the step count's limit (`simulation::MAX_STEPS`): a run
+/// builds its list once in tens of steps, so no run reaches it.
+pub const MAX_BUILDS: u64 = 1 << 53;

@@ -246,7 +246,16 @@ impl<L: ContactLaw, G: Geometry> Forces<'_, L, G> {
 
     /// Rebuilds the pair list (carrying each surviving pair's history over; `previous`: the
     /// sort order the particles were just permuted by) and re-plans the blocks.
-    pub(crate) fn rebuild(&mut self, p: &Particles, previous: Option<&[u32]>) {
+    pub(crate) fn rebuild(&mut self, p: &Particles, previous: Option<&[u32]>) -> Result<()> {
+        // The build count, checked before it advances (a restore accepts at most MAX_BUILDS).
+        let builds = self.contacts.neighbours.builds();
+        if builds.checked_add(1).is_none_or(|b| b >= crate::limits::MAX_BUILDS) {
+            return Err(Error::CounterLimit {
+                name: "neighbour-list build count",
+                value: builds,
+                limit: crate::limits::MAX_BUILDS - 1,
+            });
+        }
         let t0 = Instant::now();
         let e = &mut *self.engine;
         e.unwrapped.clear();
@@ -264,13 +273,14 @@ impl<L: ContactLaw, G: Geometry> Forces<'_, L, G> {
         );
         e.plan_blocks(&c.neighbours, p.len());
         e.times.rebuild += t0.elapsed().as_secs_f64();
+        Ok(())
     }
 
     /// Start of a step: wrap, and check the rebuild criterion. A rebuild in the current
     /// order is done here; with spatial sorting the sort order is returned instead, for the
     /// simulation to permute every per-particle array (particles, integrator history,
     /// contact state) before it calls [`Self::rebuild`] with it.
-    pub(crate) fn prepare<I: Integrator>(&mut self, p: &mut Particles) -> Prepared {
+    pub(crate) fn prepare<I: Integrator>(&mut self, p: &mut Particles) -> Result<Prepared> {
         let t0 = Instant::now();
         let disp2 = match self.engine.pending_displacement.take().filter(|_| I::UPDATE_ENDS_STEP) {
             Some(d) => d,
@@ -285,11 +295,11 @@ impl<L: ContactLaw, G: Geometry> Forces<'_, L, G> {
             if self.model.spatial_sort {
                 let order = self.contacts.neighbours.cell_order(&self.model.geometry, &p.positions, &p.radii);
                 self.engine.times.rebuild += t1.elapsed().as_secs_f64();
-                return Prepared::Sort(order);
+                return Ok(Prepared::Sort(order));
             }
-            self.rebuild(p, None);
+            self.rebuild(p, None)?;
         }
-        Prepared::Ready
+        Ok(Prepared::Ready)
     }
 
     /// Forces (and, when given, the integrator's update), as [`ForceField`] promises.
@@ -304,7 +314,7 @@ impl<L: ContactLaw, G: Geometry> Forces<'_, L, G> {
             let disp2 = self.wrap_and_displacement(p);
             self.engine.times.wrap += t0.elapsed().as_secs_f64();
             if std::mem::take(&mut self.contacts.stale_list) || self.contacts.neighbours.needs_rebuild(disp2) {
-                self.rebuild(p, None);
+                self.rebuild(p, None)?;
             }
         }
         let fused = update.is_some();

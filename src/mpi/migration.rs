@@ -82,7 +82,8 @@ impl Halo {
             view.particles = all;
             (view.step, view.time, view.phase) = (sim.step, sim.time, sim.phase);
             if notify {
-                view.notify();
+                // A failed output on rank 0 ends its run; the job then ends with it.
+                view.notify()?;
             }
         }
         Ok(())
@@ -337,7 +338,7 @@ impl Halo {
         self.owned = (own_lo, own_lo + m);
         sim.owned = Some(self.owned);
         self.gidx = gidx;
-        sim.rebuild_list(Some(&previous));
+        sim.rebuild_list(Some(&previous))?;
         // Springs of pairs that no member owned here before: from the migrants' owners.
         let nl = &sim.contacts.neighbours;
         let ids = &sim.particles.ids;

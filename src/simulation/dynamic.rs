@@ -78,6 +78,9 @@ impl Observer for Boxed {
     fn observe(&mut self, frame: &Frame<'_>) {
         self.0.observe(frame)
     }
+    fn take_failure(&mut self) -> Option<crate::error::Error> {
+        self.0.take_failure()
+    }
     fn save(&self) -> Option<Vec<u8>> {
         self.0.save()
     }

@@ -12,13 +12,20 @@
 //! | `simulation/builder.rs` | [`SimulationBuilder`]: settings and their validation |
 //! | `simulation/observer.rs` | [`Observer`], [`Frame`], [`ObserverId`] |
 //! | `simulation/restart.rs` | checkpoints, restore, [`Simulation::state_hash`] |
+//! | `simulation/limits.rs` | bounds on spins, stored forces, image counts and counters |
+//! | `simulation/memory.rs` | the memory a scene needs, estimated before the build allocates |
+//! | `simulation/overlaps.rs` | the initial overlap check, through a sorted cell list |
 //! | `simulation/dynamic.rs` | [`AnySimulation`]: any simulation behind a trait object |
 //!
 //! The forces and the fused integrator update are the crate-internal `engine` module.
 
 mod builder;
 mod dynamic;
+mod fingerprint;
+pub(crate) mod limits;
+mod memory;
 mod observer;
+mod overlaps;
 mod progress;
 mod restart;
 
@@ -27,7 +34,9 @@ use std::time::Instant;
 
 pub use builder::{MAX_AXIAL_STEP_FRACTION, MAX_RIM_STEP_FRACTION, SimulationBuilder};
 pub use dynamic::AnySimulation;
-pub use observer::{Frame, Observer, ObserverId};
+pub use limits::{MAX_BUILDS, MAX_IMAGE_COUNT, MAX_SPIN_STEP_ANGLE, MAX_SPIN_SURFACE_SPEED, MAX_STEP_SPEED_CHANGE};
+pub(crate) use observer::output_failed;
+pub use observer::{Frame, Observer, ObserverId, OutputFailure};
 pub use progress::Progress;
 pub use restart::CheckpointSource;
 
@@ -210,14 +219,14 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
             clock,
             owned: self.owned,
         };
-        if let Prepared::Sort(order) = forces.prepare::<I>(&mut self.particles) {
+        if let Prepared::Sort(order) = forces.prepare::<I>(&mut self.particles)? {
             // Every per-particle array follows the sort, then the list is rebuilt for it.
             let t0 = Instant::now();
             self.particles.permute(&order);
             self.integrator.permute(&order);
             forces.contacts.permute(&order);
             forces.engine.times.rebuild += t0.elapsed().as_secs_f64();
-            forces.rebuild(&self.particles, Some(&order));
+            forces.rebuild(&self.particles, Some(&order))?;
         }
         let stepped = self.integrator.step(&mut self.particles, &mut forces, dt).and_then(|()| {
             if I::CHECKS_FINITE { Ok(()) } else { crate::integrator::first_non_finite(&self.particles) }
@@ -233,8 +242,7 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
         self.time = self.step as f64 * dt;
         self.phase += self.model.geometry.angular_velocity() * dt;
         stepped?;
-        self.notify();
-        Ok(())
+        self.notify()
     }
 
     /// Advances by `seconds` of simulated time (s, finite and ≥ 0; rounded to whole steps).
@@ -284,24 +292,32 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
         }
     }
 
-    pub(crate) fn notify(&mut self) {
+    /// Calls the observers due at this step; the first failure one of them reports
+    /// ([`Observer::take_failure`]) is returned once all of them have been called.
+    pub(crate) fn notify(&mut self) -> Result<()> {
         if self.observers.is_empty() {
-            return;
+            return Ok(());
         }
         let frame =
             Frame { step: self.step, time: self.time, dt: self.dt, phase: self.phase, particles: &self.particles };
+        let mut failure = None;
         for (interval, obs) in self.observers.iter_mut().flatten() {
             if self.step.is_multiple_of(*interval) {
                 obs.observe(&frame);
+                if let Some(e) = obs.take_failure() {
+                    failure.get_or_insert(e);
+                }
             }
         }
+        failure.map_or(Ok(()), Err)
     }
 
     /// Attaches an observer called every `interval` steps (≥ 1). It is called once right
     /// away with the current state.
     ///
     /// An interval of 0 is refused ([`Error::OutOfRange`]) and the observer is dropped
-    /// without being called.
+    /// without being called. A failure the first call reports ([`Observer::take_failure`],
+    /// an output folder that cannot be written) is returned; the observer stays attached.
     pub fn attach(&mut self, interval: u64, observer: impl Observer) -> Result<ObserverId> {
         if interval == 0 {
             return Err(Error::OutOfRange { name: "observer interval (steps)", value: 0.0, range: "[1, 2^64)" });
@@ -310,8 +326,12 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
         let frame =
             Frame { step: self.step, time: self.time, dt: self.dt, phase: self.phase, particles: &self.particles };
         boxed.observe(&frame);
+        let failure = boxed.take_failure();
         self.observers.push(Some((interval, boxed)));
-        Ok(ObserverId(self.observers.len() - 1))
+        match failure {
+            Some(e) => Err(e),
+            None => Ok(ObserverId(self.observers.len() - 1)),
+        }
     }
 
     /// A copy of this simulation's state and settings on the same thread pool, without its
@@ -345,7 +365,7 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
     /// Rebuilds the pair list now (`previous`: the order the particles were just permuted
     /// by, for the histories to follow) and re-plans the blocks.
     #[cfg_attr(not(feature = "mpi"), allow(dead_code))]
-    pub(crate) fn rebuild_list(&mut self, previous: Option<&[u32]>) {
+    pub(crate) fn rebuild_list(&mut self, previous: Option<&[u32]>) -> Result<()> {
         let clock = Clock { step: self.step, time: self.time, angle: self.phase };
         let mut forces = Forces {
             engine: &mut self.engine,
@@ -354,7 +374,7 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
             clock,
             owned: self.owned,
         };
-        forces.rebuild(&self.particles, previous);
+        forces.rebuild(&self.particles, previous)
     }
 
     /// Re-plans the force blocks on the simulation's pool (after its particles changed).
