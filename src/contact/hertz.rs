@@ -38,8 +38,71 @@ pub struct Material {
 }
 
 impl Material {
+    /// A material named `name` with every property set by name afterwards, so that no two
+    /// numbers can be swapped unseen: [`Self::youngs_modulus`], [`Self::poisson_ratio`],
+    /// [`Self::restitution`], [`Self::friction`]. Until set they are NaN, which
+    /// [`Self::validate`] (and so every law built from it) refuses naming the property.
+    ///
+    /// ```
+    /// use drumdem::contact::{HertzMindlin, Material};
+    /// let glass = Material::named("glass").youngs_modulus(5e6).poisson_ratio(0.3).restitution(0.6).friction(0.7);
+    /// assert_eq!(glass, Material::new("glass", 5e6, 0.3, 0.6, 0.7));
+    /// // A property left out is named in the error.
+    /// let err = HertzMindlin::mixed(&Material::named("sand").youngs_modulus(1e7), &glass).unwrap_err().to_string();
+    /// assert!(err.contains("sand") && err.contains("Poisson"), "{err}");
+    /// # Ok::<(), drumdem::Error>(())
+    /// ```
+    pub fn named(name: impl Into<String>) -> Self {
+        Material {
+            name: name.into(),
+            youngs_modulus: f64::NAN,
+            poisson_ratio: f64::NAN,
+            restitution: f64::NAN,
+            friction: f64::NAN,
+        }
+    }
+
+    /// A rigid wall of friction coefficient `friction` and restitution `restitution`
+    /// against the particles: an infinite Young's modulus (Poisson ratio 0), so that a
+    /// contact with it has the particle's compliance alone, 1/E* = (1 − ν²)/E and
+    /// 1/G* = 2 (2 − ν)(1 + ν)/E, as LIGGGHTS' walls of a much stiffer material give.
+    ///
+    /// ```
+    /// use drumdem::contact::{HertzMindlin, Material};
+    /// let glass = Material::named("glass").youngs_modulus(5e6).poisson_ratio(0.3).restitution(0.6).friction(0.7);
+    /// let wall = HertzMindlin::mixed(&glass, &Material::rigid("steel shell", 0.5, 0.6))?;
+    /// assert_eq!(wall.effective_youngs_modulus(), 5e6 / (1.0 - 0.3 * 0.3));
+    /// assert_eq!(wall.friction(), 0.6);  // the mean of the two materials'
+    /// # Ok::<(), drumdem::Error>(())
+    /// ```
+    pub fn rigid(name: impl Into<String>, friction: f64, restitution: f64) -> Self {
+        Material { name: name.into(), youngs_modulus: f64::INFINITY, poisson_ratio: 0.0, restitution, friction }
+    }
+
+    /// The same material with Young's modulus `e` (Pa, > 0; infinite for a rigid wall).
+    pub fn youngs_modulus(mut self, e: f64) -> Self {
+        self.youngs_modulus = e;
+        self
+    }
+    /// The same material with Poisson ratio `nu`, in (−1, 0.5).
+    pub fn poisson_ratio(mut self, nu: f64) -> Self {
+        self.poisson_ratio = nu;
+        self
+    }
+    /// The same material with coefficient of restitution `e`, in (0, 1].
+    pub fn restitution(mut self, e: f64) -> Self {
+        self.restitution = e;
+        self
+    }
+    /// The same material with Coulomb friction coefficient `mu` (≥ 0).
+    pub fn friction(mut self, mu: f64) -> Self {
+        self.friction = mu;
+        self
+    }
+
     /// A material of Young's modulus `youngs_modulus` (Pa), Poisson ratio `poisson_ratio`,
-    /// restitution `restitution` and friction `friction`.
+    /// restitution `restitution` and friction `friction`: four numbers in a row, easy to
+    /// swap (e and μ both lie in [0, 1]); [`Self::named`] sets each by name.
     pub fn new(
         name: impl Into<String>,
         youngs_modulus: f64,
@@ -58,8 +121,9 @@ impl Material {
             value,
             range: range.to_string(),
         };
-        if !(self.youngs_modulus.is_finite() && self.youngs_modulus > 0.0) {
-            return Err(bad("Young's modulus E (Pa)", self.youngs_modulus, "(0, inf) Pa"));
+        // +inf is a rigid wall ([`Self::rigid`]); two rigid bodies have no compliance at all.
+        if !(self.youngs_modulus > 0.0) {
+            return Err(bad("Young's modulus E (Pa)", self.youngs_modulus, "(0, inf] Pa (inf: a rigid wall)"));
         }
         if !(self.poisson_ratio > -1.0 && self.poisson_ratio < 0.5) {
             return Err(bad("Poisson ratio", self.poisson_ratio, "(-1, 0.5)"));
@@ -206,6 +270,14 @@ impl HertzMindlin {
     pub fn mixed(a: &Material, b: &Material) -> Result<Self> {
         a.validate()?;
         b.validate()?;
+        if a.youngs_modulus.is_infinite() && b.youngs_modulus.is_infinite() {
+            return Err(Error::InvalidPair {
+                pair: format!("materials \"{}\" and \"{}\"", a.name, b.name),
+                field: "Young's modulus E (Pa)",
+                value: f64::INFINITY,
+                range: "finite for at least one of the two (two rigid bodies have no contact stiffness)".into(),
+            });
+        }
         let inv_e = |m: &Material| (1.0 - m.poisson_ratio * m.poisson_ratio) / m.youngs_modulus;
         let inv_g = |m: &Material| 2.0 * (2.0 - m.poisson_ratio) * (1.0 + m.poisson_ratio) / m.youngs_modulus;
         Ok(Self::new(
