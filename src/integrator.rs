@@ -483,7 +483,12 @@ impl Integrator for VelocityVerlet {
     }
 
     fn load(&mut self, r: &mut StateReader<'_, '_>, _n: usize) -> Result<()> {
-        self.have_forces = r.u64()? != 0;
+        // A flag: 0 or 1, as `save` writes it; anything else is a damaged checkpoint.
+        self.have_forces = match r.u64()? {
+            0 => false,
+            1 => true,
+            v => return Err(crate::Error::checkpoint(format!("velocity Verlet: forces flag {v}, expected 0 or 1"))),
+        };
         Ok(())
     }
 }

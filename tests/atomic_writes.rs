@@ -118,9 +118,11 @@ fn listed_frames(pvd: &Path) -> Vec<String> {
 fn the_collection_lists_only_complete_frames_and_is_replaced_by_rename() {
     let dir = scratch("vtk");
     let mut sim = small();
-    // The frame of step 20 cannot be written: its name is taken by a non-empty folder.
+    // The frame of step 20 cannot be written: its name is taken by a non-empty folder. (The
+    // run goes on past it by choice, OutputFailure::Warn; by default it would stop there,
+    // tests/output_failure.rs.)
     std::fs::create_dir_all(dir.join("particles_00000020.vtp/blocked")).unwrap();
-    let id = sim.attach(10, VtkOutput::new(&dir).unwrap()).unwrap();
+    let id = sim.attach(10, VtkOutput::new(&dir).unwrap().on_failure(drumdem::OutputFailure::Warn)).unwrap();
     sim.run_steps(10).unwrap();
     let pvd = dir.join("particles.pvd");
     std::fs::hard_link(&pvd, dir.join("snapshot.pvd")).unwrap();

@@ -443,3 +443,32 @@ fn every_field_of_a_checkpoint_edited_is_refused_or_steps_soundly() {
     assert!(problems.is_empty(), "{problems:#?}");
     assert!(ok > 50 && refused > 500, "the edits reach both outcomes: {ok} / {refused}");
 }
+
+#[test]
+fn flags_of_the_integrator_and_the_observers_are_zero_or_one() {
+    // Velocity Verlet's "forces evaluated" flag: the payload's last word but the observer count.
+    let mut vv = SimulationBuilder::new()
+        .geometry(Drum::periodic(0.02, 0.02, rpm(10.0)))
+        .law(LinearSpringDashpot::table1_explicit())
+        .integrator(VelocityVerlet::new())
+        .fill(Fill::lattice(40))
+        .threads(1)
+        .build()
+        .unwrap();
+    vv.run_steps(3).unwrap();
+    let good = vv.checkpoint_bytes();
+    let at = good.len() - 28 - 16;
+    for (v, ok) in [(0u64, true), (1, true), (2, false), (u64::MAX, false)] {
+        let r = vv.restore_bytes(&edited(&good, at, &v.to_le_bytes()));
+        assert_eq!(r.is_ok(), ok, "flag {v}: {r:?}");
+    }
+    vv.restore_bytes(&good).unwrap();
+    // An observer's "state saved" flag: the payload's last word for a stateless observer.
+    let mut sim = scene();
+    sim.attach(10, |_: &Frame| {}).unwrap();
+    let good = sim.checkpoint_bytes();
+    let at = good.len() - 28 - 8;
+    let err = sim.restore_bytes(&edited(&good, at, &2u64.to_le_bytes())).unwrap_err();
+    assert!(err.to_string().contains("observer state flag 2"), "{err}");
+    sim.restore_bytes(&edited(&good, at, &0u64.to_le_bytes())).unwrap();
+}

@@ -344,7 +344,11 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
         }
         let mut observers = Vec::new();
         for _ in 0..n_obs {
-            let st = if r.u64()? == 1 { Some(r.bytes()?) } else { None };
+            let st = match r.u64()? {
+                0 => None,
+                1 => Some(r.bytes()?),
+                v => return Err(Error::checkpoint(format!("observer state flag {v}, expected 0 or 1"))),
+            };
             if !continuing {
                 observers.push(st);
             }
