@@ -1,15 +1,19 @@
 //! The bed angle of the reference drum against the rolling friction coefficient.
 //!
 //! ```text
-//! cargo run --release --example rolling_angle -- [--mu-r 0,0.05,0.1,0.2] [--settle S]
+//! cargo run --release --example rolling_angle -- [--full] [--mu-r 0,0.05,0.1,0.2] [--settle S]
 //!       [--measure S] [--length M] [--model cdt|epsd|epsd2] [--dt S] [--threads N] [--out DIR]
 //! ```
+//! Without arguments a short look (μ_r = 0 and 0.1, 0.5 s + 1 s each: about half a minute on
+//! two cores); `--full` is the study of the user guide (μ_r = 0, 0.05, 0.1, 0.2, 2 s + 4 s
+//! each, several minutes).
 //! A periodic slice of the reference drum (radius 0.05 m, Table 1 particles at the paper's
 //! fill level: 11 220 × length / 0.152 of them, length 0.03 m by default), Table 1's law with
 //! rolling resistance (`ConstantRollingTorque`, LIGGGHTS' `cdt`; or `ElasticPlasticRolling`:
 //! `--model epsd`, the spring 2.25 k_n μ_r² R*², or `--model epsd2`, the spring k_t R*²,
 //! both undamped), 10 rpm. For each μ_r it turns the drum for `--settle` seconds
-//! (default 2), then samples the bed angle every 0.01 s for `--measure` seconds (default 4)
+//! (default 0.5; 2 with `--full`), then samples the bed angle every 0.01 s for `--measure`
+//! seconds (default 1; 4 with `--full`)
 //! and reports the mean with its standard error by batch means (batches of 0.5 s, longer
 //! than the angle's correlation time at 10 rpm). Writes `rolling_angle.csv` and
 //! `rolling_angle.svg` to `DIR` (default `out/rolling_angle`). The time step is `--dt`
@@ -41,9 +45,9 @@ struct Args {
 
 fn parse() -> Result<Args, String> {
     let mut a = Args {
-        mu_r: vec![0.0, 0.05, 0.1, 0.2],
-        settle: 2.0,
-        measure: 4.0,
+        mu_r: vec![0.0, 0.1],
+        settle: 0.5,
+        measure: 1.0,
         length: 0.03,
         model: "cdt",
         dt: 1e-5,
@@ -55,6 +59,11 @@ fn parse() -> Result<Args, String> {
         let mut value = || it.next().ok_or(format!("{flag} needs a value"));
         let num = |v: String, what: &str| cli::number(what, &v);
         match flag.as_str() {
+            "--full" => {
+                a.mu_r = vec![0.0, 0.05, 0.1, 0.2];
+                a.settle = 2.0;
+                a.measure = 4.0;
+            }
             "--mu-r" => a.mu_r = value()?.split(',').map(|x| num(x.to_string(), "--mu-r")).collect::<Result<_, _>>()?,
             "--settle" => a.settle = num(value()?, "--settle")?,
             "--measure" => a.measure = num(value()?, "--measure")?,
@@ -72,12 +81,13 @@ fn parse() -> Result<Args, String> {
             "--out" => a.out = value()?.into(),
             "-h" | "--help" => cli::help(
                 "The bed angle against the rolling friction coefficient.",
-                "rolling_angle [--mu-r A,B,...] [--settle S] [--measure S] [--length M] [--model cdt|epsd|epsd2] [--dt S] \
+                "rolling_angle [--full] [--mu-r A,B,...] [--settle S] [--measure S] [--length M] [--model cdt|epsd|epsd2] [--dt S] \
                  [--threads N] [--out DIR]",
                 &[
-                    ("--mu-r A,B,...", "rolling friction coefficients, one run each (default 0,0.05,0.1,0.2)"),
-                    ("--settle S", "simulated time before measuring, s (default 2)"),
-                    ("--measure S", "simulated time of the measurement, s (default 4)"),
+                    ("--full", "the study: --mu-r 0,0.05,0.1,0.2 --settle 2 --measure 4 (several minutes)"),
+                    ("--mu-r A,B,...", "rolling friction coefficients, one run each (default 0,0.1)"),
+                    ("--settle S", "simulated time before measuring, s (default 0.5)"),
+                    ("--measure S", "simulated time of the measurement, s (default 1)"),
                     ("--length M", "periodic drum length, m (default 0.03)"),
                     ("--model cdt|epsd|epsd2", "rolling resistance model (default cdt)"),
                     ("--dt S", "time step, s (default 1e-5)"),

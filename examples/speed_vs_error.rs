@@ -1,7 +1,7 @@
 //! Speed against error: which integrator and time step give a stated accuracy cheapest.
 //!
 //! ```text
-//! cargo run --release --example speed_vs_error -- [--out DIR] [--quick] [--drum-only]
+//! cargo run --release --example speed_vs_error -- [--out DIR] [--full] [--drum-only]
 //! ```
 //! `--drum-only` runs section 3 alone (the reference and every scheme, the same seeds) and
 //! writes `drum.csv`, `drum_blocks.csv` and its chart `speed_vs_error.svg` only.
@@ -497,20 +497,26 @@ fn main() {
 fn run_all() -> Res<()> {
     let started = Instant::now();
     let mut out = std::path::PathBuf::from("out/speed_vs_error");
-    let mut quick = false;
+    // The short check is the default (about 40 s of CPU); the study is `--full` (about 15
+    // CPU-minutes). `--quick` is still accepted: the default.
+    let mut quick = true;
     let mut drum_only = false;
     let mut it = std::env::args().skip(1);
     while let Some(a) = it.next() {
         match a.as_str() {
             "--out" => out = it.next().ok_or("--out needs a directory")?.into(),
             "--quick" => quick = true,
+            "--full" => quick = false,
             "--drum-only" => drum_only = true,
             "-h" | "--help" => cli::help(
                 "Integrator and time-step study: cost against error (docs/speed-vs-error.md).",
-                "speed_vs_error [--out DIR] [--quick] [--drum-only]",
+                "speed_vs_error [--out DIR] [--full] [--drum-only]",
                 &[
                     ("--out DIR", "where the CSV files and figures go (default out/speed_vs_error)"),
-                    ("--quick", "fewer repeats per timing (at least 3 and 0.02 s of stepping, not 7 and 0.25 s)"),
+                    (
+                        "--full",
+                        "the study: 7 repeats and 0.25 s of stepping per timing, the drum at 4 time steps (about 15 CPU-minutes; default: a check of about 40 s, 3 repeats and 0.02 s)",
+                    ),
                     ("--drum-only", "only the drum runs: the binary-collision sections run no case"),
                 ],
             ),
