@@ -35,17 +35,20 @@ fn scene_hash(mut scene: Scene, tag: &str, steps: u64) -> u64 {
     run.run().unwrap();
     assert_eq!(run.simulation().steps(), steps, "{tag}");
     let h = run.simulation().state_hash();
-    std::fs::remove_dir_all(&dir).unwrap();
+    let _ = std::fs::remove_dir_all(&dir); // (none without outputs)
     h
 }
 
-const STEPS: u64 = 60;
+/// Enough steps for the lattice to fall into contact (a gap of 5 % of a diameter): the laws
+/// act, so a wrong parameter changes the bits.
+const STEPS: u64 = 2000;
 
 #[test]
 fn the_paper_scenes_give_the_bits_of_table1_built_in_rust() {
     let law = LinearSpringDashpot::table1_explicit();
     let mut p = SimulationBuilder::table1(Drum::<Periodic>::table1()).law(law).seed(1).threads(2).build().unwrap();
     p.run_steps(STEPS).unwrap();
+    assert!(!p.contacts().is_empty());
     assert_eq!(scene_hash(shipped("third2010_periodic"), "periodic", STEPS), p.state_hash());
     let mut c = SimulationBuilder::table1(Drum::<Capped>::table1()).law(law).seed(1).threads(2).build().unwrap();
     c.run_steps(STEPS).unwrap();
@@ -58,15 +61,17 @@ fn the_lifter_scene_gives_the_bits_of_the_lifter_drum_built_in_rust() {
     let drum = LifterDrum::new(Drum::periodic(0.05, 0.152, rpm(10.0)), Lifters::new(6, 0.010, 0.005));
     let mut sim = SimulationBuilder::new().geometry(drum).fill(Fill::table1()).seed(1).threads(2).build().unwrap();
     sim.run_steps(STEPS).unwrap();
+    assert!(!sim.contacts().is_empty());
     assert_eq!(scene_hash(shipped("lifters"), "lifters", STEPS), sim.state_hash());
 }
 
 #[test]
 fn the_segregation_scene_settles_and_rotates_as_the_rust_study_does() {
-    // Shortened: 400 steps of settling (less than one 5 ms check), then 200 of rotation.
+    // Shortened: 4000 steps of settling (checks at 1000, 2000, 3000: still falling), then
+    // 400 of rotation.
     let mut scene = shipped("segregation");
-    scene.stages[0].seconds = 400.0 * 5e-6;
-    scene.stages[1].seconds = 200.0 * 5e-6;
+    scene.stages[0].seconds = 4000.0 * 5e-6;
+    scene.stages[1].seconds = 400.0 * 5e-6;
     let mut sim = SimulationBuilder::new()
         .geometry(Drum::periodic(0.05, 0.03, rpm(10.0)))
         .species(Species::new("small 2 mm", 2500.0, SizeDistribution::monodisperse(2e-3)).volume_fraction(0.5))
@@ -78,22 +83,23 @@ fn the_segregation_scene_settles_and_rotates_as_the_rust_study_does() {
         .build()
         .unwrap();
     sim.set_drum_speed(0.0).unwrap();
-    let settling = sim.settle(400.0 * 5e-6, 1e-5).unwrap();
+    let settling = sim.settle(4000.0 * 5e-6, 1e-5).unwrap();
     assert!(!settling.settled);
     sim.set_drum_speed(rpm(10.0)).unwrap();
-    sim.run_steps(200).unwrap();
-    assert_eq!(scene_hash(scene, "segregation", 600), sim.state_hash());
+    sim.run_steps(400).unwrap();
+    assert!(!sim.contacts().is_empty());
+    assert_eq!(scene_hash(scene, "segregation", 4400), sim.state_hash());
 }
 
 #[test]
 fn the_hertz_rolling_scene_gives_the_bits_of_its_rust_twin() {
-    // Shortened: a settle stage of 1100 steps (one 5 ms check at 1000, then the limit),
-    // then 100 steps at 10 rpm and 100 at 20 rpm.
+    // Shortened: a settle stage of 4100 steps (5 ms checks at 1000, 2000, 3000, 4000, then
+    // the limit), then 200 steps at 10 rpm and 200 at 20 rpm.
     let mut scene = shipped("hertz_rolling");
     let dt = 5e-6;
-    scene.stages[0].seconds = 1100.0 * dt;
-    scene.stages[1].seconds = 100.0 * dt;
-    scene.stages[2].seconds = 100.0 * dt;
+    scene.stages[0].seconds = 4100.0 * dt;
+    scene.stages[1].seconds = 200.0 * dt;
+    scene.stages[2].seconds = 200.0 * dt;
     let glass = Material::new("glass", 5e6, 0.45, 0.9, 0.5);
     let steel = Material::new("steel", 2e8, 0.3, 0.8, 0.4);
     let law = ElasticPlasticRolling::epsd2(HertzMindlin::mixed(&glass, &glass).unwrap(), 0.1);
@@ -109,13 +115,14 @@ fn the_hertz_rolling_scene_gives_the_bits_of_its_rust_twin() {
         .build()
         .unwrap();
     sim.set_drum_speed(0.0).unwrap();
-    sim.settle(1100.0 * dt, 1e-4).unwrap();
+    sim.settle(4100.0 * dt, 1e-4).unwrap();
     sim.set_drum_speed(rpm(10.0)).unwrap();
-    sim.run_steps(100).unwrap();
+    sim.run_steps(200).unwrap();
     sim.set_drum_speed(rpm(20.0)).unwrap();
-    sim.run_steps(100).unwrap();
+    sim.run_steps(200).unwrap();
+    assert!(!sim.contacts().is_empty());
     assert_eq!(scene_hash(scene, "hertz", sim.steps()), sim.state_hash());
-    assert_eq!(sim.steps(), 1300, "the bed did not settle within the first check");
+    assert_eq!(sim.steps(), 4500, "the bed did not settle at a check");
 }
 
 /// A small scene with every stage kind and a checkpoint: stopped half-way (inside the
@@ -246,6 +253,11 @@ fn combinations_not_compiled_are_refused_with_the_way_out() {
     let lifters = "[drum]\nshell = \"lifters\"\n[contact]\nrolling = \"epsd\"\nrolling_friction = 0.1\n";
     let err = Scene::from_toml(lifters).unwrap().build().map(|_| ()).unwrap_err();
     assert!(matches!(&err, Error::SceneFile { key, .. } if key == "drum.shell"), "{err:?}");
+    let verlet = "[drum]\nends = \"capped\"\n[run]\nintegrator = \"velocity-verlet\"\n";
+    let err = Scene::from_toml(verlet).unwrap().build().map(|_| ()).unwrap_err();
+    let Error::SceneFile { key, reason, .. } = &err else { panic!("{err:?}") };
+    assert_eq!(key, "run.integrator");
+    assert!(reason.contains("scene-all"), "{reason}");
 }
 
 /// Every key the parser accepts, read from the parser's own refusal of an unknown key
@@ -289,4 +301,44 @@ fn every_key_the_parser_accepts_is_in_the_reference_page() {
         }
     }
     assert!(count > 80, "{count} keys");
+}
+
+/// Laws that go through the dispatch's table of laws (rolling resistance around the linear
+/// law, explicit `[[pairs]]`) keep the bits of the plain Rust types.
+#[test]
+fn pair_tables_and_rolling_wrappers_keep_the_bits_of_the_rust_types() {
+    let base = "[drum]\nradius_m = 0.03\nlength_m = 0.03\nends = \"capped\"\n[particles]\ncount = 300\nseed = 3\n";
+    let drum = || Drum::capped(0.03, 0.03, rpm(10.0));
+    // The linear law with epsd rolling resistance.
+    let scene = Scene::from_toml(&format!("{base}[contact]\nrolling = \"epsd\"\nrolling_friction = 0.2\n")).unwrap();
+    let law = ElasticPlasticRolling::new(LinearSpringDashpot::table1(), 0.2);
+    let mut sim =
+        SimulationBuilder::new().geometry(drum()).law(law).fill(Fill::lattice(300)).seed(3).threads(2).build().unwrap();
+    sim.run_steps(3000).unwrap();
+    assert!(!sim.contacts().is_empty());
+    assert_eq!(scene_hash(scene, "epsd", 3000), sim.state_hash());
+    // Two species, the unlike pair and one species' wall contacts with laws of their own.
+    let text = format!(
+        "{base}[[species]]\nname = \"a\"\nvolume_fraction = 0.5\n[[species]]\nname = \"b\"\nvolume_fraction = 0.5\n\
+         [[pairs]]\nbetween = [\"a\", \"b\"]\nfriction = 0.3\n[[pairs]]\nbetween = [\"b\", \"wall\"]\nfriction = 0.2\n\
+         kn_n_per_m = 1500.0\n"
+    );
+    let t1 = LinearSpringDashpot::table1();
+    let table = PairTable::new(2, t1)
+        .pair(0, 1, LinearSpringDashpot { mu: 0.3, ..t1 })
+        .wall(1, LinearSpringDashpot { mu: 0.2, kn: 1500.0, ..t1 });
+    let sizes = SizeDistribution { min_diameter: 2.85e-3, max_diameter: 3.15e-3 };
+    let mut sim = SimulationBuilder::new()
+        .geometry(drum())
+        .law(table)
+        .species(Species::new("a", 2500.0, sizes).volume_fraction(0.5))
+        .species(Species::new("b", 2500.0, sizes).volume_fraction(0.5))
+        .fill(Fill::lattice(300))
+        .seed(3)
+        .threads(2)
+        .build()
+        .unwrap();
+    sim.run_steps(3000).unwrap();
+    assert!(!sim.contacts().is_empty());
+    assert_eq!(scene_hash(Scene::from_toml(&text).unwrap(), "pairs", 3000), sim.state_hash());
 }

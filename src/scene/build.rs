@@ -4,30 +4,29 @@
 //! simulation inside the box is the monomorphised `Simulation<L, G, I>` a Rust program
 //! would build, with the same bits.
 //!
-//! **What is compiled.** Every combination is a copy of the engine (about 2 s of release
-//! build each), so the default build compiles those that make sense, not the whole product
-//! (22 copies; the table is the `compiled!` invocation below):
+//! **What is compiled.** Every combination of law, shell, ends and integrator is a copy of
+//! the engine (several seconds of release build each), so the default build compiles 8:
 //!
-//! | law | rolling | shells × ends | integrators |
-//! |---|---|---|---|
-//! | linear, one law for every pair (a wall law of its own allowed) | none | smooth, lifters × periodic, capped | all three (lifters: Adams–Bashforth 3) |
-//! | linear, one law | cdt, epsd, epsd2, epsd3 | smooth × both | Adams–Bashforth 3 |
-//! | hertz, one law | any | smooth × both | Adams–Bashforth 3 |
-//! | a pair table (linear or hertz) | none | smooth × both | Adams–Bashforth 3 |
+//! | law | shells × ends | integrators |
+//! |---|---|---|
+//! | the plain linear law (one for every pair, a wall law of its own allowed), no rolling resistance: the paper's kind of scene, its own fastest engine | smooth, lifters × periodic, capped | Adams–Bashforth 3 |
+//! | every other law: a pair table of [`SceneLaw`] (linear or Hertz–Mindlin, a table of one for one species), bare or under `epsd`, `epsd2`, `epsd3` | smooth × periodic, capped | Adams–Bashforth 3 |
 //!
-//! The cargo feature `scene-all` compiles every law and rolling model with every shell under
-//! Adams–Bashforth 3, and the plain laws without rolling under every integrator (56
-//! copies). Another combination is refused naming the key and this table; Rust builds any
-//! (`SimulationBuilder`).
+//! The cargo feature `scene-all` adds `cdt`, lifters for every law, and velocity Verlet and
+//! symplectic Euler for the plain linear law (20 copies). Another combination is refused
+//! naming the key, the feature and this table; Rust builds any (`SimulationBuilder`). One
+//! law type for both normal models ([`SceneLaw`]) halves the copies and keeps each law's
+//! bits (`tests/scenes.rs`).
 
 use std::marker::PhantomData;
 use std::path::PathBuf;
 
+use super::law::SceneLaw;
 use super::registry::{self, NormalModel, NormalVisitor, RollingModel, RollingVisitor, SceneIntegrator, Side};
 use super::registry::{IntegratorVisitor, ShellModel, ShellVisitor};
 use super::run::Shared;
 use super::{EndsKind, FillKind, Scene, key_err};
-use crate::contact::{ContactLaw, HertzMindlin, LinearSpringDashpot, PairTable};
+use crate::contact::{ContactLaw, PairTable};
 use crate::error::Result;
 use crate::geometry::{Drum, Geometry, rpm};
 use crate::integrator::{AdamsBashforth3, Integrator};
@@ -58,19 +57,13 @@ pub(crate) struct Built {
 pub(crate) struct Ctx<'a> {
     scene: &'a Scene,
     vtk: Option<VtkRequest>,
-    /// The law is a pair table.
-    table: bool,
 }
 
 impl Scene {
     /// The scene built through the registry, with ParaView frames when asked for.
     pub(crate) fn build_with(&self, vtk: Option<VtkRequest>) -> Result<Built> {
         self.validate()?;
-        registry::normal(
-            "contact.normal",
-            &self.contact.normal,
-            NormalStep { ctx: Ctx { scene: self, vtk, table: false } },
-        )
+        registry::normal("contact.normal", &self.contact.normal, NormalStep { ctx: Ctx { scene: self, vtk } })
     }
 
     /// The name of species `k` in `[[pairs]]` and messages (`"particles"` without species).
@@ -162,31 +155,40 @@ impl NormalVisitor for NormalStep<'_> {
     fn visit<M: NormalModel>(self) -> Result<Built> {
         let s = self.ctx.scene;
         let n = s.species.len().max(1);
-        // laws[a * (n + 1) + b]: species a with species b, column n the walls.
-        let mut laws = Vec::with_capacity(n * (n + 1));
-        for a in 0..n {
-            for b in 0..=n {
-                let (side, other) = if b == n { (Side::Wall, None) } else { (Side::Species(b), Some(b)) };
-                laws.push(M::law(s, Side::Species(a), side, s.pair_for(a, other))?);
+        // Species a with species b, or with the walls (b = None).
+        let law = |a: usize, b: Option<usize>| {
+            M::law(s, Side::Species(a), b.map_or(Side::Wall, Side::Species), s.pair_for(a, b))
+        };
+        let (first, first_wall) = (law(0, Some(0))?, law(0, None)?);
+        let mut plain = true;
+        'check: for a in 0..n {
+            if law(a, None)? != first_wall {
+                plain = false;
+                break;
+            }
+            for b in a..n {
+                if law(a, Some(b))? != first {
+                    plain = false;
+                    break 'check;
+                }
             }
         }
-        let at = |a: usize, b: usize| &laws[a * (n + 1) + b];
-        let plain = (0..n).all(|a| (0..n).all(|b| at(a, b) == at(0, 0)) && at(a, n) == at(0, n));
-        if plain {
-            let law = at(0, 0).clone();
-            let wall = Some(at(0, n).clone()).filter(|w| *w != law);
-            rolling_step::<M::Law>(self.ctx, law, wall)
-        } else {
-            let mut ctx = self.ctx;
-            ctx.table = true;
-            let mut table = PairTable::new(n, at(0, 0).clone());
-            for a in 0..n {
-                for b in a..n {
-                    table = table.pair(a as u16, b as u16, at(a, b).clone());
-                }
-                table = table.wall(a as u16, at(a, n).clone());
+        match (first, first_wall) {
+            // The paper's kind of scene keeps the plain linear law: the fastest engine.
+            (SceneLaw::Linear(l), SceneLaw::Linear(w)) if plain && s.contact.rolling == "none" => {
+                <FastPath as Breadth>::go(self.ctx, l, Some(w).filter(|w| *w != l))
             }
-            rolling_step::<M::Table>(ctx, M::table(table), None)
+            // Every other law is a table of `SceneLaw`s (one species: a table of one).
+            _ => {
+                let mut table = PairTable::new(n, first);
+                for a in 0..n {
+                    for b in a..n {
+                        table = table.pair(a as u16, b as u16, law(a, Some(b))?);
+                    }
+                    table = table.wall(a as u16, law(a, None)?);
+                }
+                rolling_step(self.ctx, table, None)
+            }
         }
     }
 }
@@ -212,8 +214,8 @@ impl<L: BaseLaw> RollingVisitor for RollingStep<'_, L> {
     }
 }
 
-/// A law a normal model gives (one for every pair, or a pair table), with the breadth of
-/// the dispatch compiled for it bare and under each rolling model: the table below.
+/// A law of the dispatch (the pair table of [`SceneLaw`]s), with the breadth compiled for it
+/// bare and under each rolling model: the table below.
 pub(crate) trait BaseLaw: ContactLaw {
     /// Without rolling resistance.
     type Plain: Breadth;
@@ -237,36 +239,38 @@ macro_rules! compiled {
 
 #[cfg(not(feature = "scene-all"))]
 compiled! {
-    // base law                         no rolling   cdt        epsd, epsd2, epsd3
-    LinearSpringDashpot             => Full,        SmoothAb3, SmoothAb3;
-    HertzMindlin                    => SmoothAb3,   SmoothAb3, SmoothAb3;
-    PairTable<LinearSpringDashpot>  => SmoothAb3,   Refused,   Refused;
-    PairTable<HertzMindlin>         => SmoothAb3,   Refused,   Refused;
+    // base law             no rolling   cdt        epsd, epsd2, epsd3
+    PairTable<SceneLaw> => SmoothAb3,   Refused,   SmoothAb3;
 }
+
+/// The plain linear law without rolling resistance (the paper's kind of scene).
+#[cfg(not(feature = "scene-all"))]
+type FastPath = ShellsAb3;
 
 #[cfg(feature = "scene-all")]
 compiled! {
-    LinearSpringDashpot             => Full,        ShellsAb3, ShellsAb3;
-    HertzMindlin                    => Full,        ShellsAb3, ShellsAb3;
-    PairTable<LinearSpringDashpot>  => ShellsAb3,   ShellsAb3, ShellsAb3;
-    PairTable<HertzMindlin>         => ShellsAb3,   ShellsAb3, ShellsAb3;
+    PairTable<SceneLaw> => ShellsAb3,   ShellsAb3, ShellsAb3;
 }
+
+#[cfg(feature = "scene-all")]
+type FastPath = Full;
 
 /// Which shells and integrators are compiled for a law (see the module documentation).
 pub(crate) trait Breadth {
     fn go<L: ContactLaw>(ctx: Ctx<'_>, law: L, wall: Option<L>) -> Result<Built>;
 }
 
-/// Every shell, with its integrators ([`ShellModel::Integrators`]).
+/// Every shell, with its integrators ([`ShellModel::Integrators`]; feature `scene-all`).
+#[allow(dead_code)] // (type-level only; unused without `scene-all`)
 pub(crate) struct Full;
-/// Every shell under Adams–Bashforth 3 (feature `scene-all`).
-#[cfg_attr(not(feature = "scene-all"), allow(dead_code))]
+/// Every shell under Adams–Bashforth 3.
+#[allow(dead_code)]
 pub(crate) struct ShellsAb3;
 /// The smooth drum under Adams–Bashforth 3 only.
-#[cfg_attr(feature = "scene-all", allow(dead_code))]
+#[allow(dead_code)] // (unused with `scene-all`)
 pub(crate) struct SmoothAb3;
 /// Not compiled (feature `scene-all` compiles it).
-#[cfg_attr(feature = "scene-all", allow(dead_code))]
+#[allow(dead_code)] // (unused with `scene-all`)
 pub(crate) struct Refused;
 
 impl Breadth for Full {
@@ -289,15 +293,10 @@ impl Breadth for Refused {
         let c = &s.contact;
         let (key, value) =
             if c.rolling != "none" { ("contact.rolling", &c.rolling) } else { ("contact.normal", &c.normal) };
-        let pairs = if ctx.table {
-            "a pair table (species or [[pairs]] with laws of their own)"
-        } else {
-            "one law for every pair"
-        };
         Err(key_err(
             key,
             format!(
-                "\"{value}\" with contact.normal = \"{}\" and {pairs} is not compiled into this build of drumdem: \
+                "\"{value}\" with contact.normal = \"{}\" is not compiled into this build of drumdem: \
                  build it with the cargo feature `scene-all`, or in Rust with SimulationBuilder (see \"What is \
                  compiled\" in docs/scene-reference.md)",
                 c.normal
@@ -307,7 +306,7 @@ impl Breadth for Refused {
 }
 
 /// Why a combination is not compiled.
-#[cfg_attr(feature = "scene-all", allow(dead_code))]
+#[allow(dead_code)] // (unused with `scene-all`)
 fn not_compiled(s: &Scene, key: &str, value: &str, allowed: &str) -> crate::error::Error {
     let law = if s.contact.rolling != "none" {
         format!("contact.normal = \"{}\", contact.rolling = \"{}\"", s.contact.normal, s.contact.rolling)
@@ -317,8 +316,9 @@ fn not_compiled(s: &Scene, key: &str, value: &str, allowed: &str) -> crate::erro
     key_err(
         key,
         format!(
-            "\"{value}\" is not compiled into the scene dispatch with {law}: it takes {allowed} (see \"What is \
-             compiled\" in docs/scene-reference.md; SimulationBuilder builds any combination in Rust)"
+            "\"{value}\" is not compiled into this build's scene dispatch with {law}: it takes {allowed}; the \
+             cargo feature `scene-all` compiles it (see \"What is compiled\" in docs/scene-reference.md; \
+             SimulationBuilder builds any combination in Rust)"
         ),
     )
 }
@@ -396,9 +396,10 @@ pub(crate) trait Pick {
 }
 
 /// The shell's own ([`ShellModel::Integrators`]).
+#[allow(dead_code)] // (type-level only)
 pub(crate) struct PickShells;
 /// Adams–Bashforth 3.
-#[cfg_attr(not(feature = "scene-all"), allow(dead_code))]
+#[allow(dead_code)] // (type-level only)
 pub(crate) struct PickAb3;
 
 impl Pick for PickShells {
@@ -432,6 +433,7 @@ pub(crate) trait IntegratorSet {
 }
 
 /// Every integrator of the registry.
+#[allow(dead_code)] // (type-level only)
 pub(crate) struct AllIntegrators;
 /// Adams–Bashforth 3 only.
 pub(crate) struct Ab3Only;
@@ -451,8 +453,9 @@ impl IntegratorSet for Ab3Only {
             return Err(key_err(
                 "run.integrator",
                 format!(
-                    "\"{}\" is not compiled into the scene dispatch with drum.shell = \"{}\": it takes \
-                     \"adams-bashforth-3\" (see \"What is compiled\" in docs/scene-reference.md)",
+                    "\"{}\" is not compiled into this build's scene dispatch with drum.shell = \"{}\": it takes \
+                     \"adams-bashforth-3\"; the cargo feature `scene-all` compiles the others for the smooth drum \
+                     (see \"What is compiled\" in docs/scene-reference.md)",
                     s.run.integrator, s.drum.shell
                 ),
             ));

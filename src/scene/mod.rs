@@ -78,6 +78,7 @@
 //! ```
 
 mod build;
+mod law;
 mod parse;
 mod registry;
 mod run;

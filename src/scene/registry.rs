@@ -11,14 +11,14 @@
 //!   the key and listing the known names.
 
 use crate::contact::{
-    ConstantRollingTorque, ContactLaw, ElasticPlasticRolling, HertzMindlin, LinearSpringDashpot, Material,
-    RollingStiffness,
+    ConstantRollingTorque, ContactLaw, ElasticPlasticRolling, HertzMindlin, Material, RollingStiffness,
 };
 use crate::error::{Error, Result};
 use crate::geometry::{Drum, Ends, Geometry, LifterDrum, Lifters};
 use crate::integrator::{AdamsBashforth3, Integrator, SymplecticEuler, VelocityVerlet};
 
 use super::Scene;
+use super::law::SceneLaw;
 
 /// Generates a family: the list of names and the dispatcher over the registered types.
 macro_rules! registry {
@@ -88,14 +88,8 @@ pub(crate) enum Side {
 
 /// A normal model: the law of one contact between two sides, from the scene.
 pub(crate) trait NormalModel {
-    /// The law.
-    type Law: super::build::BaseLaw + PartialEq;
-    /// A pair table of the law.
-    type Table: super::build::BaseLaw;
-    /// The table as [`Self::Table`].
-    fn table(t: crate::contact::PairTable<Self::Law>) -> Self::Table;
     /// The law between `a` and `b`, the scene's `[[pairs]]` entry `pair` applied.
-    fn law(scene: &Scene, a: Side, b: Side, pair: Option<&super::PairSpec>) -> Result<Self::Law>;
+    fn law(scene: &Scene, a: Side, b: Side, pair: Option<&super::PairSpec>) -> Result<SceneLaw>;
 }
 
 /// Visits a [`NormalModel`].
@@ -108,12 +102,7 @@ pub(crate) trait NormalVisitor {
 pub(crate) struct Linear;
 
 impl NormalModel for Linear {
-    type Law = LinearSpringDashpot;
-    type Table = crate::contact::PairTable<LinearSpringDashpot>;
-    fn table(t: Self::Table) -> Self::Table {
-        t
-    }
-    fn law(scene: &Scene, _: Side, _: Side, pair: Option<&super::PairSpec>) -> Result<LinearSpringDashpot> {
+    fn law(scene: &Scene, _: Side, _: Side, pair: Option<&super::PairSpec>) -> Result<SceneLaw> {
         let mut l = scene.law();
         l.tangential = scene.tangential_update();
         if let Some(p) = pair {
@@ -123,7 +112,7 @@ impl NormalModel for Linear {
             l.eta_t = p.damping_ratio_tangential.unwrap_or(l.eta_t);
             l.mu = p.friction.unwrap_or(l.mu);
         }
-        Ok(l)
+        Ok(SceneLaw::Linear(l))
     }
 }
 
@@ -131,12 +120,7 @@ impl NormalModel for Linear {
 pub(crate) struct Hertz;
 
 impl NormalModel for Hertz {
-    type Law = HertzMindlin;
-    type Table = crate::contact::PairTable<HertzMindlin>;
-    fn table(t: Self::Table) -> Self::Table {
-        t
-    }
-    fn law(scene: &Scene, a: Side, b: Side, pair: Option<&super::PairSpec>) -> Result<HertzMindlin> {
+    fn law(scene: &Scene, a: Side, b: Side, pair: Option<&super::PairSpec>) -> Result<SceneLaw> {
         let ma = scene.material_of(a)?;
         let mb = match b {
             Side::Wall if scene.contact.wall_material.is_none() => ma.clone(),
@@ -152,7 +136,7 @@ impl NormalModel for Hertz {
             ),
             _ => mixed,
         };
-        Ok(law.with_tangential(scene.tangential_update()))
+        Ok(SceneLaw::Hertz(law.with_tangential(scene.tangential_update())))
     }
 }
 

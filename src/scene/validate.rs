@@ -124,8 +124,11 @@ impl Scene {
         if let Some(v) = r.impact_speed_m_s {
             positive("run.impact_speed_m_s", v)?;
         }
-        if self.species.len() >= 65_535 {
-            return Err(key_err("species", format!("at most 65534 species, got {}", self.species.len())));
+        if self.species.len() > crate::contact::PairTable::<crate::contact::LinearSpringDashpot>::MAX_SPECIES {
+            return Err(key_err(
+                "species",
+                format!("at most 4095 species (a pair table's), got {}", self.species.len()),
+            ));
         }
         for (k, sp) in self.species.iter().enumerate() {
             let key = |f: &str| format!("species[{k}].{f}");
