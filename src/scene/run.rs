@@ -135,6 +135,7 @@ pub struct SceneProgress {
 }
 
 /// A scene with its stages, outputs and checkpoint ([`SceneRun::new`]).
+#[non_exhaustive]
 pub struct SceneRun {
     scene: Scene,
     plan: Vec<StageSpec>,
