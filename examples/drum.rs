@@ -4,7 +4,8 @@
 //!
 //! ```text
 //! cargo run --release --example drum -- [--scene FILE] [--seconds S] [--ends periodic|capped]
-//!     [--seed N] [--threads N] [--every S] [--vtk DIR] [--vtk-every S] [--quiet] [--hash]
+//!     [--seed N] [--threads N] [--every S] [--vtk DIR] [--vtk-every S] [--warn-output]
+//!     [--quiet] [--hash]
 //! mpirun -np P target/release/examples/drum [same arguments]   # built with --features mpi
 //! ```
 //! `--scene FILE` reads the scene (`examples/scenes/*.toml`, `examples/table1.toml`; every
@@ -30,22 +31,23 @@ use std::time::Instant;
 mod cli;
 
 use drumdem::measure::{bed_angle_degrees, mean_axial_displacement};
-use drumdem::scene::{EndsKind, Scene, SceneRun, StageKind, VtkSpec};
+use drumdem::scene::{EndsKind, OnFailureKind, Scene, SceneRun, StageKind, VtkSpec};
 use indicatif::{ProgressBar, ProgressStyle};
 
 const HELP: &str = "\
 usage: drum [options]   (no options: Table 1 of Third et al. 2010, periodic, 0.5 s)
 
   --scene FILE     scene file (TOML; keys in docs/scene-reference.md)       default: Table 1
-  --seconds S      end the run at simulated time S, s (a scene without
-                   [[stages]] rotates until then)                          default: the scene's
-                                                                            stages, or 0.5 s
+  --seconds S      end the run at simulated time S, s        default: the scene's stages, or 0.5 s
+                   (a scene without [[stages]] rotates until then)
   --ends E         periodic | capped (overrides drum.ends)                  default: periodic
   --seed N         seed of the initial state (overrides particles.seed)     default: 1
   --threads N      threads, 0 = all cores (overrides run.threads)           default: 0
   --every S        one row of read-outs every S s of simulated time         default: 0.05 s
   --vtk DIR        ParaView frames into DIR (particles.pvd, surface.pvd)   default: none
   --vtk-every S    interval between ParaView frames, s                      default: 0.01 s
+  --warn-output    a frame that cannot be written (full disk) warns once and
+                   the run goes on (sets output.on_failure = \"warn\")        default: stop
   --quiet          print only the summary
   --hash           print the state hash after the run
   -h, --help       this text";
@@ -58,6 +60,7 @@ struct Args {
     every: f64,
     vtk: Option<String>,
     vtk_every: f64,
+    warn_output: bool,
     scene: Option<String>,
     quiet: bool,
     hash: bool,
@@ -72,6 +75,7 @@ fn parse() -> std::result::Result<Args, String> {
         every: 0.05,
         vtk: None,
         vtk_every: 0.01,
+        warn_output: false,
         scene: None,
         quiet: false,
         hash: false,
@@ -83,6 +87,7 @@ fn parse() -> std::result::Result<Args, String> {
             "--ends" => a.ends = Some(value()?),
             "--scene" => a.scene = Some(value()?),
             "--quiet" => a.quiet = true,
+            "--warn-output" => a.warn_output = true,
             "--hash" => a.hash = true,
             "--seconds" => a.seconds = Some(cli::number("--seconds", &value()?)?),
             "--seed" => a.seed = Some(cli::whole("--seed", &value()?)?),
@@ -137,6 +142,9 @@ fn scene(args: &Args) -> std::result::Result<Scene, Box<dyn std::error::Error>> 
         v.dir = dir.display().to_string();
         v.every_s = args.vtk_every;
         scene.output.vtk = Some(v);
+    }
+    if args.warn_output {
+        scene.output.on_failure = OnFailureKind::Warn;
     }
     scene.validate()?;
     Ok(scene)

@@ -42,7 +42,7 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
             }
             "--help" | "-h" => {
                 println!(
-                    "dump_measures [--dump FILE] [--density KG_M3] [--tracer type|z]\n  \
+                    "usage: dump_measures [--dump FILE] [--density KG_M3] [--tracer type|z]\n  \
                      --dump FILE       a LAMMPS/LIGGGHTS dump custom snapshot (default tests/data/liggghts_slab.dump)\n  \
                      --density KG_M3   particle density, kg/m³ (default 2500)\n  \
                      --tracer type|z   the Lacey tracer: atom type 1, or the half below the median z (default z)"

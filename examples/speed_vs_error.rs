@@ -510,9 +510,10 @@ fn run_all() -> Res<()> {
             "--drum-only" => drum_only = true,
             "-h" | "--help" => cli::help(
                 "Integrator and time-step study: cost against error (docs/speed-vs-error.md).",
-                "speed_vs_error [--out DIR] [--full] [--drum-only]",
+                "speed_vs_error [--out DIR] [--quick | --full] [--drum-only]",
                 &[
                     ("--out DIR", "where the CSV files and figures go (default out/speed_vs_error)"),
+                    ("--quick", "the check of about 40 s (the default; the opposite of --full)"),
                     (
                         "--full",
                         "the study: 7 repeats and 0.25 s of stepping per timing, the drum at 4 time steps (about 15 CPU-minutes; default: a check of about 40 s, 3 repeats and 0.02 s)",

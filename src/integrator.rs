@@ -487,7 +487,11 @@ impl Integrator for VelocityVerlet {
         self.have_forces = match r.u64()? {
             0 => false,
             1 => true,
-            v => return Err(crate::Error::checkpoint(format!("velocity Verlet: forces flag {v}, expected 0 or 1"))),
+            v => {
+                return Err(crate::error::Error::checkpoint(format!(
+                    "velocity Verlet: forces flag {v}, expected 0 or 1"
+                )));
+            }
         };
         Ok(())
     }

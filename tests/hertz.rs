@@ -308,7 +308,7 @@ fn bad_materials_name_the_material_parameter_and_range() {
         (Material::new("rubber", 1e7, -1.0, 0.8, 0.5), "Poisson", "(-1, 0.5)"),
         (Material::new("rubber", 1e7, 0.3, 0.0, 0.5), "restitution", "(0, 1]"),
         (Material::new("rubber", 1e7, 0.3, 1.2, 0.5), "restitution", "(0, 1]"),
-        (Material::new("rubber", -1.0, 0.3, 0.8, 0.5), "Young", "(0, inf)"),
+        (Material::new("rubber", -1.0, 0.3, 0.8, 0.5), "Young", "(0, inf]"),
         (Material::new("rubber", 1e7, 0.3, 0.8, -0.1), "friction", "[0, inf)"),
     ] {
         let err = HertzMindlin::mixed(&good, &bad).unwrap_err().to_string();

@@ -330,6 +330,34 @@ fn stored_spins_forces_and_torques_are_bounded_on_restore() {
     sim.restore_bytes(&edited(&good, f.elements + 8 * 7, &f64::to_le_bytes(1.9e4))).unwrap();
 }
 
+#[test]
+fn stored_springs_longer_than_the_contact_are_refused_on_restore() {
+    let mut sim = scene();
+    sim.run_steps(5).unwrap();
+    let good = sim.checkpoint_bytes();
+    let fields = layout(&good[20..good.len() - 8]);
+    let radii = sim.particles().radii();
+    let (r_min, r_max) = radii.iter().fold((f64::MAX, 0f64), |(a, b), &r| (a.min(r), b.max(r)));
+    // A pair spring's x component (the pair list's 3rd pair) and a wall spring's, each at
+    // 1e308, just beyond the limit (summed radii, a wall's: the diameter), and within it.
+    for name in ["pair history", "wall history"] {
+        let f = field(&fields, name);
+        assert!(f.count >= 9, "{name} holds springs");
+        let at = f.elements + 8 * 6;
+        for value in [1e308, -1e308, 2.1 * r_max] {
+            let err = sim.restore_bytes(&edited(&good, at, &f64::to_le_bytes(value))).unwrap_err();
+            println!("{name} = {value:e}: {err}");
+            assert!(
+                matches!(&err, Error::CheckpointValue { field: "tangential spring length (m)", id: Some(_), .. }),
+                "{err:?}"
+            );
+            assert!(err.to_string().contains("m:"), "the message states the bound: {err}");
+        }
+        sim.restore_bytes(&edited(&good, at, &f64::to_le_bytes(0.5 * r_min))).unwrap();
+        sim.run_steps(2).unwrap();
+    }
+}
+
 /// Values to write into an element of each kind.
 fn specials(kind: Kind, n: u64) -> Vec<Vec<u8>> {
     match kind {

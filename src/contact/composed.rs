@@ -111,6 +111,10 @@ impl<N: NormalModel, S: SpringStiffness, R: RollingModel, A: AdhesionModel> Cont
         Some(self.tangential.update)
     }
 
+    fn spring_length(&self, history: &Self::History) -> Option<f64> {
+        Some(history.0.norm())
+    }
+
     fn collision_time(&self, c: &CollisionScale) -> f64 {
         self.rolling.collision_time(self, c, self.normal.collision_time(c))
     }

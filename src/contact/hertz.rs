@@ -390,6 +390,10 @@ impl ContactLaw for HertzMindlin {
         Some(self.tangential)
     }
 
+    fn spring_length(&self, spring: &Vec3) -> Option<f64> {
+        Some(spring.norm())
+    }
+
     /// The undamped Hertz contact time at the scale's impact speed (damping lengthens it).
     fn collision_time(&self, c: &CollisionScale) -> f64 {
         self.hertz_contact_time(c.effective_mass, c.effective_radius, c.impact_speed)

@@ -248,6 +248,10 @@ impl ContactLaw for LinearSpringDashpot {
         Some(self.tangential)
     }
 
+    fn spring_length(&self, spring: &Vec3) -> Option<f64> {
+        Some(spring.norm())
+    }
+
     fn collision_time(&self, c: &CollisionScale) -> f64 {
         self.normal().collision_time(c)
     }

@@ -307,6 +307,16 @@ pub trait ContactLaw: Clone + Send + Sync + std::fmt::Debug + 'static {
         None
     }
 
+    /// The length of the tangential spring stored in `history`, m, or `None` (the default)
+    /// for a history without one. A restore refuses a contact whose spring is longer than
+    /// the pair's summed radii (a wall contact: the particle's diameter): Coulomb's cap
+    /// keeps a spring at μ F_n / k_t ≤ μ (k_n / k_t) δ_n, a few overlaps, and the overlap
+    /// guard keeps δ_n a fraction of the smaller radius, so no run stores a longer one.
+    fn spring_length(&self, history: &Self::History) -> Option<f64> {
+        let _ = history;
+        None
+    }
+
     /// Duration of a binary collision at the scale `c` (effective mass and radius, impact
     /// speed), s: the time-step check compares dt with the shortest of these over every kind
     /// of particle (mass and radius), against its twin and against a wall. A law with a

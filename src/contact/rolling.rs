@@ -276,6 +276,10 @@ impl<L: ContactLaw> ContactLaw for ConstantRollingTorque<L> {
         self.law.tangential_update()
     }
 
+    fn spring_length(&self, history: &Self::History) -> Option<f64> {
+        self.law.spring_length(history)
+    }
+
     fn collision_time(&self, c: &CollisionScale) -> f64 {
         self.law.collision_time(c)
     }
@@ -441,6 +445,10 @@ impl<L: ContactLaw> ContactLaw for ElasticPlasticRolling<L> {
 
     fn tangential_update(&self) -> Option<super::TangentialUpdate> {
         self.law.tangential_update()
+    }
+
+    fn spring_length(&self, history: &Self::History) -> Option<f64> {
+        self.law.spring_length(&history.0)
     }
 
     /// The law's collision time t_col, or the rolling spring's half period where that is

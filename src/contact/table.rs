@@ -220,6 +220,11 @@ impl<L: ContactLaw> ContactLaw for PairTable<L> {
         })
     }
 
+    /// Every entry shares one history type; the first entry's reading of it.
+    fn spring_length(&self, history: &Self::History) -> Option<f64> {
+        self.laws.first().and_then(|l| l.spring_length(history))
+    }
+
     /// The shortest collision time of any entry at the scale `c` (the check is then as strict
     /// as the stiffest pair).
     fn collision_time(&self, c: &CollisionScale) -> f64 {

@@ -150,6 +150,39 @@ impl<H: HistoryData + Copy + Default + Send + Sync> ContactState<H> {
         })
     }
 
+    /// Every stored tangential spring (as `length` reads it from a history, m) no longer than
+    /// the pair's summed radii, or a wall contact's particle diameter (see
+    /// [`crate::contact::ContactLaw::spring_length`]): a restore refuses a longer one, naming
+    /// the particle ids.
+    pub(crate) fn check_springs(&self, ids: &[u32], radii: &[f64], length: impl Fn(&H) -> Option<f64>) -> Result<()> {
+        let (first, second) = (self.neighbours.first(), self.neighbours.second());
+        let long = |i: usize, s: f64, limit: f64, what: &str| Error::CheckpointValue {
+            id: Some(ids[i]),
+            field: "tangential spring length (m)",
+            value: s,
+            range: format!("[0, {limit:.4e}] m: {what}"),
+        };
+        for (k, h) in self.pair_history.iter().enumerate() {
+            let (i, j) = (first[k] as usize, second[k] as usize);
+            let limit = radii[i] + radii[j];
+            match length(h) {
+                Some(s) if !(s <= limit) => {
+                    return Err(long(i, s, limit, &format!("the summed radii of the pair with particle {}", ids[j])));
+                }
+                _ => {}
+            }
+        }
+        for (k, h) in self.wall_history.iter().enumerate() {
+            let i = k / self.wall_slots.max(1);
+            let limit = 2.0 * radii[i];
+            match length(h) {
+                Some(s) if !(s <= limit) => return Err(long(i, s, limit, "the particle's diameter (a wall contact)")),
+                _ => {}
+            }
+        }
+        Ok(())
+    }
+
     /// Every history value and every reference position of the list finite (as a restore
     /// requires).
     pub(crate) fn check_finite(&self) -> Result<()> {

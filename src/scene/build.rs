@@ -45,6 +45,7 @@ pub(crate) struct VtkRequest {
     pub every: u64,
     pub surface: bool,
     pub chains: bool,
+    pub on_failure: crate::simulation::OutputFailure,
 }
 
 /// A built scene.
@@ -495,7 +496,7 @@ fn finish<L: ContactLaw, G: Geometry + Clone, I: Integrator + Clone>(
     let mut sim = s.settings(b).build()?;
     let vtk = match ctx.vtk {
         Some(req) => {
-            let mut out = VtkOutput::new(&req.dir)?;
+            let mut out = VtkOutput::new(&req.dir)?.on_failure(req.on_failure);
             if req.surface {
                 out = out.with_surface(g.clone());
             }

@@ -71,6 +71,10 @@ impl ContactLaw for SceneLaw {
         with_law!(self, l => l.tangential_update())
     }
 
+    fn spring_length(&self, history: &Vec3) -> Option<f64> {
+        with_law!(self, l => l.spring_length(history))
+    }
+
     fn collision_time(&self, c: &CollisionScale) -> f64 {
         with_law!(self, l => l.collision_time(c))
     }

@@ -91,8 +91,8 @@ pub use registry::{INTEGRATORS, NORMAL_MODELS, ROLLING_MODELS, SHELLS, TANGENTIA
 pub use run::{SceneProgress, SceneRun};
 pub use spec::{
     CapKind, CheckpointSpec, ContactSpec, DispersionSpec, DrumSpec, EndsKind, FillKind, LifterSpec, MaterialSpec,
-    MixingSpec, OutputSpec, PairSpec, ParticleSpec, RunSpec, Scene, SpeciesSpec, StageKind, StageSpec, TrackedKind,
-    UpdateKind, VtkSpec,
+    MixingSpec, OnFailureKind, OutputSpec, PairSpec, ParticleSpec, RunSpec, Scene, SpeciesSpec, StageKind, StageSpec,
+    TrackedKind, UpdateKind, VtkSpec,
 };
 
 use crate::contact::{CoulombCap, LinearSpringDashpot, TangentialUpdate};

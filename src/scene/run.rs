@@ -177,6 +177,7 @@ impl SceneRun {
                 every: every(v.every_s)?,
                 surface: v.surface,
                 chains: v.force_chains,
+                on_failure: scene.output.on_failure.policy(),
             }),
             None => None,
         };
@@ -195,7 +196,9 @@ impl SceneRun {
                 let cell = Lacey::cell_for(sim.particles(), m.cell_particles);
                 let lacey = Lacey::new(species as u16, cell)?.min_per_cell(m.min_per_cell);
                 let count = scene.species.len().max(1) as u16;
-                let log = MixingLog::new(lacey, count, m.bins, (0.0, scene.drum.length_m))?.with_csv(&dir)?;
+                let log = MixingLog::new(lacey, count, m.bins, (0.0, scene.drum.length_m))?
+                    .with_csv(&dir)?
+                    .on_failure(scene.output.on_failure.policy());
                 let shared = Shared::new(log);
                 sim.attach_boxed(every(m.every_s)?, Box::new(shared.observer()))?;
                 Some(shared)
@@ -400,8 +403,12 @@ impl SceneRun {
         saved
     }
 
-    /// A failed output write stops the run.
+    /// A failed output write stops the run (unless `output.on_failure = "warn"`, under which
+    /// the writer has warned and the run goes on).
     fn check_outputs(&self) -> Result<()> {
+        if self.scene.output.on_failure == super::OnFailureKind::Warn {
+            return Ok(());
+        }
         let failed = |what: &str, e: Option<&str>| match e {
             Some(e) => {
                 Err(crate::error::Error::io(&self.scene.output.dir, std::io::Error::other(format!("{what}: {e}"))))

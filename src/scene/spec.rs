@@ -366,11 +366,43 @@ pub struct OutputSpec {
     pub mixing: Option<MixingSpec>,
     /// `[output.dispersion]`: the axial dispersion series as CSV.
     pub dispersion: Option<DispersionSpec>,
+    /// What the frame and series writers (VTK, mixing) do when a file cannot be written:
+    /// `"stop"` the run with the error (the default) or `"warn"` once and go on.
+    pub on_failure: OnFailureKind,
+}
+
+/// `output.on_failure`: see [`crate::simulation::OutputFailure`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+#[non_exhaustive]
+pub enum OnFailureKind {
+    /// Stop the run: the step after the failed write returns the error.
+    #[default]
+    Stop,
+    /// Print the first failure to stderr and go on.
+    Warn,
+}
+
+impl OnFailureKind {
+    /// The library's policy for this key.
+    pub fn policy(self) -> crate::simulation::OutputFailure {
+        match self {
+            OnFailureKind::Stop => crate::simulation::OutputFailure::Stop,
+            OnFailureKind::Warn => crate::simulation::OutputFailure::Warn,
+        }
+    }
 }
 
 impl Default for OutputSpec {
     fn default() -> Self {
-        OutputSpec { dir: "out/scene".into(), vtk: None, checkpoint: None, mixing: None, dispersion: None }
+        OutputSpec {
+            dir: "out/scene".into(),
+            vtk: None,
+            checkpoint: None,
+            mixing: None,
+            dispersion: None,
+            on_failure: OnFailureKind::Stop,
+        }
     }
 }
 

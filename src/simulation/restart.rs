@@ -345,6 +345,7 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
         self.check_clock(step, time, phase, dt_written)?;
         self.check_particles(&p)?;
         contacts.check_finite()?;
+        contacts.check_springs(&p.ids, &p.radii, |h| self.model.law.spring_length(h))?;
         Ok(Loaded {
             dt: dt_written,
             step,
