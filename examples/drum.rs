@@ -30,7 +30,7 @@ use std::time::Instant;
 #[path = "common/cli.rs"]
 mod cli;
 
-use drumdem::measure::{bed_angle_degrees, mean_axial_displacement};
+use drumdem::measure::{bed_angle_degrees, free_surface_angle_degrees, mean_axial_displacement};
 use drumdem::scene::{EndsKind, OnFailureKind, Scene, SceneRun, StageKind, VtkSpec};
 use indicatif::{ProgressBar, ProgressStyle};
 
@@ -190,7 +190,11 @@ fn run(args: &Args, scene: &Scene) -> std::result::Result<(), Box<dyn std::error
             bar.println(line);
         }
     };
-    say(format!("{:>8} {:>12} {:>10} {:>14} {:>14}", "t [s]", "KE [J]", "angle[deg]", "<dz> [m]", "p-steps/s"));
+    // Two bed angles: the free surface's slope (what drum papers report) and the centroid's.
+    say(format!(
+        "{:>8} {:>12} {:>12} {:>14} {:>14} {:>14}",
+        "t [s]", "KE [J]", "surface[deg]", "centroid[deg]", "<dz> [m]", "p-steps/s"
+    ));
     let chunk = cli::steps("--every", args.every, dt)?.max(1);
     let (start, start_steps) = (Instant::now(), run.simulation().steps());
     let (mut t_row, mut steps_row) = (Instant::now(), start_steps);
@@ -229,9 +233,10 @@ fn run(args: &Args, scene: &Scene) -> std::result::Result<(), Box<dyn std::error
             (t_row, steps_row) = (Instant::now(), steps);
             let sp = run.simulation().particles();
             say(format!(
-                "{:>8.3} {:>12.4e} {:>10.1} {:>14.3e} {:>14.3e}",
+                "{:>8.3} {:>12.4e} {:>12} {:>14.1} {:>14.3e} {:>14.3e}",
                 p.time,
                 sp.kinetic_energy(),
+                free_surface_angle_degrees(sp).map_or("n/a".into(), |a| format!("{a:.1}")),
                 bed_angle_degrees(sp),
                 mean_axial_displacement(sp, &z0),
                 rate

@@ -23,7 +23,7 @@ use std::time::Instant;
 mod cli;
 
 use drumdem::geometry::{LifterDrum, Lifters};
-use drumdem::measure::bed_angle_degrees;
+use drumdem::measure::{bed_angle_degrees, free_surface_angle_degrees};
 use drumdem::prelude::*;
 use drumdem::{Ends, Geometry};
 
@@ -166,7 +166,12 @@ fn run<E: Ends>(a: &Args, drum: Drum<E>) -> Result<(), Box<dyn std::error::Error
         vtk = Some(sim.attach(every, out)?);
         println!("writing ParaView frames every {every} steps to {dir}: particles.pvd, surface.pvd, contacts.pvd");
     }
-    println!("{:>8} {:>12} {:>11} {:>14} {:>12}", "t [s]", "KE [J]", "angle [deg]", "above axis [%]", "p-steps/s");
+    // The free surface's slope (robust to the lifters and the particles they throw) and the
+    // centroid angle, which reads several degrees high with lifters.
+    println!(
+        "{:>8} {:>12} {:>13} {:>14} {:>14} {:>12}",
+        "t [s]", "KE [J]", "surface [deg]", "centroid [deg]", "above axis [%]", "p-steps/s"
+    );
     let chunk = cli::steps("--every", a.every, sim.dt())?.max(1);
     let total = cli::steps("--seconds", a.seconds, sim.dt())?;
     let (mut done, start) = (0u64, Instant::now());
@@ -182,9 +187,10 @@ fn run<E: Ends>(a: &Args, drum: Drum<E>) -> Result<(), Box<dyn std::error::Error
         }
         let p = sim.particles();
         println!(
-            "{:>8.3} {:>12.4e} {:>11.2} {:>14.2} {:>12.3e}",
+            "{:>8.3} {:>12.4e} {:>13} {:>14.2} {:>14.2} {:>12.3e}",
             sim.time(),
             p.kinetic_energy(),
+            free_surface_angle_degrees(p).map_or("n/a".into(), |a| format!("{a:.2}")),
             bed_angle_degrees(p),
             100.0 * lifted(p),
             rate

@@ -243,9 +243,11 @@ where
         }
         sim.save_checkpoint(&ckpt)?;
         let line = format!(
-            "{label}: t = {:.2} / {total:.2} s, bed angle {:.1} deg, {:.0} s wall and {} CPU so far, checkpoint saved",
+            "{label}: t = {:.2} / {total:.2} s, bed angle {:.1} deg (centroid; free surface {}), {:.0} s wall and {} CPU so far, checkpoint saved",
             sim.time(),
             drumdem::measure::bed_angle_degrees(sim.particles()),
+            drumdem::measure::free_surface_angle_degrees(sim.particles())
+                .map_or("n/a".into(), |a| format!("{a:.1} deg")),
             t0.elapsed().as_secs_f64(),
             cpu_seconds().map_or("n/a s".into(), |c| format!("{c:.0} s")),
         );

@@ -8,6 +8,9 @@
 #                                    every run of GROUP (default: every group) not running
 #   scripts/study.sh build           only build the study's binary
 #   scripts/study.sh status          simulated time of each run, from its checkpoint and log
+#   scripts/study.sh report          the study's table (scripts/study_report.py): per setting,
+#                                    the seeds' mean and standard error of D_ax, surface speed
+#                                    and bed angles, and the cost; also runs/study/report.md
 #   scripts/study.sh list            the runs and their arguments
 #   scripts/study.sh pause|cont      SIGSTOP / SIGCONT the runs (while measuring throughput)
 #   scripts/study.sh stop            end the runs (their last checkpoint stays; start resumes)
@@ -147,6 +150,10 @@ status)
         if [[ -f $(logfile "$r") ]]; then cost "$(logfile "$r")"; fi
     done
     ;;
+report)
+    # The tables from the committed series and logs (results.txt of each finished run).
+    python3 scripts/study_report.py
+    ;;
 pause | cont | stop)
     sig=STOP
     [[ $cmd == cont ]] && sig=CONT
@@ -163,7 +170,7 @@ pause | cont | stop)
     done
     ;;
 *)
-    echo "usage: $0 build|list|start [GROUP]|status [GROUP]|pause|cont|stop [GROUP]" >&2
+    echo "usage: $0 build|list|start [GROUP]|status [GROUP]|report|pause|cont|stop [GROUP]" >&2
     exit 2
     ;;
 esac

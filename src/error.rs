@@ -351,9 +351,9 @@ pub enum Error {
     /// ([`crate::simulation::Simulation::restore_state_from`] continues a checkpoint under
     /// changed ones).
     #[error(
-        "checkpoint refused: written for another scene: {field} is {checkpoint} in the checkpoint, {current} in \
-         this simulation{}",
-        if *carries_over { " (restore_state_from continues a checkpoint's state under changed settings)" } else { "" }
+        "checkpoint refused: written for another scene:\n  {}{}",
+        differences.join("\n  "),
+        if *carries_over { "\n(restore_state_from continues a checkpoint's state under these changed settings)" } else { "" }
     )]
     CheckpointMismatch {
         /// The setting that differs (`geometry`, `law`, `wall law`, `integrator`, `dt`,
@@ -365,8 +365,11 @@ pub enum Error {
         /// Its value in this simulation.
         current: String,
         /// Whether [`crate::simulation::Simulation::restore_state_from`] could take the
-        /// checkpoint's state despite this difference.
+        /// checkpoint's state despite these differences.
         carries_over: bool,
+        /// Each differing setting on a line of its own, with both values
+        /// (`geometry omega: 1.0472 in the checkpoint, 0 here`).
+        differences: Vec<String>,
     },
     /// An overlap exceeded the allowed fraction of the smaller radius.
     #[error(
@@ -398,9 +401,21 @@ fn file_prefix(path: Option<&Path>) -> String {
 
 /// A value as the messages print it: plain decimals in the usual range, exponent form for a
 /// huge or tiny one (`{}` writes 1e300 as 301 digits).
+/// A number for a message: as given when it is short (a value the user typed, `1.0000001`,
+/// keeps every digit), rounded to 6 significant digits when it carries more than 12 (a
+/// computed value, `104719.75511965976` reads `104720`); exponent form beyond [1e-6, 1e9).
+pub(crate) fn readable(v: f64) -> String {
+    if !v.is_finite() {
+        return format!("{v}");
+    }
+    let digits = format!("{:e}", v).split('e').next().map_or(0, |m| m.chars().filter(char::is_ascii_digit).count());
+    let shown: f64 = if digits > 12 { format!("{v:.5e}").parse().unwrap_or(v) } else { v };
+    let a = shown.abs();
+    if shown != 0.0 && !(1e-6..1e9).contains(&a) { format!("{shown:e}") } else { format!("{shown}") }
+}
+
 fn num(v: f64) -> String {
-    let a = v.abs();
-    if v != 0.0 && a.is_finite() && !(1e-6..1e9).contains(&a) { format!("{v:e}") } else { format!("{v}") }
+    readable(v)
 }
 
 /// Bytes as GB (10⁹ bytes), 4 significant digits after the point.

@@ -12,6 +12,18 @@ pub fn vec3(x: f64, y: f64, z: f64) -> Vec3 {
     Vec3::new(x, y, z)
 }
 
+/// A time (s) as people write it: rounded to 12 significant digits, the resolution of any
+/// step count below 10¹¹ (so `0.1 + 0.2` reads `0.3`, and `30 000 × 1e-5 s` reads `0.3`),
+/// then in the shortest form that gives that number back (`0.3`, `12.50001`, `1e-9`).
+pub fn time_text(t: f64) -> String {
+    if !t.is_finite() {
+        return format!("{t}");
+    }
+    let rounded: f64 = format!("{t:.11e}").parse().unwrap_or(t);
+    let a = rounded.abs();
+    if rounded != 0.0 && !(1e-6..1e15).contains(&a) { format!("{rounded:e}") } else { format!("{rounded}") }
+}
+
 /// True when every component of `v` is finite (no NaN, no infinity).
 #[inline(always)]
 pub fn is_finite(v: &Vec3) -> bool {

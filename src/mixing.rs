@@ -31,6 +31,7 @@ use std::collections::BTreeMap;
 use std::path::PathBuf;
 
 use crate::error::{Error, Result};
+use crate::math::time_text;
 use crate::particles::Particles;
 use crate::simulation::{Frame, Observer};
 
@@ -102,10 +103,10 @@ impl Lacey {
 
     /// Evaluates the index for the particles `p`.
     ///
-    /// Refused ([`Error::OutOfLimit`], naming the cell size): fewer than 2 counted cells, or
-    /// counted cells that hold less than half of the particles; or no particle of the
-    /// species, or only particles of the species, in the counted cells (the index is
-    /// undefined).
+    /// Refused ([`Error::OutOfLimit`]): naming the cell size, for fewer than 2 counted cells
+    /// or counted cells that hold less than half of the particles; naming the tracked
+    /// species' fraction, range (0, 1), for no particle of the species, or only particles of
+    /// it, in the counted cells (the index is undefined).
     pub fn index(&self, p: &Particles) -> Result<LaceyIndex> {
         let mut cells: BTreeMap<[i64; 3], (usize, usize)> = BTreeMap::new();
         for (x, &s) in p.positions().iter().zip(p.species()) {
@@ -132,11 +133,15 @@ impl Lacey {
         let of_species: usize = counted.iter().map(|c| c.1).sum();
         let frac = of_species as f64 / total as f64;
         if of_species == 0 || of_species == total {
-            return Err(too_few(format!(
-                "any size: the counted cells hold {of_species} of {total} particles of species {}, so the index is \
-                 undefined",
-                self.species
-            )));
+            return Err(Error::OutOfLimit {
+                name: "Lacey: fraction of the counted particles of the tracked species",
+                value: frac,
+                range: format!(
+                    "(0, 1): the counted cells hold {of_species} of {total} particles of species {}, so the index \
+                     is undefined (no cell size changes that)",
+                    self.species
+                ),
+            });
         }
         let var: f64 = counted
             .iter()
@@ -364,8 +369,8 @@ impl MixingLog {
         s.push('\n');
         for r in &self.rows {
             match &r.lacey {
-                Some(l) => s.push_str(&format!("{},{},{},{}", r.time, l.index, l.cells, l.mean_per_cell)),
-                None => s.push_str(&format!("{},,,", r.time)),
+                Some(l) => s.push_str(&format!("{},{},{},{}", time_text(r.time), l.index, l.cells, l.mean_per_cell)),
+                None => s.push_str(&format!("{},,,", time_text(r.time))),
             }
             for v in &r.radial {
                 s.push_str(&format!(",{v}"));
@@ -384,7 +389,7 @@ impl MixingLog {
         let width = (self.z_range.1 - self.z_range.0) / self.bins as f64;
         for (t, rows) in &self.profiles {
             for (b, row) in rows.iter().enumerate() {
-                s.push_str(&format!("{t},{b},{}", self.z_range.0 + (b as f64 + 0.5) * width));
+                s.push_str(&format!("{},{b},{}", time_text(*t), self.z_range.0 + (b as f64 + 0.5) * width));
                 for v in row {
                     s.push_str(&format!(",{v}"));
                 }

@@ -12,6 +12,7 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use crate::error::{Error, Result};
+use crate::math::time_text;
 
 use crate::contact::ContactLaw;
 use crate::geometry::{Drum, Ends, Geometry, SurfaceMesh};
@@ -266,7 +267,7 @@ pub fn write_contacts(
 pub fn write_collection(path: impl AsRef<Path>, frames: &[(f64, String)]) -> Result<()> {
     let mut s = String::from("<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\">\n<Collection>\n");
     for (t, file) in frames {
-        let _ = writeln!(s, "<DataSet timestep=\"{t:e}\" part=\"0\" file=\"{}\"/>", xml_escape(file));
+        let _ = writeln!(s, "<DataSet timestep=\"{}\" part=\"0\" file=\"{}\"/>", time_text(*t), xml_escape(file));
     }
     s.push_str("</Collection>\n</VTKFile>\n");
     crate::fs::write_atomic(path, s.as_bytes())

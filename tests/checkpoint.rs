@@ -179,3 +179,44 @@ fn an_observer_that_refuses_its_state_leaves_the_others_unchanged() {
     let after = b.observer::<Tally>(tb).map(|t| (t.calls, t.energy.to_bits())).unwrap();
     assert_eq!(after, tally, "the first observer kept the refused checkpoint's state");
 }
+
+#[test]
+fn a_restore_with_other_observers_says_what_to_do() {
+    let mut a = builder(1).build().unwrap();
+    a.attach(10, Tally::default()).unwrap();
+    a.run_steps(50).unwrap();
+    let bytes = a.checkpoint_bytes();
+    // None attached: refused, naming both counts and the two ways on.
+    let mut b = builder(1).build().unwrap();
+    let err = b.restore_bytes(&bytes).unwrap_err().to_string();
+    println!("{err}");
+    assert!(err.contains("1 observers saved, 0 attached"), "{err}");
+    assert!(err.contains("attach the same observers") && err.contains("restore_state_from"), "{err}");
+    // The way it offers: the state continues, the observers are this simulation's.
+    b.restore_state_from(&bytes).unwrap();
+    assert_eq!(b.steps(), 50);
+    assert_eq!(state(&b), state(&a));
+}
+
+#[test]
+fn a_refusal_names_each_setting_that_differs_with_both_values() {
+    let mut a = builder(1).build().unwrap();
+    a.run_steps(20).unwrap();
+    let bytes = a.checkpoint_bytes();
+    // Another drum speed and another gravity: two settings, two lines.
+    let mut b = builder(1)
+        .geometry(Drum::periodic(0.02, 0.03, rpm(20.0)))
+        .gravity(drumdem::math::vec3(0.0, -9.0, 0.0))
+        .build()
+        .unwrap();
+    let err = b.restore_bytes(&bytes).unwrap_err();
+    let text = err.to_string();
+    println!("{text}");
+    let lines: Vec<&str> = text.lines().skip(1).filter(|l| l.starts_with("  ")).collect();
+    assert_eq!(lines.len(), 2, "one line per setting: {text}");
+    assert!(lines[0].contains("geometry omega: 1.0472 in the checkpoint, 2.0944 here"), "{text}");
+    assert!(lines[1].contains("gravity 1: -9.81 in the checkpoint, -9 here"), "{text}");
+    assert!(text.len() < 400, "{} characters: {text}", text.len());
+    assert!(text.contains("restore_state_from"), "both carry over: {text}");
+    assert!(matches!(err, Error::CheckpointMismatch { field: "geometry", carries_over: true, .. }));
+}

@@ -188,3 +188,30 @@ fn a_lifter_drum_gives_the_same_bits_on_any_thread_count_and_across_a_restart() 
     assert_eq!(again.state_hash(), one.state_hash());
     std::fs::remove_file(&ckpt).unwrap();
 }
+
+#[test]
+fn a_checkpoint_restored_into_other_lifters_is_refused_naming_the_particle_and_the_lifter() {
+    let build = |count: u16, height: f64| {
+        let geometry = LifterDrum::new(Drum::periodic(0.03, 0.012, rpm(30.0)), Lifters::new(count, height, 0.003));
+        SimulationBuilder::new().geometry(geometry).fill(Fill::lattice(260)).seed(3).threads(1).build().unwrap()
+    };
+    let mut four = build(4, 0.006);
+    four.run_for(0.3).unwrap();
+    let ckpt = four.checkpoint_bytes();
+    // The same walls: restored, plainly and as a continuation.
+    build(4, 0.006).restore_bytes(&ckpt).unwrap();
+    build(4, 0.006).restore_state_from(ckpt.as_slice()).unwrap();
+    // Six lifters, or taller ones, cut through the bed the four-lifter run left.
+    for (count, height) in [(6, 0.006), (4, 0.015)] {
+        let mut other = build(count, height);
+        let before = other.state_hash();
+        let err = other.restore_state_from(ckpt.as_slice()).unwrap_err();
+        println!("{count} lifters of {height} m: {err}");
+        assert!(
+            matches!(&err, drumdem::Error::CheckpointValue { id: Some(_), field: "overlap with a wall (m)", .. }),
+            "{err:?}"
+        );
+        assert!(err.to_string().contains("lifter"), "names the lifter: {err}");
+        assert_eq!(other.state_hash(), before, "nothing changed");
+    }
+}

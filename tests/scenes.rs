@@ -185,7 +185,7 @@ fn bad_values_name_the_key_the_value_the_unit_and_the_range() {
         ("[contact]\nrolling = \"epsd\"\nrolling_friction = 1.5\n", "contact.rolling_friction", ["1.5", "[0, 1"]),
         ("[drum]\nshell = \"lifters\"\n[drum.lifters]\nheight_m = 0.2\n", "drum.lifters.height_m", ["0.2", "m"]),
         ("[[stages]]\nseconds = -1.0\n", "stages[0].seconds", ["-1", "seconds"]),
-        ("[[stages]]\nspeed_rpm = 1e9\n", "stages[0].speed_rpm", ["1000000000", "rpm"]),
+        ("[[stages]]\nspeed_rpm = 1e9\n", "stages[0].speed_rpm", ["got 1e9", "rpm"]),
         ("[output.vtk]\nevery_s = 0.0\n", "output.vtk.every_s", ["0", "> 0"]),
         ("[particles]\nfill = \"poured\"\nspacing_m = 0.004\n", "particles.spacing_m", ["poured", "lattice"]),
         ("[contact]\nnormal = \"hertz\"\n", "particles.material", ["materials", "hertz"]),

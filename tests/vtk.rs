@@ -99,7 +99,10 @@ fn particle_frames_round_trip_every_field() {
     // The collection lists every frame with its time.
     let pvd = std::fs::read_to_string(dir.join("particles.pvd")).unwrap();
     for (t, f) in out.frames() {
-        assert!(pvd.contains(&format!("timestep=\"{t:e}\" part=\"0\" file=\"{f}\"")), "{pvd}");
+        assert!(
+            pvd.contains(&format!("timestep=\"{}\" part=\"0\" file=\"{f}\"", drumdem::math::time_text(*t))),
+            "{pvd}"
+        );
     }
 
     // The drum surface: shell quads plus two end plates for a capped drum.

@@ -122,7 +122,7 @@ impl Material {
             range: range.to_string(),
         };
         // +inf is a rigid wall ([`Self::rigid`]); two rigid bodies have no compliance at all.
-        if !(self.youngs_modulus > 0.0) {
+        if self.youngs_modulus.is_nan() || self.youngs_modulus <= 0.0 {
             return Err(bad("Young's modulus E (Pa)", self.youngs_modulus, "(0, inf] Pa (inf: a rigid wall)"));
         }
         if !(self.poisson_ratio > -1.0 && self.poisson_ratio < 0.5) {

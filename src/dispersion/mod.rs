@@ -2,7 +2,7 @@
 //! drift-corrected variance and the dispersion coefficient D_ax (Third et al. 2010,
 //! Eqs. 3–4).
 //!
-//! [`AxialSampler`] is an [`Observer`] that records the unwrapped axial coordinate of a
+//! [`AxialSampler`] is an [`Observer`](crate::simulation::Observer) that records the unwrapped axial coordinate of a
 //! tracked set of particles (all of them, or a pulse that starts in an axial band) and
 //! accumulates, for each of several time origins, the mean ⟨Δz⟩ and mean square ⟨Δz²⟩ of
 //! the displacement since that origin. From these:
@@ -92,7 +92,7 @@ pub fn write_csv(path: impl AsRef<std::path::Path>, series: &[Sample]) -> crate:
     crate::fs::write_atomic_with(path, |f| {
         writeln!(f, "t_s,mean_dz_m,msd_m2,corrected_var_m2")?;
         for s in series {
-            writeln!(f, "{:e},{:e},{:e},{:e}", s.t, s.mean, s.msd, s.corrected)?;
+            writeln!(f, "{},{:e},{:e},{:e}", crate::math::time_text(s.t), s.mean, s.msd, s.corrected)?;
         }
         Ok(())
     })

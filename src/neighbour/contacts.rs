@@ -166,7 +166,7 @@ impl<H: HistoryData + Copy + Default + Send + Sync> ContactState<H> {
             let (i, j) = (first[k] as usize, second[k] as usize);
             let limit = radii[i] + radii[j];
             match length(h) {
-                Some(s) if !(s <= limit) => {
+                Some(s) if s.is_nan() || s > limit => {
                     return Err(long(i, s, limit, &format!("the summed radii of the pair with particle {}", ids[j])));
                 }
                 _ => {}
@@ -176,7 +176,9 @@ impl<H: HistoryData + Copy + Default + Send + Sync> ContactState<H> {
             let i = k / self.wall_slots.max(1);
             let limit = 2.0 * radii[i];
             match length(h) {
-                Some(s) if !(s <= limit) => return Err(long(i, s, limit, "the particle's diameter (a wall contact)")),
+                Some(s) if s.is_nan() || s > limit => {
+                    return Err(long(i, s, limit, "the particle's diameter (a wall contact)"));
+                }
                 _ => {}
             }
         }

@@ -96,6 +96,7 @@ pub use spec::{
 };
 
 use crate::contact::{CoulombCap, LinearSpringDashpot, TangentialUpdate};
+use crate::error::readable;
 use crate::error::{Error, Result};
 use crate::geometry::{Capped, Drum, Periodic};
 use crate::simulation::SimulationBuilder;
@@ -120,7 +121,8 @@ fn at_most(key: &str, v: f64, lo: f64, hi: f64, unit: &str, why: &str) -> Result
     if v.is_finite() && v >= lo && v <= hi {
         Ok(())
     } else {
-        Err(key_err(key, format!("must lie in [{lo}, {hi:.4e}] {unit} ({why}), got {v}")))
+        let (lo, hi, v) = (readable(lo), readable(hi), readable(v));
+        Err(key_err(key, format!("must lie in [{lo}, {hi}] {unit} ({why}), got {v}")))
     }
 }
 

@@ -54,12 +54,12 @@ fn malformed_values_name_the_full_key_path() {
 #[test]
 fn absurd_values_are_refused_with_the_range() {
     for (text, key, range) in [
-        ("[particles]\ninitial_speed_m_s = 1e15\n", "particles.initial_speed_m_s", "[0, 2.8500e1] m/s"),
-        ("[particles]\ninitial_speed_m_s = 30\n", "particles.initial_speed_m_s", "[0, 2.8500e1] m/s"),
+        ("[particles]\ninitial_speed_m_s = 1e15\n", "particles.initial_speed_m_s", "[0, 28.5] m/s"),
+        ("[particles]\ninitial_speed_m_s = 30\n", "particles.initial_speed_m_s", "[0, 28.5] m/s"),
         ("[drum]\nspeed_rpm = 1e9\n", "drum.speed_rpm", "rpm"),
         ("[drum]\nspeed_rpm = -1e9\n", "drum.speed_rpm", "rpm"),
-        ("[particles]\ndensity_kg_m3 = 1e300\n", "particles.density_kg_m3", "[0, 1.0000e6] kg/m³"),
-        ("[run]\ngravity_m_s2 = 1e20\n", "run.gravity_m_s2", "[-10000, 1.0000e4] m/s²"),
+        ("[particles]\ndensity_kg_m3 = 1e300\n", "particles.density_kg_m3", "[0, 1000000] kg/m³"),
+        ("[run]\ngravity_m_s2 = 1e20\n", "run.gravity_m_s2", "[-10000, 10000] m/s²"),
     ] {
         match Scene::from_toml(text).unwrap_err() {
             Error::SceneFile { key: k, reason, .. } => {

@@ -328,7 +328,12 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
         integrator.load(&mut crate::checkpoint::StateReader(&mut r), n)?;
         let n_obs = r.u64()?;
         if !continuing && n_obs != self.observers.len() as u64 {
-            return Err(Error::checkpoint(format!("{n_obs} observers saved, {} attached", self.observers.len())));
+            return Err(Error::checkpoint(format!(
+                "{n_obs} observers saved, {} attached: restore_checkpoint / restore_bytes give each observer its \
+                 saved state, so attach the same observers, in the same order, before restoring; or continue without \
+                 their states with restore_state_from (it keeps this simulation's observers as they are)",
+                self.observers.len()
+            )));
         }
         let mut observers = Vec::new();
         for _ in 0..n_obs {
@@ -344,6 +349,7 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
         r.done()?;
         self.check_clock(step, time, phase, dt_written)?;
         self.check_particles(&p)?;
+        self.check_wall_overlaps(&p, time, phase)?;
         contacts.check_finite()?;
         contacts.check_springs(&p.ids, &p.radii, |h| self.model.law.spring_length(h))?;
         Ok(Loaded {
@@ -380,6 +386,42 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
     }
 
     /// Every particle's values, as strictly as the builder checks them.
+    /// Every particle against this simulation's walls where the checkpoint's clock places
+    /// them (lifters turned by the shell angle): an overlap beyond the overlap guard
+    /// (`max_overlap_fraction` × the radius, what the first step would stop at) is refused
+    /// naming the particle and the wall. A checkpoint of other walls (more lifters, taller
+    /// ones, a narrower drum) is refused here, not blamed on the time step a step later.
+    fn check_wall_overlaps(&self, p: &crate::particles::Particles, time: f64, phase: f64) -> Result<()> {
+        let clock = crate::geometry::WallClock::new(time, phase);
+        let fraction = self.model.max_overlap_fraction;
+        for i in 0..p.len() {
+            let r = p.radii[i];
+            let mut worst: Option<crate::geometry::WallContact> = None;
+            self.model.geometry.wall_contacts(&p.positions[i], r, &clock, |c| {
+                if c.overlap > fraction * r && worst.as_ref().is_none_or(|w| c.overlap > w.overlap) {
+                    worst = Some(c);
+                }
+            });
+            if let Some(c) = worst {
+                let range = format!(
+                    "[0, {}] m (the overlap guard: {} × its radius {} m) against {}: the checkpoint's particles do not \
+                     fit this simulation's walls (another lifter count or height, a narrower drum?)",
+                    crate::error::readable(fraction * r),
+                    crate::error::readable(fraction),
+                    crate::error::readable(r),
+                    self.model.wall_name(c.wall)
+                );
+                return Err(Error::CheckpointValue {
+                    id: Some(p.ids[i]),
+                    field: "overlap with a wall (m)",
+                    value: c.overlap,
+                    range,
+                });
+            }
+        }
+        Ok(())
+    }
+
     fn check_particles(&self, p: &crate::particles::Particles) -> Result<()> {
         let n = p.len();
         let geometry = &self.model.geometry;

@@ -238,12 +238,12 @@ fn a_settled_bed_continues_at_another_speed_and_friction() {
     let err = more.restore_state_from(&saved).unwrap_err();
     println!("{err}");
     match &err {
-        Error::CheckpointMismatch { field: "particle count", checkpoint, current, carries_over: false } => {
+        Error::CheckpointMismatch { field: "particle count", checkpoint, current, carries_over: false, .. } => {
             assert_eq!((checkpoint.as_str(), current.as_str()), ("150", "151"));
         }
         e => panic!("{e:?}"),
     }
-    assert!(err.to_string().contains("particle count is 150 in the checkpoint, 151 in this simulation"), "{err}");
+    assert!(err.to_string().contains("particle count: 150 in the checkpoint, 151 here"), "{err}");
     assert_eq!(more.state_hash(), before);
     let mut capped = at_rest().geometry(Drum::capped(0.02, 0.02, 0.0)).build().unwrap();
     let err = capped.restore_state_from(&saved).unwrap_err();

@@ -147,7 +147,7 @@ fn bad_settings_are_refused_with_named_errors() {
         (
             "a billion periods out",
             drum().add_particle(ParticleInit::at_rest(vec3(0.0, 0.0, 1e9), 1.5e-3)).build().map(|_| ()),
-            "particle 0: axial position / period = 3.33333333333",
+            "particle 0: axial position / period = 3.33333e10",
         ),
         ("too many threads", drum().threads(30_000).build().map(|_| ()), "threads = 30000 is outside"),
     ];
