@@ -28,6 +28,7 @@ mod observer;
 mod overlaps;
 mod progress;
 mod restart;
+mod restore_checks;
 
 use std::any::Any;
 use std::time::Instant;
