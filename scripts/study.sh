@@ -33,7 +33,11 @@ ORIGINS=3 # s between the 10 time origins of the dispersion statistics
 #            paper's scale, 10 s warm-up + 100 s of measurement: issue 35 item 3.
 #   pilot    the same scheme in the short periodic cell (L = 0.03 m, 2 214 particles), four
 #            seeds, 10 s + 30 s: the seeds' scatter of D_ax per measured second, from which
-#            the study's lengths and seed counts are chosen.
+#            the study's lengths and seed counts are chosen. It is also the dt = 1e-5 s row
+#            of the short cell.
+#   dt       the short cell's dt rows with the same seeds and lengths as the pilot: AB3 at
+#            2e-5 s (fewer than 30 steps per collision: --allow-large-dt) and the reference
+#            at 2.5e-6 s (four times the pilot's cost).
 RUNS=(
     "paper_capped_seed1|paper|--warm 10 --measure 100 --only capped --seeds 1 --tangential midpoint"
     "paper_periodic_seed1|paper|--warm 10 --measure 100 --only periodic --seeds 1 --tangential midpoint"
@@ -42,6 +46,12 @@ RUNS=(
     "pilot_L030_seed2|pilot|--warm 10 --measure 30 --only periodic --seeds 2 --tangential midpoint --length 0.03"
     "pilot_L030_seed3|pilot|--warm 10 --measure 30 --only periodic --seeds 3 --tangential midpoint --length 0.03"
     "pilot_L030_seed4|pilot|--warm 10 --measure 30 --only periodic --seeds 4 --tangential midpoint --length 0.03"
+    "dt_L030_dt2e-5_seed1|dt|--warm 10 --measure 30 --only periodic --seeds 1 --tangential midpoint --length 0.03 --dt 2e-5 --allow-large-dt"
+    "dt_L030_dt2e-5_seed2|dt|--warm 10 --measure 30 --only periodic --seeds 2 --tangential midpoint --length 0.03 --dt 2e-5 --allow-large-dt"
+    "dt_L030_dt2e-5_seed3|dt|--warm 10 --measure 30 --only periodic --seeds 3 --tangential midpoint --length 0.03 --dt 2e-5 --allow-large-dt"
+    "dt_L030_dt2e-5_seed4|dt|--warm 10 --measure 30 --only periodic --seeds 4 --tangential midpoint --length 0.03 --dt 2e-5 --allow-large-dt"
+    "dt_L030_dt2.5e-6_seed1|dt|--warm 10 --measure 30 --only periodic --seeds 1 --tangential midpoint --length 0.03 --dt 2.5e-6"
+    "dt_L030_dt2.5e-6_seed2|dt|--warm 10 --measure 30 --only periodic --seeds 2 --tangential midpoint --length 0.03 --dt 2.5e-6"
 )
 
 field() { # entry index
