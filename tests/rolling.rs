@@ -4,7 +4,7 @@
 
 use drumdem::contact::{
     CollisionScale, ConstantRollingTorque, CoulombCap, ElasticPlasticRolling, HertzMindlin, Material, PairForces,
-    evaluate_pair,
+    PairTable, evaluate_pair,
 };
 use drumdem::geometry::{Aabb, Wall, WallClock, WallContact, WallId};
 use drumdem::prelude::*;
@@ -552,4 +552,30 @@ fn a_stiff_rolling_spring_sets_the_time_step() {
     let refused = peak(1e-5, true);
     assert!(allowed <= 1.0 + 1e-9, "the allowed step gains energy: peak/initial = {allowed}");
     assert!(refused > 100.0, "the refused step should feed the spin: peak/initial = {refused}");
+}
+
+#[test]
+fn rolling_friction_per_species_pair_from_a_pair_table() {
+    // The user guide's recipe: a table of rolling-wrapped laws, one mu_r per pair.
+    let base = LinearSpringDashpot::table1();
+    let table =
+        PairTable::new(2, ConstantRollingTorque::new(base, 0.05)).pair(0, 1, ConstantRollingTorque::new(base, 0.2));
+    let (r, m) = (1.5e-3, 3.5e-5);
+    // Two spheres overlapping by 1 % of a radius, the first spinning fast about x (a rolling
+    // velocity well past the near-rest limiter): the torque is mu_r R* F_n of the pair.
+    let torque = |si: u16, sj: u16| {
+        let a = Body::new(vec3(0.0, 0.0, 0.0), Vec3::zeros(), vec3(50.0, 0.0, 0.0), r, m).with_species(si);
+        let b = Body::new(vec3(0.0, 1.98 * r, 0.0), Vec3::zeros(), Vec3::zeros(), r, m).with_species(sj);
+        let f = evaluate_pair(&table, &a, &b, &mut Vec3::zeros(), 1e-5);
+        // The rolling torque: the table's torque less the plain law's (the tangential force's).
+        let plain = evaluate_pair(&base, &a, &b, &mut Vec3::zeros(), 1e-5);
+        ((f.torque_i - plain.torque_i).norm(), f.force_i.y.abs())
+    };
+    let (t00, f00) = torque(0, 0);
+    let (t01, f01) = torque(0, 1);
+    let (t10, _) = torque(1, 0);
+    let r_star = r / 2.0;
+    assert!((t00 - 0.05 * r_star * f00).abs() < 1e-3 * t00, "{t00} against {}", 0.05 * r_star * f00);
+    assert!((t01 - 0.2 * r_star * f01).abs() < 1e-3 * t01, "{t01} against {}", 0.2 * r_star * f01);
+    assert_eq!(t01.to_bits(), t10.to_bits(), "the table is symmetric");
 }
