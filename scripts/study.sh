@@ -88,7 +88,7 @@ alive() { # entry
     local pf pid cmd
     pf=$(pidfile "$1")
     [[ -f $pf ]] && pid=$(cat "$pf") && [[ $pid =~ ^[0-9]+$ ]] || return 1
-    cmd=$(tr '\0' ' ' <"/proc/$pid/cmdline" 2>/dev/null) || return 1
+    cmd=$(tr '\0' ' ' 2>/dev/null <"/proc/$pid/cmdline") || return 1
     [[ $cmd == *"$BIN"* && $cmd == *"--dir $(dir_of "$1") "* ]]
 }
 
