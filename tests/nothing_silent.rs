@@ -4,30 +4,15 @@
 //! (an image count at `i32::MAX`, a build count at 2^64 − 1), with a structured fuzz test
 //! that edits every field of a checkpoint.
 
+#[path = "common/framing.rs"]
+mod framing;
+use framing::frame;
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
 use drumdem::geometry::{Aabb, WallClock, WallContact};
 use drumdem::prelude::*;
 
 /// FNV-1a, 64 bit: the checkpoint framing hash (see the top of `src/checkpoint.rs`).
-fn fnv1a(bytes: &[u8]) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for &b in bytes {
-        h ^= b as u64;
-        h = h.wrapping_mul(0x0000_0100_0000_01b3);
-    }
-    h
-}
-
-/// Frames `payload` with the magic and version of `original`.
-fn frame(original: &[u8], payload: &[u8]) -> Vec<u8> {
-    let mut out = original[..12].to_vec();
-    out.extend_from_slice(&(payload.len() as u64).to_le_bytes());
-    out.extend_from_slice(payload);
-    out.extend_from_slice(&fnv1a(payload).to_le_bytes());
-    out
-}
-
 fn scene() -> Simulation<LinearSpringDashpot, Drum<Periodic>> {
     SimulationBuilder::new()
         .geometry(Drum::periodic(0.02, 0.02, rpm(10.0)))

@@ -144,6 +144,11 @@ fn leaves(value: &str) -> Vec<(String, String)> {
     out
 }
 
+/// `s` cut to its first `max` characters, with an ellipsis where it was longer.
+fn shorten(s: &str, max: usize) -> String {
+    if s.chars().count() > max { format!("{}…", s.chars().take(max).collect::<String>()) } else { s.to_string() }
+}
+
 /// A value for a message: a number with 6 significant digits where it carries more.
 fn shown(v: &str) -> String {
     match v.parse::<f64>() {
@@ -156,9 +161,7 @@ fn shown(v: &str) -> String {
 /// simulation's) value of `field`: each differing leaf with both values where the two have
 /// the same shape, else the two values whole (shortened).
 fn differences(field: &str, a: &str, b: &str) -> Vec<String> {
-    let shorten = |s: &str| {
-        if s.chars().count() > 160 { format!("{}…", s.chars().take(160).collect::<String>()) } else { s.to_string() }
-    };
+    let shorten = |s: &str| shorten(s, 160);
     let (la, lb) = (leaves(a), leaves(b));
     if la.len() == lb.len() && la.len() > 1 && la.iter().zip(&lb).all(|(x, y)| x.0 == y.0) {
         la.iter()
@@ -176,9 +179,7 @@ fn differences(field: &str, a: &str, b: &str) -> Vec<String> {
 /// differs; a continuation refuses only what cannot carry over. Returns the checkpoint's
 /// time step, s.
 pub(super) fn compare_scenes(written: &str, ours: &str, continuing: bool) -> Result<f64> {
-    let shorten = |s: &str| {
-        if s.chars().count() > 200 { format!("{}…", s.chars().take(200).collect::<String>()) } else { s.to_string() }
-    };
+    let shorten = |s: &str| shorten(s, 200);
     let (Some(theirs), Some(mine)) = (scene_fields(written), scene_fields(ours)) else {
         return Err(Error::CheckpointMismatch {
             field: "scene",

@@ -15,6 +15,8 @@
 //!   (scene TOML, LAMMPS / LIGGGHTS data files, checkpoints).
 
 mod builder_refuses_what_would_fail_later;
+#[path = "../common/framing.rs"]
+mod framing;
 mod no_overflow_or_abort;
 mod parsers_never_panic;
 mod public_api_bad_input;

@@ -2,6 +2,7 @@
 //! LIGGGHTS data files and checkpoints. Each input must give a typed `Err` or a valid `Ok`,
 //! never a panic. A few thousand inputs each, fixed seeds.
 
+use super::framing::frame;
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
 use drumdem::io::parse_lammps_data;
@@ -159,26 +160,6 @@ fn data_files_never_panic() {
     }
     println!("data: {ok} accepted, {err} refused");
     assert!(ok > 100 && err > 100, "the mutations reach both outcomes: {ok} / {err}");
-}
-
-/// FNV-1a, 64 bit: the checkpoint framing hash (see the top of `src/checkpoint.rs`).
-fn fnv1a(bytes: &[u8]) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for &b in bytes {
-        h ^= b as u64;
-        h = h.wrapping_mul(0x0000_0100_0000_01b3);
-    }
-    h
-}
-
-/// Frames a payload: magic and version of `original`, the payload's length, the payload,
-/// its hash.
-fn frame(original: &[u8], payload: &[u8]) -> Vec<u8> {
-    let mut out = original[..12].to_vec();
-    out.extend_from_slice(&(payload.len() as u64).to_le_bytes());
-    out.extend_from_slice(payload);
-    out.extend_from_slice(&fnv1a(payload).to_le_bytes());
-    out
 }
 
 fn scene() -> Simulation<LinearSpringDashpot, Drum<Periodic>> {

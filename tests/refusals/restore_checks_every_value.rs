@@ -2,16 +2,8 @@
 //! the field; a checkpoint's state continues under changed settings (`restore_state_from`),
 //! and a plain restore into another scene names the setting that differs.
 
+use super::framing::frame;
 use drumdem::prelude::*;
-
-fn fnv1a(bytes: &[u8]) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for &b in bytes {
-        h ^= b as u64;
-        h = h.wrapping_mul(0x0000_0100_0000_01b3);
-    }
-    h
-}
 
 fn builder() -> SimulationBuilder<LinearSpringDashpot, Drum<Periodic>> {
     SimulationBuilder::new().geometry(Drum::periodic(0.02, 0.02, rpm(10.0))).fill(Fill::lattice(40)).seed(5).threads(1)
@@ -71,11 +63,7 @@ fn layout(payload: &[u8], n: usize) -> Layout {
 fn mutated(good: &[u8], at: usize, bytes: &[u8]) -> Vec<u8> {
     let mut payload = good[20..good.len() - 8].to_vec();
     payload[at..at + bytes.len()].copy_from_slice(bytes);
-    let mut out = good[..12].to_vec();
-    out.extend_from_slice(&(payload.len() as u64).to_le_bytes());
-    out.extend_from_slice(&payload);
-    out.extend_from_slice(&fnv1a(&payload).to_le_bytes());
-    out
+    frame(good, &payload)
 }
 
 #[test]
