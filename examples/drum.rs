@@ -1,4 +1,4 @@
-//! The one runner: any scene file, its stages, outputs and checkpoint, with a progress bar.
+//! The one runner: any scene file, its stages, outputs and checkpoint, with progress lines.
 //! With no arguments, the reference drum of Third et al. (2010), Table 1: 11 220 spheres,
 //! 10 rpm, periodic ends, 0.5 s.
 //!
@@ -19,11 +19,11 @@
 //! `mpi`), a scene of the paper's kind (linear law, smooth drum, Adams–Bashforth 3, one
 //! rotation) is split into slabs along the axis (`drumdem::mpi`).
 //!
-//! A progress bar shows simulated time, the stage and the remaining wall time; rows print
+//! Every 10 s of wall time a line on stderr (the library's `simulation::Progress`) gives the
+//! simulated time, the rate, the time left and the stage; rows on stdout print
 //! the kinetic energy, bed angle, mean axial displacement and throughput every `--every`
 //! seconds; `--quiet` prints only the summary.
 
-use std::io::IsTerminal;
 use std::time::Instant;
 
 #[allow(dead_code)]
@@ -32,7 +32,7 @@ mod cli;
 
 use drumdem::measure::{bed_angle_degrees, free_surface_angle_degrees, mean_axial_displacement};
 use drumdem::scene::{EndsKind, OnFailureKind, Scene, SceneRun, StageKind, VtkSpec};
-use indicatif::{ProgressBar, ProgressStyle};
+use drumdem::simulation::Progress;
 
 const HELP: &str = "\
 usage: drum [options]   (no options: Table 1 of Third et al. 2010, periodic, 0.5 s)
@@ -174,20 +174,12 @@ fn run(args: &Args, scene: &Scene) -> std::result::Result<(), Box<dyn std::error
     }
     let z0: Vec<f64> = (0..n).map(|i| run.simulation().particles().unwrapped_z(i)).collect();
     let first = run.progress();
-    let to_step = |t: f64| (t / dt).round() as u64;
-    let bar = if args.quiet { ProgressBar::hidden() } else { ProgressBar::new(to_step(first.planned_end)) };
-    bar.set_style(
-        ProgressStyle::with_template("{bar:30} {msg}  {per_sec:>12} steps  ETA {eta}").expect("valid template"),
-    );
-    // Rows go to stdout; above the bar (which draws on stderr) only when stdout is that
-    // terminal, so `drum > angle.txt` gets every row while the bar stays on the screen.
-    let rows_to_stdout = bar.is_hidden() || !std::io::stdout().is_terminal();
+    // The library's progress lines (simulated time, rate, ETA) on stderr every 10 s of wall
+    // time; the rows on stdout, so `drum > angle.txt` keeps the rows and shows the progress.
+    let mut progress = Progress::new(first.planned_end).label(args.scene.as_deref().unwrap_or("table1")).every(10.0);
     let say = |line: String| {
-        if args.quiet {
-        } else if rows_to_stdout {
+        if !args.quiet {
             println!("{line}");
-        } else {
-            bar.println(line);
         }
     };
     // Two bed angles: the free surface's slope (what drum papers report) and the centroid's.
@@ -219,15 +211,12 @@ fn run(args: &Args, scene: &Scene) -> std::result::Result<(), Box<dyn std::error
         let steps = run.simulation().steps();
         let p = run.advance(chunk - steps % chunk)?;
         let steps = run.simulation().steps();
-        bar.set_length(to_step(p.planned_end).max(steps));
-        bar.set_position(steps);
-        bar.set_message(format!(
-            "t = {:.3} / {:.3} s, stage {}/{}",
-            p.time,
-            p.planned_end,
-            (p.stage + 1).min(p.stages),
-            p.stages
-        ));
+        progress.set_until(p.planned_end);
+        if let Some(line) = progress.line_due(p.time, steps, n)
+            && !args.quiet
+        {
+            eprintln!("{line}, stage {}/{}", (p.stage + 1).min(p.stages), p.stages);
+        }
         if steps.is_multiple_of(chunk) || p.done {
             let rate = (n as u64 * (steps - steps_row)) as f64 / t_row.elapsed().as_secs_f64();
             (t_row, steps_row) = (Instant::now(), steps);
@@ -243,7 +232,6 @@ fn run(args: &Args, scene: &Scene) -> std::result::Result<(), Box<dyn std::error
             ));
         }
     }
-    bar.finish_and_clear();
     let wall = start.elapsed().as_secs_f64();
     let total = run.simulation().steps() - start_steps;
     println!(

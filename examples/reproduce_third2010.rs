@@ -60,8 +60,8 @@ use drumdem::dispersion::{
     drift_increments, drift_sense, fit_confined, fit_drift_walk, fit_line, window_scatter, write_csv,
 };
 use drumdem::prelude::*;
+use drumdem::simulation::Progress;
 use drumdem::{ContactLaw, Ends, Geometry, Integrator, Observer};
-use indicatif::{ProgressBar, ProgressStyle};
 use plotters::prelude::*;
 
 const D_PAPER: f64 = 1.8e-6;
@@ -223,23 +223,19 @@ where
         .into());
     }
     let t0 = Instant::now();
-    let dt = sim.dt();
-    let steps = |t: f64| (t / dt).round() as u64;
-    let bar = if o.quiet { ProgressBar::hidden() } else { ProgressBar::new(steps(total)) };
-    bar.set_style(
-        ProgressStyle::with_template("{prefix} {bar:30} {msg} {per_sec:>12} steps  ETA {eta}").expect("template"),
-    );
-    bar.set_prefix(label.clone());
-    bar.set_position(steps(sim.time()));
-    bar.reset_eta();
+    // The library's progress lines on stderr every 10 s of wall time (not with --quiet).
+    let mut progress = Progress::new(total).label(label.clone()).every(10.0);
     while !o.report_only && sim.time() < total - 0.5 * sim.dt() {
         // Advance to the next checkpoint in slices small enough for a live progress bar.
         let target = (sim.time() + o.every).min(total);
         while sim.time() < target - 0.5 * sim.dt() {
             // At least one step per slice, so that rounding can never stall the loop.
             sim.run_for((target - sim.time()).min(0.01).max(sim.dt()))?;
-            bar.set_position(steps(sim.time()));
-            bar.set_message(format!("t = {:.2} / {total:.2} s", sim.time()));
+            if let Some(line) = progress.line_due(sim.time(), sim.steps(), sim.particles().len())
+                && !o.quiet
+            {
+                eprintln!("{line}");
+            }
         }
         sim.save_checkpoint(&ckpt)?;
         let line = format!(
@@ -251,15 +247,10 @@ where
             t0.elapsed().as_secs_f64(),
             cpu_seconds().map_or("n/a s".into(), |c| format!("{c:.0} s")),
         );
-        if bar.is_hidden() {
-            if !o.quiet || o.log {
-                println!("{line}");
-            }
-        } else {
-            bar.println(line);
+        if !o.quiet || o.log {
+            println!("{line}");
         }
     }
-    bar.finish_and_clear();
     let sampler = sim.observer::<Measure>(id).expect("measure observer").sampler.clone();
     let series = sampler.origin_series(0).map(<[Sample]>::to_vec).unwrap_or_default();
     write_csv(dir.join("series.csv"), &series)?;

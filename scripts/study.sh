@@ -38,7 +38,8 @@ ORIGINS=3 # s between the 10 time origins of the dispersion statistics
 #   dt       the short cell's dt rows with the same seeds and lengths as the pilot: AB3 at
 #            2e-5 s (fewer than 30 steps per collision: --allow-large-dt) and the reference
 #            at 2.5e-6 s (four times the pilot's cost).
-#   scheme   velocity Verlet at the pilot's dt (1e-5 s) with the pilot's seeds and lengths:
+#   scheme   velocity Verlet (with its explicit tangential update: the midpoint one is AB3's)
+#            at the pilot's dt (1e-5 s) with the pilot's seeds and lengths:
 #            the scheme row beside AB3's.
 RUNS=(
     "paper_capped_seed1|paper|--warm 10 --measure 100 --only capped --seeds 1 --tangential midpoint"
@@ -54,10 +55,10 @@ RUNS=(
     "dt_L030_dt2e-5_seed4|dt|--warm 10 --measure 30 --only periodic --seeds 4 --tangential midpoint --length 0.03 --dt 2e-5 --allow-large-dt"
     "dt_L030_dt2.5e-6_seed1|dt|--warm 10 --measure 30 --only periodic --seeds 1 --tangential midpoint --length 0.03 --dt 2.5e-6"
     "dt_L030_dt2.5e-6_seed2|dt|--warm 10 --measure 30 --only periodic --seeds 2 --tangential midpoint --length 0.03 --dt 2.5e-6"
-    "scheme_L030_verlet_seed1|scheme|--warm 10 --measure 30 --only periodic --seeds 1 --tangential midpoint --length 0.03 --integrator verlet"
-    "scheme_L030_verlet_seed2|scheme|--warm 10 --measure 30 --only periodic --seeds 2 --tangential midpoint --length 0.03 --integrator verlet"
-    "scheme_L030_verlet_seed3|scheme|--warm 10 --measure 30 --only periodic --seeds 3 --tangential midpoint --length 0.03 --integrator verlet"
-    "scheme_L030_verlet_seed4|scheme|--warm 10 --measure 30 --only periodic --seeds 4 --tangential midpoint --length 0.03 --integrator verlet"
+    "scheme_L030_verlet_seed1|scheme|--warm 10 --measure 30 --only periodic --seeds 1 --tangential explicit --length 0.03 --integrator verlet"
+    "scheme_L030_verlet_seed2|scheme|--warm 10 --measure 30 --only periodic --seeds 2 --tangential explicit --length 0.03 --integrator verlet"
+    "scheme_L030_verlet_seed3|scheme|--warm 10 --measure 30 --only periodic --seeds 3 --tangential explicit --length 0.03 --integrator verlet"
+    "scheme_L030_verlet_seed4|scheme|--warm 10 --measure 30 --only periodic --seeds 4 --tangential explicit --length 0.03 --integrator verlet"
 )
 
 field() { # entry index

@@ -48,8 +48,9 @@ use crate::error::{Error, Result};
 use crate::math::Vec3;
 
 /// Format version written by this crate. Version 2 added the shell's rotation angle, version 3
-/// the particles' species.
-pub const VERSION: u32 = 3;
+/// the particles' species, version 4 the container's angular velocity (after the observers'
+/// states: a speed set with `set_drum_speed` is state).
+pub const VERSION: u32 = 4;
 /// Oldest format version this crate still reads (version 1: the rotation angle is taken as
 /// Ω t).
 pub const OLDEST_READABLE: u32 = 1;

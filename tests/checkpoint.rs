@@ -93,7 +93,7 @@ fn damaged_or_foreign_checkpoints_are_refused_and_change_nothing() {
     let cases = [
         ("truncated", truncated, "truncated"),
         ("corrupted", corrupted, "corrupted"),
-        ("other version", version, "format version 99, this build reads versions 1 to 3"),
+        ("other version", version, "format version 99, this build reads versions 1 to 4"),
         ("not a checkpoint", b"hello world, this is not a checkpoint".to_vec(), "bad magic"),
     ];
     for (what, bytes, expect) in cases {
@@ -219,4 +219,28 @@ fn a_refusal_names_each_setting_that_differs_with_both_values() {
     assert!(text.len() < 400, "{} characters: {text}", text.len());
     assert!(text.contains("restore_state_from"), "both carry over: {text}");
     assert!(matches!(err, Error::CheckpointMismatch { field: "geometry", carries_over: true, .. }));
+}
+
+#[test]
+fn a_staged_run_restores_plainly_at_its_current_speed() {
+    // The guide's stage workflow: build at rest, let the bed settle, then turn the drum. A
+    // checkpoint taken after the speed change restores into a simulation built the same way
+    // (at rest) and continues at the saved speed, bit for bit.
+    let at_rest = || builder(1).geometry(Drum::periodic(0.02, 0.03, 0.0));
+    let mut a = at_rest().build().unwrap();
+    a.run_steps(200).unwrap();
+    a.set_drum_speed(rpm(10.0)).unwrap();
+    a.run_steps(100).unwrap();
+    let bytes = a.checkpoint_bytes();
+    let mut b = at_rest().build().unwrap();
+    b.restore_bytes(&bytes).unwrap();
+    assert_eq!(b.state_hash(), a.state_hash());
+    a.run_steps(150).unwrap();
+    b.run_steps(150).unwrap();
+    assert_eq!(state(&b), state(&a), "continued at 10 rpm, as the saved run");
+    assert_eq!(b.phase(), a.phase());
+    // A simulation built at another speed still differs in its scene and is refused.
+    let mut c = builder(1).geometry(Drum::periodic(0.02, 0.03, rpm(20.0))).build().unwrap();
+    let text = c.restore_bytes(&bytes).unwrap_err().to_string();
+    assert!(text.contains("geometry omega: 0 in the checkpoint, 2.0944 here"), "{text}");
 }

@@ -569,6 +569,7 @@ impl<L: ContactLaw, G: Geometry, I: Integrator + Clone> SimulationBuilder<L, G, 
             .map_err(|e| Error::ThreadPool { threads: self.settings.threads, reason: e.to_string() })?;
         let n = particles.len();
         let contacts = ContactState::new(&self.geometry.walls(), self.settings.skin, n)?;
+        let built_speed = self.geometry.angular_velocity();
         let model = ForceModel {
             geometry: self.geometry,
             law: self.law,
@@ -588,6 +589,7 @@ impl<L: ContactLaw, G: Geometry, I: Integrator + Clone> SimulationBuilder<L, G, 
             step: 0,
             owned: None,
             phase: 0.0,
+            built_speed,
             pool: std::sync::Arc::new(pool),
             observers: Vec::new(),
             dt_rule,

@@ -10,11 +10,22 @@ use crate::integrator::Integrator;
 
 impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
     /// The scene a checkpoint belongs to: geometry, laws, integrator, time step, gravity,
-    /// skin, overlap guard and particle count, as text.
+    /// skin, overlap guard and particle count, as text. The geometry is written at the speed
+    /// it was built with: a speed change since is state, stored beside the shell angle.
     pub(super) fn fingerprint(&self) -> String {
+        let built;
+        let geometry = if self.model.geometry.angular_velocity() == self.built_speed {
+            &self.model.geometry
+        } else {
+            let mut g = self.model.geometry.clone();
+            // It turned at `built_speed` when built, so it takes that speed back.
+            let _ = g.set_angular_velocity(self.built_speed);
+            built = g;
+            &built
+        };
         format!(
             "drumdem scene: {:?}; law {:?}; wall law {:?}; integrator {}; dt {:?}; gravity {:?}; skin {:?}; max overlap {:?}; {} particles",
-            self.model.geometry,
+            geometry,
             self.model.law,
             self.model.wall_law,
             self.integrator.name(),

@@ -132,6 +132,10 @@ pub struct Simulation<L: ContactLaw = LinearSpringDashpot, G: Geometry = FreeSpa
     pub(crate) owned: Option<(usize, usize)>,
     /// Rotation angle of the shell, rad (integrated, so speed changes keep it continuous).
     pub(crate) phase: f64,
+    /// The container's angular velocity as built, rad/s: the scene's, in the checkpoint
+    /// fingerprint. A change through [`Self::set_drum_speed`] since is state (saved with the
+    /// checkpoint), so a staged run restores plainly.
+    pub(crate) built_speed: f64,
     pool: std::sync::Arc<rayon::ThreadPool>,
     pub(crate) observers: Vec<Option<(u64, Box<dyn Observer>)>>,
     /// The builder's time-step rule, checked again when a restore brings other particles.
@@ -350,6 +354,7 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
             step: self.step,
             owned: self.owned,
             phase: self.phase,
+            built_speed: self.built_speed,
             pool: std::sync::Arc::clone(&self.pool),
             observers: Vec::new(),
             dt_rule: self.dt_rule,
@@ -504,6 +509,10 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
     /// continuous (it is integrated step by step). A speed whose rim moves more than
     /// [`MAX_RIM_STEP_FRACTION`] × the smallest diameter per step is refused, as at
     /// build (unless the simulation was built with `allow_large_dt`).
+    ///
+    /// The speed is state, not scene: a checkpoint saved after the change stores it, and
+    /// [`Self::restore_checkpoint`] into a simulation built as this one was (at its first
+    /// speed) continues at the saved speed.
     pub fn set_drum_speed(&mut self, omega: f64) -> Result<()> {
         check_finite("drum angular velocity", omega)?;
         if self.dt_rule.is_some() {

@@ -45,6 +45,8 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
                 None => w.u64(0),
             }
         }
+        // Version 4: the container's current angular velocity (state since set_drum_speed).
+        w.f64(self.model.geometry.angular_velocity());
     }
 
     /// A 64-bit FNV-1a hash of the dynamic state, bit for bit: the step count and time, then
@@ -197,6 +199,12 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
             }
         }
         let (step, time, phase) = (c.step, c.time, c.phase);
+        if let Some(omega) = c.speed
+            && omega != self.model.geometry.angular_velocity()
+        {
+            // Checked in read_checkpoint: finite, and within the rim-speed rule.
+            self.model.geometry.set_angular_velocity(omega)?;
+        }
         self.install(c, step, time, phase);
         Ok(())
     }
@@ -346,8 +354,12 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
                 observers.push(st);
             }
         }
+        let speed = if r.version() >= 4 { Some(r.f64()?) } else { None };
         r.done()?;
         self.check_clock(step, time, phase, dt_written)?;
+        if let (Some(omega), false) = (speed, continuing) {
+            self.check_speed(omega, &p.radii)?;
+        }
         self.check_particles(&p)?;
         self.check_wall_overlaps(&p, time, phase)?;
         contacts.check_finite()?;
@@ -362,6 +374,7 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
             integrator,
             observers,
             geometry_changed,
+            speed: speed.filter(|_| !continuing),
         })
     }
 }
@@ -381,6 +394,9 @@ struct Loaded<H, I> {
     /// The checkpoint's geometry differs from this simulation's (in its numbers): its pair
     /// list was built for the other one.
     geometry_changed: bool,
+    /// The container's angular velocity when saved, rad/s (format 4; `None` from older files
+    /// and when continuing under changed settings, which keep this simulation's speed).
+    speed: Option<f64>,
 }
 
 /// Where [`Simulation::restore_state_from`] reads a checkpoint: a file, or bytes from
@@ -432,10 +448,17 @@ mod tests {
     use crate::particles::Fill;
     use crate::simulation::SimulationBuilder;
 
-    /// The payload of a version-3 file of `n` particles without its species column (the last
-    /// particle column): a version-2 payload.
-    fn without_species(v3: &[u8], n: usize) -> Vec<u8> {
-        let payload = crate::checkpoint::payload(v3);
+    /// The payload of a version-4 file without its last field, the drum speed: a version-3
+    /// payload.
+    fn without_speed(v4: &[u8]) -> &[u8] {
+        let payload = crate::checkpoint::payload(v4);
+        &payload[..payload.len() - 8]
+    }
+
+    /// The payload of a version-4 file of `n` particles without its drum speed and its
+    /// species column (the last particle column): a version-2 payload.
+    fn without_species(v4: &[u8], n: usize) -> Vec<u8> {
+        let payload = without_speed(v4);
         let fp_len = u64::from_le_bytes(payload[..8].try_into().unwrap()) as usize;
         // Header (fingerprint, step, time, angle), then 11 length-prefixed columns of 160 bytes
         // per particle before the species.
@@ -492,8 +515,8 @@ mod tests {
         };
         let mut a = b().build().unwrap();
         a.run_steps(200).unwrap();
-        let v3 = a.checkpoint_bytes();
-        let v2 = crate::checkpoint::writer_from(&without_species(&v3, a.particles().len())).finish_as(2);
+        let v4 = a.checkpoint_bytes();
+        let v2 = crate::checkpoint::writer_from(&without_species(&v4, a.particles().len())).finish_as(2);
         let payload = crate::checkpoint::payload(&v2);
         let fp_len = u64::from_le_bytes(payload[..8].try_into().unwrap()) as usize;
         let at = 8 + fp_len + 16;
@@ -513,7 +536,7 @@ mod tests {
     #[test]
     fn format_version_2_checkpoints_load_with_species_0() {
         // Version 2 had no species column (the last particle column): cut it out of a
-        // version-3 file, frame it as version 2, and restore (the campaign's checkpoints are
+        // version-4 file (and the speed after it), frame it as version 2, and restore (the campaign's checkpoints are
         // version 2).
         let b = || {
             SimulationBuilder::new()
@@ -524,8 +547,8 @@ mod tests {
         };
         let mut a = b().build().unwrap();
         a.run_steps(150).unwrap();
-        let v3 = a.checkpoint_bytes();
-        let v2 = crate::checkpoint::writer_from(&without_species(&v3, a.particles().len())).finish_as(2);
+        let v4 = a.checkpoint_bytes();
+        let v2 = crate::checkpoint::writer_from(&without_species(&v4, a.particles().len())).finish_as(2);
         let mut c = b().build().unwrap();
         c.restore_bytes(&v2).unwrap();
         assert_eq!(c.state_hash(), a.state_hash());
@@ -533,5 +556,48 @@ mod tests {
         c.run_steps(50).unwrap();
         a.run_steps(50).unwrap();
         assert_eq!(c.state_hash(), a.state_hash());
+    }
+    #[test]
+    fn format_version_3_checkpoints_keep_the_built_speed() {
+        let b = || {
+            SimulationBuilder::new()
+                .geometry(Drum::periodic(0.02, 0.03, rpm(10.0)))
+                .fill(Fill::lattice(100))
+                .seed(6)
+                .threads(1)
+        };
+        let mut a = b().build().unwrap();
+        a.run_steps(150).unwrap();
+        let v3 = crate::checkpoint::writer_from(without_speed(&a.checkpoint_bytes())).finish_as(3);
+        let mut c = b().build().unwrap();
+        c.restore_bytes(&v3).unwrap();
+        assert_eq!(c.state_hash(), a.state_hash());
+        assert_eq!(crate::geometry::Geometry::angular_velocity(&c.model.geometry), rpm(10.0));
+    }
+
+    #[test]
+    fn a_saved_speed_beyond_the_rim_rule_or_not_finite_is_refused() {
+        let b = || {
+            SimulationBuilder::new()
+                .geometry(Drum::periodic(0.02, 0.03, 0.0))
+                .fill(Fill::lattice(100))
+                .seed(6)
+                .threads(1)
+        };
+        let mut a = b().build().unwrap();
+        a.run_steps(50).unwrap();
+        let bytes = a.checkpoint_bytes();
+        let payload = crate::checkpoint::payload(&bytes);
+        for (omega, says) in [(1e6, "speeds set_drum_speed accepts"), (f64::NAN, "finite numbers")] {
+            let mut edited = payload.to_vec();
+            let at = edited.len() - 8;
+            edited[at..].copy_from_slice(&omega.to_le_bytes());
+            let file = crate::checkpoint::writer_from(&edited).finish();
+            let mut c = b().build().unwrap();
+            let e = c.restore_bytes(&file).unwrap_err().to_string();
+            assert!(e.contains("drum angular velocity") && e.contains(says), "{e}");
+            assert_eq!(c.steps(), 0, "nothing installed");
+            assert_eq!(crate::geometry::Geometry::angular_velocity(&c.model.geometry), 0.0);
+        }
     }
 }

@@ -29,6 +29,33 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
         Ok(())
     }
 
+    /// The container's saved angular velocity (rad/s, format 4): finite, one this geometry
+    /// can turn at, and within the rim-speed rule of [`Self::set_drum_speed`] for the restored
+    /// radii (unless built with `allow_large_dt`).
+    pub(super) fn check_speed(&self, omega: f64, radii: &[f64]) -> Result<()> {
+        let refuse = |range: String| Error::CheckpointValue {
+            id: None,
+            field: "drum angular velocity (rad/s)",
+            value: omega,
+            range,
+        };
+        if !omega.is_finite() {
+            return Err(refuse("finite numbers".into()));
+        }
+        if omega == self.model.geometry.angular_velocity() {
+            return Ok(());
+        }
+        if let Err(e) = self.model.geometry.clone().set_angular_velocity(omega) {
+            return Err(refuse(format!("speeds this geometry turns at ({e})")));
+        }
+        if self.dt_rule.is_some()
+            && let Err(e) = super::builder::check_rim_speed(&self.model.geometry, omega, self.dt, radii)
+        {
+            return Err(refuse(format!("speeds set_drum_speed accepts ({e})")));
+        }
+        Ok(())
+    }
+
     /// Every particle's values, as strictly as the builder checks them.
     /// Every particle against this simulation's walls where the checkpoint's clock places
     /// them (lifters turned by the shell angle): an overlap beyond the overlap guard
