@@ -160,8 +160,9 @@ fn run<E: Ends>(a: &Args, drum: Drum<E>) -> Result<(), Box<dyn std::error::Error
     );
     let mut vtk = None;
     if let Some(dir) = &a.vtk {
-        let law = *sim.law();
-        let out = drumdem::vtk::VtkOutput::new(dir)?.with_surface(geometry).with_contacts(law, geometry);
+        // Force chains from the forces the steps apply, lifter and shell contacts included.
+        sim.record_contacts(true);
+        let out = drumdem::vtk::VtkOutput::new(dir)?.with_surface(geometry).with_applied_contacts();
         let every = cli::steps("--vtk-every", a.vtk_every, sim.dt())?.max(1);
         vtk = Some(sim.attach(every, out)?);
         println!("writing ParaView frames every {every} steps to {dir}: particles.pvd, surface.pvd, contacts.pvd");

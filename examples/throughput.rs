@@ -3,6 +3,7 @@
 //! ```text
 //! cargo run --release --example throughput -- [--threads N] [--steps N] [--warm N]
 //!       [--state FILE | --lattice | --scale F] [--ends periodic|capped] [--skin M] [--frictionless]
+//!       [--record-contacts]
 //!       [--tangential explicit|midpoint] [--law linear|hertz] [--long K] [--hash]
 //!       [--warm-checkpoint FILE] [--write-data FILE]
 //! mpirun -np P target/release/examples/throughput [same arguments]   # built with --features mpi
@@ -55,6 +56,7 @@ struct Args {
     ends: String,
     skin: f64,
     frictionless: bool,
+    record_contacts: bool,
     /// The tangential update: explicit (LIGGGHTS's and LAMMPS's, the default here so the
     /// side-by-side comparison runs the same scheme) or midpoint (the crate's default).
     midpoint: bool,
@@ -81,6 +83,7 @@ fn parse() -> std::result::Result<Args, String> {
         ends: "periodic".into(),
         skin: 3e-4,
         frictionless: false,
+        record_contacts: false,
         midpoint: false,
         hertz: false,
         scale: None,
@@ -102,6 +105,7 @@ fn parse() -> std::result::Result<Args, String> {
             "--ends" => a.ends = value()?,
             "--skin" => a.skin = cli::number("--skin", &value()?)?,
             "--frictionless" => a.frictionless = true,
+            "--record-contacts" => a.record_contacts = true,
             "--tangential" => {
                 a.midpoint = match value()?.as_str() {
                     "explicit" => false,
@@ -130,7 +134,7 @@ fn parse() -> std::result::Result<Args, String> {
             "-h" | "--help" => cli::help(
                 "Throughput of the reference drum in steady rotation, particle-steps per second.",
                 "throughput [--threads N] [--steps N] [--warm N] [--state FILE | --lattice | --scale F] \
-                 [--ends periodic|capped] [--skin M] [--frictionless] [--tangential explicit|midpoint] \
+                 [--ends periodic|capped] [--skin M] [--frictionless] [--record-contacts] [--tangential explicit|midpoint] \
                  [--law linear|hertz] [--long K] [--hash] [--warm-checkpoint FILE] [--write-data FILE]",
                 &[
                     ("--threads N", "threads (default 1)"),
@@ -145,6 +149,7 @@ fn parse() -> std::result::Result<Args, String> {
                     ("--ends periodic|capped", "the drum's ends (default periodic)"),
                     ("--skin M", "Verlet skin, m (default 3e-4)"),
                     ("--frictionless", "the linear law without friction"),
+                    ("--record-contacts", "record every step's contacts and forces (Simulation::record_contacts)"),
                     ("--tangential explicit|midpoint", "tangential spring update (default explicit)"),
                     ("--law linear|hertz", "contact law (default linear, Table 1)"),
                     ("--long K", "a K times longer drum with K x 11 220 particles, from the lattice (default 1: none)"),
@@ -283,6 +288,7 @@ where
     }
     let _ = world;
     let n = sim.particles().len();
+    sim.record_contacts(a.record_contacts);
     sim.run_steps(warm)?;
     let builds0 = sim.neighbours().builds();
     let st0 = sim.stage_times();

@@ -1,8 +1,12 @@
-//! The contact network: every pair of touching particles and the normal force between them,
-//! what force-chain pictures draw ([`crate::vtk::write_contacts`],
+//! The contact network: every pair of touching particles and the force between them, what
+//! force-chain pictures draw ([`crate::vtk::write_contacts`],
 //! [`crate::vtk::VtkOutput::with_contacts`]).
 //!
-//! Found from the particles alone (the crate's cell list with no skin, the periodic minimum
+//! Two sources. [`AppliedContacts`] are **the forces a step applied**: recorded by the force
+//! pass itself while [`crate::Simulation::record_contacts`] is on, normal and tangential
+//! parts, particle pairs and wall (shell, end plate, lifter) contacts alike; summed per
+//! particle they are its contact force, to the bit. [`contact_network`] is found from the
+//! particles alone (the crate's cell list with no skin, the periodic minimum
 //! image across the seam), so it needs neither the engine's pair list nor its histories: the
 //! normal force is the law's at the current overlap and normal approach speed, the force
 //! that a contact with no tangential history yet would have along the normal. For a linear
@@ -30,6 +34,56 @@ pub struct ContactLine {
     /// Normal force, N: positive when the particles push apart (a cohesionless law's
     /// damping can make it pull, slightly, as they separate).
     pub normal_force: f64,
+    /// The whole force on the first particle from the second, N (the second gets its
+    /// negative): `normal_force` along the normal plus `tangential_force`.
+    pub force: Vec3,
+    /// The force's part perpendicular to the branch, N (friction and tangential damping).
+    pub tangential_force: Vec3,
+}
+
+/// One contact of a particle with a wall of the geometry (the shell, an end plate, a lifter
+/// face or edge).
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub struct WallLine {
+    /// Index of the particle.
+    pub i: u32,
+    /// The wall's name ([`crate::geometry::Wall`]'s, e.g. `shell`, `lifter 2 face`).
+    pub wall: String,
+    /// The contact point, m: from the particle's centre along the wall's normal by the
+    /// radius less half the overlap (the middle of the overlap).
+    pub point: Vec3,
+    /// Unit normal from the wall into the particle.
+    pub normal: Vec3,
+    /// Overlap, m (> 0).
+    pub overlap: f64,
+    /// Normal force, N, positive when the wall pushes the particle away.
+    pub normal_force: f64,
+    /// The whole force on the particle from the wall, N.
+    pub force: Vec3,
+    /// The force's part along the wall, N.
+    pub tangential_force: Vec3,
+}
+
+/// The contacts of one force evaluation, with the forces it applied
+/// ([`crate::Simulation::applied_contacts`]). Pairs in ascending pair order, walls by
+/// particle and then in the geometry's order, as the pass summed them.
+#[derive(Debug, Clone, Default, PartialEq)]
+#[non_exhaustive]
+pub struct AppliedContacts {
+    /// Start time of the step whose force pass this was, s (where the walls stood: the
+    /// lifters at that step's shell angle).
+    pub time: f64,
+    /// Particle pairs; `branch` is the one the force pass saw.
+    pub pairs: Vec<ContactLine>,
+    /// Wall contacts.
+    pub walls: Vec<WallLine>,
+}
+
+/// A force split along unit normal `n`: (normal part as a number, tangential part).
+pub(crate) fn split(force: Vec3, n: Vec3) -> (f64, Vec3) {
+    let fn_ = force.dot(&n);
+    (fn_, force - n * fn_)
 }
 
 /// Every pair of particles of `p` that overlap, in order of (i, j), with the normal force
@@ -72,12 +126,15 @@ pub fn contact_network<L: ContactLaw, G: Geometry>(p: &Particles, law: &L, geome
             let x = p.positions();
             let d = geometry.min_image(x[i] - x[j]);
             let f = evaluate_pair(law, &body(i, x[i]), &body(j, x[i] - d), &mut L::History::default(), 0.0);
+            let (normal_force, tangential_force) = split(f.force_i, d / d.norm());
             ContactLine {
                 i: i as u32,
                 j: j as u32,
                 branch: -d,
                 overlap: f.overlap,
-                normal_force: f.force_i.dot(&(d / d.norm())),
+                normal_force,
+                force: f.force_i,
+                tangential_force,
             }
         })
         .collect()

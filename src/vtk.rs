@@ -16,7 +16,7 @@ use crate::math::time_text;
 
 use crate::contact::ContactLaw;
 use crate::geometry::{Drum, Ends, Geometry, SurfaceMesh};
-use crate::network::ContactLine;
+use crate::network::{AppliedContacts, ContactLine};
 use crate::particles::{Particles, VtkArray};
 use crate::simulation::{Frame, Observer, OutputFailure};
 
@@ -232,32 +232,108 @@ pub fn write_contacts(
     contacts: &[crate::network::ContactLine],
     time: f64,
 ) -> Result<()> {
-    let mut points = Vec::with_capacity(6 * contacts.len());
-    let (mut force, mut overlap) = (Vec::with_capacity(contacts.len()), Vec::with_capacity(contacts.len()));
-    for c in contacts {
-        // A network of other particles (or of these before a rebuild reordered them) names
-        // indices this set may not have.
-        let (Some(&a), true) = (p.positions().get(c.i as usize), (c.j as usize) < p.len()) else {
-            return Err(crate::error::Error::OutOfLimit {
-                name: "contact line's particle index",
-                value: f64::from(c.i.max(c.j)),
-                range: format!("[0, {}): the particles given hold {}", p.len(), p.len()),
-            });
-        };
+    write_lines(path.as_ref(), p, contacts, &[], time)
+}
+
+/// Writes the contacts a step applied ([`crate::Simulation::applied_contacts`]) as a `.vtp`
+/// file of lines, as [`write_contacts`] does for pairs, and one line per wall contact from
+/// the particle's centre to the contact point. Cell and point arrays: `normal_force` (N),
+/// `tangential_force` (its magnitude, N), `force` (the vector on the first particle, N),
+/// `overlap` (m) and `wall` (1 for a wall contact, 0 for a pair); the time (s) as
+/// `TimeValue`.
+///
+/// ```
+/// use drumdem::prelude::*;
+/// let dir = std::env::temp_dir().join(format!("drumdem-doc-applied-{}", std::process::id()));
+/// std::fs::create_dir_all(&dir)?;
+/// let mut sim = SimulationBuilder::new()
+///     .geometry(Drum::periodic(0.02, 0.02, rpm(10.0)))
+///     .fill(Fill::lattice(200))
+///     .threads(1)
+///     .build()?;
+/// sim.run_steps(2000)?;
+/// sim.record_contacts(true);
+/// sim.step()?;
+/// let net = sim.applied_contacts().expect("recorded");
+/// drumdem::vtk::write_applied_contacts(dir.join("contacts.vtp"), sim.particles(), &net, sim.time())?;
+/// let file = String::from_utf8_lossy(&std::fs::read(dir.join("contacts.vtp"))?).into_owned();
+/// let lines = net.pairs.len() + net.walls.len();
+/// assert!(file.contains(&format!("NumberOfLines=\"{lines}\"")));
+/// # std::fs::remove_dir_all(&dir)?;
+/// # Ok::<(), drumdem::Error>(())
+/// ```
+pub fn write_applied_contacts(
+    path: impl AsRef<Path>,
+    p: &Particles,
+    contacts: &crate::network::AppliedContacts,
+    time: f64,
+) -> Result<()> {
+    write_lines(path.as_ref(), p, &contacts.pairs, &contacts.walls, time)
+}
+
+/// Pair lines, then wall lines, with their arrays.
+fn write_lines(
+    path: &Path,
+    p: &Particles,
+    pairs: &[crate::network::ContactLine],
+    walls: &[crate::network::WallLine],
+    time: f64,
+) -> Result<()> {
+    let m = pairs.len() + walls.len();
+    let mut points = Vec::with_capacity(6 * m);
+    let (mut normal, mut tangential, mut overlap) =
+        (Vec::with_capacity(m), Vec::with_capacity(m), Vec::with_capacity(m));
+    let (mut force, mut wall) = (Vec::with_capacity(3 * m), Vec::with_capacity(m));
+    // A network of other particles (or of these before a rebuild reordered them) names
+    // indices this set may not have.
+    let index = |i: u32| {
+        ((i as usize) < p.len()).then_some(i as usize).ok_or_else(|| Error::OutOfLimit {
+            name: "contact line's particle index",
+            value: f64::from(i),
+            range: format!("[0, {}): the particles given hold {}", p.len(), p.len()),
+        })
+    };
+    for c in pairs {
+        let (a, _) = (p.positions()[index(c.i)?], index(c.j)?);
         let b = a + c.branch;
         points.extend([a.x, a.y, a.z, b.x, b.y, b.z]);
-        force.push(c.normal_force);
+        normal.push(c.normal_force);
+        tangential.push(c.tangential_force.norm());
         overlap.push(c.overlap);
+        force.extend(c.force.iter());
+        wall.push(0.0);
     }
-    let twice = |v: &[f64]| v.iter().flat_map(|&x| [x, x]).collect::<Vec<f64>>();
-    let (pf, po) = (twice(&force), twice(&overlap));
-    let m = contacts.len() as i64;
+    for w in walls {
+        let a = p.positions()[index(w.i)?];
+        points.extend([a.x, a.y, a.z, w.point.x, w.point.y, w.point.z]);
+        normal.push(w.normal_force);
+        tangential.push(w.tangential_force.norm());
+        overlap.push(w.overlap);
+        force.extend(w.force.iter());
+        wall.push(1.0);
+    }
+    let twice = |v: &[f64], k: usize| v.chunks(k).flat_map(|c| c.iter().chain(c).copied()).collect::<Vec<f64>>();
+    let (pn, pt, po, pf, pw) =
+        (twice(&normal, 1), twice(&tangential, 1), twice(&overlap, 1), twice(&force, 3), twice(&wall, 1));
+    let m = m as i64;
     write_polydata(
-        path.as_ref(),
+        path,
         &points,
-        &[Block::F64(&pf, 1, "normal_force"), Block::F64(&po, 1, "overlap")],
+        &[
+            Block::F64(&pn, 1, "normal_force"),
+            Block::F64(&pt, 1, "tangential_force"),
+            Block::F64(&pf, 3, "force"),
+            Block::F64(&po, 1, "overlap"),
+            Block::F64(&pw, 1, "wall"),
+        ],
         ("Lines", (0..2 * m).collect(), (1..=m).map(|k| 2 * k).collect()),
-        &[Block::F64(&force, 1, "normal_force"), Block::F64(&overlap, 1, "overlap")],
+        &[
+            Block::F64(&normal, 1, "normal_force"),
+            Block::F64(&tangential, 1, "tangential_force"),
+            Block::F64(&force, 3, "force"),
+            Block::F64(&overlap, 1, "overlap"),
+            Block::F64(&wall, 1, "wall"),
+        ],
         Some(time),
     )
 }
@@ -329,6 +405,9 @@ pub struct VtkOutput {
     pending: Option<Error>,
     surface: Option<Extra<f64, Option<SurfaceMesh>>>,
     contacts: Option<Extra<Particles, Vec<ContactLine>>>,
+    /// Writes the contacts the step applied ([`VtkOutput::with_applied_contacts`]), and the
+    /// frames so far.
+    applied: Option<Vec<(f64, String)>>,
 }
 
 /// A further series written with each frame: how to make it, and the frames so far.
@@ -362,6 +441,7 @@ impl VtkOutput {
             pending: None,
             surface: None,
             contacts: None,
+            applied: None,
         })
     }
 
@@ -381,6 +461,17 @@ impl VtkOutput {
             make: Box::new(move |p: &Particles| crate::network::contact_network(p, &law, &geometry)),
             frames: Vec::new(),
         });
+        self
+    }
+
+    /// The same, also writing with each frame the contacts of the step's force pass with
+    /// the forces it applied (`contacts_<step>.vtp`, listed in `contacts.pvd`; see
+    /// [`write_applied_contacts`]): force chains with normal and tangential parts, and the
+    /// wall and lifter contacts as lines to their contact points. The simulation must
+    /// record them ([`crate::Simulation::record_contacts`]`(true)` before attaching); a
+    /// frame before the first step has no lines.
+    pub fn with_applied_contacts(mut self) -> Self {
+        self.applied = Some(Vec::new());
         self
     }
 
@@ -413,7 +504,7 @@ fn list_frame(dir: &Path, pvd: &str, frames: &mut Vec<(f64, String)>, time: f64,
 
 impl Observer for VtkOutput {
     fn observe(&mut self, frame: &Frame<'_>) {
-        let VtkOutput { dir, frames, error, surface, contacts, policy, pending } = self;
+        let VtkOutput { dir, frames, error, surface, contacts, applied, policy, pending } = self;
         let name = format!("particles_{:08}.vtp", frame.step);
         let mut r = write_particles(dir.join(&name), frame.particles, frame.time)
             .and_then(|()| list_frame(dir, "particles.pvd", frames, frame.time, name));
@@ -431,6 +522,24 @@ impl Observer for VtkOutput {
             r = r
                 .and_then(|()| write_contacts(dir.join(&name), frame.particles, &net, frame.time))
                 .and_then(|()| list_frame(dir, "contacts.pvd", &mut extra.frames, frame.time, name));
+        }
+        if let Some(listed) = applied {
+            let name = format!("contacts_{:08}.vtp", frame.step);
+            let path = dir.join(&name);
+            let net = match (frame.contacts_recorded(), frame.applied_contacts()) {
+                (true, Some(net)) => Ok(net),
+                (true, None) => Ok(AppliedContacts { time: frame.time, ..Default::default() }),
+                (false, _) => Err(Error::io(
+                    &path,
+                    std::io::Error::other(
+                        "the applied contacts are not recorded: call Simulation::record_contacts(true)",
+                    ),
+                )),
+            };
+            r = r
+                .and(net)
+                .and_then(|net| write_applied_contacts(&path, frame.particles, &net, frame.time))
+                .and_then(|()| list_frame(dir, "contacts.pvd", listed, frame.time, name));
         }
         if let Err(e) = r {
             crate::simulation::output_failed(e, *policy, error, pending, "ParaView frame");

@@ -134,6 +134,84 @@ pub(crate) struct Engine<L: ContactLaw> {
     pub(crate) team: Option<raw::team::Team>,
 }
 
+/// A pair the force pass recorded: the members' indices `i` < `j`, the branch the kernel
+/// saw (`d = x_i − x_j`, minimum image), the force on `i` (N).
+pub(crate) type PairRecord = (u32, u32, Vec3, Vec3);
+/// A wall contact the force pass recorded: the particle, its centre then, the contact's
+/// wall, normal and overlap, and the force on the particle (N).
+pub(crate) type WallRecord = (u32, Vec3, crate::geometry::WallContact, Vec3);
+
+/// The contacts of the last force pass with the forces it applied, kept while the simulation
+/// records them (`Simulation::record_contacts`). Output of the pass: owned by the
+/// simulation, lent to the pass through [`Forces`] like the contact state; each block
+/// writes its own rows, so recording changes no bit of the forces.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct ContactRecord {
+    /// The pass's start time, s.
+    pub(crate) time: f64,
+    /// Per block of the pass, in pair order.
+    pub(crate) pairs: Vec<Vec<PairRecord>>,
+    /// Per block of the pass, by particle then in the geometry's order.
+    pub(crate) walls: Vec<Vec<WallRecord>>,
+    /// The branch of each cross-block pair, by boundary slot (phase 1 saw it).
+    pub(crate) cross_d: Vec<Vec3>,
+    /// The geometry's wall names, by wall id.
+    pub(crate) wall_names: Vec<String>,
+}
+
+impl ContactRecord {
+    /// An empty record for `geometry`'s walls.
+    pub(crate) fn new<G: Geometry>(geometry: &G) -> Self {
+        ContactRecord { wall_names: geometry.walls().into_iter().map(|w| w.name).collect(), ..Default::default() }
+    }
+
+    /// The record as force-chain lines, for the particles `p` it was recorded on (their
+    /// radii); `None` before a pass recorded.
+    pub(crate) fn applied(&self, p: &Particles) -> Option<crate::network::AppliedContacts> {
+        use crate::network::{AppliedContacts, ContactLine, WallLine, split};
+        // Every pass leaves one row list per block: none yet means no pass recorded.
+        if self.pairs.is_empty() {
+            return None;
+        }
+        let pairs = self
+            .pairs
+            .iter()
+            .flatten()
+            .map(|&(i, j, d, force)| {
+                let dist = d.norm();
+                let (normal_force, tangential_force) = split(force, d / dist);
+                let overlap = p.radii[i as usize] + p.radii[j as usize] - dist;
+                ContactLine { i, j, branch: -d, overlap, normal_force, force, tangential_force }
+            })
+            .collect();
+        // A particle's contacts are all batched (one frictional wall) or all in the
+        // geometry's order, so a stable sort by particle gives one order for any blocking.
+        let mut rows: Vec<_> = self.walls.iter().flatten().collect();
+        rows.sort_by_key(|r| r.0);
+        let walls = rows
+            .into_iter()
+            .map(|&(i, x, c, force)| {
+                let (normal_force, tangential_force) = split(force, c.normal);
+                WallLine {
+                    i,
+                    wall: self
+                        .wall_names
+                        .get(c.wall.0 as usize)
+                        .cloned()
+                        .unwrap_or_else(|| format!("wall {}", c.wall.0)),
+                    point: x - c.normal * (p.radii[i as usize] - 0.5 * c.overlap),
+                    normal: c.normal,
+                    overlap: c.overlap,
+                    normal_force,
+                    force,
+                    tangential_force,
+                }
+            })
+            .collect();
+        Some(AppliedContacts { time: self.time, pairs, walls })
+    }
+}
+
 /// The engine at work on one simulation's state: scratch, parameters, contact state and
 /// clock together, for one step (or one of its stages). The [`ForceField`] integrators
 /// call.
@@ -145,6 +223,8 @@ pub(crate) struct Forces<'a, L: ContactLaw, G> {
     /// The particles this process owns and moves, `[lo, hi)`; `None`: all of them (set only
     /// by the `mpi` domain, whose other particles are ghosts).
     pub(crate) owned: Option<(usize, usize)>,
+    /// Where the pass records its contacts, when asked to.
+    pub(crate) record: Option<&'a mut ContactRecord>,
 }
 
 /// What a step's start found: no rebuild, a rebuild in the current order, or a rebuild after

@@ -12,10 +12,12 @@ use crate::math::{Vec3, vec3};
 
 /// The pair forces of block `b` into `f` and `tq` (which it overwrites); `hist` is the
 /// block's slice of the pair history, `list` and `prev` its touching lists of this and the
-/// last evaluation. Returns whether a contact tripped the overlap guard.
+/// last evaluation; `rec` (with `RECORD`, a separate instance so that the pass without a
+/// record compiles as if it had none) receives each touching pair with its force. Returns
+/// whether a contact tripped the overlap guard.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-pub(super) fn accumulate<L: ContactLaw, G: Geometry>(
+pub(super) fn accumulate<L: ContactLaw, G: Geometry, const RECORD: bool>(
     p2: &Phase2<'_, L, G>,
     b: usize,
     hist: &mut [L::History],
@@ -26,6 +28,7 @@ pub(super) fn accumulate<L: ContactLaw, G: Geometry>(
     tq: &mut [Vec3],
     list: &mut Vec<u32>,
     prev: &mut Vec<u32>,
+    mut rec: Option<&mut Vec<super::PairRecord>>,
 ) -> bool {
     let s = p2.s;
     // Local copies: the compiler can then keep the law's constants (and the drum's length)
@@ -120,6 +123,9 @@ pub(super) fn accumulate<L: ContactLaw, G: Geometry>(
                 f[jl] -= force;
                 tq[jl] += tj;
                 w |= too_deep(out.overlap[l], rb[il], rb[jl]);
+                if RECORD && let Some(rec) = rec.as_deref_mut() {
+                    rec.push((fs[q], ss[q], vec3(batch.d[0][l], batch.d[1][l], batch.d[2][l]), force));
+                }
                 l += 1;
             } else {
                 // Cross-block pairs are in `boundary` in the same ascending order.
@@ -129,6 +135,13 @@ pub(super) fn accumulate<L: ContactLaw, G: Geometry>(
                 let r = &bres[slot];
                 f[il] += r.force;
                 tq[il] += r.torque_i;
+                // Cross-block pairs are listed whether or not they touch.
+                if RECORD
+                    && let Some(rec) = rec.as_deref_mut()
+                    && crate::contact::kernel::touching(&p2.cross_d[slot], rb[il], s.radii[ss[q] as usize])
+                {
+                    rec.push((fs[q], ss[q], p2.cross_d[slot], r.force));
+                }
             }
         }
         (start, filled) = (pos + 1, 0);

@@ -81,6 +81,27 @@ impl<L: ContactLaw, G: Geometry> Forces<'_, L, G> {
             self.engine.team.as_ref(),
         );
 
+        // What the pass records, when asked: the cross-block branches now (phase 2 moves
+        // positions), the rows per block during phase 2.
+        let (mut pair_rows, mut wall_rows, cross_d): (Vec<_>, Vec<_>, &[Vec3]) = match self.record.as_deref_mut() {
+            Some(rec) => {
+                rec.time = self.clock.time;
+                rec.cross_d.clear();
+                rec.cross_d.extend(self.engine.boundary.iter().map(|&k| {
+                    let (i, j) = (shared.first[k as usize] as usize, shared.second[k as usize] as usize);
+                    shared.geometry.min_image(p.positions[i] - p.positions[j])
+                }));
+                rec.pairs.resize_with(blocks.len(), Vec::new);
+                rec.pairs.iter_mut().for_each(Vec::clear);
+                rec.walls.resize_with(blocks.len(), Vec::new);
+                rec.walls.iter_mut().for_each(Vec::clear);
+                (rec.pairs.iter_mut().map(Some).collect(), rec.walls.iter_mut().map(Some).collect(), &rec.cross_d[..])
+            }
+            None => (Vec::new(), Vec::new(), &[]),
+        };
+        pair_rows.resize_with(blocks.len(), || None);
+        wall_rows.resize_with(blocks.len(), || None);
+
         // Phase 2: blocks in parallel, accumulating directly, then the update.
         let mut lists = std::mem::take(&mut self.engine.pair_lists);
         lists.resize_with(blocks.len(), Vec::new);
@@ -96,6 +117,7 @@ impl<L: ContactLaw, G: Geometry> Forces<'_, L, G> {
             inv_inertias: &p.inv_inertias,
             // Stays false if the pass panics half way.
             lists_valid: std::mem::take(&mut self.engine.lists_valid),
+            cross_d,
             owned: self.owned.unwrap_or((0, p.positions.len())),
         };
         let (mut e_rest, update) = match update {
@@ -115,13 +137,16 @@ impl<L: ContactLaw, G: Geometry> Forces<'_, L, G> {
             let mut t_rest: &mut [Vec3] = &mut p.torques;
             let mut w_rest: &mut [L::History] = &mut self.contacts.wall_history;
             let lists = lists.iter_mut().zip(previous.iter_mut());
-            for ((b, hist), (list, prev)) in hist_chunks.into_iter().enumerate().zip(lists) {
+            let rows = pair_rows.into_iter().zip(wall_rows);
+            for (((b, hist), (list, prev)), (pair_rec, wall_rec)) in
+                hist_chunks.into_iter().enumerate().zip(lists).zip(rows)
+            {
                 let len = (blocks[b].1 - blocks[b].0) as usize;
                 let (x, v, o) = (cut(&mut x_rest, len), cut(&mut v_rest, len), cut(&mut o_rest, len));
                 let (f, tq) = (cut(&mut f_rest, len), cut(&mut t_rest, len));
                 let (im, wh) = (cut(&mut im_rest, len), cut(&mut w_rest, len * self.contacts.wall_slots));
                 let e = e_rest.as_mut().map(|rest| cut(rest, len));
-                items.push(BlockData { b, hist, x, v, o, im, f, tq, wh, e, list, prev });
+                items.push(BlockData { b, hist, x, v, o, im, f, tq, wh, e, list, prev, pair_rec, wall_rec });
             }
         }
         let block = |data: BlockData<'_, L::History, T>| phase2.block(data, update);
@@ -202,6 +227,9 @@ pub(super) struct Phase2<'a, L, G> {
     pub(super) inv_masses: &'a [f64],
     pub(super) inv_inertias: &'a [f64],
     pub(super) lists_valid: bool,
+    /// The branch of each cross-block pair by boundary slot, when the pass records its
+    /// contacts (empty otherwise).
+    pub(super) cross_d: &'a [Vec3],
     /// The particles the update moves, `[lo, hi)` (every particle but under `mpi`).
     pub(super) owned: (usize, usize),
 }
@@ -213,14 +241,24 @@ impl<L: ContactLaw, G: Geometry> Phase2<'_, L, G> {
     where
         U: Fn(ParticleUpdate<'_>, &mut T) -> bool + Sync,
     {
-        let BlockData { b, hist, x, v, o, im, f, tq, wh, e, list, prev } = d;
+        let BlockData { b, hist, x, v, o, im, f, tq, wh, e, list, prev, pair_rec, wall_rec } = d;
         let (lo, hi) = (self.s.blocks[b].0 as usize, self.s.blocks[b].1 as usize);
         // Every per-particle slice of the block has length n_b, so one bounds check per
         // local index covers them all.
         let n_b = hi - lo;
         let (x, v, o, f, tq) = (&mut x[..n_b], &mut v[..n_b], &mut o[..n_b], &mut f[..n_b], &mut tq[..n_b]);
-        let mut deep = pairs::accumulate(self, b, hist, x, v, o, f, tq, list, prev);
-        deep |= walls::accumulate(self.s, lo, x, v, o, f, tq, &mut wh[..n_b * self.s.wall_slots]);
+        let wh = &mut wh[..n_b * self.s.wall_slots];
+        // Recording is a separate instance of each stage: without it the code is as before.
+        let deep = match (pair_rec, wall_rec) {
+            (None, None) => {
+                pairs::accumulate::<L, G, false>(self, b, hist, x, v, o, f, tq, list, prev, None)
+                    | walls::accumulate::<L, G, false>(self.s, lo, x, v, o, f, tq, wh, None)
+            }
+            (pr, wr) => {
+                pairs::accumulate::<L, G, true>(self, b, hist, x, v, o, f, tq, list, prev, pr)
+                    | walls::accumulate::<L, G, true>(self.s, lo, x, v, o, f, tq, wh, wr)
+            }
+        };
         // The culprit is named from the state the forces saw, before any update.
         let worst = if deep { guard::culprit(self.s, b, x) } else { Worst::NONE };
         match (update, e) {
@@ -275,4 +313,7 @@ pub(super) struct BlockData<'a, H, T> {
     pub(super) e: Option<&'a mut [T]>,
     pub(super) list: &'a mut Vec<u32>,
     pub(super) prev: &'a mut Vec<u32>,
+    /// The block's recorded rows, when the pass records its contacts.
+    pub(super) pair_rec: Option<&'a mut Vec<super::PairRecord>>,
+    pub(super) wall_rec: Option<&'a mut Vec<super::WallRecord>>,
 }

@@ -18,11 +18,11 @@ use crate::math::{Vec3, vec3};
 
 /// Adds the wall forces and gravity of the block starting at particle `lo` (its positions,
 /// velocities and spins `x`, `v`, `o`) to `f` and `tq`; `wh` is the block's wall history
-/// (`s.wall_slots` slots per particle).
-/// Returns whether a wall contact tripped the overlap guard.
+/// (`s.wall_slots` slots per particle); `rec` (with `RECORD`, as in the pair pass) receives
+/// each wall contact with its force. Returns whether a wall contact tripped the overlap guard.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-pub(super) fn accumulate<L: ContactLaw, G: Geometry>(
+pub(super) fn accumulate<L: ContactLaw, G: Geometry, const RECORD: bool>(
     s: &Shared<'_, L, G>,
     lo: usize,
     x: &[Vec3],
@@ -31,6 +31,7 @@ pub(super) fn accumulate<L: ContactLaw, G: Geometry>(
     f: &mut [Vec3],
     tq: &mut [Vec3],
     wh: &mut [L::History],
+    mut rec: Option<&mut Vec<super::WallRecord>>,
 ) -> bool {
     // Local copies, as in the pair pass.
     let (wall_law, geometry) = (&s.wall_law.clone(), &s.geometry.clone());
@@ -58,6 +59,8 @@ pub(super) fn accumulate<L: ContactLaw, G: Geometry>(
     let mut wl = [0usize; LANES];
     // History index of each lane: particle · slots + slot.
     let mut wk = [0usize; LANES];
+    // The lanes' contacts, kept only while recording.
+    let mut wc = [None::<WallContact>; LANES];
     let mut pending = 0;
     let mut flush = |pending: usize,
                      wb: &WallBatch,
@@ -65,10 +68,15 @@ pub(super) fn accumulate<L: ContactLaw, G: Geometry>(
                      (wl, wk): (&[usize; LANES], &[usize; LANES]),
                      f: &mut [Vec3],
                      tq: &mut [Vec3],
-                     wh: &mut [L::History]| {
+                     wh: &mut [L::History],
+                     rec: &mut Option<&mut Vec<super::WallRecord>>,
+                     wc: &[Option<WallContact>; LANES]| {
         wall_batch(wall_law, wb, whl, dt, &mut wf, &mut wt, pending);
         for l in 0..pending {
             let il = wl[l];
+            if RECORD && let (Some(rec), Some(c)) = (rec.as_deref_mut(), wc[l]) {
+                rec.push(((lo + il) as u32, x[il], c, vec3(wf[0][l], wf[1][l], wf[2][l])));
+            }
             f[il] += vec3(wf[0][l], wf[1][l], wf[2][l]);
             tq[il] += vec3(wt[0][l], wt[1][l], wt[2][l]);
             wh[wk[l]] = whl[l];
@@ -117,11 +125,14 @@ pub(super) fn accumulate<L: ContactLaw, G: Geometry>(
                     }
                 }
                 whl[pending] = wh[il * slots + k];
+                if RECORD {
+                    wc[pending] = Some(c);
+                }
                 wl[pending] = il;
                 wk[pending] = il * slots + k;
                 pending += 1;
                 if pending == LANES {
-                    flush(pending, &wb, &mut whl, (&wl, &wk), f, tq, wh);
+                    flush(pending, &wb, &mut whl, (&wl, &wk), f, tq, wh, &mut rec, &wc);
                     pending = 0;
                 }
             }
@@ -144,6 +155,9 @@ pub(super) fn accumulate<L: ContactLaw, G: Geometry>(
                     let id = if L::NEEDS_IDS { s.ids[lo + il] } else { crate::contact::Kinematics::NO_ID };
                     let sp = if L::NEEDS_SPECIES { s.species[lo + il] } else { 0 };
                     let (wf, wt) = wall_kernel(wall_law, &c, r, &v[il], &o[il], m, id, sp, h, dt);
+                    if RECORD && let Some(rec) = rec.as_deref_mut() {
+                        rec.push(((lo + il) as u32, x[il], c, wf));
+                    }
                     *fi += wf;
                     *ti += wt;
                     w |= c.overlap > frac * r;
@@ -154,7 +168,7 @@ pub(super) fn accumulate<L: ContactLaw, G: Geometry>(
         }
     }
     if pending > 0 {
-        flush(pending, &wb, &mut whl, (&wl, &wk), f, tq, wh);
+        flush(pending, &wb, &mut whl, (&wl, &wk), f, tq, wh, &mut rec, &wc);
     }
     w
 }

@@ -501,7 +501,9 @@ fn finish<L: ContactLaw, G: Geometry + Clone, I: Integrator + Clone>(
                 out = out.with_surface(g.clone());
             }
             if req.chains {
-                out = out.with_contacts(law, g);
+                // The forces the steps apply, walls and lifters included.
+                sim.record_contacts(true);
+                out = out.with_applied_contacts();
             }
             let shared = Shared::new(out);
             sim.attach(req.every, shared.observer())?;

@@ -20,6 +20,7 @@
 //! The forces and the fused integrator update are the crate-internal `engine` module.
 
 mod builder;
+mod contacts;
 mod dynamic;
 mod fingerprint;
 pub(crate) mod limits;
@@ -136,6 +137,8 @@ pub struct Simulation<L: ContactLaw = LinearSpringDashpot, G: Geometry = FreeSpa
     /// fingerprint. A change through [`Self::set_drum_speed`] since is state (saved with the
     /// checkpoint), so a staged run restores plainly.
     pub(crate) built_speed: f64,
+    /// The last force pass's contacts and forces, while recorded ([`Self::record_contacts`]).
+    pub(crate) recorded: Option<crate::engine::ContactRecord>,
     pool: std::sync::Arc<rayon::ThreadPool>,
     pub(crate) observers: Vec<Option<(u64, Box<dyn Observer>)>>,
     /// The builder's time-step rule, checked again when a restore brings other particles.
@@ -223,6 +226,7 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
             contacts: &mut self.contacts,
             clock,
             owned: self.owned,
+            record: self.recorded.as_mut(),
         };
         if let Prepared::Sort(order) = forces.prepare::<I>(&mut self.particles)? {
             // Every per-particle array follows the sort, then the list is rebuilt for it.
@@ -303,8 +307,14 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
         if self.observers.is_empty() {
             return Ok(());
         }
-        let frame =
-            Frame { step: self.step, time: self.time, dt: self.dt, phase: self.phase, particles: &self.particles };
+        let frame = Frame {
+            step: self.step,
+            time: self.time,
+            dt: self.dt,
+            phase: self.phase,
+            particles: &self.particles,
+            contacts: self.recorded.as_ref(),
+        };
         let mut failure = None;
         for (interval, obs) in self.observers.iter_mut().flatten() {
             if self.step.is_multiple_of(*interval) {
@@ -328,8 +338,14 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
             return Err(Error::OutOfRange { name: "observer interval (steps)", value: 0.0, range: "[1, 2^64)" });
         }
         let mut boxed: Box<dyn Observer> = Box::new(observer);
-        let frame =
-            Frame { step: self.step, time: self.time, dt: self.dt, phase: self.phase, particles: &self.particles };
+        let frame = Frame {
+            step: self.step,
+            time: self.time,
+            dt: self.dt,
+            phase: self.phase,
+            particles: &self.particles,
+            contacts: self.recorded.as_ref(),
+        };
         boxed.observe(&frame);
         let failure = boxed.take_failure();
         self.observers.push(Some((interval, boxed)));
@@ -355,6 +371,7 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
             owned: self.owned,
             phase: self.phase,
             built_speed: self.built_speed,
+            recorded: None,
             pool: std::sync::Arc::clone(&self.pool),
             observers: Vec::new(),
             dt_rule: self.dt_rule,
@@ -379,6 +396,7 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
             contacts: &mut self.contacts,
             clock,
             owned: self.owned,
+            record: None,
         };
         forces.rebuild(&self.particles, previous)
     }

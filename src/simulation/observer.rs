@@ -20,6 +20,23 @@ pub struct Frame<'a> {
     pub phase: f64,
     /// The particles.
     pub particles: &'a Particles,
+    /// The last force pass's contacts, while the simulation records them.
+    pub(crate) contacts: Option<&'a crate::engine::ContactRecord>,
+}
+
+impl Frame<'_> {
+    /// The contacts of the step's force pass with the forces it applied, while the
+    /// simulation records them ([`crate::Simulation::record_contacts`]); `None` otherwise.
+    /// See [`crate::Simulation::applied_contacts`].
+    pub fn applied_contacts(&self) -> Option<crate::network::AppliedContacts> {
+        self.contacts?.applied(self.particles)
+    }
+
+    /// Whether the simulation records its contacts ([`Self::applied_contacts`] is `None`
+    /// before its first recorded step all the same).
+    pub fn contacts_recorded(&self) -> bool {
+        self.contacts.is_some()
+    }
 }
 
 /// A hook called every `interval` steps with the current [`Frame`].
