@@ -294,7 +294,8 @@ fn write_lines(
         })
     };
     for c in pairs {
-        let (a, _) = (p.positions()[index(c.i)?], index(c.j)?);
+        index(c.j)?;
+        let a = p.positions()[index(c.i)?];
         let b = a + c.branch;
         points.extend([a.x, a.y, a.z, b.x, b.y, b.z]);
         normal.push(c.normal_force);

@@ -75,7 +75,7 @@ pub(crate) struct ForceModel<L, G> {
 impl<L, G: Geometry> ForceModel<L, G> {
     /// The name of wall `id`, for errors.
     pub(crate) fn wall_name(&self, id: crate::geometry::WallId) -> String {
-        self.geometry.walls().get(id.0 as usize).map_or_else(|| format!("wall {}", id.0), |w| w.name.clone())
+        crate::geometry::wall_name(&self.geometry.walls(), id)
     }
 }
 
@@ -155,14 +155,14 @@ pub(crate) struct ContactRecord {
     pub(crate) walls: Vec<Vec<WallRecord>>,
     /// The branch of each cross-block pair, by boundary slot (phase 1 saw it).
     pub(crate) cross_d: Vec<Vec3>,
-    /// The geometry's wall names, by wall id.
-    pub(crate) wall_names: Vec<String>,
+    /// The geometry's walls, by wall id (for their names).
+    pub(crate) walls_of: Vec<crate::geometry::Wall>,
 }
 
 impl ContactRecord {
     /// An empty record for `geometry`'s walls.
     pub(crate) fn new<G: Geometry>(geometry: &G) -> Self {
-        ContactRecord { wall_names: geometry.walls().into_iter().map(|w| w.name).collect(), ..Default::default() }
+        ContactRecord { walls_of: geometry.walls(), ..Default::default() }
     }
 
     /// The record as force-chain lines, for the particles `p` it was recorded on (their
@@ -194,11 +194,7 @@ impl ContactRecord {
                 let (normal_force, tangential_force) = split(force, c.normal);
                 WallLine {
                     i,
-                    wall: self
-                        .wall_names
-                        .get(c.wall.0 as usize)
-                        .cloned()
-                        .unwrap_or_else(|| format!("wall {}", c.wall.0)),
+                    wall: crate::geometry::wall_name(&self.walls_of, c.wall),
                     point: x - c.normal * (p.radii[i as usize] - 0.5 * c.overlap),
                     normal: c.normal,
                     overlap: c.overlap,

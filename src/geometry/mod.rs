@@ -37,6 +37,12 @@ pub struct Wall {
     pub history_group: Option<u16>,
 }
 
+/// The name of wall `id` among `walls` (a geometry's [`Geometry::walls`]), or `wall <id>`
+/// for an id the geometry does not list.
+pub(crate) fn wall_name(walls: &[Wall], id: WallId) -> String {
+    walls.get(id.0 as usize).map_or_else(|| format!("wall {}", id.0), |w| w.name.clone())
+}
+
 impl Wall {
     /// A wall named `name`, frictional or not, with a history slot of its own.
     pub fn new(name: impl Into<String>, frictional: bool) -> Self {

@@ -386,21 +386,10 @@ impl SceneRun {
         Ok(())
     }
 
-    /// Saves the checkpoint, with the drum at the scene's own speed (what a fresh build
-    /// of the scene checks it against); the stage's speed is set again after.
+    /// Saves the checkpoint. The stage's drum speed is state (checkpoint format 4), so a
+    /// fresh build of the scene at its own speed restores it plainly.
     fn save_checkpoint(&mut self, path: &Path) -> Result<()> {
-        let p = *self.pos.lock();
-        let current = if p.started && (p.stage as usize) < self.plan.len() {
-            Some(self.stage_speed(p.stage as usize))
-        } else {
-            None
-        };
-        self.sim.set_drum_speed(rpm(self.scene.drum.speed_rpm))?;
-        let saved = self.sim.save_checkpoint(path);
-        if let Some(omega) = current {
-            self.sim.set_drum_speed(omega)?;
-        }
-        saved
+        self.sim.save_checkpoint(path)
     }
 
     /// A failed output write stops the run (unless `output.on_failure = "warn"`, under which

@@ -354,10 +354,12 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
                 observers.push(st);
             }
         }
-        let speed = if r.version() >= 4 { Some(r.f64()?) } else { None };
+        let saved_speed = if r.version() >= 4 { Some(r.f64()?) } else { None };
         r.done()?;
+        // Continuing under changed settings keeps this simulation's speed.
+        let speed = saved_speed.filter(|_| !continuing);
         self.check_clock(step, time, phase, dt_written)?;
-        if let (Some(omega), false) = (speed, continuing) {
+        if let Some(omega) = speed {
             self.check_speed(omega, &p.radii)?;
         }
         self.check_particles(&p)?;
@@ -374,7 +376,7 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
             integrator,
             observers,
             geometry_changed,
-            speed: speed.filter(|_| !continuing),
+            speed,
         })
     }
 }
