@@ -3,7 +3,7 @@
 
 use super::normal::{HertzNormal, NormalModel};
 use super::tangential::{CoulombForm, HistorySpring, MindlinStiffness};
-use super::{CollisionScale, ContactLaw, Kinematics, TangentialUpdate};
+use super::{CollisionScale, ContactLaw, Kinematics, LawVisitor, TangentialUpdate};
 use crate::error::{Error, Result};
 use crate::math::Vec3;
 
@@ -394,6 +394,18 @@ impl ContactLaw for HertzMindlin {
         Some(spring.norm())
     }
 
+    /// Visits the law with its [`FrictionLimit`] a constant: the two limits take different
+    /// code paths, and a branch between them in every contact kept the engine's batches
+    /// from vectorising (1.67x slower on one thread, `LAW=hertz scripts/bench_vs_liggghts.sh`
+    /// against the previous build, 2026-12-24).
+    #[inline(always)]
+    fn visit_fixed<V: LawVisitor<Vec3>>(&self, visitor: V) -> V::Output {
+        match self.limit {
+            FrictionLimit::Total => visitor.visit(&FixedLimit::<false>(*self)),
+            FrictionLimit::SpringOnly => visitor.visit(&FixedLimit::<true>(*self)),
+        }
+    }
+
     /// The undamped Hertz contact time at the scale's impact speed (damping lengthens it).
     fn collision_time(&self, c: &CollisionScale) -> f64 {
         self.hertz_contact_time(c.effective_mass, c.effective_radius, c.impact_speed)
@@ -417,5 +429,62 @@ impl ContactLaw for HertzMindlin {
             return Err(bad("friction coefficient mu", self.mu, "[0, inf)"));
         }
         Ok(())
+    }
+}
+
+/// [`HertzMindlin`] with its friction limit a constant ([`FrictionLimit::SpringOnly`] when
+/// `SPRING_ONLY`, else [`FrictionLimit::Total`]): the law [`HertzMindlin::visit_fixed`]
+/// hands out, bitwise the same forces. The wrapped law's own limit is the same one.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct FixedLimit<const SPRING_ONLY: bool>(HertzMindlin);
+
+impl<const SPRING_ONLY: bool> FixedLimit<SPRING_ONLY> {
+    /// The law with the limit as a constant the compiler sees.
+    #[inline(always)]
+    fn law(&self) -> HertzMindlin {
+        let mut law = self.0;
+        law.limit = if SPRING_ONLY { FrictionLimit::SpringOnly } else { FrictionLimit::Total };
+        law
+    }
+}
+
+impl<const SPRING_ONLY: bool> ContactLaw for FixedLimit<SPRING_ONLY> {
+    type History = Vec3;
+    const NEEDS_IDS: bool = HertzMindlin::NEEDS_IDS;
+    const NEEDS_SPECIES: bool = HertzMindlin::NEEDS_SPECIES;
+    const HAS_TORQUE: bool = HertzMindlin::HAS_TORQUE;
+
+    #[inline(always)]
+    fn force(&self, k: &Kinematics, spring: &mut Vec3, dt: f64) -> Vec3 {
+        self.law().force(k, spring, dt)
+    }
+
+    #[inline(always)]
+    fn normal_force(&self, k: &Kinematics) -> f64 {
+        self.law().normal_force(k)
+    }
+
+    fn normal_stiffness(&self, k: &Kinematics) -> f64 {
+        self.0.normal_stiffness(k)
+    }
+
+    fn tangential_stiffness(&self, k: &Kinematics) -> Option<f64> {
+        self.0.tangential_stiffness(k)
+    }
+
+    fn tangential_update(&self) -> Option<TangentialUpdate> {
+        self.0.tangential_update()
+    }
+
+    fn spring_length(&self, spring: &Vec3) -> Option<f64> {
+        self.0.spring_length(spring)
+    }
+
+    fn collision_time(&self, c: &CollisionScale) -> f64 {
+        self.0.collision_time(c)
+    }
+
+    fn validate(&self) -> Result<()> {
+        self.0.validate()
     }
 }

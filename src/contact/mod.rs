@@ -26,6 +26,7 @@
 
 pub mod adhesion;
 mod composed;
+mod fixed;
 mod hertz;
 pub(crate) mod kernel;
 mod linear;
@@ -328,6 +329,18 @@ pub trait ContactLaw: Clone + Send + Sync + std::fmt::Debug + 'static {
     /// Checks the law's parameters.
     fn validate(&self) -> Result<()>;
 
+    /// Calls `visitor` with this law, or with a law that gives bitwise the same forces and
+    /// torques but holds the run-time choices that select code paths (the form of the
+    /// Coulomb limit, say) as compile-time constants. Code generic over the law then
+    /// compiles without a branch on them inside its loops: the engine's batched kernels
+    /// evaluate eight contacts side by side in vector registers only when no such branch
+    /// is left. The default calls `visitor.visit(self)`; a law with such a choice matches
+    /// on it once here ([`HertzMindlin`] does, on its [`FrictionLimit`]).
+    #[inline(always)]
+    fn visit_fixed<V: LawVisitor<Self::History>>(&self, visitor: V) -> V::Output {
+        visitor.visit(self)
+    }
+
     /// Checks that the law covers every species of a scene with `count` species (0..count);
     /// the builder calls it. The default accepts any count (a law that does not read
     /// species).
@@ -335,6 +348,29 @@ pub trait ContactLaw: Clone + Send + Sync + std::fmt::Debug + 'static {
         let _ = count;
         Ok(())
     }
+}
+
+/// Code generic over a contact law with history `H`, run by [`ContactLaw::visit_fixed`]
+/// with the law or with an equivalent whose run-time choices are constants.
+///
+/// ```
+/// use drumdem::contact::{ContactLaw, HertzMindlin, LawVisitor};
+///
+/// struct Name;
+/// impl LawVisitor<drumdem::math::Vec3> for Name {
+///     type Output = &'static str;
+///     fn visit<L: ContactLaw<History = drumdem::math::Vec3>>(self, _law: &L) -> &'static str {
+///         std::any::type_name::<L>()
+///     }
+/// }
+/// let law = HertzMindlin::new(1e7, 4e6, 0.6, 0.5);
+/// assert!(!law.visit_fixed(Name).is_empty());
+/// ```
+pub trait LawVisitor<H> {
+    /// What the visit returns.
+    type Output;
+    /// Runs with `law`.
+    fn visit<L: ContactLaw<History = H>>(self, law: &L) -> Self::Output;
 }
 
 /// One rigid sphere's state, for evaluating a single contact outside a simulation.

@@ -8,7 +8,7 @@
 //! conserves angular momentum, and both bound the torque by μ_r R* F_n, with R* the effective
 //! radius and F_n the wrapped law's normal force.
 
-use super::{CollisionScale, ContactLaw, Kinematics, project_spring};
+use super::{CollisionScale, ContactLaw, Kinematics, LawVisitor, project_spring};
 use crate::error::{Error, Result};
 use crate::geometry::WallId;
 use crate::math::Vec3;
@@ -156,27 +156,28 @@ impl RollingModel for Epsd {
     fn torque<L: ContactLaw>(&self, law: &L, k: &Kinematics, fn_mag: f64, history: &mut Vec3, dt: f64) -> Vec3 {
         let r = k.effective_radius();
         let wr = rolling_velocity(k);
-        let kr = match self.stiffness {
-            RollingStiffness::Normal(c) => c * law.normal_stiffness(k) * self.mu_r * self.mu_r * r * r,
-            // Refused at build for a law without one; 0 (no spring) if reached all the same.
-            RollingStiffness::Tangential => law.tangential_stiffness(k).unwrap_or(0.0) * r * r,
+        // Without a branch (every candidate computed, one chosen), so that a batch of
+        // contacts runs side by side in vector registers: a branch on the cap kept the
+        // `epsd2` law at 0.47 of the bare Hertz law's speed (`option_cost`, 2026-12-24).
+        // Each choice's arithmetic is the one of the branch it replaces.
+        let (c, tangential) = match self.stiffness {
+            RollingStiffness::Normal(c) => (c, false),
+            RollingStiffness::Tangential => (0.0, true),
         };
+        let by_normal = c * law.normal_stiffness(k) * self.mu_r * self.mu_r * r * r;
+        // Refused at build for a law without one; 0 (no spring) if reached all the same.
+        let by_tangential = law.tangential_stiffness(k).unwrap_or(0.0) * r * r;
+        let kr = if tangential { by_tangential } else { by_normal };
         let spring = project_spring(*history, &k.normal) - wr * (kr * dt);
         let limit = self.mu_r * r * fn_mag;
         let m2 = spring.norm_squared();
-        if m2 > limit * limit {
-            let capped = spring * (limit / m2.sqrt());
-            *history = capped;
-            capped
-        } else {
-            *history = spring;
-            if self.damping_ratio > 0.0 {
-                let cr = 2.0 * self.damping_ratio * (kr / inverse_rolling_inertia(k)).sqrt();
-                spring - wr * cr
-            } else {
-                spring
-            }
-        }
+        let sliding = m2 > limit * limit;
+        let capped = spring * (limit / m2.sqrt());
+        *history = if sliding { capped } else { spring };
+        let cr = 2.0 * self.damping_ratio * (kr / inverse_rolling_inertia(k)).sqrt();
+        let damped = spring - wr * cr;
+        let held = if self.damping_ratio > 0.0 { damped } else { spring };
+        if sliding { capped } else { held }
     }
     fn collision_time<L: ContactLaw>(&self, law: &L, c: &CollisionScale, t_col: f64) -> f64 {
         ElasticPlasticRolling {
@@ -257,6 +258,12 @@ impl<L: ContactLaw> ContactLaw for ConstantRollingTorque<L> {
         let (f, t) = self.law.force_and_torque(k, history, dt);
         let fn_mag = f.dot(&k.normal).max(0.0);
         (f, t + Cdt { mu_r: self.mu_r }.torque(&self.law, k, fn_mag, &mut (), dt))
+    }
+
+    /// Visits the wrapped law with its choices fixed ([`ContactLaw::visit_fixed`]).
+    #[inline(always)]
+    fn visit_fixed<V: LawVisitor<Self::History>>(&self, visitor: V) -> V::Output {
+        self.law.visit_fixed(super::fixed::ConstantOver { outer: self, visitor })
     }
 
     #[inline(always)]
@@ -428,6 +435,12 @@ impl<L: ContactLaw> ContactLaw for ElasticPlasticRolling<L> {
         let (f, t) = self.law.force_and_torque(k, &mut history.0, dt);
         let fn_mag = f.dot(&k.normal).max(0.0);
         (f, t + self.part().torque(&self.law, k, fn_mag, &mut history.1, dt))
+    }
+
+    /// Visits the wrapped law with its choices fixed ([`ContactLaw::visit_fixed`]).
+    #[inline(always)]
+    fn visit_fixed<V: LawVisitor<Self::History>>(&self, visitor: V) -> V::Output {
+        self.law.visit_fixed(super::fixed::ElasticPlasticOver { outer: self, visitor })
     }
 
     #[inline(always)]

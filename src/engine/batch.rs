@@ -8,7 +8,7 @@
 //! copies lives in [`super::raw::simd`]; everything here is safe code.
 
 use crate::contact::kernel::{law_force, touching};
-use crate::contact::{ContactLaw, Kinematics};
+use crate::contact::{ContactLaw, Kinematics, LawVisitor};
 use crate::geometry::Geometry;
 use crate::math::Vec3;
 
@@ -95,11 +95,30 @@ pub fn contact_batch<L: ContactLaw>(
         }
         return;
     }
-    #[cfg(all(target_arch = "x86_64", not(target_feature = "avx2")))]
-    if super::raw::simd::contact_batch_avx2(law, c, history, dt, out) {
-        return;
+    law.visit_fixed(FullContactBatch { c, history, dt, out })
+}
+
+/// A full [`contact_batch`], run by [`ContactLaw::visit_fixed`] so that the lanes see the
+/// law's run-time choices as constants (and vectorise).
+struct FullContactBatch<'a, H> {
+    c: &'a ContactBatch,
+    history: &'a mut [H; LANES],
+    dt: f64,
+    out: &'a mut BatchForces,
+}
+
+impl<H> LawVisitor<H> for FullContactBatch<'_, H> {
+    type Output = ();
+
+    #[inline(always)]
+    fn visit<L: ContactLaw<History = H>>(self, law: &L) {
+        let FullContactBatch { c, history, dt, out } = self;
+        #[cfg(all(target_arch = "x86_64", not(target_feature = "avx2")))]
+        if super::raw::simd::contact_batch_avx2(law, c, history, dt, out) {
+            return;
+        }
+        contact_batch_lanes(law, c, history, dt, out)
     }
-    contact_batch_lanes(law, c, history, dt, out)
 }
 
 /// The scalar twin of [`super::raw::simd`]'s AVX2 copy (the same code, compiled for the
@@ -239,11 +258,30 @@ pub fn wall_batch<L: ContactLaw>(
         }
         return;
     }
-    #[cfg(all(target_arch = "x86_64", not(target_feature = "avx2")))]
-    if super::raw::simd::wall_batch_avx2(law, c, history, dt, force, torque) {
-        return;
+    law.visit_fixed(FullWallBatch { c, history, dt, force, torque })
+}
+
+/// A full [`wall_batch`], run by [`ContactLaw::visit_fixed`] (see [`FullContactBatch`]).
+struct FullWallBatch<'a, H> {
+    c: &'a WallBatch,
+    history: &'a mut [H; LANES],
+    dt: f64,
+    force: &'a mut [Lanes; 3],
+    torque: &'a mut [Lanes; 3],
+}
+
+impl<H> LawVisitor<H> for FullWallBatch<'_, H> {
+    type Output = ();
+
+    #[inline(always)]
+    fn visit<L: ContactLaw<History = H>>(self, law: &L) {
+        let FullWallBatch { c, history, dt, force, torque } = self;
+        #[cfg(all(target_arch = "x86_64", not(target_feature = "avx2")))]
+        if super::raw::simd::wall_batch_avx2(law, c, history, dt, force, torque) {
+            return;
+        }
+        wall_batch_lanes(law, c, history, dt, force, torque)
     }
-    wall_batch_lanes(law, c, history, dt, force, torque)
 }
 
 /// The scalar twin of [`super::raw::simd`]'s AVX2 copy.

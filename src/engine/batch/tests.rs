@@ -3,7 +3,10 @@
 // `evaluate_wall`), for full and partial batches.
 
 use super::{BatchForces, ContactBatch, LANES, WallBatch, contact_batch, wall_batch};
-use crate::contact::{Body, LinearSpringDashpot, evaluate_pair, evaluate_wall};
+use crate::contact::{
+    Body, Cdt, ContactLaw, ElasticPlasticRolling, Epsd, FrictionLimit, HertzMindlin, LinearSpringDashpot, Material,
+    TangentialUpdate, evaluate_pair, evaluate_wall,
+};
 use crate::geometry::{WallContact, WallId};
 use crate::math::{Vec3, vec3};
 use proptest::prelude::*;
@@ -49,6 +52,41 @@ fn law() -> LinearSpringDashpot {
 /// give for each contact, springs included.
 #[test]
 fn batched_kernels_match_the_scalar_kernels_bit_for_bit() {
+    check_batches(law(), |h| h);
+}
+
+/// The soft glass of `peers/liggghts/props_hertz.in`, explicit tangential update.
+fn glass(limit: FrictionLimit) -> HertzMindlin {
+    let m = Material::new("soft glass", 5e6, 0.3, 0.6, 0.7);
+    HertzMindlin::mixed(&m, &m).unwrap().with_tangential(TangentialUpdate::Explicit).with_friction_limit(limit)
+}
+
+/// A full batch runs the law that `ContactLaw::visit_fixed` hands out (its run-time choices
+/// as constants), the single-contact kernels the law itself: bit for bit the same for every
+/// law with such choices, each choice, and the wrappers that pass the visit through.
+#[test]
+fn the_fixed_visit_gives_the_laws_own_bits() {
+    for limit in [FrictionLimit::Total, FrictionLimit::SpringOnly] {
+        check_batches(glass(limit), |h| h);
+        check_batches(glass(limit).composed(), |h| (h, ()));
+        check_batches(glass(limit).composed().with_rolling(Cdt::new(0.1)), |h| (h, ()));
+        check_batches(glass(limit).composed().with_rolling(Epsd::epsd2(0.1)), |h| (h, h * 1e-6));
+        check_batches(ElasticPlasticRolling::epsd2(glass(limit), 0.1), |h| (h, h * 1e-6));
+        let damped = ElasticPlasticRolling::new(glass(limit), 0.1).with_damping_ratio(0.3);
+        check_batches(damped, |h| (h, h * -1e-6));
+    }
+    let on_cone = LinearSpringDashpot { cap: crate::contact::CoulombCap::TotalNormal, ..law() };
+    check_batches(on_cone.composed(), |h| (h, ()));
+    check_batches(law().composed(), |h| (h, ()));
+}
+
+/// [`batched_kernels_match_the_scalar_kernels_bit_for_bit`] for `law`, whose history is made
+/// from a random spring by `history`.
+fn check_batches<L: ContactLaw>(law: L, history: impl Fn(Vec3) -> L::History)
+where
+    L::History: PartialEq + std::fmt::Debug,
+{
+    let law = || law.clone();
     use proptest::strategy::ValueTree;
     use proptest::test_runner::TestRunner;
     let mut runner = TestRunner::deterministic();
@@ -70,7 +108,7 @@ fn batched_kernels_match_the_scalar_kernels_bit_for_bit() {
         }
         for used in [LANES, 5] {
             let mut batch = ContactBatch::default();
-            let mut hl = [Vec3::zeros(); LANES];
+            let mut hl = [L::History::default(); LANES];
             for (l, (a, b, h)) in states.iter().enumerate() {
                 set(&mut batch.d, l, &(a.position - b.position));
                 set(&mut batch.dv, l, &(a.velocity - b.velocity));
@@ -78,12 +116,12 @@ fn batched_kernels_match_the_scalar_kernels_bit_for_bit() {
                 set(&mut batch.wj, l, &b.angular_velocity);
                 (batch.r[0][l], batch.r[1][l]) = (a.radius, b.radius);
                 (batch.m[0][l], batch.m[1][l]) = (a.mass, b.mass);
-                hl[l] = *h;
+                hl[l] = history(*h);
             }
             let mut out = BatchForces::default();
             contact_batch(&law(), &batch, &mut hl, 1e-5, &mut out, used);
             let mut wb = WallBatch::default();
-            let mut whl = [Vec3::zeros(); LANES];
+            let mut whl = [L::History::default(); LANES];
             let walls: Vec<WallContact> = states
                 .iter()
                 .map(|(a, b, _)| {
@@ -98,26 +136,26 @@ fn batched_kernels_match_the_scalar_kernels_bit_for_bit() {
                 set(&mut wb.v, l, &a.velocity);
                 set(&mut wb.w, l, &a.angular_velocity);
                 (wb.overlap[l], wb.r[l], wb.m[l]) = (c.overlap, a.radius, a.mass);
-                whl[l] = *h;
+                whl[l] = history(*h);
             }
             let (mut wf, mut wt) = ([[0.0; LANES]; 3], [[0.0; LANES]; 3]);
             wall_batch(&law(), &wb, &mut whl, 1e-5, &mut wf, &mut wt, used);
             for (l, ((a, b, h), c)) in states.iter().zip(&walls).enumerate().take(used) {
-                let mut spring = *h;
+                let mut spring = history(*h);
                 let f = evaluate_pair(&law(), a, b, &mut spring, 1e-5);
                 assert_eq!(get(&out.force, l), f.force_i, "pair force, lane {l} of {used}");
                 assert_eq!(get(&out.torque_i, l), f.torque_i, "torque on i, lane {l} of {used}");
                 assert_eq!(get(&out.torque_j, l), f.torque_j, "torque on j, lane {l} of {used}");
                 assert_eq!(out.overlap[l], f.overlap, "overlap, lane {l} of {used}");
                 assert_eq!(hl[l], spring, "pair spring, lane {l} of {used}");
-                let mut wspring = *h;
+                let mut wspring = history(*h);
                 let (ff, tt) = evaluate_wall(&law(), a, c, &mut wspring, 1e-5);
                 assert_eq!((get(&wf, l), get(&wt, l)), (ff, tt), "wall force and torque, lane {l} of {used}");
                 assert_eq!(whl[l], wspring, "wall spring, lane {l} of {used}");
             }
             // The kernels see only the used lanes: the springs of the others are untouched.
             for (l, (_, _, h)) in states.iter().enumerate().skip(used) {
-                assert_eq!((hl[l], whl[l]), (*h, *h), "unused lane {l} of {used} changed");
+                assert_eq!((hl[l], whl[l]), (history(*h), history(*h)), "unused lane {l} of {used} changed");
             }
         }
         checked += 1;
