@@ -10,6 +10,13 @@ angle over the measured part, each with its standard error from the seeds (sd / 
 independent seeds, not batch means of one run), and the cost in CPU seconds per simulated
 second from the runs' logs. A run without results.txt yet (still running) is listed with its
 progress only.
+
+Below it, each short-cell setting against the reference (AB3 at dt = 2.5e-6 s,
+`dt_L030_dt2.5e-6`): the relative error of the D_ax mean with its standard error (both rows'
+seeds, delta method), whether it is resolved at 2 SE or the bound at 2 SE, and the cost; a
+table "cheapest setting whose D_ax error is bounded below X %"; and the chart
+`docs/figures/speed_vs_error_short_cell.svg` (error against cost, log-log, with error bars and the 1, 3
+and 5 % lines), written atomically.
 """
 import math
 import os
@@ -104,6 +111,80 @@ def fmt(ms, digits=3, scale=1.0):
     return f"{m * scale:.{digits}g} ± {se * scale:.2g}"
 
 
+REFERENCE = ("dt", "dt_L030_dt2.5e-6")
+# Human names of the short-cell settings.
+NAMES = {
+    "pilot_L030": "AB3, dt = 1e-5 s",
+    "dt_L030_dt2e-5": "AB3, dt = 2e-5 s",
+    "scheme_L030_verlet": "velocity Verlet, dt = 1e-5 s",
+}
+
+
+def write_atomic(path, text):
+    fd, tmp = tempfile.mkstemp(dir=os.path.dirname(path), prefix="." + os.path.basename(path) + ".", suffix=".tmp")
+    with os.fdopen(fd, "w", encoding="utf-8") as f:
+        f.write(text)
+        f.flush()
+        os.fsync(f.fileno())
+    os.chmod(tmp, 0o644)
+    os.replace(tmp, path)
+
+
+def against_reference(rows):
+    """(name, error, SE of the error, cost) of each short-cell setting against the reference."""
+    ref = rows.get(REFERENCE)
+    if not ref or len(ref["d"]) < 2:
+        return []
+    rm, rs = mean_se(ref["d"])
+    out = []
+    for (group, setting), r in sorted(rows.items()):
+        if (group, setting) == REFERENCE or setting not in NAMES or len(r["d"]) < 2:
+            continue
+        m, se = mean_se(r["d"])
+        ratio = m / rm
+        err_se = ratio * math.sqrt((se / m) ** 2 + (rs / rm) ** 2)
+        cost = statistics.fmean(r["cost"]) if r["cost"] else float("nan")
+        out.append((NAMES[setting], ratio - 1.0, err_se, cost, len(r["d"])))
+    return out
+
+
+def svg_chart(points, ref_cost):
+    """Error against cost, log-log: |error| with a bar of ±1 SE (floored at 0.3 %) and a tick at
+    the 2 SE bound; the 1, 3 and 5 % lines; the reference's cost marked."""
+    w, h, left, right, top, bottom = 640, 420, 70, 20, 30, 60
+    x0, x1, y0, y1 = math.log10(5), math.log10(200), math.log10(0.003), math.log10(1.0)
+    px = lambda c: left + (math.log10(c) - x0) / (x1 - x0) * (w - left - right)
+    py = lambda e: top + (y1 - math.log10(max(e, 10 ** y0))) / (y1 - y0) * (h - top - bottom)
+    out = [f'<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" font-family="sans-serif" font-size="12">',
+           f'<rect width="{w}" height="{h}" fill="white"/>',
+           f'<text x="{w / 2}" y="18" text-anchor="middle">D_ax error against the AB3 2.5e-6 s reference, short periodic cell (L = 0.03 m)</text>']
+    for c in (5, 10, 20, 50, 100, 200):
+        out.append(f'<line x1="{px(c):.1f}" y1="{top}" x2="{px(c):.1f}" y2="{h - bottom}" stroke="#ddd"/>')
+        out.append(f'<text x="{px(c):.1f}" y="{h - bottom + 16}" text-anchor="middle">{c}</text>')
+    for e, label in ((0.01, "1 %"), (0.03, "3 %"), (0.05, "5 %"), (0.1, "10 %"), (0.3, "30 %"), (1.0, "100 %")):
+        dash = ' stroke-dasharray="6,4"' if e <= 0.05 else ""
+        colour = "#c33" if e <= 0.05 else "#ddd"
+        out.append(f'<line x1="{left}" y1="{py(e):.1f}" x2="{w - right}" y2="{py(e):.1f}" stroke="{colour}"{dash}/>')
+        out.append(f'<text x="{left - 6}" y="{py(e) + 4:.1f}" text-anchor="end">{label}</text>')
+    out.append(f'<text x="{w / 2}" y="{h - 18}" text-anchor="middle">cost, CPU s per simulated s (log; runs sharing 2 cores)</text>')
+    out.append(f'<text x="16" y="{h / 2}" text-anchor="middle" transform="rotate(-90 16 {h / 2})">|relative error of D_ax| (log)</text>')
+    if ref_cost:
+        out.append(f'<line x1="{px(ref_cost):.1f}" y1="{top}" x2="{px(ref_cost):.1f}" y2="{h - bottom}" stroke="#888" stroke-dasharray="2,3"/>')
+        out.append(f'<text x="{px(ref_cost) - 4:.1f}" y="{top + 14}" text-anchor="end" fill="#555">reference</text>')
+    colours = ["#1f77b4", "#2ca02c", "#9467bd", "#ff7f0e"]
+    for k, (name, err, se, cost, n) in enumerate(points):
+        col = colours[k % len(colours)]
+        x, e = px(cost), abs(err)
+        lo, hi = max(e - se, 0.003), e + se
+        out.append(f'<line x1="{x:.1f}" y1="{py(lo):.1f}" x2="{x:.1f}" y2="{py(hi):.1f}" stroke="{col}" stroke-width="2"/>')
+        out.append(f'<line x1="{x - 6:.1f}" y1="{py(e + 2 * se):.1f}" x2="{x + 6:.1f}" y2="{py(e + 2 * se):.1f}" stroke="{col}" stroke-width="2"/>')
+        out.append(f'<circle cx="{x:.1f}" cy="{py(e):.1f}" r="4" fill="{col}"/>')
+        out.append(f'<text x="{x + 8:.1f}" y="{py(e) + 4:.1f}" fill="{col}">{name} ({err:+.1%}, {n} seeds)</text>')
+    out.append(f'<text x="{left + 4}" y="{h - bottom - 6}" fill="#555">bar: ±1 SE of seeds; tick: bound at 2 SE</text>')
+    out.append("</svg>")
+    return "\n".join(out) + "\n"
+
+
 def main():
     rows = {}
     for group, label, setting, seed, text, facts in runs():
@@ -138,15 +219,33 @@ def main():
             f"| {group} | {setting} | {len(r['seeds'])} | {fmt(d, 4)} | {rel} | {fmt(mean_se(r['v']))} "
             f"| {fmt(mean_se(r['angle']))} | {fmt(mean_se(r['surface']))} | {cost} | {', '.join(r['running']) or '–'} |"
         )
+    points = against_reference(rows)
+    if points:
+        lines += [
+            "",
+            "Against the reference (AB3, dt = 2.5e-6 s), D_ax, short periodic cell:",
+            "",
+            "| setting | seeds | error ± SE | verdict | CPU s / simulated s |",
+            "|---|---|---|---|---|",
+        ]
+        for name, err, se, cost, n in points:
+            verdict = (f"resolved ({abs(err) / se:.1f} SE)" if abs(err) > 2 * se
+                       else f"not resolved ({abs(err) / se:.1f} SE); bounded below {100 * (abs(err) + 2 * se):.0f} %")
+            lines.append(f"| {name} | {n} | {100 * err:+.1f} ± {100 * se:.1f} % | {verdict} | {cost:.1f} |")
+        lines += ["", "| D_ax within | cheapest setting bounded there (2 SE) |", "|---|---|"]
+        for x in (0.01, 0.03, 0.05, 0.10, 0.20):
+            ok = [(cost, name) for name, err, se, cost, _ in points if abs(err) + 2 * se < x]
+            best = min(ok)[1] + f" ({min(ok)[0]:.1f} CPU s / s)" if ok else "none of the rows so far"
+            lines.append(f"| {100 * x:.0f} % | {best} |")
     text = "\n".join(lines) + "\n"
     sys.stdout.write(text)
     if os.path.isdir(ROOT):
-        fd, tmp = tempfile.mkstemp(dir=ROOT, prefix=".report.md.", suffix=".tmp")
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(text)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, os.path.join(ROOT, "report.md"))
+        write_atomic(os.path.join(ROOT, "report.md"), text)
+        if points:
+            ref = rows[REFERENCE]
+            ref_cost = statistics.fmean(ref["cost"]) if ref["cost"] else None
+            figures = os.path.join(ROOT, "..", "..", "docs", "figures")
+            write_atomic(os.path.join(figures, "speed_vs_error_short_cell.svg"), svg_chart(points, ref_cost))
 
 
 if __name__ == "__main__":
