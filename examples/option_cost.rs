@@ -104,7 +104,7 @@ fn parse() -> Result<Args, String> {
                     ("--threads N", "threads (default 1)"),
                     ("--state FILE", "spun-up LAMMPS data file (default peers/data/state_spun_pbc.data)"),
                     ("--poured-warm S", "simulated seconds the poured beds settle and turn first (default 0.4)"),
-                    ("--only NAME,...", "these variants (and their twins) only"),
+                    ("--only NAME,...", "these variants (and their twins) only (default: every variant)"),
                 ],
             ),
             other => return Err(format!("unknown flag {other} (see --help)")),
