@@ -32,7 +32,7 @@ mod cli;
 use std::time::Instant;
 
 use drumdem::contact::{Cdt, Epsd};
-use drumdem::io::read_lammps_data;
+use drumdem::io::{DataAtom, read_lammps_data};
 use drumdem::prelude::*;
 
 struct Args {
@@ -121,9 +121,8 @@ fn parse() -> Result<Args, String> {
 
 type Built = Result<Box<dyn AnySimulation>, Box<dyn std::error::Error>>;
 
-/// The variant `name`, built and warmed up.
-fn build(name: &str, a: &Args) -> Built {
-    let atoms = read_lammps_data(&a.state)?;
+/// The variant `name`, built from `atoms` (the spun-up state) and warmed up.
+fn build(name: &str, a: &Args, atoms: &[DataAtom]) -> Built {
     let glass = Material::new("soft glass (peers/liggghts/props_hertz.in)", 5e6, 0.3, 0.6, 0.7);
     let stiff = Material::new("rougher glass", 5e6, 0.3, 0.5, 0.5);
     let explicit = TangentialUpdate::Explicit;
@@ -208,9 +207,16 @@ fn main() {
         .filter(|(v, _)| asked(v) || VARIANTS.iter().any(|(w, t)| *t == Some(*v) && asked(w)))
         .map(|(v, _)| *v)
         .collect();
+    let atoms = match read_lammps_data(&a.state) {
+        Ok(atoms) => atoms,
+        Err(e) => {
+            eprintln!("error: {e}");
+            std::process::exit(1);
+        }
+    };
     let mut sims = Vec::new();
     for &name in &names {
-        match build(name, &a) {
+        match build(name, &a, &atoms) {
             Ok(s) => {
                 println!("{name}: {} particles, {}", s.particles().len(), s.describe().lines().next().unwrap_or(""));
                 sims.push(s);

@@ -8,6 +8,7 @@
 //! only for its parts, and the history is the tuple of theirs.
 
 use super::adhesion::{AdhesionModel, NoAdhesion};
+use super::fixed::{Fixed, FormIs, ON_CONE, SPRING_ONLY, TRUNCATE};
 use super::normal::NormalModel;
 use super::rolling::{NoRolling, RollingModel};
 use super::tangential::{CoulombForm, HistorySpring, SpringStiffness};
@@ -124,9 +125,9 @@ impl<N: NormalModel, S: SpringStiffness, R: RollingModel, A: AdhesionModel> Cont
     #[inline(always)]
     fn visit_fixed<V: LawVisitor<Self::History>>(&self, visitor: V) -> V::Output {
         match self.tangential.form {
-            CoulombForm::TruncateSpring => visitor.visit(&FixedForm::<N, S, R, A, TRUNCATE>(*self)),
-            CoulombForm::OnCone => visitor.visit(&FixedForm::<N, S, R, A, ON_CONE>(*self)),
-            CoulombForm::SpringOnly => visitor.visit(&FixedForm::<N, S, R, A, SPRING_ONLY>(*self)),
+            CoulombForm::TruncateSpring => visitor.visit(&Fixed::<_, FormIs<TRUNCATE>>::new(*self)),
+            CoulombForm::OnCone => visitor.visit(&Fixed::<_, FormIs<ON_CONE>>::new(*self)),
+            CoulombForm::SpringOnly => visitor.visit(&Fixed::<_, FormIs<SPRING_ONLY>>::new(*self)),
         }
     }
 
@@ -139,80 +140,5 @@ impl<N: NormalModel, S: SpringStiffness, R: RollingModel, A: AdhesionModel> Cont
         }
         self.rolling.validate(self)?;
         self.adhesion.validate()
-    }
-}
-
-/// [`FixedForm`]'s code for [`CoulombForm::TruncateSpring`].
-const TRUNCATE: u8 = 0;
-/// [`FixedForm`]'s code for [`CoulombForm::OnCone`].
-const ON_CONE: u8 = 1;
-/// [`FixedForm`]'s code for [`CoulombForm::SpringOnly`].
-const SPRING_ONLY: u8 = 2;
-
-/// A composed law with its Coulomb form the constant `FORM` ([`TRUNCATE`], [`ON_CONE`] or
-/// [`SPRING_ONLY`], the wrapped law's own): what [`Contact::visit_fixed`] hands out,
-/// bitwise the same forces.
-#[derive(Debug, Clone, Copy, PartialEq)]
-struct FixedForm<N, S, R, A, const FORM: u8>(Contact<N, S, R, A>);
-
-impl<N: Copy, S: Copy, R: Copy, A: Copy, const FORM: u8> FixedForm<N, S, R, A, FORM> {
-    /// The law with the form as a constant the compiler sees.
-    #[inline(always)]
-    fn law(&self) -> Contact<N, S, R, A> {
-        let mut law = self.0;
-        law.tangential.form = match FORM {
-            TRUNCATE => CoulombForm::TruncateSpring,
-            ON_CONE => CoulombForm::OnCone,
-            _ => CoulombForm::SpringOnly,
-        };
-        law
-    }
-}
-
-impl<N: NormalModel, S: SpringStiffness, R: RollingModel, A: AdhesionModel, const FORM: u8> ContactLaw
-    for FixedForm<N, S, R, A, FORM>
-{
-    type History = (Vec3, R::History);
-    const NEEDS_IDS: bool = Contact::<N, S, R, A>::NEEDS_IDS;
-    const NEEDS_SPECIES: bool = Contact::<N, S, R, A>::NEEDS_SPECIES;
-    const HAS_TORQUE: bool = Contact::<N, S, R, A>::HAS_TORQUE;
-
-    #[inline(always)]
-    fn force(&self, k: &Kinematics, history: &mut Self::History, dt: f64) -> Vec3 {
-        self.law().force(k, history, dt)
-    }
-
-    #[inline(always)]
-    fn force_and_torque(&self, k: &Kinematics, history: &mut Self::History, dt: f64) -> (Vec3, Vec3) {
-        self.law().force_and_torque(k, history, dt)
-    }
-
-    #[inline(always)]
-    fn normal_force(&self, k: &Kinematics) -> f64 {
-        self.law().normal_force(k)
-    }
-
-    fn normal_stiffness(&self, k: &Kinematics) -> f64 {
-        self.0.normal_stiffness(k)
-    }
-
-    fn tangential_stiffness(&self, k: &Kinematics) -> Option<f64> {
-        self.0.tangential_stiffness(k)
-    }
-
-    fn tangential_update(&self) -> Option<TangentialUpdate> {
-        self.0.tangential_update()
-    }
-
-    fn spring_length(&self, history: &Self::History) -> Option<f64> {
-        self.0.spring_length(history)
-    }
-
-    fn collision_time(&self, c: &CollisionScale) -> f64 {
-        self.0.collision_time(c)
-    }
-
-    fn validate(&self) -> Result<()> {
-        self.0.validate()
     }
 }

@@ -1,6 +1,7 @@
 //! Hertz–Mindlin with tangential history, as LIGGGHTS' `pair_style gran model hertz
 //! tangential history` defines it, and the material properties it is built from.
 
+use super::fixed::{Fix, Fixed};
 use super::normal::{HertzNormal, NormalModel};
 use super::tangential::{CoulombForm, HistorySpring, MindlinStiffness};
 use super::{CollisionScale, ContactLaw, Kinematics, LawVisitor, TangentialUpdate};
@@ -401,8 +402,8 @@ impl ContactLaw for HertzMindlin {
     #[inline(always)]
     fn visit_fixed<V: LawVisitor<Vec3>>(&self, visitor: V) -> V::Output {
         match self.limit {
-            FrictionLimit::Total => visitor.visit(&FixedLimit::<false>(*self)),
-            FrictionLimit::SpringOnly => visitor.visit(&FixedLimit::<true>(*self)),
+            FrictionLimit::Total => visitor.visit(&Fixed::<_, LimitIs<false>>::new(*self)),
+            FrictionLimit::SpringOnly => visitor.visit(&Fixed::<_, LimitIs<true>>::new(*self)),
         }
     }
 
@@ -432,59 +433,15 @@ impl ContactLaw for HertzMindlin {
     }
 }
 
-/// [`HertzMindlin`] with its friction limit a constant ([`FrictionLimit::SpringOnly`] when
-/// `SPRING_ONLY`, else [`FrictionLimit::Total`]): the law [`HertzMindlin::visit_fixed`]
-/// hands out, bitwise the same forces. The wrapped law's own limit is the same one.
+/// The friction limit of [`HertzMindlin`] as a constant: [`FrictionLimit::SpringOnly`] when
+/// `SPRING_ONLY`, else [`FrictionLimit::Total`].
 #[derive(Debug, Clone, Copy, PartialEq)]
-struct FixedLimit<const SPRING_ONLY: bool>(HertzMindlin);
+struct LimitIs<const SPRING_ONLY: bool>;
 
-impl<const SPRING_ONLY: bool> FixedLimit<SPRING_ONLY> {
-    /// The law with the limit as a constant the compiler sees.
+impl<const SPRING_ONLY: bool> Fix<HertzMindlin> for LimitIs<SPRING_ONLY> {
     #[inline(always)]
-    fn law(&self) -> HertzMindlin {
-        let mut law = self.0;
+    fn fix(mut law: HertzMindlin) -> HertzMindlin {
         law.limit = if SPRING_ONLY { FrictionLimit::SpringOnly } else { FrictionLimit::Total };
         law
-    }
-}
-
-impl<const SPRING_ONLY: bool> ContactLaw for FixedLimit<SPRING_ONLY> {
-    type History = Vec3;
-    const NEEDS_IDS: bool = HertzMindlin::NEEDS_IDS;
-    const NEEDS_SPECIES: bool = HertzMindlin::NEEDS_SPECIES;
-    const HAS_TORQUE: bool = HertzMindlin::HAS_TORQUE;
-
-    #[inline(always)]
-    fn force(&self, k: &Kinematics, spring: &mut Vec3, dt: f64) -> Vec3 {
-        self.law().force(k, spring, dt)
-    }
-
-    #[inline(always)]
-    fn normal_force(&self, k: &Kinematics) -> f64 {
-        self.law().normal_force(k)
-    }
-
-    fn normal_stiffness(&self, k: &Kinematics) -> f64 {
-        self.0.normal_stiffness(k)
-    }
-
-    fn tangential_stiffness(&self, k: &Kinematics) -> Option<f64> {
-        self.0.tangential_stiffness(k)
-    }
-
-    fn tangential_update(&self) -> Option<TangentialUpdate> {
-        self.0.tangential_update()
-    }
-
-    fn spring_length(&self, spring: &Vec3) -> Option<f64> {
-        self.0.spring_length(spring)
-    }
-
-    fn collision_time(&self, c: &CollisionScale) -> f64 {
-        self.0.collision_time(c)
-    }
-
-    fn validate(&self) -> Result<()> {
-        self.0.validate()
     }
 }
