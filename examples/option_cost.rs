@@ -23,7 +23,9 @@
 //!
 //! `linear`, `hertz` and its options start from `peers/data/state_spun_pbc.data`; `lifters`
 //! and `smooth` from the same state less the particles a lifter would overlap (the same
-//! particles in both); the poured beds settle and turn `--poured-warm` seconds first.
+//! particles in both); the poured beds settle and turn `--poured-warm` seconds first. The
+//! table also gives each variant's touching pairs per particle at the end, since a variant
+//! whose bed packs differently does different work per particle-step.
 
 #[allow(dead_code)]
 #[path = "common/cli.rs"]
@@ -186,6 +188,63 @@ fn build(name: &str, a: &Args, atoms: &[DataAtom]) -> Built {
     Ok(sim)
 }
 
+/// The plain twin of `variant` (the Hertz law for its options, the smooth drum for the
+/// lifters), built from `p`, the variant's current state (velocities and spins included,
+/// contact history not), at the variant's `dt`; `None` for a variant whose option is not a
+/// law or a wall (the poured beds, Hertz against the linear law).
+fn twin_on(variant: &str, a: &Args, p: &Particles, dt: f64) -> Option<Built> {
+    let inits: Vec<ParticleInit> = (0..p.len())
+        .map(|i| {
+            let r = p.radii()[i];
+            let mut init = ParticleInit::at_rest(p.positions()[i], r);
+            init.velocity = p.velocities()[i];
+            init.angular_velocity = p.angular_velocities()[i];
+            init.with_density(p.masses()[i] / (4.0 / 3.0 * std::f64::consts::PI * r * r * r))
+        })
+        .collect();
+    let glass = Material::new("soft glass (peers/liggghts/props_hertz.in)", 5e6, 0.3, 0.6, 0.7);
+    let base = || SimulationBuilder::new().geometry(Drum::<Periodic>::table1()).threads(a.threads).dt(dt);
+    let built = || -> Built {
+        Ok(match variant {
+            "hertz-cdt" | "hertz-epsd2" | "hertz-table2" => {
+                let hertz = HertzMindlin::mixed(&glass, &glass)?.with_tangential(TangentialUpdate::Explicit);
+                Box::new(base().law(hertz).add_particles(inits).build()?)
+            }
+            "lifters" => Box::new(base().law(LinearSpringDashpot::table1_explicit()).add_particles(inits).build()?),
+            other => return Err(format!("no same-state twin for {other}").into()),
+        })
+    };
+    matches!(variant, "hertz-cdt" | "hertz-epsd2" | "hertz-table2" | "lifters").then(built)
+}
+
+/// Touching pairs per particle in `p` (a cell grid; pairs across the periodic ends are left
+/// out, a small and equal share in every variant): what the force pass works through.
+fn contacts_per_particle(p: &Particles) -> f64 {
+    let (x, r) = (p.positions(), p.radii());
+    let cell = 2.0 * r.iter().copied().fold(0.0, f64::max);
+    if x.is_empty() || cell.is_nan() || cell <= 0.0 {
+        return 0.0;
+    }
+    let key = |v: &drumdem::math::Vec3| [0, 1, 2].map(|a| (v[a] / cell).floor() as i64);
+    let mut grid: std::collections::HashMap<[i64; 3], Vec<usize>> = std::collections::HashMap::new();
+    for (i, v) in x.iter().enumerate() {
+        grid.entry(key(v)).or_default().push(i);
+    }
+    let mut pairs = 0usize;
+    for (i, v) in x.iter().enumerate() {
+        let k = key(v);
+        for d in 0..27 {
+            let c = [k[0] + d % 3 - 1, k[1] + (d / 3) % 3 - 1, k[2] + d / 9 - 1];
+            for &j in grid.get(&c).map(Vec::as_slice).unwrap_or(&[]) {
+                if j > i && (x[i] - x[j]).norm() < r[i] + r[j] {
+                    pairs += 1;
+                }
+            }
+        }
+    }
+    pairs as f64 / x.len() as f64
+}
+
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
     let m = v.len() / 2;
@@ -228,31 +287,73 @@ fn main() {
         }
     }
     let mut rates = vec![Vec::new(); names.len()];
+    // Per variant with a same-state twin: the twin's rate from the variant's state, per round.
+    let mut same = vec![Vec::new(); names.len()];
+    let mut contacts = vec![Vec::new(); names.len()];
+    let before: Vec<_> = sims.iter().map(|s| s.stage_times()).collect();
+    let timed = |sim: &mut dyn AnySimulation, name: &str| -> f64 {
+        let n = sim.particles().len() as f64;
+        let t = Instant::now();
+        if let Err(e) = sim.run_steps(a.steps) {
+            eprintln!("error: {name}: {e}");
+            std::process::exit(1);
+        }
+        n * a.steps as f64 / t.elapsed().as_secs_f64()
+    };
     for round in 0..a.rounds {
         for (k, sim) in sims.iter_mut().enumerate() {
-            let n = sim.particles().len() as f64;
-            let t = Instant::now();
-            if let Err(e) = sim.run_steps(a.steps) {
-                eprintln!("error: {}: {e}", names[k]);
-                std::process::exit(1);
+            // The same-state twin first, from the state the variant is about to run from.
+            match twin_on(names[k], &a, sim.particles(), sim.dt()) {
+                Some(Ok(mut twin)) => {
+                    if let Err(e) = twin.run_steps(a.warm.min(200)) {
+                        eprintln!("error: twin of {}: {e}", names[k]);
+                        std::process::exit(1);
+                    }
+                    same[k].push(timed(twin.as_mut(), names[k]));
+                }
+                Some(Err(e)) => {
+                    eprintln!("error: twin of {}: {e}", names[k]);
+                    std::process::exit(1);
+                }
+                None => {}
             }
-            rates[k].push(n * a.steps as f64 / t.elapsed().as_secs_f64());
+            rates[k].push(timed(sim.as_mut(), names[k]));
+            contacts[k].push(contacts_per_particle(sim.particles()));
         }
         let line: Vec<String> = names.iter().zip(&rates).map(|(n, r)| format!("{n} {:.3e}", r[round])).collect();
         println!("round {}: {}", round + 1, line.join(", "));
     }
-    println!("\n| variant | particle-steps/s (median) | twin | variant / twin, per round | median |");
-    println!("|---|---|---|---|---|");
+    println!(
+        "\n| variant | particle-steps/s (median) | contacts per particle (mean of rounds) | rebuild share | twin | \
+         variant / twin, per round | median | variant / twin from the variant's state, per round | median |"
+    );
+    println!("|---|---|---|---|---|---|---|---|---|");
     for (k, name) in names.iter().enumerate() {
         let twin = VARIANTS.iter().find(|(v, _)| v == name).and_then(|(_, t)| *t);
         let med = median(rates[k].clone());
+        let z = contacts[k].iter().sum::<f64>() / contacts[k].len() as f64;
+        // The share of the timed steps' wall time spent rebuilding the neighbour list.
+        let (t0, t1) = (before[k], sims[k].stage_times());
+        let share = (t1.rebuild - t0.rebuild) / (t1.total() - t0.total());
+        let shown = |v: &[f64]| v.iter().map(|r| format!("{r:.3}")).collect::<Vec<_>>().join(", ");
+        let same_state = if same[k].is_empty() {
+            " | ".to_string()
+        } else {
+            let ratios: Vec<f64> = rates[k].iter().zip(&same[k]).map(|(x, y)| x / y).collect();
+            format!("{} | **{:.3}**", shown(&ratios), median(ratios.clone()))
+        };
         match twin.and_then(|t| names.iter().position(|n| *n == t)) {
             Some(j) => {
                 let ratios: Vec<f64> = rates[k].iter().zip(&rates[j]).map(|(x, y)| x / y).collect();
-                let shown: Vec<String> = ratios.iter().map(|r| format!("{r:.3}")).collect();
-                println!("| {name} | {med:.3e} | {} | {} | **{:.3}** |", names[j], shown.join(", "), median(ratios));
+                println!(
+                    "| {name} | {med:.3e} | {z:.3} | {:.1} % | {} | {} | **{:.3}** | {same_state} |",
+                    100.0 * share,
+                    names[j],
+                    shown(&ratios),
+                    median(ratios.clone())
+                );
             }
-            None => println!("| {name} | {med:.3e} | | | |"),
+            None => println!("| {name} | {med:.3e} | {z:.3} | {:.1} % | | | | | |", 100.0 * share),
         }
     }
 }

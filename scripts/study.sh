@@ -5,7 +5,8 @@
 # runs/study/README.md).
 #
 #   scripts/study.sh start [GROUP]   build the binary from the current tree, start (or resume)
-#                                    every run of GROUP (default: every group) not running
+#                                    every run of GROUP (default: every group) not running;
+#                                    GROUP may also be one run's label (every command)
 #   scripts/study.sh build           only build the study's binary
 #   scripts/study.sh status          simulated time of each run, from its checkpoint and log
 #   scripts/study.sh report          the study's table (scripts/study_report.py): per setting,
@@ -144,7 +145,7 @@ start)
     build
     mkdir -p "$ROOT"
     for r in "${RUNS[@]}"; do
-        [[ -z $group || $(field "$r" 1) == "$group" ]] || continue
+        [[ -z $group || $(field "$r" 1) == "$group" || $(field "$r" 0) == "$group" ]] || continue
         l=$(field "$r" 0)
         if alive "$r"; then echo "$l: running (pid $(cat "$(pidfile "$r")"))"; continue; fi
         if complete "$r"; then echo "$l: complete (t = $(ckpt_time "$r") s), not restarted"; continue; fi
@@ -159,7 +160,7 @@ start)
     ;;
 status)
     for r in "${RUNS[@]}"; do
-        [[ -z $group || $(field "$r" 1) == "$group" ]] || continue
+        [[ -z $group || $(field "$r" 1) == "$group" || $(field "$r" 0) == "$group" ]] || continue
         l=$(field "$r" 0) state=stopped
         alive "$r" && state="running (pid $(cat "$(pidfile "$r")"))"
         ck=$(ckpt_of "$r")
@@ -176,7 +177,7 @@ pause | cont | stop)
     [[ $cmd == cont ]] && sig=CONT
     [[ $cmd == stop ]] && sig=TERM
     for r in "${RUNS[@]}"; do
-        [[ -z $group || $(field "$r" 1) == "$group" ]] || continue
+        [[ -z $group || $(field "$r" 1) == "$group" || $(field "$r" 0) == "$group" ]] || continue
         alive "$r" || continue
         pid=$(cat "$(pidfile "$r")")
         if kill -s "$sig" "$pid" 2>/dev/null; then

@@ -131,6 +131,18 @@ impl<N: NormalModel, S: SpringStiffness, R: RollingModel, A: AdhesionModel> Cont
         }
     }
 
+    /// A table whose entries share a Coulomb form is visited with it a constant.
+    #[inline(always)]
+    fn visit_fixed_table<V: LawVisitor<Self::History>>(table: &super::PairTable<Self>, visitor: V) -> V::Output {
+        use super::fixed::visit_table;
+        match table.common(|l| l.tangential.form) {
+            Some(CoulombForm::TruncateSpring) => visit_table::<_, FormIs<TRUNCATE>, _>(table, visitor),
+            Some(CoulombForm::OnCone) => visit_table::<_, FormIs<ON_CONE>, _>(table, visitor),
+            Some(CoulombForm::SpringOnly) => visit_table::<_, FormIs<SPRING_ONLY>, _>(table, visitor),
+            None => visitor.visit(table),
+        }
+    }
+
     fn validate(&self) -> Result<()> {
         self.normal.validate()?;
         self.tangential.stiffness.validate()?;

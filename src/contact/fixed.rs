@@ -6,7 +6,9 @@
 
 use std::marker::PhantomData;
 
-use super::{CollisionScale, ConstantRollingTorque, ContactLaw, ElasticPlasticRolling, Kinematics, LawVisitor};
+use super::{
+    CollisionScale, ConstantRollingTorque, ContactLaw, ElasticPlasticRolling, Kinematics, LawVisitor, PairTable,
+};
 use super::{TangentialUpdate, tangential::CoulombForm};
 use crate::error::Result;
 use crate::math::Vec3;
@@ -145,5 +147,116 @@ impl<L: ContactLaw, V: LawVisitor<(L::History, Vec3)>> LawVisitor<L::History> fo
             damping_ratio: o.damping_ratio,
             stiffness: o.stiffness,
         })
+    }
+}
+
+/// A [`PairTable`] of at most [`FixedTable::MAX_SPECIES`] species, copied, with the choice `F`
+/// fixes held as a constant in every entry (what [`ContactLaw::visit_fixed_table`] hands out
+/// when the entries share it). A copy, not a reference, since a law is `'static`; the copy of
+/// a two-species table (nine laws) costs a few cycles per contact of the batch it serves.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct FixedTable<L, F> {
+    /// The table's species count n (≤ MAX_SPECIES).
+    count: usize,
+    /// Its (n + 1)² laws, row-major, in the first entries; the rest repeat entry 0.
+    laws: [L; FIXED_TABLE_LAWS],
+    marker: PhantomData<F>,
+}
+
+/// Entries of a [`FixedTable`]: (MAX_SPECIES + 1)², a power of two, so that masking an
+/// index keeps it in bounds without a check.
+const FIXED_TABLE_LAWS: usize = 16;
+
+impl<L: ContactLaw + Copy, F: Fix<L>> FixedTable<L, F> {
+    /// The most species a fixed table copies.
+    pub(super) const MAX_SPECIES: usize = 3;
+
+    /// `table`'s laws, whose own choice is `F`'s value in every entry; `None` for a table of
+    /// more than [`Self::MAX_SPECIES`] species.
+    #[inline(always)]
+    pub(super) fn new(table: &PairTable<L>) -> Option<Self> {
+        let all = table.entries();
+        let count = table.covered();
+        if count > Self::MAX_SPECIES || all.len() != (count + 1) * (count + 1) {
+            return None;
+        }
+        let mut laws = [all[0]; FIXED_TABLE_LAWS];
+        laws[..all.len()].copy_from_slice(all);
+        Some(FixedTable { count, laws, marker: PhantomData })
+    }
+
+    /// The law of the contact `k`, with `F`'s choice (the index arithmetic of
+    /// [`PairTable::get`], masked into the array).
+    #[inline(always)]
+    fn law(&self, k: &Kinematics) -> L {
+        let n = self.count;
+        let (a, b) = (usize::from(k.species[0]).min(n), usize::from(k.species[1]).min(n));
+        F::fix(self.laws[(a * (n + 1) + b) & (FIXED_TABLE_LAWS - 1)])
+    }
+}
+
+impl<L: ContactLaw + Copy, F: Fix<L>> ContactLaw for FixedTable<L, F> {
+    type History = L::History;
+    const NEEDS_IDS: bool = L::NEEDS_IDS;
+    const NEEDS_SPECIES: bool = true;
+    const HAS_TORQUE: bool = L::HAS_TORQUE;
+
+    #[inline(always)]
+    fn force(&self, k: &Kinematics, history: &mut Self::History, dt: f64) -> Vec3 {
+        self.law(k).force(k, history, dt)
+    }
+
+    #[inline(always)]
+    fn force_and_torque(&self, k: &Kinematics, history: &mut Self::History, dt: f64) -> (Vec3, Vec3) {
+        self.law(k).force_and_torque(k, history, dt)
+    }
+
+    #[inline(always)]
+    fn normal_force(&self, k: &Kinematics) -> f64 {
+        self.law(k).normal_force(k)
+    }
+
+    fn normal_stiffness(&self, k: &Kinematics) -> f64 {
+        self.law(k).normal_stiffness(k)
+    }
+
+    fn tangential_stiffness(&self, k: &Kinematics) -> Option<f64> {
+        self.law(k).tangential_stiffness(k)
+    }
+
+    fn tangential_update(&self) -> Option<TangentialUpdate> {
+        self.laws[0].tangential_update()
+    }
+
+    fn spring_length(&self, history: &Self::History) -> Option<f64> {
+        self.laws[0].spring_length(history)
+    }
+
+    fn collision_time(&self, c: &CollisionScale) -> f64 {
+        self.laws.iter().map(|l| l.collision_time(c)).fold(f64::INFINITY, f64::min)
+    }
+
+    fn validate(&self) -> Result<()> {
+        self.laws.iter().try_for_each(|l| l.validate())
+    }
+
+    fn check_species(&self, count: usize) -> Result<()> {
+        let _ = count;
+        Ok(())
+    }
+}
+
+/// Visits `table` with the choice `F` fixed in each entry ([`FixedTable`]), or as it is when
+/// it is too large to copy. The caller has checked that `F`'s value is every entry's own.
+#[inline(always)]
+pub(super) fn visit_table<L, F, V>(table: &PairTable<L>, visitor: V) -> V::Output
+where
+    L: ContactLaw + Copy,
+    F: Fix<L>,
+    V: LawVisitor<L::History>,
+{
+    match FixedTable::<L, F>::new(table) {
+        Some(fixed) => visitor.visit(&fixed),
+        None => visitor.visit(table),
     }
 }

@@ -407,6 +407,18 @@ impl ContactLaw for HertzMindlin {
         }
     }
 
+    /// A table whose entries share a [`FrictionLimit`] is visited with it a constant: a
+    /// two-species table of Hertz laws ran at 0.51 of the one law before
+    /// (`option_cost --only hertz-table2`, 2026-12-24).
+    #[inline(always)]
+    fn visit_fixed_table<V: LawVisitor<Vec3>>(table: &super::PairTable<Self>, visitor: V) -> V::Output {
+        match table.common(|l| l.limit) {
+            Some(FrictionLimit::Total) => super::fixed::visit_table::<_, LimitIs<false>, _>(table, visitor),
+            Some(FrictionLimit::SpringOnly) => super::fixed::visit_table::<_, LimitIs<true>, _>(table, visitor),
+            None => visitor.visit(table),
+        }
+    }
+
     /// The undamped Hertz contact time at the scale's impact speed (damping lengthens it).
     fn collision_time(&self, c: &CollisionScale) -> f64 {
         self.hertz_contact_time(c.effective_mass, c.effective_radius, c.impact_speed)

@@ -341,6 +341,20 @@ pub trait ContactLaw: Clone + Send + Sync + std::fmt::Debug + 'static {
         visitor.visit(self)
     }
 
+    /// [`ContactLaw::visit_fixed`] for a [`PairTable`] of this law: calls `visitor` with
+    /// `table`, or with a table that gives bitwise the same forces and torques but holds the
+    /// run-time choices its entries share as constants. The default calls
+    /// `visitor.visit(table)`; [`HertzMindlin`] and the composed [`Contact`] fix the choice
+    /// their [`visit_fixed`](ContactLaw::visit_fixed) fixes when every entry makes the same
+    /// one, for tables of up to three species.
+    #[inline(always)]
+    fn visit_fixed_table<V: LawVisitor<Self::History>>(table: &PairTable<Self>, visitor: V) -> V::Output
+    where
+        Self: Sized,
+    {
+        visitor.visit(table)
+    }
+
     /// Checks that the law covers every species of a scene with `count` species (0..count);
     /// the builder calls it. The default accepts any count (a law that does not read
     /// species).

@@ -174,6 +174,22 @@ impl<L: ContactLaw> PairTable<L> {
         self.get(k.species[0], k.species[1])
     }
 
+    /// Every entry, row-major ((n + 1)² laws; one law for a table refused for its size).
+    pub(super) fn entries(&self) -> &[L] {
+        &self.laws
+    }
+
+    /// The species count n the entries cover (clamped: see `requested`).
+    pub(super) fn covered(&self) -> usize {
+        self.count
+    }
+
+    /// `choice(entry)` when every entry gives the same, else `None`.
+    pub(super) fn common<T: PartialEq>(&self, choice: impl Fn(&L) -> T) -> Option<T> {
+        let first = choice(self.laws.first()?);
+        self.laws[1..].iter().all(|l| choice(l) == first).then_some(first)
+    }
+
     fn name(&self, a: usize, b: usize) -> String {
         let one = |k: usize| if k == self.count { "the walls".to_string() } else { format!("species {k}") };
         format!("pair {} – {}", one(a), one(b))
@@ -203,6 +219,12 @@ impl<L: ContactLaw> ContactLaw for PairTable<L> {
 
     fn normal_stiffness(&self, k: &Kinematics) -> f64 {
         self.law(k).normal_stiffness(k)
+    }
+
+    /// The entries' law type chooses ([`ContactLaw::visit_fixed_table`]).
+    #[inline(always)]
+    fn visit_fixed<V: super::LawVisitor<Self::History>>(&self, visitor: V) -> V::Output {
+        L::visit_fixed_table(self, visitor)
     }
 
     fn tangential_stiffness(&self, k: &Kinematics) -> Option<f64> {

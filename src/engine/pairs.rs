@@ -6,7 +6,7 @@
 
 use super::Phase2;
 use super::batch::{BatchForces, ContactBatch, LANES, contact_batch, touching_pairs};
-use crate::contact::ContactLaw;
+use crate::contact::{ContactLaw, LawVisitor};
 use crate::geometry::Geometry;
 use crate::math::{Vec3, vec3};
 
@@ -15,10 +15,59 @@ use crate::math::{Vec3, vec3};
 /// last evaluation; `rec` (with `RECORD`, a separate instance so that the pass without a
 /// record compiles as if it had none) receives each touching pair with its force. Returns
 /// whether a contact tripped the overlap guard.
+///
+/// The block runs with the law [`ContactLaw::visit_fixed`] hands out, so that its run-time
+/// choices are constants for the whole block (a table's fixed copy is made once per block,
+/// not once per batch).
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 pub(super) fn accumulate<L: ContactLaw, G: Geometry, const RECORD: bool>(
     p2: &Phase2<'_, L, G>,
+    b: usize,
+    hist: &mut [L::History],
+    x: &[Vec3],
+    v: &[Vec3],
+    o: &[Vec3],
+    f: &mut [Vec3],
+    tq: &mut [Vec3],
+    list: &mut Vec<u32>,
+    prev: &mut Vec<u32>,
+    rec: Option<&mut Vec<super::PairRecord>>,
+) -> bool {
+    p2.s.law.visit_fixed(Block::<'_, '_, L, G, RECORD> { p2, b, hist, x, v, o, f, tq, list, prev, rec })
+}
+
+/// [`accumulate`]'s arguments, for the visit.
+struct Block<'a, 'p, L: ContactLaw, G, const RECORD: bool> {
+    p2: &'a Phase2<'p, L, G>,
+    b: usize,
+    hist: &'a mut [L::History],
+    x: &'a [Vec3],
+    v: &'a [Vec3],
+    o: &'a [Vec3],
+    f: &'a mut [Vec3],
+    tq: &'a mut [Vec3],
+    list: &'a mut Vec<u32>,
+    prev: &'a mut Vec<u32>,
+    rec: Option<&'a mut Vec<super::PairRecord>>,
+}
+
+impl<L: ContactLaw, G: Geometry, const RECORD: bool> LawVisitor<L::History> for Block<'_, '_, L, G, RECORD> {
+    type Output = bool;
+
+    #[inline(always)]
+    fn visit<F: ContactLaw<History = L::History>>(self, law: &F) -> bool {
+        let Block { p2, b, hist, x, v, o, f, tq, list, prev, rec } = self;
+        accumulate_with::<L, F, G, RECORD>(p2, law, b, hist, x, v, o, f, tq, list, prev, rec)
+    }
+}
+
+/// [`accumulate`] with the law `law` (the scene's, or its fixed equivalent).
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn accumulate_with<L: ContactLaw, F: ContactLaw<History = L::History>, G: Geometry, const RECORD: bool>(
+    p2: &Phase2<'_, L, G>,
+    law: &F,
     b: usize,
     hist: &mut [L::History],
     x: &[Vec3],
@@ -33,7 +82,7 @@ pub(super) fn accumulate<L: ContactLaw, G: Geometry, const RECORD: bool>(
     let s = p2.s;
     // Local copies: the compiler can then keep the law's constants (and the drum's length)
     // in registers across the stores to forces, which might otherwise alias.
-    let (law, geometry, dt, frac) = (&s.law.clone(), &s.geometry.clone(), s.dt, s.frac);
+    let (law, geometry, dt, frac) = (&law.clone(), &s.geometry.clone(), s.dt, s.frac);
     let too_deep = |overlap: f64, ri: f64, rj: f64| (overlap > frac * ri) | (overlap > frac * rj);
     let (first, second, boundary, bstart) = (s.first, s.second, s.boundary, s.boundary_start);
     let (lo, hi) = (s.blocks[b].0 as usize, s.blocks[b].1 as usize);
@@ -94,11 +143,11 @@ pub(super) fn accumulate<L: ContactLaw, G: Geometry, const RECORD: bool>(
             batch.r[1][filled] = rb[jl];
             batch.m[0][filled] = mb[il];
             batch.m[1][filled] = mb[jl];
-            if L::NEEDS_IDS {
+            if F::NEEDS_IDS {
                 batch.id[0][filled] = s.ids[lo + il];
                 batch.id[1][filled] = s.ids[lo + jl];
             }
-            if L::NEEDS_SPECIES {
+            if F::NEEDS_SPECIES {
                 batch.species[0][filled] = s.species[lo + il];
                 batch.species[1][filled] = s.species[lo + jl];
             }

@@ -11,8 +11,8 @@
 
 use super::Shared;
 use super::batch::{LANES, WallBatch, wall_batch};
-use crate::contact::ContactLaw;
 use crate::contact::kernel::wall_kernel;
+use crate::contact::{ContactLaw, LawVisitor};
 use crate::geometry::{Geometry, WallContact};
 use crate::math::{Vec3, vec3};
 
@@ -20,6 +20,7 @@ use crate::math::{Vec3, vec3};
 /// velocities and spins `x`, `v`, `o`) to `f` and `tq`; `wh` is the block's wall history
 /// (`s.wall_slots` slots per particle); `rec` (with `RECORD`, as in the pair pass) receives
 /// each wall contact with its force. Returns whether a wall contact tripped the overlap guard.
+/// The walls run with the wall law [`ContactLaw::visit_fixed`] hands out (as the pair pass).
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 pub(super) fn accumulate<L: ContactLaw, G: Geometry, const RECORD: bool>(
@@ -31,10 +32,51 @@ pub(super) fn accumulate<L: ContactLaw, G: Geometry, const RECORD: bool>(
     f: &mut [Vec3],
     tq: &mut [Vec3],
     wh: &mut [L::History],
+    rec: Option<&mut Vec<super::WallRecord>>,
+) -> bool {
+    s.wall_law.visit_fixed(Block::<'_, '_, L, G, RECORD> { s, lo, x, v, o, f, tq, wh, rec })
+}
+
+/// [`accumulate`]'s arguments, for the visit.
+struct Block<'a, 's, L: ContactLaw, G, const RECORD: bool> {
+    s: &'a Shared<'s, L, G>,
+    lo: usize,
+    x: &'a [Vec3],
+    v: &'a [Vec3],
+    o: &'a [Vec3],
+    f: &'a mut [Vec3],
+    tq: &'a mut [Vec3],
+    wh: &'a mut [L::History],
+    rec: Option<&'a mut Vec<super::WallRecord>>,
+}
+
+impl<L: ContactLaw, G: Geometry, const RECORD: bool> LawVisitor<L::History> for Block<'_, '_, L, G, RECORD> {
+    type Output = bool;
+
+    #[inline(always)]
+    fn visit<F: ContactLaw<History = L::History>>(self, law: &F) -> bool {
+        let Block { s, lo, x, v, o, f, tq, wh, rec } = self;
+        accumulate_with::<L, F, G, RECORD>(s, law, lo, x, v, o, f, tq, wh, rec)
+    }
+}
+
+/// [`accumulate`] with the wall law `wall_law` (the scene's, or its fixed equivalent).
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn accumulate_with<L: ContactLaw, F: ContactLaw<History = L::History>, G: Geometry, const RECORD: bool>(
+    s: &Shared<'_, L, G>,
+    wall_law: &F,
+    lo: usize,
+    x: &[Vec3],
+    v: &[Vec3],
+    o: &[Vec3],
+    f: &mut [Vec3],
+    tq: &mut [Vec3],
+    wh: &mut [L::History],
     mut rec: Option<&mut Vec<super::WallRecord>>,
 ) -> bool {
     // Local copies, as in the pair pass.
-    let (wall_law, geometry) = (&s.wall_law.clone(), &s.geometry.clone());
+    let (wall_law, geometry) = (&wall_law.clone(), &s.geometry.clone());
     let (dt, frac, g, clock) = (s.dt, s.frac, s.gravity, &s.clock);
     let (slots, slot_of) = (s.wall_slots, s.slot_of);
     let n_b = x.len();
@@ -113,13 +155,13 @@ pub(super) fn accumulate<L: ContactLaw, G: Geometry, const RECORD: bool>(
                 wb.r[pending] = r;
                 wb.m[pending] = m;
                 wb.wall[pending] = c.wall;
-                if L::NEEDS_IDS {
+                if F::NEEDS_IDS {
                     wb.id[pending] = s.ids[lo + il];
                 }
-                if L::NEEDS_SPECIES {
+                if F::NEEDS_SPECIES {
                     wb.species[pending] = s.species[lo + il];
                 }
-                if L::HAS_TORQUE {
+                if F::HAS_TORQUE {
                     for a in 0..3 {
                         wb.wall_spin[a][pending] = c.wall_angular_velocity[a];
                     }
@@ -152,8 +194,8 @@ pub(super) fn accumulate<L: ContactLaw, G: Geometry, const RECORD: bool>(
                         }
                         _ => &mut scratch,
                     };
-                    let id = if L::NEEDS_IDS { s.ids[lo + il] } else { crate::contact::Kinematics::NO_ID };
-                    let sp = if L::NEEDS_SPECIES { s.species[lo + il] } else { 0 };
+                    let id = if F::NEEDS_IDS { s.ids[lo + il] } else { crate::contact::Kinematics::NO_ID };
+                    let sp = if F::NEEDS_SPECIES { s.species[lo + il] } else { 0 };
                     let (wf, wt) = wall_kernel(wall_law, &c, r, &v[il], &o[il], m, id, sp, h, dt);
                     if RECORD && let Some(rec) = rec.as_deref_mut() {
                         rec.push(((lo + il) as u32, x[il], c, wf));

@@ -5,7 +5,7 @@
 use super::{BatchForces, ContactBatch, LANES, WallBatch, contact_batch, wall_batch};
 use crate::contact::{
     Body, Cdt, ContactLaw, ElasticPlasticRolling, Epsd, FrictionLimit, HertzMindlin, LinearSpringDashpot, Material,
-    TangentialUpdate, evaluate_pair, evaluate_wall,
+    PairTable, TangentialUpdate, evaluate_pair, evaluate_wall,
 };
 use crate::geometry::{WallContact, WallId};
 use crate::math::{Vec3, vec3};
@@ -75,6 +75,28 @@ fn the_fixed_visit_gives_the_laws_own_bits() {
         let damped = ElasticPlasticRolling::new(glass(limit), 0.1).with_damping_ratio(0.3);
         check_batches(damped, |h| (h, h * -1e-6));
     }
+    // Pair tables: fixed (entries sharing the choice, three species), and as they are (a
+    // mixed table, one too large to copy).
+    let glasses = |n: usize| -> Vec<Material> {
+        (0..n).map(|k| Material::new("glass", 5e6 * (1.0 + k as f64), 0.3, 0.6 - 0.1 * k as f64, 0.7)).collect()
+    };
+    let wall = Material::new("steel", 2e8, 0.3, 0.8, 0.4);
+    let explicit = TangentialUpdate::Explicit;
+    for limit in [FrictionLimit::Total, FrictionLimit::SpringOnly] {
+        let hm = |p: &Material, q: &Material| {
+            Ok(HertzMindlin::mixed(p, q)?.with_tangential(explicit).with_friction_limit(limit))
+        };
+        check_batches(PairTable::from_species(&glasses(3), &wall, hm).unwrap(), |h| h);
+        check_batches(PairTable::from_species(&glasses(5), &wall, hm).unwrap(), |h| h);
+        let cdt = |p: &Material, q: &Material| Ok(hm(p, q)?.composed().with_rolling(Cdt::new(0.1)));
+        check_batches(PairTable::from_species(&glasses(3), &wall, cdt).unwrap(), |h| (h, ()));
+    }
+    let mixed = PairTable::from_species(&glasses(3), &wall, HertzMindlin::mixed).unwrap().pair(
+        0,
+        2,
+        glass(FrictionLimit::SpringOnly),
+    );
+    check_batches(mixed, |h| h);
     let on_cone = LinearSpringDashpot { cap: crate::contact::CoulombCap::TotalNormal, ..law() };
     check_batches(on_cone.composed(), |h| (h, ()));
     check_batches(law().composed(), |h| (h, ()));
@@ -101,7 +123,9 @@ where
         // Eight overlapping pairs (a batch holds only real contacts).
         let mut states = Vec::new();
         while states.len() < LANES {
-            let (a, b, h) = pair_state().new_tree(&mut runner).unwrap().current();
+            let (mut a, mut b, h) = pair_state().new_tree(&mut runner).unwrap().current();
+            // Species 0..3 in every combination over the lanes (a pair table's entries).
+            (a.species, b.species) = ((states.len() % 3) as u16, ((states.len() / 3 + checked) % 3) as u16);
             if (a.position - b.position).norm() < a.radius + b.radius {
                 states.push((a, b, h));
             }
@@ -116,6 +140,7 @@ where
                 set(&mut batch.wj, l, &b.angular_velocity);
                 (batch.r[0][l], batch.r[1][l]) = (a.radius, b.radius);
                 (batch.m[0][l], batch.m[1][l]) = (a.mass, b.mass);
+                (batch.species[0][l], batch.species[1][l]) = (a.species, b.species);
                 hl[l] = history(*h);
             }
             let mut out = BatchForces::default();
@@ -136,6 +161,7 @@ where
                 set(&mut wb.v, l, &a.velocity);
                 set(&mut wb.w, l, &a.angular_velocity);
                 (wb.overlap[l], wb.r[l], wb.m[l]) = (c.overlap, a.radius, a.mass);
+                wb.species[l] = a.species;
                 whl[l] = history(*h);
             }
             let (mut wf, mut wt) = ([[0.0; LANES]; 3], [[0.0; LANES]; 3]);
