@@ -123,9 +123,14 @@ fn parse() -> Result<Args, String> {
 
 type Built = Result<Box<dyn AnySimulation>, Box<dyn std::error::Error>>;
 
+/// The soft glass of `peers/liggghts/props_hertz.in`, the Hertz variants' material.
+fn glass() -> Material {
+    Material::new("soft glass (peers/liggghts/props_hertz.in)", 5e6, 0.3, 0.6, 0.7)
+}
+
 /// The variant `name`, built from `atoms` (the spun-up state) and warmed up.
 fn build(name: &str, a: &Args, atoms: &[DataAtom]) -> Built {
-    let glass = Material::new("soft glass (peers/liggghts/props_hertz.in)", 5e6, 0.3, 0.6, 0.7);
+    let glass = glass();
     let stiff = Material::new("rougher glass", 5e6, 0.3, 0.5, 0.5);
     let explicit = TangentialUpdate::Explicit;
     let hertz = HertzMindlin::mixed(&glass, &glass)?.with_tangential(explicit);
@@ -202,7 +207,7 @@ fn twin_on(variant: &str, a: &Args, p: &Particles, dt: f64) -> Option<Built> {
             init.with_density(p.masses()[i] / (4.0 / 3.0 * std::f64::consts::PI * r * r * r))
         })
         .collect();
-    let glass = Material::new("soft glass (peers/liggghts/props_hertz.in)", 5e6, 0.3, 0.6, 0.7);
+    let glass = glass();
     let base = || SimulationBuilder::new().geometry(Drum::<Periodic>::table1()).threads(a.threads).dt(dt);
     let built = || -> Built {
         Ok(match variant {

@@ -189,9 +189,8 @@ impl<L: ContactLaw + Copy, F: Fix<L>> FixedTable<L, F> {
     /// [`PairTable::get`], masked into the array).
     #[inline(always)]
     fn law(&self, k: &Kinematics) -> L {
-        let n = self.count;
-        let (a, b) = (usize::from(k.species[0]).min(n), usize::from(k.species[1]).min(n));
-        F::fix(self.laws[(a * (n + 1) + b) & (FIXED_TABLE_LAWS - 1)])
+        let at = super::table::entry_index(self.count, k.species[0], k.species[1]);
+        F::fix(self.laws[at & (FIXED_TABLE_LAWS - 1)])
     }
 }
 

@@ -162,10 +162,8 @@ impl<L: ContactLaw> PairTable<L> {
 
     #[inline(always)]
     fn index(&self, a: u16, b: u16) -> usize {
-        let n = self.count;
-        let (a, b) = (usize::from(a).min(n), usize::from(b).min(n));
         // Within the laws for any table (one law only when over MAX_SPECIES).
-        (a * (n + 1) + b).min(self.laws.len() - 1)
+        entry_index(self.count, a, b).min(self.laws.len() - 1)
     }
 
     /// The law of the contact `k`.
@@ -194,6 +192,14 @@ impl<L: ContactLaw> PairTable<L> {
         let one = |k: usize| if k == self.count { "the walls".to_string() } else { format!("species {k}") };
         format!("pair {} – {}", one(a), one(b))
     }
+}
+
+/// The row-major entry of pair (`a`, `b`) in a table of `n` species, a species beyond the
+/// table (the walls' [`Kinematics::WALL_SPECIES`] among them) reading row or column n.
+#[inline(always)]
+pub(super) fn entry_index(n: usize, a: u16, b: u16) -> usize {
+    let (a, b) = (usize::from(a).min(n), usize::from(b).min(n));
+    a * (n + 1) + b
 }
 
 impl<L: ContactLaw> ContactLaw for PairTable<L> {
