@@ -205,6 +205,18 @@ pub enum Error {
         /// Search cutoff, m.
         cutoff: f64,
     },
+    /// A triangle mesh ([`crate::geometry::TriangleMesh`]) is refused: no triangles, a
+    /// non-finite or degenerate triangle, a malformed STL file, or a mesh that does not fit
+    /// the container.
+    #[error("mesh {mesh}: {}{reason}", triangle.map(|t| format!("triangle {t}: ")).unwrap_or_default())]
+    InvalidMesh {
+        /// The mesh's name (its file, for a mesh read from STL).
+        mesh: String,
+        /// The triangle concerned (0-based, in file order), when one is.
+        triangle: Option<usize>,
+        /// What is wrong.
+        reason: String,
+    },
     /// The requested fill does not fit.
     #[error("cannot place {requested} particles: only {available} lattice sites fit {reason}")]
     FillImpossible {

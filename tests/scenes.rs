@@ -279,6 +279,7 @@ fn every_key_the_parser_accepts_is_in_the_reference_page() {
         ("", ""),
         ("[drum]", "drum."),
         ("[drum.lifters]", "drum.lifters."),
+        ("[drum.mesh]", "drum.mesh."),
         ("[particles]", "particles."),
         ("[contact]", "contact."),
         ("[run]", "run."),

@@ -86,6 +86,36 @@ impl<E: Ends> Drum<E> {
     pub fn froude(&self, g: f64) -> f64 {
         self.omega * self.omega * self.radius / g
     }
+
+    /// The end plates' contacts (capped drums; nothing for periodic ones), as walls `ids`
+    /// (low, high): frictionless, fixed.
+    #[inline(always)]
+    pub(super) fn plate_contacts(&self, x: &Vec3, r: f64, ids: [WallId; 2], mut f: impl FnMut(WallContact)) {
+        if !E::PERIODIC {
+            let low = r - x.z;
+            if low > 0.0 {
+                f(WallContact {
+                    wall: ids[0],
+                    normal: vec3(0.0, 0.0, 1.0),
+                    overlap: low,
+                    wall_velocity: Vec3::zeros(),
+                    frictional: false,
+                    wall_angular_velocity: Vec3::zeros(),
+                });
+            }
+            let high = x.z + r - self.length;
+            if high > 0.0 {
+                f(WallContact {
+                    wall: ids[1],
+                    normal: vec3(0.0, 0.0, -1.0),
+                    overlap: high,
+                    wall_velocity: Vec3::zeros(),
+                    frictional: false,
+                    wall_angular_velocity: Vec3::zeros(),
+                });
+            }
+        }
+    }
 }
 
 impl<E: Ends> Geometry for Drum<E> {
@@ -147,30 +177,7 @@ impl<E: Ends> Geometry for Drum<E> {
                 });
             }
         }
-        if !E::PERIODIC {
-            let low = r - x.z;
-            if low > 0.0 {
-                f(WallContact {
-                    wall: Self::PLATE_LOW,
-                    normal: vec3(0.0, 0.0, 1.0),
-                    overlap: low,
-                    wall_velocity: Vec3::zeros(),
-                    frictional: false,
-                    wall_angular_velocity: Vec3::zeros(),
-                });
-            }
-            let high = x.z + r - self.length;
-            if high > 0.0 {
-                f(WallContact {
-                    wall: Self::PLATE_HIGH,
-                    normal: vec3(0.0, 0.0, -1.0),
-                    overlap: high,
-                    wall_velocity: Vec3::zeros(),
-                    frictional: false,
-                    wall_angular_velocity: Vec3::zeros(),
-                });
-            }
-        }
+        self.plate_contacts(x, r, [Self::PLATE_LOW, Self::PLATE_HIGH], f);
     }
 
     fn bounds(&self) -> Option<Aabb> {

@@ -8,9 +8,11 @@
 
 mod drum;
 mod lifters;
+mod mesh;
 
 pub use drum::{Capped, Drum, Ends, Periodic, rpm};
 pub use lifters::{LifterContact, LifterDrum, LifterFeature, Lifters, MAX_LIFTERS};
+pub use mesh::{Attachment, DEFAULT_FEATURE_ANGLE_DEGREES, DrumEnds, MAX_TRIANGLES, MeshWall, Meshed, TriangleMesh};
 
 use crate::error::{Error, Result};
 use crate::math::Vec3;
@@ -273,6 +275,14 @@ pub trait Geometry: Clone + Send + Sync + std::fmt::Debug + 'static {
 
     /// Fixed bounds for the neighbour-search grid, or `None` to use the particles' extent.
     fn bounds(&self) -> Option<Aabb>;
+
+    /// Precomputes for particles up to radius `r_max` (m), before [`Geometry::validate`]:
+    /// the builder calls it with the scene's largest radius (a mesh wall builds its grid
+    /// index for it). It must not change what [`Geometry::wall_contacts`] finds, only how
+    /// fast. The default does nothing.
+    fn prepare(&mut self, r_max: f64) {
+        let _ = r_max;
+    }
 
     /// Checks the geometry for particles up to radius `r_max` and a search cutoff `cutoff`
     /// (largest diameter + skin).

@@ -5,15 +5,15 @@
 //! would build, with the same bits.
 //!
 //! **What is compiled.** Every combination of law, shell, ends and integrator is a copy of
-//! the engine (several seconds of release build each), so the default build compiles 8:
+//! the engine (several seconds of release build each), so the default build compiles 10:
 //!
 //! | law | shells × ends | integrators |
 //! |---|---|---|
-//! | the plain linear law (one for every pair, a wall law of its own allowed), no rolling resistance: the paper's kind of scene, its own fastest engine | smooth, lifters × periodic, capped | Adams–Bashforth 3 |
+//! | the plain linear law (one for every pair, a wall law of its own allowed), no rolling resistance: the paper's kind of scene, its own fastest engine | smooth, lifters, mesh × periodic, capped | Adams–Bashforth 3 |
 //! | every other law: a pair table of [`SceneLaw`] (linear or Hertz–Mindlin, a table of one for one species), bare or under `epsd`, `epsd2`, `epsd3` | smooth × periodic, capped | Adams–Bashforth 3 |
 //!
-//! The cargo feature `scene-all` adds `cdt`, lifters for every law, and velocity Verlet and
-//! symplectic Euler for the plain linear law (20 copies). Another combination is refused
+//! The cargo feature `scene-all` adds `cdt`, lifters and meshes for every law, and velocity Verlet and
+//! symplectic Euler for the plain linear law (about two dozen copies). Another combination is refused
 //! naming the key, the feature and this table; Rust builds any (`SimulationBuilder`). One
 //! law type for both normal models ([`SceneLaw`]) halves the copies and keeps each law's
 //! bits (`tests/scenes.rs`).
@@ -417,11 +417,11 @@ impl<L: ContactLaw, P: Pick> ShellVisitor for ShellStep<'_, L, P> {
         let s = self.ctx.scene;
         match s.drum.ends {
             EndsKind::Periodic => {
-                let g = S::geometry(s, s.periodic_drum());
+                let g = S::geometry(s, s.periodic_drum())?;
                 <P::For<S> as IntegratorSet>::go(self.ctx, self.law, self.wall, g)
             }
             EndsKind::Capped => {
-                let g = S::geometry(s, s.capped_drum());
+                let g = S::geometry(s, s.capped_drum())?;
                 <P::For<S> as IntegratorSet>::go(self.ctx, self.law, self.wall, g)
             }
         }

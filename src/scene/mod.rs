@@ -7,7 +7,8 @@
 //! length_m = 0.152
 //! speed_rpm = 10.0
 //! ends = "periodic"          # or "capped"
-//! shell = "smooth"           # or "lifters", with [drum.lifters] count, height_m, thickness_m
+//! shell = "smooth"           # or "lifters", with [drum.lifters] count, height_m, thickness_m,
+//!                            # or "mesh", with [drum.mesh] file, scale, feature_angle_deg, attachment
 //!
 //! [particles]
 //! count = 11220
@@ -91,8 +92,8 @@ pub use registry::{INTEGRATORS, NORMAL_MODELS, ROLLING_MODELS, SHELLS, TANGENTIA
 pub use run::{SceneProgress, SceneRun};
 pub use spec::{
     CapKind, CheckpointSpec, ContactSpec, DispersionSpec, DrumSpec, EndsKind, FillKind, LifterSpec, MaterialSpec,
-    MixingSpec, OnFailureKind, OutputSpec, PairSpec, ParticleSpec, RunSpec, Scene, SpeciesSpec, StageKind, StageSpec,
-    TrackedKind, UpdateKind, VtkSpec,
+    MeshAttachmentKind, MeshSpec, MixingSpec, OnFailureKind, OutputSpec, PairSpec, ParticleSpec, RunSpec, Scene,
+    SpeciesSpec, StageKind, StageSpec, TrackedKind, UpdateKind, VtkSpec,
 };
 
 use crate::contact::{CoulombCap, LinearSpringDashpot, TangentialUpdate};

@@ -14,7 +14,9 @@ use crate::contact::{
     ConstantRollingTorque, ContactLaw, ElasticPlasticRolling, HertzMindlin, Material, RollingStiffness,
 };
 use crate::error::{Error, Result};
-use crate::geometry::{Drum, Ends, Geometry, LifterDrum, Lifters};
+use crate::geometry::{
+    Attachment, Drum, DrumEnds, Ends, Geometry, LifterDrum, Lifters, MeshWall, Meshed, TriangleMesh,
+};
 use crate::integrator::{AdamsBashforth3, Integrator, SymplecticEuler, VelocityVerlet};
 
 use super::Scene;
@@ -60,6 +62,7 @@ registry! {
     shell: SHELLS, ShellVisitor {
         "smooth" => Smooth,
         "lifters" => WithLifters,
+        "mesh" => WithMesh,
     }
     /// Integrators (`run.integrator`).
     integrator: INTEGRATORS, IntegratorVisitor {
@@ -244,7 +247,7 @@ pub(crate) trait ShellModel {
     where
         Drum<E>: Geometry;
     /// The scene's geometry.
-    fn geometry<E: Ends>(scene: &Scene, drum: Drum<E>) -> Self::Geometry<E>
+    fn geometry<E: Ends>(scene: &Scene, drum: Drum<E>) -> Result<Self::Geometry<E>>
     where
         Drum<E>: Geometry;
 }
@@ -266,11 +269,11 @@ impl ShellModel for Smooth {
         = Drum<E>
     where
         Drum<E>: Geometry;
-    fn geometry<E: Ends>(_: &Scene, drum: Drum<E>) -> Drum<E>
+    fn geometry<E: Ends>(_: &Scene, drum: Drum<E>) -> Result<Drum<E>>
     where
         Drum<E>: Geometry,
     {
-        drum
+        Ok(drum)
     }
 }
 
@@ -280,12 +283,35 @@ impl ShellModel for WithLifters {
         = LifterDrum<E>
     where
         Drum<E>: Geometry;
-    fn geometry<E: Ends>(scene: &Scene, drum: Drum<E>) -> LifterDrum<E>
+    fn geometry<E: Ends>(scene: &Scene, drum: Drum<E>) -> Result<LifterDrum<E>>
     where
         Drum<E>: Geometry,
     {
         let l = scene.drum.lifters.clone().unwrap_or_default();
-        LifterDrum::new(drum, Lifters::new(l.count, l.height_m, l.thickness_m))
+        Ok(LifterDrum::new(drum, Lifters::new(l.count, l.height_m, l.thickness_m)))
+    }
+}
+
+/// A drum whose shell is a triangle mesh ([`Meshed`] over [`DrumEnds`], `[drum.mesh]`).
+pub(crate) struct WithMesh;
+
+impl ShellModel for WithMesh {
+    type Integrators = super::build::Ab3Only;
+    type Geometry<E: Ends>
+        = Meshed<DrumEnds<E>>
+    where
+        Drum<E>: Geometry;
+    fn geometry<E: Ends>(scene: &Scene, drum: Drum<E>) -> Result<Meshed<DrumEnds<E>>>
+    where
+        Drum<E>: Geometry,
+    {
+        let m = scene.drum.mesh.clone().unwrap_or_default();
+        let mesh = TriangleMesh::read_stl(&m.file)?.scaled(m.scale)?;
+        let attachment = match m.attachment {
+            super::MeshAttachmentKind::Fixed => Attachment::Fixed,
+            _ => Attachment::Shell,
+        };
+        Meshed::new(DrumEnds::new(drum), MeshWall::with_feature_angle(mesh, m.feature_angle_deg)?.attached(attachment))
     }
 }
 

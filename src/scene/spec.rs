@@ -30,11 +30,54 @@ pub struct DrumSpec {
     pub speed_rpm: f64,
     /// Ends.
     pub ends: EndsKind,
-    /// The shell, a name of the registry ([`super::SHELLS`]): `"smooth"` (the default) or
-    /// `"lifters"` (then `[drum.lifters]`).
+    /// The shell, a name of the registry ([`super::SHELLS`]): `"smooth"` (the default),
+    /// `"lifters"` (then `[drum.lifters]`) or `"mesh"` (then `[drum.mesh]`).
     pub shell: String,
     /// `[drum.lifters]`: the lifters of `shell = "lifters"`.
     pub lifters: Option<LifterSpec>,
+    /// `[drum.mesh]`: the triangle mesh of `shell = "mesh"`, in place of the exact cylinder.
+    pub mesh: Option<MeshSpec>,
+}
+
+/// How a mesh wall moves (`drum.mesh.attachment`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+#[non_exhaustive]
+pub enum MeshAttachmentKind {
+    /// Turning with the shell.
+    #[default]
+    Shell,
+    /// Fixed in space.
+    Fixed,
+}
+
+/// `[drum.mesh]`: a triangle mesh from an STL file as the drum's wall
+/// ([`crate::geometry::Meshed`] over [`crate::geometry::DrumEnds`]): the ends stay the
+/// drum's (periodic, or the flat end plates), the exact cylinder is left out.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+#[non_exhaustive]
+pub struct MeshSpec {
+    /// The STL file (ASCII or binary), relative to the working directory (as `output.dir`).
+    pub file: String,
+    /// The factor from the file's units to metres (0.001 for millimetres), > 0.
+    pub scale: f64,
+    /// Triangles whose normals differ by less than this across an edge are one smooth patch
+    /// (one tangential history slot per particle), degrees, in (0, 180].
+    pub feature_angle_deg: f64,
+    /// `"shell"` (turning with the drum) or `"fixed"`.
+    pub attachment: MeshAttachmentKind,
+}
+
+impl Default for MeshSpec {
+    fn default() -> Self {
+        MeshSpec {
+            file: String::new(),
+            scale: 1.0,
+            feature_angle_deg: crate::geometry::DEFAULT_FEATURE_ANGLE_DEGREES,
+            attachment: MeshAttachmentKind::Shell,
+        }
+    }
 }
 
 impl Default for DrumSpec {
@@ -46,6 +89,7 @@ impl Default for DrumSpec {
             ends: EndsKind::Periodic,
             shell: "smooth".into(),
             lifters: None,
+            mesh: None,
         }
     }
 }

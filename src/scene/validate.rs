@@ -56,6 +56,30 @@ impl Scene {
             }
             (None, _) => {}
         }
+        match (&d.mesh, d.shell.as_str()) {
+            (Some(_), shell) if shell != "mesh" => {
+                return Err(key_err(
+                    "drum.mesh",
+                    format!("is given with drum.shell = \"{shell}\": set shell = \"mesh\""),
+                ));
+            }
+            (None, "mesh") => {
+                return Err(key_err("drum.mesh", "is needed with drum.shell = \"mesh\": give [drum.mesh] file".into()));
+            }
+            (Some(m), _) => {
+                if m.file.is_empty() {
+                    return Err(key_err("drum.mesh.file", "must name an STL file".into()));
+                }
+                positive("drum.mesh.scale", m.scale)?;
+                if !(m.feature_angle_deg > 0.0 && m.feature_angle_deg <= 180.0) {
+                    return Err(key_err(
+                        "drum.mesh.feature_angle_deg",
+                        format!("must lie in (0, 180], got {}", m.feature_angle_deg),
+                    ));
+                }
+            }
+            (None, _) => {}
+        }
         let p = &self.particles;
         if p.count == 0 {
             return Err(key_err("particles.count", "must be at least 1".into()));

@@ -514,7 +514,12 @@ impl<L: ContactLaw, G: Geometry, I: Integrator + Clone> SimulationBuilder<L, G, 
         let contacts = ContactState::new(&self.geometry.walls(), self.settings.skin, n)?;
         let built_speed = self.geometry.angular_velocity();
         let model = ForceModel {
-            geometry: self.geometry,
+            geometry: {
+                // The geometry's precomputation for the largest particle (a mesh's index).
+                let mut g = self.geometry;
+                g.prepare(particles.radii.iter().copied().fold(0.0, f64::max));
+                g
+            },
             law: self.law,
             wall_law,
             gravity: self.settings.gravity,
