@@ -567,6 +567,23 @@ impl<A: HistoryData, B: HistoryData> HistoryData for (A, B) {
     }
 }
 
+/// Three histories (a composed law: spring, rolling part, adhesion part), in order.
+impl<A: HistoryData, B: HistoryData, C: HistoryData> HistoryData for (A, B, C) {
+    const LEN: usize = A::LEN + B::LEN + C::LEN;
+    fn store(&self, out: &mut Vec<f64>) {
+        self.0.store(out);
+        self.1.store(out);
+        self.2.store(out);
+    }
+    fn load(v: &[f64]) -> Self {
+        let (a, b) = (A::LEN, A::LEN + B::LEN);
+        (A::load(&v[..a]), B::load(&v[a..b]), C::load(&v[b..b + C::LEN]))
+    }
+    fn reversed(&self) -> Self {
+        (self.0.reversed(), self.1.reversed(), self.2.reversed())
+    }
+}
+
 impl HistoryData for () {
     const LEN: usize = 0;
     fn store(&self, _: &mut Vec<f64>) {}

@@ -9,7 +9,7 @@
 
 use super::adhesion::{AdhesionModel, NoAdhesion};
 use super::fixed::{Fixed, FormIs, ON_CONE, SPRING_ONLY, TRUNCATE};
-use super::normal::NormalModel;
+use super::normal::{NormalForce, NormalModel};
 use super::rolling::{NoRolling, RollingModel};
 use super::tangential::{CoulombForm, HistorySpring, SpringStiffness};
 use super::{CollisionScale, ContactLaw, Kinematics, LawVisitor, TangentialUpdate};
@@ -72,9 +72,10 @@ impl<N, S, R, A> Contact<N, S, R, A> {
 }
 
 impl<N: NormalModel, S: SpringStiffness, R: RollingModel, A: AdhesionModel> ContactLaw for Contact<N, S, R, A> {
-    /// The tangential spring (m), then the rolling part's history.
-    type History = (Vec3, R::History);
+    /// The tangential spring (m), then the rolling part's history, then the adhesion part's.
+    type History = (Vec3, R::History, A::History);
     const HAS_TORQUE: bool = R::TORQUE;
+    const HAS_REACH: bool = A::HAS_REACH;
 
     #[inline(always)]
     fn force(&self, k: &Kinematics, history: &mut Self::History, dt: f64) -> Vec3 {
@@ -83,21 +84,42 @@ impl<N: NormalModel, S: SpringStiffness, R: RollingModel, A: AdhesionModel> Cont
 
     #[inline(always)]
     fn force_and_torque(&self, k: &Kinematics, history: &mut Self::History, dt: f64) -> (Vec3, Vec3) {
-        let mut normal = self.normal.force(k);
-        if A::ACTIVE {
-            normal.total -= self.adhesion.attraction(k, &normal);
+        if A::HAS_REACH && !(k.overlap > 0.0) {
+            return (k.normal * -self.across_gap(k, history), Vec3::zeros());
         }
-        let f = k.normal * normal.total + self.tangential.force(k, normal.total, normal.elastic, &mut history.0, dt);
+        let mut normal = self.normal.force(k);
+        // The friction (and rolling) bound is the normal part's repulsion, the attraction
+        // aside.
+        let repulsive = normal.total;
+        if A::ACTIVE {
+            normal.total -= self.adhesion.attraction(k, &normal, &mut history.2);
+        }
+        let f = k.normal * normal.total + self.tangential.force(k, repulsive, normal.elastic, &mut history.0, dt);
         if !R::TORQUE {
             return (f, Vec3::zeros());
         }
-        let fn_mag = f.dot(&k.normal).max(0.0);
+        let fn_mag = if A::ACTIVE { repulsive } else { f.dot(&k.normal).max(0.0) };
         (f, self.rolling.torque(self, k, fn_mag, &mut history.1, dt))
     }
 
+    /// The frictionless contact (an end plate): the normal part's force less the attraction.
+    /// Such a wall keeps no history, so a liquid bridge acts on it only while touching.
     #[inline(always)]
     fn normal_force(&self, k: &Kinematics) -> f64 {
-        self.normal.frictionless_force(k)
+        if !A::ACTIVE {
+            return self.normal.frictionless_force(k);
+        }
+        let mut state = A::History::default();
+        if A::HAS_REACH && !(k.overlap > 0.0) {
+            let apart = NormalForce { total: 0.0, elastic: 0.0 };
+            return -self.adhesion.attraction(k, &apart, &mut state);
+        }
+        let normal = self.normal.force(k);
+        self.normal.frictionless_force(k) - self.adhesion.attraction(k, &normal, &mut state)
+    }
+
+    fn reach(&self) -> f64 {
+        if A::HAS_REACH { self.adhesion.reach() } else { 0.0 }
     }
 
     fn normal_stiffness(&self, k: &Kinematics) -> f64 {
@@ -152,5 +174,17 @@ impl<N: NormalModel, S: SpringStiffness, R: RollingModel, A: AdhesionModel> Cont
         }
         self.rolling.validate(self)?;
         self.adhesion.validate()
+    }
+}
+
+impl<N: NormalModel, S: SpringStiffness, R: RollingModel, A: AdhesionModel> Contact<N, S, R, A> {
+    /// A contact across a gap (a part with a reach): the attraction alone, N; the spring and
+    /// the rolling history cleared (nothing slides or rolls against a liquid).
+    #[inline(always)]
+    fn across_gap(&self, k: &Kinematics, history: &mut (Vec3, R::History, A::History)) -> f64 {
+        history.0 = Vec3::zeros();
+        history.1 = R::History::default();
+        let apart = NormalForce { total: 0.0, elastic: 0.0 };
+        self.adhesion.attraction(k, &apart, &mut history.2)
     }
 }

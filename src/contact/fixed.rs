@@ -38,6 +38,7 @@ impl<L: ContactLaw + Copy, F: Fix<L>> ContactLaw for Fixed<L, F> {
     const NEEDS_IDS: bool = L::NEEDS_IDS;
     const NEEDS_SPECIES: bool = L::NEEDS_SPECIES;
     const HAS_TORQUE: bool = L::HAS_TORQUE;
+    const HAS_REACH: bool = L::HAS_REACH;
 
     #[inline(always)]
     fn force(&self, k: &Kinematics, history: &mut Self::History, dt: f64) -> Vec3 {
@@ -56,6 +57,10 @@ impl<L: ContactLaw + Copy, F: Fix<L>> ContactLaw for Fixed<L, F> {
 
     fn normal_stiffness(&self, k: &Kinematics) -> f64 {
         self.0.normal_stiffness(k)
+    }
+
+    fn reach(&self) -> f64 {
+        self.0.reach()
     }
 
     fn tangential_stiffness(&self, k: &Kinematics) -> Option<f64> {
@@ -199,6 +204,7 @@ impl<L: ContactLaw + Copy, F: Fix<L>> ContactLaw for FixedTable<L, F> {
     const NEEDS_IDS: bool = L::NEEDS_IDS;
     const NEEDS_SPECIES: bool = true;
     const HAS_TORQUE: bool = L::HAS_TORQUE;
+    const HAS_REACH: bool = L::HAS_REACH;
 
     #[inline(always)]
     fn force(&self, k: &Kinematics, history: &mut Self::History, dt: f64) -> Vec3 {
@@ -217,6 +223,10 @@ impl<L: ContactLaw + Copy, F: Fix<L>> ContactLaw for FixedTable<L, F> {
 
     fn normal_stiffness(&self, k: &Kinematics) -> f64 {
         self.law(k).normal_stiffness(k)
+    }
+
+    fn reach(&self) -> f64 {
+        self.laws.iter().map(|l| l.reach()).fold(0.0, f64::max)
     }
 
     fn tangential_stiffness(&self, k: &Kinematics) -> Option<f64> {

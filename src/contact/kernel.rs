@@ -15,11 +15,28 @@ pub fn touching(d: &Vec3, ri: f64, rj: f64) -> bool {
     d.norm_squared() < sum * sum
 }
 
+/// Whether two spheres of radii `ri`, `rj` (m) at separation `d` (m) are closer than
+/// `reach` (m) surface to surface: the test of a law with [`ContactLaw::HAS_REACH`]
+/// (|d|² < ((r_i + r_j) + reach)²; with `reach` = 0 the decisions of [`touching`]).
+#[inline(always)]
+pub fn within_reach(d: &Vec3, ri: f64, rj: f64, reach: f64) -> bool {
+    let sum = (ri + rj) + reach;
+    d.norm_squared() < sum * sum
+}
+
+/// [`touching`], or [`within_reach`] of `reach` for a law with [`ContactLaw::HAS_REACH`]
+/// (`reach` is then the law's [`ContactLaw::reach`], read once by the caller).
+#[inline(always)]
+pub fn in_range<L: ContactLaw>(d: &Vec3, ri: f64, rj: f64, reach: f64) -> bool {
+    if L::HAS_REACH { within_reach(d, ri, rj, reach) } else { touching(d, ri, rj) }
+}
+
 /// The pair kernel of [`evaluate_pair`](super::evaluate_pair).
 ///
 /// `d` is the (minimum-image) separation x_i − x_j, `r` and `m` the radii and masses of i
-/// and j. Returns `None` (and resets the history) when the spheres do not overlap;
-/// otherwise (force on i, torque on i, torque on j, overlap).
+/// and j. Returns `None` (and resets the history) when the spheres do not overlap (or, for a
+/// law with a reach, are farther apart than it); otherwise (force on i, torque on i, torque
+/// on j, overlap).
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 pub fn pair_kernel<L: ContactLaw>(
@@ -35,7 +52,8 @@ pub fn pair_kernel<L: ContactLaw>(
     history: &mut L::History,
     dt: f64,
 ) -> Option<(Vec3, Vec3, Vec3, f64)> {
-    if !touching(&d, r[0], r[1]) {
+    let reach = if L::HAS_REACH { law.reach() } else { 0.0 };
+    if !in_range::<L>(&d, r[0], r[1], reach) {
         if *history != L::History::default() {
             *history = L::History::default();
         }
@@ -44,7 +62,8 @@ pub fn pair_kernel<L: ContactLaw>(
     Some(contact_kernel(law, d, r, m, vi, vj, wi, wj, species, history, dt))
 }
 
-/// The pair kernel for spheres known to overlap ([`touching`]): (force on i, torque on i,
+/// The pair kernel for spheres known to overlap ([`touching`]; within the reach, [`in_range`],
+/// for a law with one): (force on i, torque on i,
 /// torque on j, overlap). The arithmetic of one lane of the engine's batched pair kernel.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]

@@ -25,6 +25,7 @@
 //! for the law, so it costs nothing when a scene does not use it.
 
 pub mod adhesion;
+mod bridge;
 mod composed;
 mod fixed;
 mod hertz;
@@ -32,9 +33,11 @@ pub(crate) mod kernel;
 mod linear;
 pub mod normal;
 mod rolling;
+mod sjkr;
 mod table;
 pub mod tangential;
 
+pub use adhesion::{LiquidBridge, Sjkr};
 pub use composed::Contact;
 pub use hertz::{FrictionLimit, HertzMindlin, Material};
 pub use linear::{CoulombCap, LinearSpringDashpot, TangentialUpdate, cutoff_collision, project_spring};
@@ -55,7 +58,8 @@ use kernel::{pair_kernel, wall_kernel};
 pub struct Kinematics {
     /// Unit normal from j to i (from the wall into the particle).
     pub normal: Vec3,
-    /// Overlap δ_n > 0, m.
+    /// Overlap δ_n, m: > 0 in contact; ≤ 0 (minus the gap between the surfaces) only for a
+    /// law that acts across a gap ([`ContactLaw::HAS_REACH`]).
     pub overlap: f64,
     /// Velocity of i's contact point relative to j's, m/s.
     pub velocity: Vec3,
@@ -270,6 +274,23 @@ pub trait ContactLaw: Clone + Send + Sync + std::fmt::Debug + 'static {
     /// rolling-resistance law does. When false (the default) the engine calls
     /// [`ContactLaw::force`] and the only torques are those of the force at the contact point.
     const HAS_TORQUE: bool = false;
+
+    /// Whether the law acts across a gap ([`ContactLaw::reach`]), as a liquid bridge does.
+    /// When false (the default) the engine evaluates only touching contacts, with exactly
+    /// the code it has without this constant, and never calls `reach`.
+    const HAS_REACH: bool = false;
+
+    /// The gap up to which the law acts beyond touching, m (≥ 0; only read when
+    /// [`ContactLaw::HAS_REACH`] is true): the engine then evaluates every pair whose
+    /// surfaces are closer than this (|x_i − x_j| < r_i + r_j + reach), and every wall a
+    /// particle's surface is closer to, with a negative [`Kinematics::overlap`] (minus the
+    /// gap). The Verlet skin must exceed it (refused at build), and the neighbour list is
+    /// rebuilt once a particle has moved half of skin − reach. A law with a reach returns
+    /// no force for a gap it does not act across, and resets nothing itself: a contact
+    /// beyond the reach drops its history as a contact that ended does. The default is 0.
+    fn reach(&self) -> f64 {
+        0.0
+    }
 
     /// Force on body i (N) for a frictional contact, advancing `history` by `dt` (s).
     fn force(&self, k: &Kinematics, history: &mut Self::History, dt: f64) -> Vec3;

@@ -247,6 +247,7 @@ impl<L: ContactLaw> ContactLaw for ConstantRollingTorque<L> {
     const NEEDS_IDS: bool = L::NEEDS_IDS;
     const NEEDS_SPECIES: bool = L::NEEDS_SPECIES;
     const HAS_TORQUE: bool = true;
+    const HAS_REACH: bool = L::HAS_REACH;
 
     #[inline(always)]
     fn force(&self, k: &Kinematics, history: &mut Self::History, dt: f64) -> Vec3 {
@@ -273,6 +274,10 @@ impl<L: ContactLaw> ContactLaw for ConstantRollingTorque<L> {
 
     fn normal_stiffness(&self, k: &Kinematics) -> f64 {
         self.law.normal_stiffness(k)
+    }
+
+    fn reach(&self) -> f64 {
+        self.law.reach()
     }
 
     fn tangential_stiffness(&self, k: &Kinematics) -> Option<f64> {
@@ -424,6 +429,7 @@ impl<L: ContactLaw> ContactLaw for ElasticPlasticRolling<L> {
     const NEEDS_IDS: bool = L::NEEDS_IDS;
     const NEEDS_SPECIES: bool = L::NEEDS_SPECIES;
     const HAS_TORQUE: bool = true;
+    const HAS_REACH: bool = L::HAS_REACH;
 
     #[inline(always)]
     fn force(&self, k: &Kinematics, history: &mut Self::History, dt: f64) -> Vec3 {
@@ -450,6 +456,10 @@ impl<L: ContactLaw> ContactLaw for ElasticPlasticRolling<L> {
 
     fn normal_stiffness(&self, k: &Kinematics) -> f64 {
         self.law.normal_stiffness(k)
+    }
+
+    fn reach(&self) -> f64 {
+        self.law.reach()
     }
 
     fn tangential_stiffness(&self, k: &Kinematics) -> Option<f64> {

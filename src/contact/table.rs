@@ -207,6 +207,7 @@ impl<L: ContactLaw> ContactLaw for PairTable<L> {
     const NEEDS_IDS: bool = L::NEEDS_IDS;
     const NEEDS_SPECIES: bool = true;
     const HAS_TORQUE: bool = L::HAS_TORQUE;
+    const HAS_REACH: bool = L::HAS_REACH;
 
     #[inline(always)]
     fn force(&self, k: &Kinematics, history: &mut Self::History, dt: f64) -> Vec3 {
@@ -225,6 +226,11 @@ impl<L: ContactLaw> ContactLaw for PairTable<L> {
 
     fn normal_stiffness(&self, k: &Kinematics) -> f64 {
         self.law(k).normal_stiffness(k)
+    }
+
+    /// The largest reach of any entry.
+    fn reach(&self) -> f64 {
+        self.laws.iter().map(|l| l.reach()).fold(0.0, f64::max)
     }
 
     /// The entries' law type chooses ([`ContactLaw::visit_fixed_table`]).

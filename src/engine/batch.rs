@@ -7,7 +7,7 @@
 //! the results are bitwise equal (tested below). The run-time dispatch to AVX2 and AVX-512
 //! copies lives in [`super::raw::simd`]; everything here is safe code.
 
-use crate::contact::kernel::{law_force, touching};
+use crate::contact::kernel::{law_force, touching, within_reach};
 use crate::contact::{ContactLaw, Kinematics, LawVisitor};
 use crate::geometry::Geometry;
 use crate::math::Vec3;
@@ -358,7 +358,9 @@ fn wall_lane<L: ContactLaw>(
 /// pair). Writes `q0 + q` for every pair that passes to `out[kept..]`, in ascending order,
 /// and returns the new `kept`. Positions past the returned count may be overwritten.
 ///
-/// Two spheres touch when |min_image(x_i − x_j)|² < (r_i + r_j)², as [`touching`] tests.
+/// Two spheres touch when |min_image(x_i − x_j)|² < (r_i + r_j)², as [`touching`] tests;
+/// with `REACH` (a law that acts across a gap) a pair passes when |min_image(x_i − x_j)|² <
+/// ((r_i + r_j) + reach)², as [`within_reach`] tests, and `reach` (m) is read only then.
 /// With a geometry whose [`Geometry::min_image_kind`](Geometry::min_image_kind)
 /// is the identity or a finite positive axial period, on a CPU with AVX-512F, the test runs
 /// 16 pairs at a time with gathers and a compress (chosen at run time, bitwise the same
@@ -369,13 +371,14 @@ fn wall_lane<L: ContactLaw>(
 /// or if `out` has fewer than `kept + first.len()` values.
 #[allow(clippy::too_many_arguments)]
 #[inline]
-pub fn touching_pairs<G: Geometry>(
+pub fn touching_pairs<G: Geometry, const REACH: bool>(
     geometry: &G,
     first: &[u32],
     second: &[u32],
     lo: usize,
     x: &[Vec3],
     r: &[f64],
+    reach: f64,
     may_cross: bool,
     q0: usize,
     out: &mut [u32],
@@ -385,26 +388,30 @@ pub fn touching_pairs<G: Geometry>(
     assert!(r.len() == n_b && first.len() == second.len(), "one radius per particle, one second per first");
     assert!(kept <= out.len() && first.len() <= out.len() - kept, "room for every pair");
     #[cfg(target_arch = "x86_64")]
-    if let Some(kept) = super::raw::simd::touching_pairs_avx512(geometry, first, second, lo, x, r, q0, out, kept) {
+    if let Some(kept) =
+        super::raw::simd::touching_pairs_avx512::<G, REACH>(geometry, first, second, lo, x, r, reach, q0, out, kept)
+    {
         return kept;
     }
     if may_cross {
-        touching_pairs_scalar::<G, true>(geometry, first, second, lo, x, r, q0, out, kept)
+        touching_pairs_scalar::<G, true, REACH>(geometry, first, second, lo, x, r, reach, q0, out, kept)
     } else {
-        touching_pairs_scalar::<G, false>(geometry, first, second, lo, x, r, q0, out, kept)
+        touching_pairs_scalar::<G, false, REACH>(geometry, first, second, lo, x, r, reach, q0, out, kept)
     }
 }
 
-/// [`touching_pairs`], pair by pair; `CROSS` allows cross-block pairs.
+/// [`touching_pairs`], pair by pair; `CROSS` allows cross-block pairs, `REACH` tests
+/// [`within_reach`] of `reach`.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-pub(super) fn touching_pairs_scalar<G: Geometry, const CROSS: bool>(
+pub(super) fn touching_pairs_scalar<G: Geometry, const CROSS: bool, const REACH: bool>(
     geometry: &G,
     first: &[u32],
     second: &[u32],
     lo: usize,
     x: &[Vec3],
     r: &[f64],
+    reach: f64,
     q0: usize,
     out: &mut [u32],
     mut kept: usize,
@@ -422,7 +429,8 @@ pub(super) fn touching_pairs_scalar<G: Geometry, const CROSS: bool>(
         }
         let jj = if cross { il } else { jl };
         let d = geometry.min_image(x[il] - x[jj]);
-        let keep = touching(&d, r[il], r[jj]) | cross;
+        let near = if REACH { within_reach(&d, r[il], r[jj], reach) } else { touching(&d, r[il], r[jj]) };
+        let keep = near | cross;
         // Write unconditionally, advance only when kept.
         out[kept] = (q0 + q) as u32;
         kept += usize::from(keep);

@@ -11,7 +11,7 @@ use super::guard::Worst;
 use super::raw::team::Team;
 use super::{Shared, cut};
 use crate::contact::ContactLaw;
-use crate::contact::kernel::touching;
+use crate::contact::kernel::in_range;
 use crate::geometry::Geometry;
 use crate::math::{Vec3, vec3};
 
@@ -73,6 +73,7 @@ fn piece_forces<L: ContactLaw, G: Geometry>(
     // Local copies, as in phase 2.
     let (law, geometry, dt, frac) = (&s.law.clone(), &s.geometry.clone(), s.dt, s.frac);
     let too_deep = |overlap: f64, ri: f64, rj: f64| (overlap > frac * ri) | (overlap > frac * rj);
+    let reach = if L::HAS_REACH { law.reach() } else { 0.0 };
     let mut w = false;
     let mut batch = ContactBatch::default();
     let mut out = BatchForces::default();
@@ -102,7 +103,7 @@ fn piece_forces<L: ContactLaw, G: Geometry>(
         let (i, j) = (first[k] as usize, second[k] as usize);
         let d = geometry.min_image(positions[i] - positions[j]);
         let h = &mut hist[k - base];
-        if !touching(&d, radii[i], radii[j]) {
+        if !in_range::<L>(&d, radii[i], radii[j], reach) {
             *h = L::History::default();
             res[slot] = PairResult::default();
             continue;

@@ -352,6 +352,17 @@ impl<L: ContactLaw, G: Geometry> Forces<'_, L, G> {
         Ok(())
     }
 
+    /// Whether the neighbour list is due for a rebuild after a largest squared displacement
+    /// `disp2` (m²): half the skin, or half of skin − reach for a law with a reach.
+    #[inline]
+    fn rebuild_due(&self, disp2: f64) -> bool {
+        if L::HAS_REACH {
+            self.contacts.neighbours.needs_rebuild_within(disp2, self.model.law.reach())
+        } else {
+            self.contacts.neighbours.needs_rebuild(disp2)
+        }
+    }
+
     /// Start of a step: wrap, and check the rebuild criterion. A rebuild in the current
     /// order is done here; with spatial sorting the sort order is returned instead, for the
     /// simulation to permute every per-particle array (particles, integrator history,
@@ -367,7 +378,7 @@ impl<L: ContactLaw, G: Geometry> Forces<'_, L, G> {
         // Only an integrator that evaluates forces before moving anything may skip the
         // test in its evaluation.
         self.engine.prepared = I::FORCES_BEFORE_MOVING;
-        if std::mem::take(&mut self.contacts.stale_list) || self.contacts.neighbours.needs_rebuild(disp2) {
+        if std::mem::take(&mut self.contacts.stale_list) || self.rebuild_due(disp2) {
             if self.model.spatial_sort {
                 let order = self.contacts.neighbours.cell_order(&self.model.geometry, &p.positions, &p.radii);
                 self.engine.times.rebuild += t1.elapsed().as_secs_f64();
@@ -389,7 +400,7 @@ impl<L: ContactLaw, G: Geometry> Forces<'_, L, G> {
             let t0 = Instant::now();
             let disp2 = self.wrap_and_displacement(p);
             self.engine.times.wrap += t0.elapsed().as_secs_f64();
-            if std::mem::take(&mut self.contacts.stale_list) || self.contacts.neighbours.needs_rebuild(disp2) {
+            if std::mem::take(&mut self.contacts.stale_list) || self.rebuild_due(disp2) {
                 self.rebuild(p, None)?;
             }
         }

@@ -1,6 +1,7 @@
 //! Phase 2a: one block's pair forces. Each particle starts from its incoming cross-block
 //! contributions (phase 1's buffer; they precede the block's own pairs in pair order), then
-//! pass A lists the block's touching pairs, ended contacts drop their history, and pass B
+//! pass A lists the block's touching pairs (for a law with a reach, those within it), ended
+//! contacts drop their history, and pass B
 //! evaluates the touching pairs in batches of [`LANES`] and adds them to both members in
 //! ascending pair order.
 
@@ -112,7 +113,12 @@ fn accumulate_with<L: ContactLaw, F: ContactLaw<History = L::History>, G: Geomet
     let (fs, ss) = (&first[range.clone()], &second[range.clone()]);
     let m_b = fs.len();
     let hist = &mut hist[..m_b];
-    let kept = touching_pairs(geometry, fs, ss, lo, x, rb, bstart[b + 1] > bstart[b], 0, ls, 0);
+    let may_cross = bstart[b + 1] > bstart[b];
+    let kept = if F::HAS_REACH {
+        touching_pairs::<G, true>(geometry, fs, ss, lo, x, rb, law.reach(), may_cross, 0, ls, 0)
+    } else {
+        touching_pairs::<G, false>(geometry, fs, ss, lo, x, rb, 0.0, may_cross, 0, ls, 0)
+    };
     list.truncate(kept);
     clear_ended::<L>(hist, list, prev, p2.lists_valid);
     // Pass B: the touching pairs, in batches of LANES evaluated side by side, then
@@ -187,7 +193,12 @@ fn accumulate_with<L: ContactLaw, F: ContactLaw<History = L::History>, G: Geomet
                 // Cross-block pairs are listed whether or not they touch.
                 if RECORD
                     && let Some(rec) = rec.as_deref_mut()
-                    && crate::contact::kernel::touching(&p2.cross_d[slot], rb[il], s.radii[ss[q] as usize])
+                    && crate::contact::kernel::in_range::<F>(
+                        &p2.cross_d[slot],
+                        rb[il],
+                        s.radii[ss[q] as usize],
+                        if F::HAS_REACH { law.reach() } else { 0.0 },
+                    )
                 {
                     rec.push((fs[q], ss[q], p2.cross_d[slot], r.force));
                 }

@@ -7,7 +7,9 @@
 //! in the geometry's order. Each frictional wall has its own history slot per particle, or
 //! shares its group's ([`crate::geometry::Wall::in_history_group`]) (`wall_slots` of them,
 //! particle-major); a slot whose wall the particle does not touch is
-//! reset, so a particle off every frictional wall holds no wall history.
+//! reset, so a particle off every frictional wall holds no wall history. A law with a reach
+//! ([`ContactLaw::HAS_REACH`]) sees the walls within it, with a negative overlap across a gap;
+//! a frictionless wall keeps no history, so a liquid bridge holds to it only while touching.
 
 use super::Shared;
 use super::batch::{LANES, WallBatch, wall_batch};
@@ -94,6 +96,10 @@ fn accumulate_with<L: ContactLaw, F: ContactLaw<History = L::History>, G: Geomet
         }
     };
     let (rb, mb) = (&s.radii[lo..lo + n_b], &s.masses[lo..lo + n_b]);
+    // A law with a reach sees every wall within it: the contacts of a sphere grown by the
+    // reach, their overlaps taken back by it (minus the gap when apart).
+    let reach = if F::HAS_REACH { wall_law.reach() } else { 0.0 };
+    let near = |c: WallContact| if F::HAS_REACH { WallContact { overlap: c.overlap - reach, ..c } } else { c };
     let mut w = false;
     let mut wb = WallBatch::default();
     let (mut wf, mut wt) = ([[0.0; LANES]; 3], [[0.0; LANES]; 3]);
@@ -127,10 +133,11 @@ fn accumulate_with<L: ContactLaw, F: ContactLaw<History = L::History>, G: Geomet
     };
     for il in 0..n_b {
         let (r, m) = (rb[il], mb[il]);
+        let r_near = if F::HAS_REACH { r + reach } else { r };
         let mut only: Option<WallContact> = None;
         let mut count = 0;
-        geometry.wall_contacts(&x[il], r, clock, |c| {
-            only = Some(c);
+        geometry.wall_contacts(&x[il], r_near, clock, |c| {
+            only = Some(near(c));
             count += 1;
         });
         // The batched case: the only contact, frictional, with its slot (looked up once).
@@ -184,7 +191,8 @@ fn accumulate_with<L: ContactLaw, F: ContactLaw<History = L::History>, G: Geomet
                 let (fi, ti) = (&mut f[il], &mut tq[il]);
                 let own = &mut wh[il * slots..(il + 1) * slots];
                 let mut touched = 0u64;
-                geometry.wall_contacts(&x[il], r, clock, |c| {
+                geometry.wall_contacts(&x[il], r_near, clock, |c| {
+                    let c = near(c);
                     let mut scratch = L::History::default();
                     let h = match slot(&c) {
                         // A second contact in one history group gets the scratch history.

@@ -183,6 +183,14 @@ impl NeighbourList {
         max_displacement2 > 0.25 * self.skin * self.skin
     }
 
+    /// Whether a particle has moved more than half of skin − `reach` since the last build:
+    /// the test for a contact law that acts across gaps up to `reach` (m, below the skin),
+    /// so that a pair not listed stays farther apart than the reach until the next build.
+    pub fn needs_rebuild_within(&self, max_displacement2: f64, reach: f64) -> bool {
+        let margin = self.skin - reach;
+        max_displacement2 > 0.25 * margin * margin
+    }
+
     /// Sorts particles into cells (counting sort) and returns the grid.
     fn sort_into_cells<G: Geometry>(&mut self, geometry: &G, positions: &[Vec3], radii: &[f64]) -> Grid {
         let n = positions.len();

@@ -168,6 +168,14 @@ impl Geometry for Opaque {
 /// every pair whose first member is in the block, kept when it touches or when its second
 /// member lies past the block.
 fn check_touching_pairs<G: Geometry>(g: &G, x: &[Vec3], r: &[f64], lo: usize, hi: usize) -> usize {
+    // A law with a reach: the pairs within it (the AVX-512 path adds it as the scalar one).
+    check_pairs_within(g, x, r, lo, hi, 2e-4);
+    check_pairs_within(g, x, r, lo, hi, 0.0)
+}
+
+/// [`check_touching_pairs`] for a law whose reach is `reach` (> 0) or that has none (0).
+fn check_pairs_within<G: Geometry>(g: &G, x: &[Vec3], r: &[f64], lo: usize, hi: usize, reach: f64) -> usize {
+    use crate::contact::kernel::within_reach;
     use crate::engine::{touching, touching_pairs};
     let mut nl = NeighbourList::new(6e-4);
     let mut hist: Vec<()> = Vec::new();
@@ -177,7 +185,8 @@ fn check_touching_pairs<G: Geometry>(g: &G, x: &[Vec3], r: &[f64], lo: usize, hi
     let want: Vec<u32> = (0..first.len())
         .filter(|&q| {
             let (i, j) = (first[q] as usize, second[q] as usize);
-            j >= hi || touching(&g.min_image(x[i] - x[j]), r[i], r[j])
+            let d = g.min_image(x[i] - x[j]);
+            j >= hi || if reach > 0.0 { within_reach(&d, r[i], r[j], reach) } else { touching(&d, r[i], r[j]) }
         })
         .map(|q| (q + 7) as u32)
         .collect();
@@ -185,7 +194,12 @@ fn check_touching_pairs<G: Geometry>(g: &G, x: &[Vec3], r: &[f64], lo: usize, hi
     let mut out = vec![u32::MAX; 3 + first.len()];
     out[..3].copy_from_slice(&[1, 2, 3]);
     let may_cross = second.iter().any(|&j| j as usize >= hi);
-    let kept = touching_pairs(g, first, second, lo, &x[lo..hi], &r[lo..hi], may_cross, 7, &mut out, 3);
+    let (xb, rb) = (&x[lo..hi], &r[lo..hi]);
+    let kept = if reach > 0.0 {
+        touching_pairs::<G, true>(g, first, second, lo, xb, rb, reach, may_cross, 7, &mut out, 3)
+    } else {
+        touching_pairs::<G, false>(g, first, second, lo, xb, rb, f64::NAN, may_cross, 7, &mut out, 3)
+    };
     assert_eq!(&out[..3], &[1, 2, 3]);
     assert_eq!(&out[3..kept], &want[..], "touching pairs of block {lo}..{hi}");
     want.len()
@@ -217,7 +231,7 @@ proptest! {
 /// The pairs of `first`/`second` that `touching_pairs` keeps for the block `lo..lo + x.len()`.
 fn kept_pairs<G: Geometry>(g: &G, first: &[u32], second: &[u32], lo: usize, x: &[Vec3], r: &[f64]) -> Vec<u32> {
     let mut out = vec![0; first.len()];
-    let kept = crate::engine::touching_pairs(g, first, second, lo, x, r, true, 0, &mut out, 0);
+    let kept = crate::engine::touching_pairs::<G, false>(g, first, second, lo, x, r, f64::NAN, true, 0, &mut out, 0);
     out.truncate(kept);
     out
 }

@@ -337,6 +337,7 @@ impl<L: ContactLaw, G: Geometry, I: Integrator + Clone> SimulationBuilder<L, G, 
         self.law.validate()?;
         let wall_law = self.wall_law.clone().unwrap_or_else(|| self.law.clone());
         wall_law.validate()?;
+        check_reach(&self.law, self.settings.skin)?;
         // The midpoint spring update is second order where positions and springs share a
         // time level (Adams–Bashforth); under an integrator whose positions lead the springs
         // by v_t dt it lags them half a step (a dashpot of −k_t dt/2).
@@ -539,4 +540,28 @@ impl<L: ContactLaw, G: Geometry, I: Integrator + Clone> SimulationBuilder<L, G, 
             dt_rule,
         })
     }
+}
+
+/// A law that acts across gaps ([`ContactLaw::HAS_REACH`]) needs a Verlet skin wider than its
+/// reach: the list must hold every pair closer than the reach until the next rebuild (which
+/// comes after half of skin − reach). The wall law needs none (walls are found every step).
+fn check_reach<L: ContactLaw>(law: &L, skin: f64) -> Result<()> {
+    if !L::HAS_REACH {
+        return Ok(());
+    }
+    let reach = law.reach();
+    if !(reach.is_finite() && reach >= 0.0) {
+        return Err(Error::OutOfRange { name: "contact law reach (m)", value: reach, range: "[0, inf)" });
+    }
+    if !(skin > reach) {
+        return Err(Error::OutOfLimit {
+            name: "skin (m)",
+            value: skin,
+            range: format!(
+                "({reach:e}, inf): the Verlet skin must exceed the contact law's reach {reach:e} m \
+                 (a liquid bridge's rupture distance (1 + contact angle/2) * liquid bridge volume^(1/3))"
+            ),
+        });
+    }
+    Ok(())
 }

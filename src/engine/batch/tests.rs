@@ -3,6 +3,7 @@
 // `evaluate_wall`), for full and partial batches.
 
 use super::{BatchForces, ContactBatch, LANES, WallBatch, contact_batch, wall_batch};
+use crate::contact::adhesion::{BridgeState, LiquidBridge, Sjkr};
 use crate::contact::{
     Body, Cdt, ContactLaw, ElasticPlasticRolling, Epsd, FrictionLimit, HertzMindlin, LinearSpringDashpot, Material,
     PairTable, TangentialUpdate, evaluate_pair, evaluate_wall,
@@ -68,9 +69,9 @@ fn glass(limit: FrictionLimit) -> HertzMindlin {
 fn the_fixed_visit_gives_the_laws_own_bits() {
     for limit in [FrictionLimit::Total, FrictionLimit::SpringOnly] {
         check_batches(glass(limit), |h| h);
-        check_batches(glass(limit).composed(), |h| (h, ()));
-        check_batches(glass(limit).composed().with_rolling(Cdt::new(0.1)), |h| (h, ()));
-        check_batches(glass(limit).composed().with_rolling(Epsd::epsd2(0.1)), |h| (h, h * 1e-6));
+        check_batches(glass(limit).composed(), |h| (h, (), ()));
+        check_batches(glass(limit).composed().with_rolling(Cdt::new(0.1)), |h| (h, (), ()));
+        check_batches(glass(limit).composed().with_rolling(Epsd::epsd2(0.1)), |h| (h, h * 1e-6, ()));
         check_batches(ElasticPlasticRolling::epsd2(glass(limit), 0.1), |h| (h, h * 1e-6));
         let damped = ElasticPlasticRolling::new(glass(limit), 0.1).with_damping_ratio(0.3);
         check_batches(damped, |h| (h, h * -1e-6));
@@ -89,7 +90,7 @@ fn the_fixed_visit_gives_the_laws_own_bits() {
         check_batches(PairTable::from_species(&glasses(3), &wall, hm).unwrap(), |h| h);
         check_batches(PairTable::from_species(&glasses(5), &wall, hm).unwrap(), |h| h);
         let cdt = |p: &Material, q: &Material| Ok(hm(p, q)?.composed().with_rolling(Cdt::new(0.1)));
-        check_batches(PairTable::from_species(&glasses(3), &wall, cdt).unwrap(), |h| (h, ()));
+        check_batches(PairTable::from_species(&glasses(3), &wall, cdt).unwrap(), |h| (h, (), ()));
     }
     let mixed = PairTable::from_species(&glasses(3), &wall, HertzMindlin::mixed).unwrap().pair(
         0,
@@ -98,8 +99,19 @@ fn the_fixed_visit_gives_the_laws_own_bits() {
     );
     check_batches(mixed, |h| h);
     let on_cone = LinearSpringDashpot { cap: crate::contact::CoulombCap::TotalNormal, ..law() };
-    check_batches(on_cone.composed(), |h| (h, ()));
-    check_batches(law().composed(), |h| (h, ()));
+    check_batches(on_cone.composed(), |h| (h, (), ()));
+    check_batches(law().composed(), |h| (h, (), ()));
+}
+
+/// The adhesion parts through the batches: the simplified JKR, and a liquid bridge with pairs
+/// across a gap (formed or not, as the history says), under a rolling spring too.
+#[test]
+fn cohesive_laws_batch_bit_for_bit() {
+    check_batches(law().composed().with_adhesion(Sjkr::new(2e5)), |h| (h, (), ()));
+    let bridge = LiquidBridge::willet().liquid_bridge_volume(1e-12).surface_tension(0.072).contact_angle(0.3);
+    check_batches(law().composed().with_adhesion(bridge), |h| (h, (), BridgeState::new(h.x > 0.0)));
+    let rolling = glass(FrictionLimit::Total).composed().with_rolling(Epsd::epsd2(0.1)).with_adhesion(bridge);
+    check_batches(rolling, |h| (h, h * 1e-6, BridgeState::new(h.y > 0.0)));
 }
 
 /// [`batched_kernels_match_the_scalar_kernels_bit_for_bit`] for `law`, whose history is made
@@ -126,7 +138,14 @@ where
             let (mut a, mut b, h) = pair_state().new_tree(&mut runner).unwrap().current();
             // Species 0..3 in every combination over the lanes (a pair table's entries).
             (a.species, b.species) = ((states.len() % 3) as u16, ((states.len() / 3 + checked) % 3) as u16);
-            if (a.position - b.position).norm() < a.radius + b.radius {
+            // A law with a reach also gets pairs across a gap within it.
+            let d = a.position - b.position;
+            let near = if L::HAS_REACH {
+                crate::contact::kernel::within_reach(&d, a.radius, b.radius, law().reach())
+            } else {
+                d.norm() < a.radius + b.radius
+            };
+            if near {
                 states.push((a, b, h));
             }
         }

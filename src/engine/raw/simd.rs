@@ -94,13 +94,14 @@ fn wall_batch_avx2_impl<L: ContactLaw>(
 #[cfg(target_arch = "x86_64")]
 #[allow(clippy::too_many_arguments)]
 #[inline]
-pub(crate) fn touching_pairs_avx512<G: Geometry>(
+pub(crate) fn touching_pairs_avx512<G: Geometry, const REACH: bool>(
     geometry: &G,
     first: &[u32],
     second: &[u32],
     lo: usize,
     x: &[Vec3],
     r: &[f64],
+    reach: f64,
     q0: usize,
     out: &mut [u32],
     kept: usize,
@@ -124,7 +125,9 @@ pub(crate) fn touching_pairs_avx512<G: Geometry>(
     assert!(kept <= out.len() && first.len() <= out.len() - kept, "room for every pair");
     // SAFETY: the CPU supports AVX-512F, and the lengths and index ranges are as the
     // kernel requires (all checked above); the kernel checks every index before it gathers.
-    Some(unsafe { touching_pairs_avx512_impl(geometry, image, first, second, lo, x, r, q0, out, kept) })
+    Some(unsafe {
+        touching_pairs_avx512_impl::<G, REACH>(geometry, image, first, second, lo, x, r, reach, q0, out, kept)
+    })
 }
 
 /// [`touching_pairs`] for AVX-512F: 16 pairs per iteration, the rest pair by pair.
@@ -138,7 +141,7 @@ pub(crate) fn touching_pairs_avx512<G: Geometry>(
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
 #[allow(clippy::too_many_arguments)]
-unsafe fn touching_pairs_avx512_impl<G: Geometry>(
+unsafe fn touching_pairs_avx512_impl<G: Geometry, const REACH: bool>(
     geometry: &G,
     image: MinImage,
     first: &[u32],
@@ -146,6 +149,7 @@ unsafe fn touching_pairs_avx512_impl<G: Geometry>(
     lo: usize,
     x: &[Vec3],
     r: &[f64],
+    reach: f64,
     q0: usize,
     out: &mut [u32],
     mut kept: usize,
@@ -165,6 +169,7 @@ unsafe fn touching_pairs_avx512_impl<G: Geometry>(
     let iota = _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
     let (l_v, half_v, neg_half_v) =
         (_mm512_set1_pd(period), _mm512_set1_pd(0.5 * period), _mm512_set1_pd(-0.5 * period));
+    let reach_v = _mm512_set1_pd(reach);
     let mut q = 0;
     while q + 16 <= m {
         // SAFETY: q + 16 <= m = first.len() = second.len().
@@ -210,6 +215,8 @@ unsafe fn touching_pairs_avx512_impl<G: Geometry>(
                 let dz =
                     _mm512_sub_pd(_mm512_i32gather_pd::<8>(ii, xp.add(2)), _mm512_i32gather_pd::<8>(ij, xp.add(2)));
                 let sum = _mm512_add_pd(_mm512_i32gather_pd::<8>(ri, rp), _mm512_i32gather_pd::<8>(rj, rp));
+                // (r_i + r_j) + reach, as `within_reach` adds.
+                let sum = if REACH { _mm512_add_pd(sum, reach_v) } else { sum };
                 (dx, dy, dz, sum)
             };
             if periodic {
@@ -238,5 +245,5 @@ unsafe fn touching_pairs_avx512_impl<G: Geometry>(
         q += 16;
     }
     // The rest, pair by pair (kept <= kept_at_entry + q, so out has room for them).
-    touching_pairs_scalar::<G, true>(geometry, &first[q..], &second[q..], lo, x, r, q0 + q, out, kept)
+    touching_pairs_scalar::<G, true, REACH>(geometry, &first[q..], &second[q..], lo, x, r, reach, q0 + q, out, kept)
 }
