@@ -21,6 +21,7 @@
 use std::marker::PhantomData;
 use std::path::PathBuf;
 
+use super::cohesive::{CohesiveLaw, SceneAdhesion};
 use super::law::SceneLaw;
 use super::registry::{self, NormalModel, NormalVisitor, RollingModel, RollingVisitor, SceneIntegrator, Side};
 use super::registry::{IntegratorVisitor, ShellModel, ShellVisitor};
@@ -174,6 +175,18 @@ impl NormalVisitor for NormalStep<'_> {
                 }
             }
         }
+        // Cohesion: the same table, each law with the scene's adhesion part.
+        let cohesion = &s.contact.cohesion;
+        if let Some(part) = registry::cohesion("contact.cohesion", cohesion, CohesionPart(s))? {
+            let mut table = PairTable::new(n, CohesiveLaw::new(first, part));
+            for a in 0..n {
+                for b in a..n {
+                    table = table.pair(a as u16, b as u16, CohesiveLaw::new(law(a, Some(b))?, part));
+                }
+                table = table.wall(a as u16, CohesiveLaw::new(law(a, None)?, part));
+            }
+            return rolling_step(self.ctx, table, None);
+        }
         match (first, first_wall) {
             // The paper's kind of scene keeps the plain linear law: the fastest engine.
             (SceneLaw::Linear(l), SceneLaw::Linear(w)) if plain && s.contact.rolling == "none" => {
@@ -240,8 +253,9 @@ macro_rules! compiled {
 
 #[cfg(not(feature = "scene-all"))]
 compiled! {
-    // base law             no rolling   cdt        epsd, epsd2, epsd3
-    PairTable<SceneLaw> => SmoothAb3,   Refused,   SmoothAb3;
+    // base law                no rolling   cdt                epsd, epsd2, epsd3
+    PairTable<SceneLaw> =>    SmoothAb3,   Refused,           SmoothAb3;
+    PairTable<CohesiveLaw> => SmoothAb3,   CohesionRolling,   CohesionRolling;
 }
 
 /// The plain linear law without rolling resistance (the paper's kind of scene).
@@ -250,7 +264,8 @@ type FastPath = ShellsAb3;
 
 #[cfg(feature = "scene-all")]
 compiled! {
-    PairTable<SceneLaw> => ShellsAb3,   ShellsAb3, ShellsAb3;
+    PairTable<SceneLaw> =>    ShellsAb3,   ShellsAb3,         ShellsAb3;
+    PairTable<CohesiveLaw> => ShellsAb3,   CohesionRolling,   CohesionRolling;
 }
 
 #[cfg(feature = "scene-all")]
@@ -285,6 +300,33 @@ impl Breadth for ShellsAb3 {
     fn go<L: ContactLaw>(ctx: Ctx<'_>, law: L, wall: Option<L>) -> Result<Built> {
         let name = ctx.scene.drum.shell.clone();
         registry::shell("drum.shell", &name, ShellStep::<L, PickAb3> { ctx, law, wall, pick: PhantomData })
+    }
+}
+
+/// Rolling resistance with cohesion: not in the scene dispatch of any build.
+pub(crate) struct CohesionRolling;
+
+impl Breadth for CohesionRolling {
+    fn go<L: ContactLaw>(ctx: Ctx<'_>, _: L, _: Option<L>) -> Result<Built> {
+        let c = &ctx.scene.contact;
+        Err(key_err(
+            "contact.rolling",
+            format!(
+                "\"{}\" with contact.cohesion = \"{}\" is not compiled into the scene dispatch (of any build): \
+                 in Rust, compose it with Contact::with_rolling and Contact::with_adhesion",
+                c.rolling, c.cohesion
+            ),
+        ))
+    }
+}
+
+/// Builds the scene's adhesion part.
+struct CohesionPart<'a>(&'a Scene);
+
+impl registry::CohesionVisitor for CohesionPart<'_> {
+    type Out = Option<SceneAdhesion>;
+    fn visit<C: registry::CohesionModel>(self) -> Result<Option<SceneAdhesion>> {
+        Ok(C::part(self.0))
     }
 }
 
@@ -366,6 +408,13 @@ impl NormalVisitor for NameCheck {
     }
 }
 
+impl registry::CohesionVisitor for NameCheck {
+    type Out = ();
+    fn visit<C: registry::CohesionModel>(self) -> Result<()> {
+        Ok(())
+    }
+}
+
 impl RollingVisitor for NameCheck {
     type Out = ();
     fn visit<R: RollingModel>(self) -> Result<()> {
@@ -380,6 +429,7 @@ pub(crate) fn check_names(s: &Scene) -> Result<()> {
         return Err(registry::unknown("contact.tangential", &s.contact.tangential, registry::TANGENTIAL_MODELS));
     }
     registry::rolling("contact.rolling", &s.contact.rolling, NameCheck)?;
+    registry::cohesion("contact.cohesion", &s.contact.cohesion, NameCheck)?;
     registry::shell("drum.shell", &s.drum.shell, NameCheck)?;
     registry::integrator("run.integrator", &s.run.integrator, NameCheck)
 }

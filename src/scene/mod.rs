@@ -78,6 +78,7 @@
 //! ```
 
 mod build;
+mod cohesive;
 mod law;
 mod parse;
 mod registry;
@@ -87,7 +88,7 @@ mod spec;
 mod tests;
 mod validate;
 
-pub use registry::{INTEGRATORS, NORMAL_MODELS, ROLLING_MODELS, SHELLS, TANGENTIAL_MODELS};
+pub use registry::{COHESION_MODELS, INTEGRATORS, NORMAL_MODELS, ROLLING_MODELS, SHELLS, TANGENTIAL_MODELS};
 pub use run::{SceneProgress, SceneRun};
 pub use spec::{
     CapKind, CheckpointSpec, ContactSpec, DispersionSpec, DrumSpec, EndsKind, FillKind, LifterSpec, MaterialSpec,

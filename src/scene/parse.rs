@@ -118,6 +118,16 @@ fn unread_keys(scene: &Scene, table: &toml::Table) -> Result<()> {
     if rolling != "epsd3" {
         refuse("rolling_stiffness_coefficient", unread(&["epsd3"]))?;
     }
+    let cohesion = scene.contact.cohesion.as_str();
+    let unread = |model: &str| format!("is not read by contact.cohesion = \"{cohesion}\" (only by \"{model}\")");
+    if cohesion != "sjkr" {
+        refuse("cohesion_energy_density_j_m3", unread("sjkr"))?;
+    }
+    if cohesion != "liquid-bridge" {
+        for key in ["liquid_bridge_volume_m3", "surface_tension_n_m", "contact_angle_rad"] {
+            refuse(key, unread("liquid-bridge"))?;
+        }
+    }
     Ok(())
 }
 

@@ -18,7 +18,9 @@ use crate::geometry::{Drum, Ends, Geometry, LifterDrum, Lifters};
 use crate::integrator::{AdamsBashforth3, Integrator, SymplecticEuler, VelocityVerlet};
 
 use super::Scene;
+use super::cohesive::SceneAdhesion;
 use super::law::SceneLaw;
+use crate::contact::adhesion::{LiquidBridge, Sjkr};
 
 /// Generates a family: the list of names and the dispatcher over the registered types.
 macro_rules! registry {
@@ -55,6 +57,13 @@ registry! {
         "epsd" => Epsd,
         "epsd2" => Epsd2,
         "epsd3" => Epsd3,
+    }
+    /// Cohesion (`contact.cohesion`): the adhesion part of the law, around either normal
+    /// model.
+    cohesion: COHESION_MODELS, CohesionVisitor {
+        "none" => NoCohesion,
+        "sjkr" => SimplifiedJkr,
+        "liquid-bridge" => WilletBridge,
     }
     /// Shells (`drum.shell`).
     shell: SHELLS, ShellVisitor {
@@ -232,6 +241,49 @@ impl RollingModel for Epsd3 {
     type Breadth<L: super::build::BaseLaw> = L::Epsd;
     fn wrap<L: ContactLaw>(scene: &Scene, law: L) -> Self::Law<L> {
         Epsd::wrap(scene, law).with_stiffness(RollingStiffness::Normal(scene.contact.rolling_stiffness_coefficient))
+    }
+}
+
+/// A cohesion model: the scene's adhesion part, or none.
+pub(crate) trait CohesionModel {
+    /// The part with the scene's parameters (checked by [`Scene::validate`]).
+    fn part(scene: &Scene) -> Option<SceneAdhesion>;
+}
+
+/// Visits a [`CohesionModel`].
+pub(crate) trait CohesionVisitor {
+    type Out;
+    fn visit<C: CohesionModel>(self) -> Result<Self::Out>;
+}
+
+/// No cohesion: the law as it is, with the bits of a scene written before cohesion existed.
+pub(crate) struct NoCohesion;
+/// LIGGGHTS' `cohesion sjkr` ([`Sjkr`]).
+pub(crate) struct SimplifiedJkr;
+/// Willet's liquid bridge ([`LiquidBridge`]).
+pub(crate) struct WilletBridge;
+
+impl CohesionModel for NoCohesion {
+    fn part(_: &Scene) -> Option<SceneAdhesion> {
+        None
+    }
+}
+
+impl CohesionModel for SimplifiedJkr {
+    fn part(scene: &Scene) -> Option<SceneAdhesion> {
+        Some(SceneAdhesion::Sjkr(Sjkr::new(scene.contact.cohesion_energy_density_j_m3.unwrap_or(f64::NAN))))
+    }
+}
+
+impl CohesionModel for WilletBridge {
+    fn part(scene: &Scene) -> Option<SceneAdhesion> {
+        let c = &scene.contact;
+        Some(SceneAdhesion::Bridge(
+            LiquidBridge::willet()
+                .liquid_bridge_volume(c.liquid_bridge_volume_m3.unwrap_or(f64::NAN))
+                .surface_tension(c.surface_tension_n_m.unwrap_or(f64::NAN))
+                .contact_angle(c.contact_angle_rad),
+        ))
     }
 }
 

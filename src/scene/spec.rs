@@ -214,6 +214,18 @@ pub struct ContactSpec {
     /// The walls' material (a `[[materials]]` name; Hertz–Mindlin; default: each species'
     /// own).
     pub wall_material: Option<String>,
+    /// Cohesion, the law's adhesion part ([`super::COHESION_MODELS`]), for every pair and
+    /// the walls alike.
+    pub cohesion: String,
+    /// `sjkr`: the cohesion energy density k_c, J/m³ (LIGGGHTS `cohesionEnergyDensity`), ≥ 0.
+    pub cohesion_energy_density_j_m3: Option<f64>,
+    /// `liquid-bridge`: the liquid volume of one bridge V, m³ (MercuryDPM
+    /// `liquidBridgeVolume`), > 0.
+    pub liquid_bridge_volume_m3: Option<f64>,
+    /// `liquid-bridge`: the liquid's surface tension γ, N/m (MercuryDPM `surfaceTension`), ≥ 0.
+    pub surface_tension_n_m: Option<f64>,
+    /// `liquid-bridge`: the contact angle θ, rad (MercuryDPM `contactAngle`), in [0, π/2].
+    pub contact_angle_rad: f64,
 }
 
 impl Default for ContactSpec {
@@ -234,6 +246,11 @@ impl Default for ContactSpec {
             rolling_damping_ratio: 0.0,
             rolling_stiffness_coefficient: 2.25,
             wall_material: None,
+            cohesion: "none".into(),
+            cohesion_energy_density_j_m3: None,
+            liquid_bridge_volume_m3: None,
+            surface_tension_n_m: None,
+            contact_angle_rad: 0.0,
         }
     }
 }

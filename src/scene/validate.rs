@@ -97,6 +97,7 @@ impl Scene {
         )?;
         in_range("contact.rolling_damping_ratio", c.rolling_damping_ratio, 0.0, 1.0, "[0, 1)")?;
         positive("contact.rolling_stiffness_coefficient", c.rolling_stiffness_coefficient)?;
+        self.validate_cohesion()?;
         if c.tangential_update == Some(UpdateKind::Midpoint) && r.integrator != "adams-bashforth-3" {
             return Err(key_err(
                 "contact.tangential_update",
@@ -192,6 +193,48 @@ impl Scene {
             }
         }
         self.validate_outputs()
+    }
+
+    /// The cohesion model's parameters: present when it reads them, in range.
+    fn validate_cohesion(&self) -> Result<()> {
+        let c = &self.contact;
+        let needed = |key: &str, value: Option<f64>| {
+            value.ok_or_else(|| {
+                key_err(&format!("contact.{key}"), format!("is needed with contact.cohesion = \"{}\"", c.cohesion))
+            })
+        };
+        match c.cohesion.as_str() {
+            "sjkr" => {
+                let kc = needed("cohesion_energy_density_j_m3", c.cohesion_energy_density_j_m3)?;
+                in_range("contact.cohesion_energy_density_j_m3", kc, 0.0, f64::INFINITY, "[0, inf) J/m^3")?;
+            }
+            "liquid-bridge" => {
+                let v = needed("liquid_bridge_volume_m3", c.liquid_bridge_volume_m3)?;
+                positive("contact.liquid_bridge_volume_m3", v)?;
+                let gamma = needed("surface_tension_n_m", c.surface_tension_n_m)?;
+                in_range("contact.surface_tension_n_m", gamma, 0.0, f64::INFINITY, "[0, inf) N/m")?;
+                let theta = c.contact_angle_rad;
+                if !(0.0..=std::f64::consts::FRAC_PI_2).contains(&theta) {
+                    return Err(key_err(
+                        "contact.contact_angle_rad",
+                        format!("must be in [0, pi/2] rad (0: perfect wetting), got {theta}"),
+                    ));
+                }
+                let reach = (1.0 + 0.5 * theta) * v.cbrt();
+                if !(self.run.skin_m > reach) {
+                    return Err(key_err(
+                        "run.skin_m",
+                        format!(
+                            "= {} m must exceed the liquid bridge's rupture distance (1 + contact_angle_rad/2) \
+                             liquid_bridge_volume_m3^(1/3) = {reach:e} m (the pairs within it must stay listed)",
+                            self.run.skin_m
+                        ),
+                    ));
+                }
+            }
+            _ => {}
+        }
+        Ok(())
     }
 
     fn validate_materials(&self) -> Result<()> {
