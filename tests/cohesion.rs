@@ -283,7 +283,8 @@ fn a_simulation_loses_the_rupture_work_to_a_parting_bridge() {
             .threads(1)
             .build()
     };
-    let err = build(0.9 * b.rupture_distance()).err().expect("a skin below the reach is refused").to_string();
+    let Err(err) = build(0.9 * b.rupture_distance()) else { panic!("a skin below the reach is accepted") };
+    let err = err.to_string();
     assert!(err.contains("skin") && err.contains("reach"), "{err}");
     let mut sim = build(3e-4).unwrap();
     let e0 = sim.particles().kinetic_energy();

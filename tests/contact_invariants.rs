@@ -127,20 +127,20 @@ fn every_law_obeys_its_cap(a: &Body, b: &Body, h: Vec3, mu: f64) -> Result<(), S
             obeys_cap(&PairTable::new(1, l), c, a, b, h)?;
             obeys_cap(&ConstantRollingTorque::new(l, 0.1), c, a, b, h)?;
             // The same law as parts, alone and with each rolling part.
-            obeys_cap_with(&l.composed(), c, a, b, (h, ()), |h| h.0)?;
-            obeys_cap_with(&l.composed().with_rolling(Cdt::new(0.1)), c, a, b, (h, ()), |h| h.0)?;
-            obeys_cap_with(&l.composed().with_rolling(Epsd::new(0.1)), c, a, b, (h, Vec3::zeros()), |h| h.0)?;
+            obeys_cap_with(&l.composed(), c, a, b, (h, (), ()), |h| h.0)?;
+            obeys_cap_with(&l.composed().with_rolling(Cdt::new(0.1)), c, a, b, (h, (), ()), |h| h.0)?;
+            obeys_cap_with(&l.composed().with_rolling(Epsd::new(0.1)), c, a, b, (h, Vec3::zeros(), ()), |h| h.0)?;
         }
         let total = hertz.with_tangential(update);
         obeys_cap(&total, Cap::Total { mu }, a, b, h)?;
         obeys_cap(&PairTable::new(1, total), Cap::Total { mu }, a, b, h)?;
         obeys_cap(&ConstantRollingTorque::new(total, 0.1), Cap::Total { mu }, a, b, h)?;
-        obeys_cap_with(&total.composed().with_rolling(Cdt::new(0.1)), Cap::Total { mu }, a, b, (h, ()), |h| h.0)?;
+        obeys_cap_with(&total.composed().with_rolling(Cdt::new(0.1)), Cap::Total { mu }, a, b, (h, (), ()), |h| h.0)?;
         let epsd2 = total.composed().with_rolling(Epsd::epsd2(0.1));
-        obeys_cap_with(&epsd2, Cap::Total { mu }, a, b, (h, Vec3::zeros()), |h| h.0)?;
+        obeys_cap_with(&epsd2, Cap::Total { mu }, a, b, (h, Vec3::zeros(), ()), |h| h.0)?;
         let spring_only = total.with_friction_limit(FrictionLimit::SpringOnly);
         obeys_cap(&spring_only, Cap::SpringOnly { mu }, a, b, h)?;
-        obeys_cap_with(&spring_only.composed(), Cap::SpringOnly { mu }, a, b, (h, ()), |h| h.0)?;
+        obeys_cap_with(&spring_only.composed(), Cap::SpringOnly { mu }, a, b, (h, (), ()), |h| h.0)?;
     }
     // ElasticPlasticRolling keeps a history of its own beside the law's.
     for cap in [CoulombCap::Elastic, CoulombCap::TotalNormal] {

@@ -84,7 +84,7 @@ impl<N: NormalModel, S: SpringStiffness, R: RollingModel, A: AdhesionModel> Cont
 
     #[inline(always)]
     fn force_and_torque(&self, k: &Kinematics, history: &mut Self::History, dt: f64) -> (Vec3, Vec3) {
-        if A::HAS_REACH && !(k.overlap > 0.0) {
+        if A::HAS_REACH && k.overlap <= 0.0 {
             return (k.normal * -self.across_gap(k, history), Vec3::zeros());
         }
         let mut normal = self.normal.force(k);
@@ -110,7 +110,7 @@ impl<N: NormalModel, S: SpringStiffness, R: RollingModel, A: AdhesionModel> Cont
             return self.normal.frictionless_force(k);
         }
         let mut state = A::History::default();
-        if A::HAS_REACH && !(k.overlap > 0.0) {
+        if A::HAS_REACH && k.overlap <= 0.0 {
             let apart = NormalForce { total: 0.0, elastic: 0.0 };
             return -self.adhesion.attraction(k, &apart, &mut state);
         }

@@ -157,12 +157,13 @@ impl Scene {
         }
     }
 
-    /// The scene is the linear law in a smooth drum under Adams–Bashforth 3, one law for
-    /// every pair: what the typed builders give.
+    /// The scene is the linear law without cohesion in a smooth drum under Adams–Bashforth 3,
+    /// one law for every pair: what the typed builders give.
     fn check_typed(&self) -> Result<()> {
         for (key, value, wanted) in [
             ("contact.normal", &self.contact.normal, "linear"),
             ("contact.rolling", &self.contact.rolling, "none"),
+            ("contact.cohesion", &self.contact.cohesion, "none"),
             ("drum.shell", &self.drum.shell, "smooth"),
             ("run.integrator", &self.run.integrator, "adams-bashforth-3"),
         ] {

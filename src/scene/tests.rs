@@ -131,3 +131,61 @@ fn species_tables_build_a_mixture() {
     .to_string();
     assert!(err.contains("drum.speed_rpm"), "{err}");
 }
+
+/// Cohesion from a scene file: both models build and run, and every bad value or misplaced
+/// key is refused naming the key (never a panic or a NaN).
+#[test]
+fn cohesion_keys_build_and_bad_values_name_the_key() {
+    let base = "[drum]\nradius_m = 0.02\nlength_m = 0.01\n[particles]\ncount = 60\n[run]\nthreads = 1\ndt_s = 5e-6\n";
+    let sjkr = "[contact]\ncohesion = \"sjkr\"\ncohesion_energy_density_j_m3 = 3e5\n";
+    let wet = "[contact]\ncohesion = \"liquid-bridge\"\nliquid_bridge_volume_m3 = 1e-12\nsurface_tension_n_m = 0.072\n\
+               contact_angle_rad = 0.3\n";
+    for contact in [sjkr, wet] {
+        let mut sim = Scene::from_toml(&format!("{base}{contact}")).unwrap().build().unwrap();
+        sim.run_steps(200).unwrap();
+        assert!(sim.particles().positions().iter().all(|x| x.iter().all(|c| c.is_finite())));
+    }
+    let hertz = "[drum]\nradius_m = 0.02\nlength_m = 0.01\n[particles]\ncount = 60\nmaterial = \"glass\"\n\
+                 [run]\nthreads = 1\ndt_s = 5e-6\n[[materials]]\nname = \"glass\"\nyoungs_modulus_pa = 5e6\n\
+                 poisson_ratio = 0.3\nrestitution = 0.6\nfriction = 0.5\n";
+    let mut sim =
+        Scene::from_toml(&format!("{hertz}{}", wet.replace("[contact]\n", "[contact]\nnormal = \"hertz\"\n")))
+            .unwrap()
+            .build()
+            .unwrap();
+    sim.run_steps(100).unwrap();
+    let bad = [
+        (sjkr.replace("3e5", "-1.0"), "contact.cohesion_energy_density_j_m3"),
+        (sjkr.replace("3e5", "nan"), "contact.cohesion_energy_density_j_m3"),
+        (sjkr.replace("3e5", "inf"), "contact.cohesion_energy_density_j_m3"),
+        ("[contact]\ncohesion = \"sjkr\"\n".to_string(), "contact.cohesion_energy_density_j_m3"),
+        (wet.replace("1e-12", "0.0"), "contact.liquid_bridge_volume_m3"),
+        (wet.replace("1e-12", "-1e-12"), "contact.liquid_bridge_volume_m3"),
+        (wet.replace("surface_tension_n_m = 0.072", "surface_tension_n_m = -0.072"), "contact.surface_tension_n_m"),
+        (wet.replace("0.072", "nan"), "contact.surface_tension_n_m"),
+        (wet.replace("0.3", "1.6"), "contact.contact_angle_rad"),
+        (wet.replace("0.3", "-0.1"), "contact.contact_angle_rad"),
+        (wet.replace("0.3", "nan"), "contact.contact_angle_rad"),
+        (wet.replace("liquid_bridge_volume_m3 = 1e-12\n", ""), "contact.liquid_bridge_volume_m3"),
+        (wet.replace("1e-12", "1e-10"), "run.skin_m"),
+        (sjkr.replace("\"sjkr\"", "\"glue\""), "contact.cohesion"),
+        (
+            wet.replace("\"liquid-bridge\"", "\"sjkr\"\ncohesion_energy_density_j_m3 = 1.0"),
+            "contact.liquid_bridge_volume_m3",
+        ),
+        (
+            wet.replace("[contact]\n", "[contact]\ncohesion_energy_density_j_m3 = 3e5\n"),
+            "contact.cohesion_energy_density_j_m3",
+        ),
+        ("[contact]\ncontact_angle_rad = 0.2\n".to_string(), "contact.contact_angle_rad"),
+    ];
+    for (contact, key) in bad {
+        let err = Scene::from_toml(&format!("{base}{contact}")).unwrap_err().to_string();
+        assert!(err.contains(key), "{contact:?}: {err}");
+    }
+    // Rolling resistance with cohesion is refused at build, naming the key.
+    let rolling = format!("{base}{sjkr}rolling = \"epsd2\"\nrolling_friction = 0.1\n");
+    let Err(err) = Scene::from_toml(&rolling).unwrap().build() else { panic!("rolling with cohesion built") };
+    let err = err.to_string();
+    assert!(err.contains("contact.rolling") && err.contains("cohesion"), "{err}");
+}

@@ -221,7 +221,7 @@ impl Scene {
                     ));
                 }
                 let reach = (1.0 + 0.5 * theta) * v.cbrt();
-                if !(self.run.skin_m > reach) {
+                if self.run.skin_m.is_nan() || self.run.skin_m <= reach {
                     return Err(key_err(
                         "run.skin_m",
                         format!(

@@ -553,7 +553,7 @@ fn check_reach<L: ContactLaw>(law: &L, skin: f64) -> Result<()> {
     if !(reach.is_finite() && reach >= 0.0) {
         return Err(Error::OutOfRange { name: "contact law reach (m)", value: reach, range: "[0, inf)" });
     }
-    if !(skin > reach) {
+    if skin.is_nan() || skin <= reach {
         return Err(Error::OutOfLimit {
             name: "skin (m)",
             value: skin,
