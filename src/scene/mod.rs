@@ -79,6 +79,7 @@
 //! ```
 
 mod build;
+mod cohesive;
 mod law;
 mod parse;
 mod registry;
@@ -88,7 +89,7 @@ mod spec;
 mod tests;
 mod validate;
 
-pub use registry::{INTEGRATORS, NORMAL_MODELS, ROLLING_MODELS, SHELLS, TANGENTIAL_MODELS};
+pub use registry::{COHESION_MODELS, INTEGRATORS, NORMAL_MODELS, ROLLING_MODELS, SHELLS, TANGENTIAL_MODELS};
 pub use run::{SceneProgress, SceneRun};
 pub use spec::{
     CapKind, CheckpointSpec, ContactSpec, DispersionSpec, DrumSpec, EndsKind, FillKind, LifterSpec, MaterialSpec,
@@ -157,12 +158,13 @@ impl Scene {
         }
     }
 
-    /// The scene is the linear law in a smooth drum under Adams–Bashforth 3, one law for
-    /// every pair: what the typed builders give.
+    /// The scene is the linear law without cohesion in a smooth drum under Adams–Bashforth 3,
+    /// one law for every pair: what the typed builders give.
     fn check_typed(&self) -> Result<()> {
         for (key, value, wanted) in [
             ("contact.normal", &self.contact.normal, "linear"),
             ("contact.rolling", &self.contact.rolling, "none"),
+            ("contact.cohesion", &self.contact.cohesion, "none"),
             ("drum.shell", &self.drum.shell, "smooth"),
             ("run.integrator", &self.run.integrator, "adams-bashforth-3"),
         ] {
