@@ -60,6 +60,21 @@ fn refusals(world: &mpi::topology::SimpleCommunicator) {
         .unwrap();
     let e = drumdem::mpi::Domain::new(verlet, world).unwrap_err().to_string();
     assert!(e.contains("velocity-verlet") || e.contains("integrator"), "{e}");
+    // A law acting across a gap (liquid bridges): the halo's rebuild test does not know the
+    // reach yet, so the domain refuses it rather than miss contacts.
+    let water = drumdem::contact::adhesion::LiquidBridge::willet()
+        .liquid_bridge_volume(1e-12)
+        .surface_tension(0.072)
+        .contact_angle(0.0);
+    let wet = SimulationBuilder::new()
+        .geometry(Drum::periodic(0.03, 0.04, rpm(10.0)))
+        .fill(Fill::lattice(500))
+        .law(LinearSpringDashpot::table1().composed().with_adhesion(water))
+        .threads(1)
+        .build()
+        .unwrap();
+    let e = drumdem::mpi::Domain::new(wet, world).unwrap_err().to_string();
+    assert!(e.contains("across a gap"), "{e}");
     // A drum two cell layers long cannot hold three slabs.
     let short = SimulationBuilder::new()
         .geometry(Drum::periodic(0.03, 0.007, rpm(10.0)))

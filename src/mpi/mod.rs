@@ -168,6 +168,14 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Domain<L, G, I> {
         if !sim.model.spatial_sort {
             return Err(distributed("the domain needs spatial sorting (the builder's default)"));
         }
+        // The halo's rebuild test is the skin's, without a law's reach (cohesion across a
+        // gap): refused rather than missing contacts.
+        if L::HAS_REACH {
+            return Err(distributed(format!(
+                "a law that acts across a gap (reach {} m: cohesion) is not distributed yet; run it in one process",
+                sim.model.law.reach()
+            )));
+        }
         let (rank, size) = (comm.rank() as usize, comm.size() as usize);
         let n_global = sim.particles.len();
         if n_global >= NONE as usize {
