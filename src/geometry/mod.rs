@@ -39,6 +39,41 @@ pub struct Wall {
     pub history_group: Option<u16>,
 }
 
+/// The history slot of a frictionless wall ([`history_slots`]).
+pub(crate) const NO_SLOT: u16 = u16::MAX;
+
+/// Most wall-history slots a geometry may need (the touched slots of one particle are a
+/// 64-bit mask): frictional walls outside a history group, plus groups.
+pub(crate) const MAX_HISTORY_SLOTS: usize = 64;
+
+/// The tangential-history slot of each of `walls` ([`NO_SLOT`] for a frictionless one): one
+/// per frictional wall outside a history group, one per group, in wall order; and how many
+/// slots that makes.
+pub(crate) fn history_slots(walls: &[Wall]) -> (Vec<u16>, usize) {
+    let mut groups: Vec<(u16, u16)> = Vec::new();
+    let mut next = 0u16;
+    let mut slot_of = Vec::with_capacity(walls.len());
+    for w in walls {
+        let slot = match (w.frictional, w.history_group) {
+            (false, _) => NO_SLOT,
+            (true, None) => {
+                next = next.saturating_add(1);
+                next - 1
+            }
+            (true, Some(g)) => match groups.iter().find(|(k, _)| *k == g) {
+                Some(&(_, slot)) => slot,
+                None => {
+                    next = next.saturating_add(1);
+                    groups.push((g, next - 1));
+                    next - 1
+                }
+            },
+        };
+        slot_of.push(slot);
+    }
+    (slot_of, usize::from(next))
+}
+
 /// The name of wall `id` among `walls` (a geometry's [`Geometry::walls`]), or `wall <id>`
 /// for an id the geometry does not list.
 pub(crate) fn wall_name(walls: &[Wall], id: WallId) -> String {

@@ -8,15 +8,11 @@
 use super::NeighbourList;
 use crate::checkpoint::{HistoryData, Reader, Writer};
 use crate::error::{Error, Result};
-use crate::geometry::Wall;
+use crate::geometry::{MAX_HISTORY_SLOTS, Wall, history_slots};
 use crate::math::Vec3;
 
-/// The history slot of a frictionless wall.
-pub(crate) const NO_SLOT: u16 = u16::MAX;
-
-/// Most wall-history slots a geometry may need (the touched slots of one particle are a
-/// 64-bit mask): frictional walls outside a history group, plus groups.
-pub(crate) const MAX_FRICTIONAL_WALLS: usize = 64;
+/// Most wall-history slots a geometry may need ([`MAX_HISTORY_SLOTS`]).
+pub(crate) const MAX_FRICTIONAL_WALLS: usize = MAX_HISTORY_SLOTS;
 
 /// Pair list, pair and wall histories, and the wall-slot map of one simulation.
 #[derive(Debug, Clone)]
@@ -31,7 +27,7 @@ pub(crate) struct ContactState<H> {
     pub(crate) wall_history: Vec<H>,
     /// History slots per particle.
     pub(crate) wall_slots: usize,
-    /// For each wall of the geometry (by `WallId`), its history slot (`NO_SLOT` when the wall
+    /// For each wall of the geometry (by `WallId`), its history slot (`geometry::NO_SLOT` when the wall
     /// is frictionless).
     pub(crate) slot_of: Vec<u16>,
     /// The pair list was built for other settings (a restore into a changed geometry): the
@@ -44,28 +40,7 @@ impl<H: HistoryData + Copy + Default + Send + Sync> ContactState<H> {
     /// frictional wall outside a history group, one per group). Refuses more than
     /// [`MAX_FRICTIONAL_WALLS`] slots.
     pub(crate) fn new(walls: &[Wall], skin: f64, n: usize) -> Result<Self> {
-        let mut groups: Vec<(u16, u16)> = Vec::new();
-        let mut next = 0u16;
-        let mut slot_of = Vec::with_capacity(walls.len());
-        for w in walls {
-            let slot = match (w.frictional, w.history_group) {
-                (false, _) => NO_SLOT,
-                (true, None) => {
-                    next = next.saturating_add(1);
-                    next - 1
-                }
-                (true, Some(g)) => match groups.iter().find(|(k, _)| *k == g) {
-                    Some(&(_, slot)) => slot,
-                    None => {
-                        next = next.saturating_add(1);
-                        groups.push((g, next - 1));
-                        next - 1
-                    }
-                },
-            };
-            slot_of.push(slot);
-        }
-        let frictional = usize::from(next);
+        let (slot_of, frictional) = history_slots(walls);
         if frictional > MAX_FRICTIONAL_WALLS {
             return Err(Error::OutOfRange {
                 name: "wall-history slots of the geometry (frictional walls outside a history group, plus \

@@ -4,7 +4,10 @@
 use super::TriangleMesh;
 use super::index::{Feature, Hit, Index};
 use crate::error::{Error, Result};
-use crate::geometry::{Aabb, Drum, Ends, Geometry, MinImage, SurfaceMesh, Wall, WallClock, WallContact, WallId};
+use crate::geometry::{
+    Aabb, Drum, Ends, Geometry, MAX_HISTORY_SLOTS, MinImage, SurfaceMesh, Wall, WallClock, WallContact, WallId,
+    history_slots,
+};
 use crate::math::{Vec3, vec3};
 use std::sync::Arc;
 
@@ -212,9 +215,6 @@ fn patches(mesh: &TriangleMesh, cos_max: f64) -> (Vec<u16>, usize) {
     (patch, count)
 }
 
-/// Most history slots a geometry may use (the engine's limit).
-const MAX_SLOTS: usize = 64;
-
 /// A geometry with a mesh wall: the inner geometry's walls, then one frictional wall per
 /// patch of the mesh ([`Meshed::patch_wall`]). Periodicity, the ends, the speed and the
 /// bounds are the inner geometry's; lattice sites where a largest sphere would touch the
@@ -237,18 +237,13 @@ impl<G: Geometry> Meshed<G> {
     /// geometry's frictional walls plus the patches, at most 64).
     pub fn new(inner: G, mesh: MeshWall) -> Result<Self> {
         let walls = inner.walls();
-        let used = walls.iter().filter(|w| w.frictional && w.history_group.is_none()).count()
-            + walls
-                .iter()
-                .filter_map(|w| w.history_group.filter(|_| w.frictional))
-                .collect::<std::collections::BTreeSet<_>>()
-                .len();
-        if used + mesh.patches() > MAX_SLOTS {
+        let (_, used) = history_slots(&walls);
+        if used + mesh.patches() > MAX_HISTORY_SLOTS {
             return Err(Error::InvalidMesh {
                 mesh: mesh.mesh().name().into(),
                 triangle: None,
                 reason: format!(
-                    "{} smooth patches (feature angle {}°) and the geometry's {used} history slots exceed {MAX_SLOTS}; \
+                    "{} smooth patches (feature angle {}°) and the geometry's {used} history slots exceed {MAX_HISTORY_SLOTS}; \
                      raise the feature angle",
                     mesh.patches(),
                     mesh.feature_angle_degrees()
