@@ -19,7 +19,8 @@ use super::adhesion::AdhesionModel;
 use super::normal::NormalForce;
 use crate::error::{Error, Result};
 
-/// Willet's liquid bridge ([module documentation](self)): the parameters of MercuryDPM's
+/// Willet's liquid bridge (F = 2π R γ cos θ touching, falling with the gap to rupture at
+/// s_rup = (1 + θ/2) V^(1/3)): the parameters of MercuryDPM's
 /// `LiquidBridgeWilletSpecies` (`setLiquidBridgeVolume`, `setSurfaceTension`,
 /// `setContactAngle`), set by name:
 ///

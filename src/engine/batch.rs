@@ -72,8 +72,9 @@ pub struct BatchForces {
     pub overlap: Lanes,
 }
 
-/// [`contact_kernel`] for the contacts in lanes `0..used` (all known to overlap), lane by
-/// lane with the same arithmetic (so bitwise the same results). A full batch
+/// The single-contact kernel (`contact_kernel`) for the contacts in lanes `0..used` (all
+/// known to overlap), lane by lane with the same arithmetic (so bitwise the same results). A
+/// full batch
 /// (`used == LANES`) is written so that the compiler evaluates the lanes side by side in
 /// vector registers; a partial one runs lane by lane. The law sees only the used lanes.
 ///
@@ -238,8 +239,8 @@ impl Default for WallBatch {
     }
 }
 
-/// [`wall_kernel`] for the frictional contacts in lanes `0..used`, lane by lane with the same
-/// arithmetic (bitwise the same results): force and torque on each particle. As in
+/// The single-contact wall kernel (`wall_kernel`) for the frictional contacts in lanes
+/// `0..used`, lane by lane with the same arithmetic (bitwise the same results): force and torque on each particle. As in
 /// [`contact_batch`], only a full batch is vectorised and the law sees only the used lanes.
 /// Chosen at run time like [`contact_batch`].
 #[inline(always)]
