@@ -49,8 +49,9 @@ use crate::math::Vec3;
 
 /// Format version written by this crate. Version 2 added the shell's rotation angle, version 3
 /// the particles' species, version 4 the container's angular velocity (after the observers'
-/// states: a speed set with `set_drum_speed` is state).
-pub const VERSION: u32 = 4;
+/// states: a speed set with `set_drum_speed` is state), version 5 each sphere's clump and the
+/// clumps' own state (bodies, orientations, angular momenta, member offsets).
+pub const VERSION: u32 = 5;
 /// Oldest format version this crate still reads (version 1: the rotation angle is taken as
 /// Ω t).
 pub const OLDEST_READABLE: u32 = 1;

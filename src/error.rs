@@ -217,6 +217,16 @@ pub enum Error {
         /// What is wrong.
         reason: String,
     },
+    /// A clump template ([`crate::particles::clump::ClumpTemplate`]) is refused: no spheres or
+    /// too many, a non-finite offset, a radius that is not a finite number > 0, spheres that
+    /// do not hold together as one body, a malformed line of a template file.
+    #[error("clump template `{template}`: {reason}")]
+    InvalidClump {
+        /// The template's name (its file, for a template read from one).
+        template: String,
+        /// What is wrong (with the sphere or the line concerned).
+        reason: String,
+    },
     /// The requested fill does not fit.
     #[error("cannot place {requested} particles: only {available} lattice sites fit {reason}")]
     FillImpossible {

@@ -71,6 +71,7 @@ pub mod mpi;
 pub mod neighbour;
 pub mod network;
 pub mod particles;
+pub mod rigid;
 pub mod scene;
 pub mod simulation;
 pub mod vtk;

@@ -10,6 +10,10 @@ pub const MAX_DENSITY: f64 = 1e6;
 /// Largest magnitude of gravity accepted, m/s² (about 1000 g).
 pub const MAX_GRAVITY: f64 = 1e4;
 
+/// Most spheres in one clump template ([`crate::particles::clump::ClumpTemplate`]): a rigid
+/// grain of more spheres costs more contacts than it buys shape.
+pub const MAX_CLUMP_SPHERES: usize = 64;
+
 /// Bound on the neighbour-list build count: a restore accepts counts below it, and a build
 /// that would reach it fails with [`crate::error::Error::CounterLimit`] (the increment is
 /// checked, never wrapped). 2^53, the step count's limit (`simulation::MAX_STEPS`): a run

@@ -6,6 +6,17 @@
 /// A 3-vector of `f64` (positions in m, velocities in m/s, forces in N, …).
 pub type Vec3 = nalgebra::Vector3<f64>;
 
+/// A unit quaternion of `f64`: the orientation of a rigid body, rotating body-frame vectors
+/// into the space frame (`q * v_body = v_space`).
+pub type Quat = nalgebra::UnitQuaternion<f64>;
+
+/// A quaternion of `f64` not necessarily of unit length (a product before it is
+/// renormalised).
+pub(crate) type Quaternion = nalgebra::Quaternion<f64>;
+
+/// A 3×3 matrix of `f64` (inertia tensors in kg m², rotation matrices).
+pub type Mat3 = nalgebra::Matrix3<f64>;
+
 /// Shorthand for `Vec3::new(x, y, z)`.
 #[inline(always)]
 pub fn vec3(x: f64, y: f64, z: f64) -> Vec3 {
@@ -68,4 +79,17 @@ pub(crate) fn permute_chunks<T: Copy>(v: &mut [T], order: &[u32], chunk: usize) 
             j = from;
         }
     }
+}
+
+/// Eigenvalues and eigenvectors (the columns) of a symmetric 3×3 matrix, in the order
+/// nalgebra's `SymmetricEigen` returns them (deterministic for given bits).
+pub(crate) fn symmetric_eigen(m: &Mat3) -> (Vec3, Mat3) {
+    let e = nalgebra::SymmetricEigen::new(*m);
+    (e.eigenvalues, e.eigenvectors)
+}
+
+/// The rotation whose matrix has the columns of `axes` (a right-handed orthonormal frame), as
+/// a unit quaternion.
+pub(crate) fn quat_from_axes(axes: &Mat3) -> Quat {
+    Quat::from_rotation_matrix(&nalgebra::Rotation3::from_matrix_unchecked(*axes))
 }

@@ -402,7 +402,7 @@ impl MixingLog {
 
 impl Observer for MixingLog {
     fn observe(&mut self, frame: &Frame<'_>) {
-        let p = frame.particles;
+        let p = frame.grains;
         let lacey = self.lacey.index(p).ok();
         let radial = (0..self.species).map(|k| radial_segregation(p, k).unwrap_or(f64::NAN)).collect();
         self.rows.push(MixingRow { time: frame.time, lacey, radial });

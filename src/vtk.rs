@@ -125,6 +125,19 @@ fn data_arrays(xml: &mut String, blob: &mut Vec<u8>, tag: &str, data: &[Block<'_
 /// one vertex cell per particle, and point arrays `id`, `radius` (m), `velocity` (m/s),
 /// `angular_velocity` (rad/s), `unwrapped_z` (m); the time (s) as field data `TimeValue`.
 pub fn write_particles(path: impl AsRef<Path>, p: &Particles, time: f64) -> Result<()> {
+    write_particles_oriented(path, p, None, time)
+}
+
+/// [`write_particles`], with clumps: each sphere's `body` (its clump's index; written
+/// whenever a sphere belongs to one) and, given the clumps' `orientations` (principal frame
+/// to space, as [`crate::Simulation::orientations`] gives them), its clump's orientation as
+/// a quaternion `orientation` (w, i, j, k).
+pub fn write_particles_oriented(
+    path: impl AsRef<Path>,
+    p: &Particles,
+    orientations: Option<&[crate::math::Quat]>,
+    time: f64,
+) -> Result<()> {
     let n = p.len();
     let points: Vec<f64> = p.positions().iter().flat_map(|x| [x.x, x.y, x.z]).collect();
     let uz: Vec<f64> = (0..n).map(|i| p.unwrapped_z(i)).collect();
@@ -138,6 +151,24 @@ pub fn write_particles(path: impl AsRef<Path>, p: &Particles, time: f64) -> Resu
         })
         .collect();
     blocks.push(Block::F64(&uz, 1, "unwrapped_z"));
+    let clumped = p.bodies().iter().any(|&b| b != crate::neighbour::NO_BODY);
+    let quats: Vec<f64> = match orientations {
+        Some(q) if clumped => p
+            .bodies()
+            .iter()
+            .flat_map(|&b| {
+                let q = q.get(b as usize).map_or(crate::math::Quaternion::identity(), |q| *q.quaternion());
+                [q.w, q.i, q.j, q.k]
+            })
+            .collect(),
+        _ => Vec::new(),
+    };
+    if clumped {
+        blocks.push(Block::U32(p.bodies(), "body"));
+    }
+    if !quats.is_empty() {
+        blocks.push(Block::F64(&quats, 4, "orientation"));
+    }
     write_polydata(
         path.as_ref(),
         &points,
@@ -507,7 +538,7 @@ impl Observer for VtkOutput {
     fn observe(&mut self, frame: &Frame<'_>) {
         let VtkOutput { dir, frames, error, surface, contacts, applied, policy, pending } = self;
         let name = format!("particles_{:08}.vtp", frame.step);
-        let mut r = write_particles(dir.join(&name), frame.particles, frame.time)
+        let mut r = write_particles_oriented(dir.join(&name), frame.particles, frame.orientations, frame.time)
             .and_then(|()| list_frame(dir, "particles.pvd", frames, frame.time, name));
         if let Some(extra) = surface
             && let Some(mesh) = (extra.make)(&frame.phase)

@@ -93,7 +93,7 @@ fn damaged_or_foreign_checkpoints_are_refused_and_change_nothing() {
     let cases = [
         ("truncated", truncated, "truncated"),
         ("corrupted", corrupted, "corrupted"),
-        ("other version", version, "format version 99, this build reads versions 1 to 4"),
+        ("other version", version, "format version 99, this build reads versions 1 to 5"),
         ("not a checkpoint", b"hello world, this is not a checkpoint".to_vec(), "bad magic"),
     ];
     for (what, bytes, expect) in cases {

@@ -220,7 +220,7 @@ impl AxialSampler {
 
 impl Observer for AxialSampler {
     fn observe(&mut self, frame: &Frame<'_>) {
-        self.record(frame.time, frame.particles);
+        self.record(frame.time, frame.grains);
     }
 
     fn save(&self) -> Option<Vec<u8>> {

@@ -342,6 +342,7 @@ impl<L: ContactLaw, G: Geometry> Forces<'_, L, G> {
             &p.positions,
             &e.unwrapped,
             &p.radii,
+            &p.bodies,
             &mut c.pair_history,
             &mut e.pair_history_spare,
             previous,

@@ -176,6 +176,10 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Domain<L, G, I> {
                 sim.model.law.reach()
             )));
         }
+        // A clump's members would be split between ranks.
+        if sim.clumps.is_some() {
+            return Err(distributed("rigid clumps are not distributed yet; run them in one process"));
+        }
         let (rank, size) = (comm.rank() as usize, comm.size() as usize);
         let n_global = sim.particles.len();
         if n_global >= NONE as usize {

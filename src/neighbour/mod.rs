@@ -23,6 +23,9 @@ use crate::math::{Vec3, vec3};
 /// number of threads.
 const BUILD_CHUNK: usize = 512;
 
+/// The body id of a particle in no rigid clump (a lone sphere).
+pub const NO_BODY: u32 = u32::MAX;
+
 /// A half neighbour list in CSR form, with its transpose and the reference positions used
 /// by the rebuild criterion.
 #[derive(Debug, Clone, Default)]
@@ -250,7 +253,7 @@ impl NeighbourList {
         history: &mut Vec<H>,
     ) {
         // Without a reordering no pair changes its first particle: nothing is reversed.
-        self.rebuild_reordered(geometry, positions, unwrapped, radii, history, &mut Vec::new(), None, |h| h)
+        self.rebuild_reordered(geometry, positions, unwrapped, radii, &[], history, &mut Vec::new(), None, |h| h)
     }
 
     /// As [`Self::rebuild`], after the particles were reordered: `previous[i]` is the index
@@ -260,6 +263,8 @@ impl NeighbourList {
     /// kept from one rebuild to the next (the new history is built in it, and it receives the
     /// old one's), like the list's own spare rows: a rebuild then allocates nothing once the
     /// list has reached its size, which keeps the allocator's heap from fragmenting.
+    /// `bodies` (empty, or one per particle): the rigid clump of each particle, [`NO_BODY`]
+    /// for none; two spheres of one clump are never listed.
     #[allow(clippy::too_many_arguments)]
     pub(crate) fn rebuild_reordered<G: Geometry, H: Copy + Default + Send + Sync>(
         &mut self,
@@ -267,6 +272,7 @@ impl NeighbourList {
         positions: &[Vec3],
         unwrapped: &[Vec3],
         radii: &[f64],
+        bodies: &[u32],
         history: &mut Vec<H>,
         spare: &mut Vec<H>,
         previous: Option<&[u32]>,
@@ -344,6 +350,19 @@ impl NeighbourList {
                                 }
                             }
                         }
+                    }
+                    // Spheres of one rigid clump never meet: their pairs are dropped (the row
+                    // stays ascending).
+                    if let Some(&b) = bodies.get(i)
+                        && b != NO_BODY
+                    {
+                        let mut kept = 0;
+                        for k in 0..len {
+                            let j = cand[k];
+                            cand[kept] = j;
+                            kept += usize::from(bodies[j as usize] != b);
+                        }
+                        len = kept;
                     }
                     let row = &mut cand[..len];
                     if !ordered {

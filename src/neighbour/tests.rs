@@ -395,7 +395,7 @@ fn a_reordered_pair_keeps_its_history_from_its_new_first_particle() {
     let previous: Vec<u32> = (0..n as u32).rev().collect();
     let xr: Vec<Vec3> = previous.iter().map(|&o| x[o as usize]).collect();
     let rr: Vec<f64> = previous.iter().map(|&o| r[o as usize]).collect();
-    nl.rebuild_reordered(&g, &xr, &xr, &rr, &mut hist, &mut Vec::new(), Some(&previous), |h: Vec3| -h);
+    nl.rebuild_reordered(&g, &xr, &xr, &rr, &[], &mut hist, &mut Vec::new(), Some(&previous), |h: Vec3| -h);
     let mut reversed = 0;
     for ((i, j), h) in nl.pairs().zip(&hist) {
         let (pi, pj) = (previous[i as usize], previous[j as usize]);

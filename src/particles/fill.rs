@@ -324,7 +324,7 @@ fn random_fill<G: Geometry>(
 
 /// The largest diameter any species draws, m.
 fn max_diameter(species: &[Species]) -> f64 {
-    species.iter().map(|s| s.sizes.max_diameter).fold(0.0, f64::max)
+    species.iter().map(|s| s.sizes.max_diameter * s.bounding_factor()).fold(0.0, f64::max)
 }
 
 /// A fill refused for want of a container.
@@ -342,7 +342,9 @@ fn draw_species_and_size(cdf: &[f64], species: &[Species], rng: &mut ChaCha8Rng)
         let u: f64 = rng.random();
         cdf.iter().position(|&c| u < c).unwrap_or(cdf.len() - 1)
     };
-    (k as u16, species[k].sizes.sample(rng))
+    let d = species[k].sizes.sample(rng);
+    // A clump's bounding sphere is placed (spheres draw the same bits as before).
+    (k as u16, if species[k].shape.is_some() { d * species[k].bounding_factor() } else { d })
 }
 
 /// A velocity with each component uniform in `[−speed, speed]` (m/s); zero, drawing nothing,

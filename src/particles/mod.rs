@@ -5,6 +5,7 @@
 //! Particles are solid spheres. Index `i` addresses every array; the stable id of the
 //! particle at index `i` is `ids()[i]` and never changes during a run.
 
+pub mod clump;
 mod fill;
 mod species;
 
@@ -138,6 +139,9 @@ particle_columns! {
     torques: Vec3 = |_, _, _, _| Vec3::zeros(), vtk: Some("torque"), since: 1;
     /// Species, an index into the scene's species (0 in a one-species scene).
     species: u16 = |q, _, _, _| q.species, vtk: Some("species"), since: 3;
+    /// The rigid clump each sphere belongs to (an index into the simulation's bodies), or
+    /// `u32::MAX` (`neighbour::NO_BODY`) for a lone sphere.
+    bodies: u32 = |_, _, _, _| u32::MAX, vtk: None, since: 5;
 }
 
 /// One column as a ParaView array.
@@ -355,6 +359,11 @@ impl Particles {
     /// not below [`Self::len`], as slice indexing does.
     pub fn inertia(&self, i: usize) -> f64 {
         1.0 / self.inv_inertias[i]
+    }
+    /// The rigid clump of each sphere (an index into [`crate::Simulation::grains`]), or
+    /// [`crate::neighbour::NO_BODY`] for a lone sphere.
+    pub fn bodies(&self) -> &[u32] {
+        &self.bodies
     }
     /// Axial image counts (periodic crossings; always 0 unless periodic).
     pub fn images(&self) -> &[i32] {

@@ -4,7 +4,8 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Uniform};
 
 use crate::error::{Error, Result, check_positive};
-use crate::math::Vec3;
+use crate::math::{Quat, Vec3};
+use crate::particles::clump::ClumpTemplate;
 
 /// One particle's initial state, for scenes built particle by particle.
 ///
@@ -27,6 +28,10 @@ pub struct ParticleInit {
     /// Density of this particle, kg/m³, in place of its species' density (`None`, the
     /// default: the species' density). What a LAMMPS data file's per-atom density gives.
     pub density: Option<f64>,
+    /// For a grain of a shaped species ([`Species::with_shape`]): its orientation, the
+    /// template's principal frame to space; `None` (the default): uniformly random, drawn
+    /// from the builder's seed.
+    pub orientation: Option<Quat>,
 }
 
 impl ParticleInit {
@@ -39,6 +44,7 @@ impl ParticleInit {
             radius,
             species: 0,
             density: None,
+            orientation: None,
         }
     }
     /// The same particle of species `species`.
@@ -49,6 +55,11 @@ impl ParticleInit {
     /// The same particle with its own density `rho` (kg/m³), in place of its species'.
     pub fn with_density(mut self, rho: f64) -> Self {
         self.density = Some(rho);
+        self
+    }
+    /// The orientation of a clump grain (see [`ParticleInit::orientation`]).
+    pub fn with_orientation(mut self, orientation: Quat) -> Self {
+        self.orientation = Some(orientation);
         self
     }
     /// The same particle moving at `velocity` (m/s).
@@ -145,12 +156,37 @@ pub struct Species {
     /// Share of the fill's particle volume (any non-negative weights; they are normalised
     /// over the species). Default 1.
     pub volume_fraction: f64,
+    /// The shape of this species' grains: `None` (the default) for spheres, or a rigid clump
+    /// of spheres ([`ClumpTemplate`]), scaled for each grain so that its volume is that of
+    /// the sphere of the drawn diameter (`sizes` are volume-equivalent diameters).
+    pub shape: Option<ClumpTemplate>,
 }
 
 impl Species {
     /// A species of density `density` (kg/m³) and sizes `sizes`, volume fraction 1.
     pub fn new(name: impl Into<String>, density: f64, sizes: SizeDistribution) -> Self {
-        Species { name: name.into(), density, sizes, volume_fraction: 1.0 }
+        Species { name: name.into(), density, sizes, volume_fraction: 1.0, shape: None }
+    }
+
+    /// Grains of this species are rigid clumps of `template`'s shape (see [`Species::shape`]).
+    ///
+    /// ```
+    /// use drumdem::prelude::*;
+    /// use drumdem::particles::clump::ClumpTemplate;
+    /// let rocks = Species::new("rock", 2500.0, SizeDistribution::monodisperse(3e-3))
+    ///     .with_shape(ClumpTemplate::tetrahedron(1.0, 1.2)?);
+    /// assert_eq!(rocks.shape.as_ref().map(|t| t.spheres().len()), Some(4));
+    /// # Ok::<(), drumdem::Error>(())
+    /// ```
+    pub fn with_shape(mut self, template: ClumpTemplate) -> Self {
+        self.shape = Some(template);
+        self
+    }
+
+    /// The radius of a grain's bounding sphere over its volume-equivalent radius (1 for a
+    /// sphere): a fill places bounding spheres.
+    pub(crate) fn bounding_factor(&self) -> f64 {
+        self.shape.as_ref().map_or(1.0, |t| t.bounding_radius() / t.equivalent_radius())
     }
     /// The same species with volume-fraction weight `f` (≥ 0) in a fill.
     pub fn volume_fraction(mut self, f: f64) -> Self {

@@ -97,12 +97,19 @@ impl Scene {
             b = b
                 .density(p.density_kg_m3)
                 .sizes(SizeDistribution { min_diameter: p.diameter_min_m, max_diameter: p.diameter_max_m });
+            // Checked by `validate`, which reads the same keys.
+            if let Ok(Some(t)) = super::shape_template("particles", &p.shape, &p.shape_file) {
+                b = b.shape(t);
+            }
         }
         for (k, sp) in self.species.iter().enumerate() {
             let sizes = SizeDistribution { min_diameter: sp.diameter_min_m, max_diameter: sp.diameter_max_m };
-            b = b.species(
-                Species::new(self.species_name(k), sp.density_kg_m3, sizes).volume_fraction(sp.volume_fraction),
-            );
+            let mut species =
+                Species::new(self.species_name(k), sp.density_kg_m3, sizes).volume_fraction(sp.volume_fraction);
+            if let Ok(Some(t)) = super::shape_template(&format!("species[{k}]"), &sp.shape, &sp.shape_file) {
+                species = species.with_shape(t);
+            }
+            b = b.species(species);
         }
         let mut fill = match p.fill {
             FillKind::Lattice => Fill::lattice(p.count),

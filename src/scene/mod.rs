@@ -107,6 +107,48 @@ pub use crate::limits::{MAX_DENSITY, MAX_GRAVITY, MAX_STEP_FRACTION};
 /// How long a scene without `[[stages]]` rotates, s.
 pub const DEFAULT_SECONDS: f64 = 0.5;
 
+/// The grain shapes a scene file names (`particles.shape`, `species[k].shape`), one table:
+/// each a clump template of unit sphere radius, which the builder scales to each grain's
+/// volume.
+pub const SHAPES: &[(&str, &str)] = &[
+    ("sphere", "a lone sphere (the default)"),
+    ("dimer", "two equal spheres, centres one radius apart"),
+    ("trimer", "three equal spheres in a line, neighbours one radius apart"),
+    ("tetrahedron", "four equal spheres at the corners of a regular tetrahedron of edge one radius"),
+    ("rock", "the irregular 5-sphere template (ClumpTemplate::rock)"),
+];
+
+/// The clump template of a scene's `shape` or `shape_file` keys under `at` (`None`: spheres).
+pub(crate) fn shape_template(
+    at: &str,
+    shape: &Option<String>,
+    file: &Option<String>,
+) -> Result<Option<crate::particles::clump::ClumpTemplate>> {
+    use crate::particles::clump::ClumpTemplate;
+    let template = match (shape.as_deref(), file) {
+        (Some(_), Some(_)) => {
+            return Err(key_err(&format!("{at}.shape_file"), format!("is given with {at}.shape: give one of them")));
+        }
+        (None, None) | (Some("sphere"), None) => return Ok(None),
+        (None, Some(f)) => ClumpTemplate::read(std::path::Path::new(f))
+            .map_err(|e| key_err(&format!("{at}.shape_file"), e.to_string()))?,
+        (Some(name), None) => match name {
+            "dimer" => ClumpTemplate::dimer(1.0, 1.0)?,
+            "trimer" => ClumpTemplate::trimer(1.0, 1.0)?,
+            "tetrahedron" => ClumpTemplate::tetrahedron(1.0, 1.0)?,
+            "rock" => ClumpTemplate::rock(1.0)?,
+            other => {
+                let names: Vec<&str> = SHAPES.iter().map(|(n, _)| *n).collect();
+                return Err(key_err(
+                    &format!("{at}.shape"),
+                    format!("unknown shape \"{other}\": expected one of {}", names.join(", ")),
+                ));
+            }
+        },
+    };
+    Ok(Some(template))
+}
+
 fn key_err(key: &str, reason: String) -> Error {
     Error::SceneFile { file: None, key: key.to_string(), reason }
 }

@@ -149,6 +149,12 @@ pub struct ParticleSpec {
     /// The particles' material (a `[[materials]]` name), for `contact.normal = "hertz"`
     /// without `[[species]]`.
     pub material: Option<String>,
+    /// The grains' shape without `[[species]]`: `"sphere"` (the default), or a rigid clump
+    /// of spheres, `"dimer"`, `"trimer"`, `"tetrahedron"`, `"rock"` (see
+    /// `scene::SHAPES`), scaled to the volume of the drawn diameter.
+    pub shape: Option<String>,
+    /// A clump template file (one sphere per line, `x y z r` in m), instead of `shape`.
+    pub shape_file: Option<String>,
 }
 
 impl Default for ParticleSpec {
@@ -163,6 +169,8 @@ impl Default for ParticleSpec {
             fill: FillKind::Lattice,
             spacing_m: None,
             material: None,
+            shape: None,
+            shape_file: None,
         }
     }
 }
@@ -185,6 +193,10 @@ pub struct SpeciesSpec {
     pub volume_fraction: f64,
     /// The species' material (a `[[materials]]` name), for `contact.normal = "hertz"`.
     pub material: Option<String>,
+    /// The species' grain shape, as `particles.shape`.
+    pub shape: Option<String>,
+    /// A clump template file, as `particles.shape_file`.
+    pub shape_file: Option<String>,
 }
 
 impl Default for SpeciesSpec {
@@ -197,6 +209,8 @@ impl Default for SpeciesSpec {
             density_kg_m3: p.density_kg_m3,
             volume_fraction: 1.0,
             material: None,
+            shape: None,
+            shape_file: None,
         }
     }
 }

@@ -155,6 +155,11 @@ impl Scene {
                 format!("at most 4095 species (a pair table's), got {}", self.species.len()),
             ));
         }
+        let p = &self.particles;
+        if !self.species.is_empty() && (p.shape.is_some() || p.shape_file.is_some()) {
+            return Err(key_err("particles.shape", "is given with [[species]]: give each species its shape".into()));
+        }
+        super::shape_template("particles", &p.shape, &p.shape_file)?;
         for (k, sp) in self.species.iter().enumerate() {
             let key = |f: &str| format!("species[{k}].{f}");
             positive(&key("diameter_min_m"), sp.diameter_min_m)?;
@@ -168,6 +173,7 @@ impl Scene {
             positive(&key("density_kg_m3"), sp.density_kg_m3)?;
             at_most(&key("density_kg_m3"), sp.density_kg_m3, 0.0, MAX_DENSITY, "kg/m³", "denser than any material")?;
             in_range(&key("volume_fraction"), sp.volume_fraction, 0.0, f64::INFINITY, "[0, inf)")?;
+            super::shape_template(&format!("species[{k}]"), &sp.shape, &sp.shape_file)?;
             let name = self.species_name(k);
             if name == "wall" || self.species[..k].iter().enumerate().any(|(j, _)| self.species_name(j) == name) {
                 return Err(key_err(

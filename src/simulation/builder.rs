@@ -68,6 +68,7 @@ struct Settings {
     density: Option<f64>,
     sizes: Option<SizeDistribution>,
     species: Vec<Species>,
+    shape: Option<crate::particles::clump::ClumpTemplate>,
     fill: Option<Fill>,
     explicit: Vec<ParticleInit>,
     gravity: Vec3,
@@ -103,6 +104,7 @@ impl SimulationBuilder {
                 density: None,
                 sizes: None,
                 species: Vec::new(),
+                shape: None,
                 fill: None,
                 explicit: Vec::new(),
                 gravity: TABLE1_GRAVITY,
@@ -185,6 +187,26 @@ impl<L: ContactLaw, G: Geometry, I: Integrator + Clone> SimulationBuilder<L, G, 
     /// With [`Self::species`], each species has its own and [`Self::build`] refuses this one.
     pub fn sizes(mut self, sizes: SizeDistribution) -> Self {
         self.settings.sizes = Some(sizes);
+        self
+    }
+    /// The grains of the one species of [`Self::density`] and [`Self::sizes`] are rigid
+    /// clumps of `template`'s shape, each scaled to the volume of the sphere of its drawn
+    /// diameter (with [`Self::species`], give each species its shape with
+    /// [`Species::with_shape`] instead).
+    ///
+    /// ```
+    /// use drumdem::prelude::*;
+    /// use drumdem::particles::clump::ClumpTemplate;
+    /// let sim = SimulationBuilder::new()
+    ///     .geometry(Drum::capped(0.03, 0.02, rpm(10.0)))
+    ///     .shape(ClumpTemplate::tetrahedron(1.0, 1.0)?)
+    ///     .fill(Fill::lattice(40))
+    ///     .build()?;
+    /// assert_eq!(sim.particles().len(), 160);
+    /// # Ok::<(), drumdem::Error>(())
+    /// ```
+    pub fn shape(mut self, template: crate::particles::clump::ClumpTemplate) -> Self {
+        self.settings.shape = Some(template);
         self
     }
     /// Adds a species (numbered 0, 1, … in the order added): its density, its sizes and its
@@ -357,13 +379,24 @@ impl<L: ContactLaw, G: Geometry, I: Integrator + Clone> SimulationBuilder<L, G, 
                     range: "(0, 1e6] kg/m³ (scene::MAX_DENSITY; osmium, the densest element, is 22 590 kg/m³)",
                 });
             }
-            vec![Species::new("default", density, self.settings.sizes.unwrap_or_else(SizeDistribution::table1))]
+            let mut one =
+                Species::new("default", density, self.settings.sizes.unwrap_or_else(SizeDistribution::table1));
+            one.shape = self.settings.shape.clone();
+            vec![one]
         } else {
             if let Some(rho) = self.settings.density {
                 return Err(Error::OutOfLimit {
                     name: "builder density (kg/m³)",
                     value: rho,
                     range: "none: with species() each species has its own density; drop density()".into(),
+                });
+            }
+            if let Some(t) = &self.settings.shape {
+                return Err(Error::OutOfLimit {
+                    name: "builder shape's sphere count",
+                    value: t.spheres().len() as f64,
+                    range: "none: with species() each species has its own shape (Species::with_shape); drop shape()"
+                        .into(),
                 });
             }
             if let Some(d) = self.settings.sizes {
@@ -432,7 +465,8 @@ impl<L: ContactLaw, G: Geometry, I: Integrator + Clone> SimulationBuilder<L, G, 
             memory()?;
         }
         // Explicit particles are checked first, then the geometry for the largest size.
-        let mut particles = Particles::from_inits(&self.settings.explicit, &densities, self.geometry.period())?;
+        let mut inits = self.settings.explicit.clone();
+        let mut particles = Particles::from_inits(&inits, &densities, self.geometry.period())?;
         let mut r_max = particles.radii.iter().copied().fold(0.0, f64::max);
         if self.settings.fill.is_some() {
             for sp in &species {
@@ -444,7 +478,6 @@ impl<L: ContactLaw, G: Geometry, I: Integrator + Clone> SimulationBuilder<L, G, 
         }
         self.geometry.validate(r_max, 2.0 * r_max + self.settings.skin)?;
         if let Some(fill) = &self.settings.fill {
-            let mut inits = self.settings.explicit.clone();
             inits.extend(fill_particles(
                 &self.geometry,
                 fill,
@@ -458,6 +491,20 @@ impl<L: ContactLaw, G: Geometry, I: Integrator + Clone> SimulationBuilder<L, G, 
         if particles.is_empty() {
             return Err(Error::NoParticles);
         }
+        // Grains of a shaped species are rigid clumps: the simulation's particles become
+        // their member spheres (a fill placed their bounding spheres).
+        let clumps = if species.iter().any(|s| s.shape.is_some()) {
+            let explicit = self.settings.explicit.len();
+            for q in &mut inits[explicit..] {
+                q.radius /= species.get(usize::from(q.species)).map_or(1.0, Species::bounding_factor);
+            }
+            let (members, clumps) =
+                super::clumps::build(&inits, &species, &densities, &self.geometry, self.settings.seed)?;
+            particles = members;
+            Some(clumps)
+        } else {
+            None
+        };
         // The laws must cover every species present (a table of parameters per pair).
         let species_count = particles.species.iter().map(|&s| usize::from(s) + 1).max().unwrap_or(1).max(species.len());
         self.law.check_species(species_count)?;
@@ -543,6 +590,7 @@ impl<L: ContactLaw, G: Geometry, I: Integrator + Clone> SimulationBuilder<L, G, 
             pool: std::sync::Arc::new(pool),
             observers: Vec::new(),
             dt_rule,
+            clumps,
         })
     }
 }

@@ -20,6 +20,7 @@
 //! The forces and the fused integrator update are the crate-internal `engine` module.
 
 mod builder;
+mod clumps;
 mod contacts;
 mod dynamic;
 mod fingerprint;
@@ -143,6 +144,8 @@ pub struct Simulation<L: ContactLaw = LinearSpringDashpot, G: Geometry = FreeSpa
     pub(crate) observers: Vec<Option<(u64, Box<dyn Observer>)>>,
     /// The builder's time-step rule, checked again when a restore brings other particles.
     pub(crate) dt_rule: Option<builder::TimeStepRule>,
+    /// The rigid clumps whose member spheres `particles` are; `None` for spheres.
+    pub(crate) clumps: Option<clumps::Clumps>,
 }
 
 impl<L: ContactLaw, G: Geometry, I: Integrator> std::fmt::Debug for Simulation<L, G, I> {
@@ -217,6 +220,9 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
     }
 
     fn step_unmeasured(&mut self) -> Result<()> {
+        if self.step_clumps()? {
+            return Ok(());
+        }
         self.engine.completed_on_error = false;
         let dt = self.dt;
         let clock = Clock { step: self.step, time: self.time, angle: self.phase };
@@ -287,14 +293,14 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
         // drum never settles, so it never returned).
         let total = self.steps_in("settling time limit (s)", max_seconds)?;
         let start = self.time;
-        let mass: f64 = self.particles().masses().iter().sum();
+        let mass: f64 = self.grains().masses().iter().sum();
         let chunk = ((0.005 / self.dt).round() as u64).max(1);
         let mut taken = 0u64;
         loop {
             let n = chunk.min(total - taken);
             self.run_steps(n)?;
             taken += n;
-            let e = self.particles().kinetic_energy() / mass;
+            let e = self.kinetic_energy() / mass;
             if e <= energy_per_mass || taken >= total {
                 return Ok(Settling { time: self.time - start, settled: e <= energy_per_mass, energy_per_mass: e });
             }
@@ -313,6 +319,8 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
             dt: self.dt,
             phase: self.phase,
             particles: &self.particles,
+            grains: self.clumps.as_ref().map_or(&self.particles, |c| &c.bodies),
+            orientations: self.clumps.as_ref().map(|c| c.rigid.orientations.as_slice()),
             contacts: self.recorded.as_ref(),
         };
         let mut failure = None;
@@ -344,6 +352,8 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
             dt: self.dt,
             phase: self.phase,
             particles: &self.particles,
+            grains: self.clumps.as_ref().map_or(&self.particles, |c| &c.bodies),
+            orientations: self.clumps.as_ref().map(|c| c.rigid.orientations.as_slice()),
             contacts: self.recorded.as_ref(),
         };
         boxed.observe(&frame);
@@ -375,6 +385,7 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
             pool: std::sync::Arc::clone(&self.pool),
             observers: Vec::new(),
             dt_rule: self.dt_rule,
+            clumps: self.clumps.clone(),
         })
     }
 

@@ -18,8 +18,14 @@ pub struct Frame<'a> {
     pub dt: f64,
     /// Rotation angle of the drum shell, rad.
     pub phase: f64,
-    /// The particles.
+    /// The particles (in a clump simulation, the clumps' member spheres).
     pub particles: &'a Particles,
+    /// The grains: the particles, or in a clump simulation one entry per clump at its
+    /// centre of mass ([`crate::Simulation::grains`]). Dispersion and mixing measures read
+    /// these.
+    pub grains: &'a Particles,
+    /// Each clump's orientation (principal frame to space) in a clump simulation.
+    pub orientations: Option<&'a [crate::math::Quat]>,
     /// The last force pass's contacts, while the simulation records them.
     pub(crate) contacts: Option<&'a crate::engine::ContactRecord>,
 }

@@ -43,7 +43,8 @@ pub(crate) fn check_initial_overlaps<G: Geometry>(geometry: &G, p: &Particles, m
                     break;
                 }
                 let j = j as usize;
-                if j <= i {
+                // Spheres of one clump overlap by design and never meet.
+                if j <= i || (p.bodies[i] != crate::neighbour::NO_BODY && p.bodies[i] == p.bodies[j]) {
                     continue;
                 }
                 let d = geometry.min_image(p.positions[i] - p.positions[j]).norm();

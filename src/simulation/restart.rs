@@ -47,6 +47,8 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
         }
         // Version 4: the container's current angular velocity (state since set_drum_speed).
         w.f64(self.model.geometry.angular_velocity());
+        // Version 5: the rigid clumps.
+        super::clumps::Clumps::save(self.clumps.as_ref(), w);
     }
 
     /// A 64-bit FNV-1a hash of the dynamic state, bit for bit: the step count and time, then
@@ -91,6 +93,18 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
                 v.iter().for_each(|c| eat(c.to_bits()));
             }
             eat(p.images[i] as u32 as u64);
+        }
+        // A clump's own state (its members' follow from it); nothing for spheres.
+        if let Some(c) = &self.clumps {
+            for k in 0..c.bodies.len() {
+                let b = &c.bodies;
+                let q = c.rigid.orientations[k].quaternion();
+                for v in [b.positions[k], b.velocities[k], c.rigid.momenta[k], b.forces[k], b.torques[k]] {
+                    v.iter().for_each(|x| eat(x.to_bits()));
+                }
+                [q.w, q.i, q.j, q.k].iter().for_each(|x| eat(x.to_bits()));
+                eat(b.images[k] as u32 as u64);
+            }
         }
         let mut values = Vec::new();
         let history = |values: &mut Vec<f64>, ids: &[u32], eat: &mut dyn FnMut(u64)| {
@@ -306,6 +320,7 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
     fn install(&mut self, c: Loaded<L::History, I>, step: u64, time: f64, phase: f64) {
         self.integrator = c.integrator;
         self.particles = c.particles;
+        self.clumps = c.clumps;
         self.contacts = c.contacts;
         self.step = step;
         self.time = time;
@@ -330,10 +345,12 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
         let step = r.u64()?;
         let time = r.f64()?;
         let phase = if r.version() >= 2 { r.f64()? } else { self.model.geometry.angular_velocity() * time };
-        let p = crate::particles::Particles::load_columns(&mut r, n, self.particles.period)?;
+        let mut p = crate::particles::Particles::load_columns(&mut r, n, self.particles.period)?;
         let contacts = self.contacts.read(&mut r, n)?;
         let mut integrator = self.integrator.clone();
-        integrator.load(&mut crate::checkpoint::StateReader(&mut r), n)?;
+        // A clump simulation integrates its bodies (their count is checked below).
+        let n_integrated = self.clumps.as_ref().map_or(n, |c| c.bodies.len());
+        integrator.load(&mut crate::checkpoint::StateReader(&mut r), n_integrated)?;
         let n_obs = r.u64()?;
         if !continuing && n_obs != self.observers.len() as u64 {
             return Err(Error::checkpoint(format!(
@@ -355,6 +372,15 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
             }
         }
         let saved_speed = if r.version() >= 4 { Some(r.f64()?) } else { None };
+        let clumps =
+            if r.version() >= 5 { super::clumps::Clumps::load(&mut r, &mut p, &self.model.geometry)? } else { None };
+        if clumps.as_ref().map(|c| c.bodies.len()) != self.clumps.as_ref().map(|c| c.bodies.len()) {
+            return Err(Error::checkpoint(format!(
+                "{} clumps saved, this simulation has {}",
+                clumps.as_ref().map_or(0, |c| c.bodies.len()),
+                self.clumps.as_ref().map_or(0, |c| c.bodies.len())
+            )));
+        }
         r.done()?;
         // Continuing under changed settings keeps this simulation's speed.
         let speed = saved_speed.filter(|_| !continuing);
@@ -377,6 +403,7 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
             observers,
             geometry_changed,
             speed,
+            clumps,
         })
     }
 }
@@ -399,6 +426,8 @@ struct Loaded<H, I> {
     /// The container's angular velocity when saved, rad/s (format 4; `None` from older files
     /// and when continuing under changed settings, which keep this simulation's speed).
     speed: Option<f64>,
+    /// The rigid clumps (format 5), placed.
+    clumps: Option<super::clumps::Clumps>,
 }
 
 /// Where [`Simulation::restore_state_from`] reads a checkpoint: a file, or bytes from

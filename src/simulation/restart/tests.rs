@@ -4,6 +4,18 @@ use crate::geometry::{Drum, rpm};
 use crate::particles::Fill;
 use crate::simulation::SimulationBuilder;
 
+/// A version-5 file of `n` particles as version 4: without the clumps' section (a count of
+/// 0, last) and the particles' clump column (after the species column).
+fn as_v4(v5: &[u8], n: usize) -> Vec<u8> {
+    let payload = crate::checkpoint::payload(v5);
+    let fp_len = u64::from_le_bytes(payload[..8].try_into().unwrap()) as usize;
+    let at = 8 + fp_len + 24 + 12 * 8 + 160 * n + 4 * n;
+    assert_eq!(u64::from_le_bytes(payload[at..at + 8].try_into().unwrap()), n as u64);
+    assert_eq!(u64::from_le_bytes(payload[payload.len() - 8..].try_into().unwrap()), 0);
+    let v4 = [&payload[..at], &payload[at + 8 + 4 * n..payload.len() - 8]].concat();
+    crate::checkpoint::writer_from(&v4).finish_as(4)
+}
+
 /// The payload of a version-4 file without its last field, the drum speed: a version-3
 /// payload.
 fn without_speed(v4: &[u8]) -> &[u8] {
@@ -71,7 +83,7 @@ fn format_version_1_checkpoints_still_load() {
     };
     let mut a = b().build().unwrap();
     a.run_steps(200).unwrap();
-    let v4 = a.checkpoint_bytes();
+    let v4 = as_v4(&a.checkpoint_bytes(), a.particles().len());
     let v2 = crate::checkpoint::writer_from(&without_species(&v4, a.particles().len())).finish_as(2);
     let payload = crate::checkpoint::payload(&v2);
     let fp_len = u64::from_le_bytes(payload[..8].try_into().unwrap()) as usize;
@@ -103,7 +115,7 @@ fn format_version_2_checkpoints_load_with_species_0() {
     };
     let mut a = b().build().unwrap();
     a.run_steps(150).unwrap();
-    let v4 = a.checkpoint_bytes();
+    let v4 = as_v4(&a.checkpoint_bytes(), a.particles().len());
     let v2 = crate::checkpoint::writer_from(&without_species(&v4, a.particles().len())).finish_as(2);
     let mut c = b().build().unwrap();
     c.restore_bytes(&v2).unwrap();
@@ -124,7 +136,8 @@ fn format_version_3_checkpoints_keep_the_built_speed() {
     };
     let mut a = b().build().unwrap();
     a.run_steps(150).unwrap();
-    let v3 = crate::checkpoint::writer_from(without_speed(&a.checkpoint_bytes())).finish_as(3);
+    let v4 = as_v4(&a.checkpoint_bytes(), a.particles().len());
+    let v3 = crate::checkpoint::writer_from(without_speed(&v4)).finish_as(3);
     let mut c = b().build().unwrap();
     c.restore_bytes(&v3).unwrap();
     assert_eq!(c.state_hash(), a.state_hash());
@@ -142,8 +155,9 @@ fn a_saved_speed_beyond_the_rim_rule_or_not_finite_is_refused() {
     let payload = crate::checkpoint::payload(&bytes);
     for (omega, says) in [(1e6, "speeds set_drum_speed accepts"), (f64::NAN, "finite numbers")] {
         let mut edited = payload.to_vec();
-        let at = edited.len() - 8;
-        edited[at..].copy_from_slice(&omega.to_le_bytes());
+        // The speed, then the clumps' count (0).
+        let at = edited.len() - 16;
+        edited[at..at + 8].copy_from_slice(&omega.to_le_bytes());
         let file = crate::checkpoint::writer_from(&edited).finish();
         let mut c = b().build().unwrap();
         let e = c.restore_bytes(&file).unwrap_err().to_string();
