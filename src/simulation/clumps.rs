@@ -237,7 +237,7 @@ impl<L: crate::contact::ContactLaw, G: Geometry, I: crate::integrator::Integrato
     /// ```
     /// use drumdem::prelude::*;
     /// use drumdem::particles::clump::ClumpTemplate;
-    /// let dimers = Species::new("dimer", 2500.0, SizeDistribution::monodisperse(2e-3))
+    /// let dimers = Species::new("dimer", 2500.0, SizeDistribution::monodisperse(3e-3))
     ///     .with_shape(ClumpTemplate::dimer(1.0, 1.0)?);
     /// let sim = SimulationBuilder::new()
     ///     .geometry(Drum::capped(0.02, 0.02, rpm(10.0)))
