@@ -60,7 +60,7 @@ impl Field {
 /// `src/simulation/restart.rs` writes them.
 fn layout(payload: &[u8]) -> Vec<Field> {
     use Kind::*;
-    let order: [(&str, Kind); 28] = [
+    let order: [(&str, Kind); 30] = [
         ("fingerprint", Bytes),
         ("step", U64),
         ("time", F64),
@@ -77,6 +77,7 @@ fn layout(payload: &[u8]) -> Vec<Field> {
         ("forces", Vecs),
         ("torques", Vecs),
         ("species", U32s),
+        ("clump ids", U32s),
         ("skin", F64),
         ("builds", U64),
         ("row starts", U32s),
@@ -89,6 +90,7 @@ fn layout(payload: &[u8]) -> Vec<Field> {
         ("AB3 history", Vecs),
         ("observer count", U64),
         ("drum speed", F64),
+        ("clump count", U64),
     ];
     let word = |at: usize| u64::from_le_bytes(payload[at..at + 8].try_into().unwrap()) as usize;
     let mut at = 0;
@@ -460,8 +462,8 @@ fn every_field_of_a_checkpoint_edited_is_refused_or_steps_soundly() {
 
 #[test]
 fn flags_of_the_integrator_and_the_observers_are_zero_or_one() {
-    // Velocity Verlet's "forces evaluated" flag: the word before the observer count and the
-    // drum speed, the payload's last two words.
+    // Velocity Verlet's "forces evaluated" flag: the word before the observer count, the
+    // drum speed and the clump count, the payload's last three words.
     let mut vv = SimulationBuilder::new()
         .geometry(Drum::periodic(0.02, 0.02, rpm(10.0)))
         .law(LinearSpringDashpot::table1_explicit())
@@ -472,18 +474,18 @@ fn flags_of_the_integrator_and_the_observers_are_zero_or_one() {
         .unwrap();
     vv.run_steps(3).unwrap();
     let good = vv.checkpoint_bytes();
-    let at = good.len() - 28 - 24;
+    let at = good.len() - 28 - 32;
     for (v, ok) in [(0u64, true), (1, true), (2, false), (u64::MAX, false)] {
         let r = vv.restore_bytes(&edited(&good, at, &v.to_le_bytes()));
         assert_eq!(r.is_ok(), ok, "flag {v}: {r:?}");
     }
     vv.restore_bytes(&good).unwrap();
-    // An observer's "state saved" flag: the payload's last word but the drum speed for a
-    // stateless observer.
+    // An observer's "state saved" flag: the payload's last word but the drum speed and the
+    // clump count for a stateless observer.
     let mut sim = scene();
     sim.attach(10, |_: &Frame| {}).unwrap();
     let good = sim.checkpoint_bytes();
-    let at = good.len() - 28 - 16;
+    let at = good.len() - 28 - 24;
     let err = sim.restore_bytes(&edited(&good, at, &2u64.to_le_bytes())).unwrap_err();
     assert!(err.to_string().contains("observer state flag 2"), "{err}");
     sim.restore_bytes(&edited(&good, at, &0u64.to_le_bytes())).unwrap();
