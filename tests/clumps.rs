@@ -254,3 +254,26 @@ fn a_scene_file_names_a_shape_and_refuses_an_unknown_one() {
     let err = refused(missing);
     assert!(err.to_string().contains("species[0].shape_file"), "{err}");
 }
+
+/// The clump step's bits, recorded: a mixed clump and sphere drum after 1 000 steps on AB3,
+/// and dimers under velocity Verlet (its own order of kicks and rotations). A change that
+/// alters them says so and records them again.
+#[test]
+fn clump_state_hashes_are_the_recorded_ones() {
+    let mut a = drum(2);
+    a.run_steps(1000).unwrap();
+    let mut vv = SimulationBuilder::new()
+        .geometry(Drum::capped(0.02, 0.012, rpm(30.0)))
+        .law(LinearSpringDashpot::table1_explicit())
+        .integrator(VelocityVerlet::new())
+        .species(shaped(dimer()))
+        .fill(Fill::lattice(60))
+        .seed(9)
+        .threads(2)
+        .build()
+        .unwrap();
+    vv.run_steps(1000).unwrap();
+    let got = (a.state_hash(), vv.state_hash());
+    println!("clump hashes: {:#018x} {:#018x}", got.0, got.1);
+    assert_eq!(got, (0xad06896d36587dc9, 0x316bdaebcb2c53c3));
+}

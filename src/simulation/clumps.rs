@@ -285,67 +285,47 @@ impl<L: crate::contact::ContactLaw, G: Geometry, I: crate::integrator::Integrato
             }
         }
     }
+}
 
-    /// One step of a clump simulation (see the module documentation); `Ok(false)` when it
-    /// has none (the sphere step runs).
-    pub(super) fn step_clumps(&mut self) -> Result<bool> {
-        use crate::engine::{Clock, Forces, Prepared};
-        let Some(clumps) = self.clumps.as_mut() else { return Ok(false) };
-        let Clumps { bodies, rigid } = clumps;
-        self.engine.completed_on_error = false;
-        let dt = self.dt;
-        let clock = Clock { step: self.step, time: self.time, angle: self.phase };
-        let mut forces = Forces {
-            engine: &mut self.engine,
-            model: &self.model,
-            contacts: &mut self.contacts,
-            clock,
-            owned: self.owned,
-            record: self.recorded.as_mut(),
-        };
-        if let Prepared::Sort(order) = forces.prepare::<I>(&mut self.particles)? {
-            self.particles.permute(&order);
-            rigid.permute(&order, &self.particles);
-            forces.contacts.permute(&order);
-            forces.rebuild(&self.particles, Some(&order))?;
-        }
+impl Clumps {
+    /// One step of the clumps (see the module documentation) with `forces` for their
+    /// `members`, once the simulation's step has begun (the rebuild test, a sort); the
+    /// members are placed where the bodies end up. The simulation advances its clock.
+    pub(crate) fn step<L: crate::contact::ContactLaw, G: Geometry, I: crate::integrator::Integrator>(
+        &mut self,
+        forces: crate::engine::Forces<'_, L, G>,
+        members: &mut Particles,
+        integrator: &mut I,
+        dt: f64,
+    ) -> Result<()> {
+        let Clumps { bodies, rigid } = self;
+        let model = forces.model;
         if !I::FORCES_BEFORE_MOVING {
             // Velocity Verlet: the rotation's first half kick and drift with the drift.
             rigid.kick(bodies, 0.5 * dt);
             rigid.rotate(dt);
         }
-        let gravity = self.model.gravity;
         // Members are placed at the end of every step (and at the build and a restore);
         // only velocity Verlet has moved the bodies since.
         let mut field = ClumpField {
             inner: forces,
-            members: &mut self.particles,
+            members: &mut *members,
             rigid: &mut *rigid,
-            geometry: &self.model.geometry,
-            gravity,
+            geometry: &model.geometry,
+            gravity: model.gravity,
             placed: I::FORCES_BEFORE_MOVING,
         };
-        let stepped = self.integrator.step(bodies, &mut field, dt);
+        let stepped = integrator.step(bodies, &mut field, dt);
         if I::FORCES_BEFORE_MOVING {
             rigid.kick(bodies, 0.5 * dt);
             rigid.rotate(dt);
-            rigid.kick(bodies, 0.5 * dt);
-        } else {
-            rigid.kick(bodies, 0.5 * dt);
         }
-        let finite = stepped.and_then(|()| rigid.check_finite(bodies));
-        if let Err(crate::error::Error::NonFiniteState { id, what, .. }) = finite {
-            return Err(crate::error::Error::NonFiniteState { id, what, step: self.step + 1 });
-        }
-        finite?;
+        rigid.kick(bodies, 0.5 * dt);
+        stepped.and_then(|()| rigid.check_finite(bodies))?;
         // The members where the bodies now are: the next step's rebuild test, the observers
         // and every read-out of the spheres see them.
-        rigid.place(&self.model.geometry, bodies, &mut self.particles);
-        self.step += 1;
-        self.time = self.step as f64 * dt;
-        self.phase += self.model.geometry.angular_velocity() * dt;
-        self.notify()?;
-        Ok(true)
+        rigid.place(&model.geometry, bodies, members);
+        Ok(())
     }
 }
 

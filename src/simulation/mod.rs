@@ -220,9 +220,6 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
     }
 
     fn step_unmeasured(&mut self) -> Result<()> {
-        if self.step_clumps()? {
-            return Ok(());
-        }
         self.engine.completed_on_error = false;
         let dt = self.dt;
         let clock = Clock { step: self.step, time: self.time, angle: self.phase };
@@ -238,14 +235,21 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
             // Every per-particle array follows the sort, then the list is rebuilt for it.
             let t0 = Instant::now();
             self.particles.permute(&order);
-            self.integrator.permute(&order);
+            match self.clumps.as_mut() {
+                // The integrator moves the clumps' bodies, which keep their order.
+                Some(c) => c.rigid.permute(&order, &self.particles),
+                None => self.integrator.permute(&order),
+            }
             forces.contacts.permute(&order);
             forces.engine.times.rebuild += t0.elapsed().as_secs_f64();
             forces.rebuild(&self.particles, Some(&order))?;
         }
-        let stepped = self.integrator.step(&mut self.particles, &mut forces, dt).and_then(|()| {
-            if I::CHECKS_FINITE { Ok(()) } else { crate::integrator::first_non_finite(&self.particles) }
-        });
+        let stepped = match self.clumps.as_mut() {
+            Some(c) => c.step(forces, &mut self.particles, &mut self.integrator, dt),
+            None => self.integrator.step(&mut self.particles, &mut forces, dt).and_then(|()| {
+                if I::CHECKS_FINITE { Ok(()) } else { crate::integrator::first_non_finite(&self.particles) }
+            }),
+        };
         if let Err(Error::NonFiniteState { id, what, .. }) = stepped {
             return Err(Error::NonFiniteState { id, what, step: self.step + 1 });
         }
