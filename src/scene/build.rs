@@ -87,18 +87,18 @@ impl Scene {
     }
 
     /// The builder's settings that do not change its type: particles, fill, time step,
-    /// gravity, skin, threads and the checks' options.
+    /// gravity, skin, threads and the checks' options; a shape file that cannot be read
+    /// (since `validate` read it) is an error.
     pub(crate) fn settings<L: ContactLaw, G: Geometry, I: Integrator + Clone>(
         &self,
         mut b: SimulationBuilder<L, G, I>,
-    ) -> SimulationBuilder<L, G, I> {
+    ) -> Result<SimulationBuilder<L, G, I>> {
         let p = &self.particles;
         if self.species.is_empty() {
             b = b
                 .density(p.density_kg_m3)
                 .sizes(SizeDistribution { min_diameter: p.diameter_min_m, max_diameter: p.diameter_max_m });
-            // Checked by `validate`, which reads the same keys.
-            if let Ok(Some(t)) = super::shape_template("particles", &p.shape, &p.shape_file) {
+            if let Some(t) = super::shape_template("particles", &p.shape, &p.shape_file)? {
                 b = b.shape(t);
             }
         }
@@ -106,7 +106,7 @@ impl Scene {
             let sizes = SizeDistribution { min_diameter: sp.diameter_min_m, max_diameter: sp.diameter_max_m };
             let mut species =
                 Species::new(self.species_name(k), sp.density_kg_m3, sizes).volume_fraction(sp.volume_fraction);
-            if let Ok(Some(t)) = super::shape_template(&format!("species[{k}]"), &sp.shape, &sp.shape_file) {
+            if let Some(t) = super::shape_template(&format!("species[{k}]"), &sp.shape, &sp.shape_file)? {
                 species = species.with_shape(t);
             }
             b = b.species(species);
@@ -139,7 +139,7 @@ impl Scene {
         if let Some(v) = r.impact_speed_m_s {
             b = b.impact_speed(v);
         }
-        b
+        Ok(b)
     }
 
     /// The periodic drum of `[drum]`.
@@ -550,7 +550,7 @@ fn finish<L: ContactLaw, G: Geometry + Clone, I: Integrator + Clone>(
     if let Some(w) = wall {
         b = b.wall_law(w);
     }
-    let mut sim = s.settings(b).build()?;
+    let mut sim = s.settings(b)?.build()?;
     let vtk = match ctx.vtk {
         Some(req) => {
             let mut out = VtkOutput::new(&req.dir)?.on_failure(req.on_failure);

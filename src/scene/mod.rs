@@ -235,7 +235,7 @@ impl Scene {
             return Err(key_err("drum.ends", "the scene is capped, not periodic".into()));
         }
         self.check_typed()?;
-        Ok(self.settings(SimulationBuilder::new().law(self.law())).geometry(self.periodic_drum()))
+        Ok(self.settings(SimulationBuilder::new().law(self.law()))?.geometry(self.periodic_drum()))
     }
 
     /// A builder for a capped drum (fails if the file says `ends = "periodic"`, or names
@@ -245,7 +245,7 @@ impl Scene {
             return Err(key_err("drum.ends", "the scene is periodic, not capped".into()));
         }
         self.check_typed()?;
-        Ok(self.settings(SimulationBuilder::new().law(self.law())).geometry(self.capped_drum()))
+        Ok(self.settings(SimulationBuilder::new().law(self.law()))?.geometry(self.capped_drum()))
     }
 
     /// Builds the scene's simulation, whatever its law, shell, ends and integrator, as a
