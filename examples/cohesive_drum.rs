@@ -36,6 +36,9 @@ mod cli;
 #[allow(dead_code)]
 #[path = "common/plot.rs"]
 mod plot;
+#[allow(dead_code)]
+#[path = "common/stats.rs"]
+mod stats;
 
 use std::f64::consts::PI;
 use std::fmt::Write;
@@ -138,20 +141,7 @@ fn parse() -> Result<Args, String> {
     if a.bo.is_empty() || a.bo.iter().any(|b| !(b.is_finite() && *b >= 0.0)) {
         return Err("--bo: expected finite Bond numbers >= 0".into());
     }
-    let finite = a.settle.is_finite() && a.measure.is_finite() && a.batch.is_finite() && a.length.is_finite();
-    if !(finite && a.settle >= 0.0 && a.batch >= SAMPLE && a.measure >= 2.0 * a.batch && a.length > 0.0) {
-        return Err(format!(
-            "--settle must be finite and >= 0, --batch finite and >= {SAMPLE} s, --measure at least two batches \
-             ({} s), --length finite and > 0",
-            cli::show(2.0 * a.batch)
-        ));
-    }
-    if !(a.dt.is_finite() && a.dt > 0.0 && a.dt <= SAMPLE) {
-        return Err(format!(
-            "--dt: {:e} s: expected a time step in (0, {SAMPLE}] s (samples are {SAMPLE} s apart)",
-            a.dt
-        ));
-    }
+    cli::sampled_run(a.settle, a.measure, a.batch, a.length, a.dt, SAMPLE)?;
     if !(a.contact_angle.is_finite() && (0.0..PI / 2.0).contains(&a.contact_angle)) {
         return Err(format!("--contact-angle: {}: expected [0, π/2) rad (cos θ > 0)", cli::show(a.contact_angle)));
     }
@@ -241,32 +231,6 @@ macro_rules! with_law {
     }};
 }
 
-/// This process's CPU time (user + system), s, where /proc/self/stat can be read (Linux;
-/// its clock ticks are USER_HZ = 100 per second).
-fn cpu_seconds() -> Option<f64> {
-    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
-    // Fields after the command name (which is in parentheses and may hold spaces).
-    let rest = &stat[stat.rfind(')')? + 2..];
-    let f: Vec<&str> = rest.split_whitespace().collect();
-    let utime: f64 = f.get(11)?.parse().ok()?;
-    let stime: f64 = f.get(12)?.parse().ok()?;
-    Some((utime + stime) / 100.0)
-}
-
-/// The threads a run uses: `--threads`, or all cores for 0.
-fn threads(a: &Args) -> usize {
-    if a.threads > 0 { a.threads } else { std::thread::available_parallelism().map_or(1, usize::from) }
-}
-
-/// Mean and standard error of the batch means of `x` in batches of `batch` samples.
-fn batch_mean(x: &[f64], batch: usize) -> (f64, f64) {
-    let means: Vec<f64> = x.chunks_exact(batch).map(|c| c.iter().sum::<f64>() / batch as f64).collect();
-    let k = means.len() as f64;
-    let mean = means.iter().sum::<f64>() / k;
-    let var = means.iter().map(|m| (m - mean).powi(2)).sum::<f64>() / (k - 1.0);
-    (mean, (var / k).sqrt())
-}
-
 struct Row {
     bo: f64,
     param: f64,
@@ -278,7 +242,7 @@ struct Row {
 
 fn run<L: ContactLaw>(a: &Args, law: L, bo: f64, batch: usize) -> drumdem::Result<Row> {
     let mut sim = build(a, law)?;
-    let (t, cpu0) = (Instant::now(), cpu_seconds());
+    let (t, cpu0) = (Instant::now(), stats::cpu_seconds());
     let t0 = sim.time();
     sim.run_for(a.settle)?;
     let (mut angles, mut surface) = (Vec::new(), Vec::new());
@@ -291,16 +255,16 @@ fn run<L: ContactLaw>(a: &Args, law: L, bo: f64, batch: usize) -> drumdem::Resul
     }
     let wall_s = t.elapsed().as_secs_f64();
     let simulated = sim.time() - t0;
-    let cpu = match (cpu0, cpu_seconds()) {
+    let cpu = match (cpu0, stats::cpu_seconds()) {
         (Some(c0), Some(c1)) => c1 - c0,
-        _ => wall_s * threads(a) as f64,
+        _ => wall_s * stats::threads(a.threads) as f64,
     };
     let surface: Option<Vec<f64>> = surface.into_iter().collect();
     Ok(Row {
         bo,
         param: parameter(a, bo),
-        angle: batch_mean(&angles, batch),
-        surface: surface.map(|s| batch_mean(&s, batch)),
+        angle: stats::batch_mean(&angles, batch),
+        surface: surface.map(|s| stats::batch_mean(&s, batch)),
         cpu_per_s: cpu / simulated,
         wall_s,
     })

@@ -22,6 +22,9 @@ use std::time::Instant;
 #[allow(dead_code)]
 #[path = "common/cli.rs"]
 mod cli;
+#[allow(dead_code)]
+#[path = "common/stats.rs"]
+mod stats;
 
 use drumdem::geometry::{DrumEnds, MeshWall, Meshed, TriangleMesh};
 use drumdem::io::read_lammps_data;
@@ -129,14 +132,6 @@ struct Run {
 const NAMES: [&str; 4] =
     ["bed angle (centroid), deg", "free-surface angle, deg", "surface speed, m/s", "contacts per particle"];
 
-fn cpu_seconds() -> f64 {
-    // utime + stime of this process from /proc (Linux); 0 where it cannot be read.
-    let stat = std::fs::read_to_string("/proc/self/stat").unwrap_or_default();
-    let fields: Vec<&str> = stat.rsplit(')').next().unwrap_or("").split_whitespace().collect();
-    let ticks = |k: usize| fields.get(k).and_then(|v| v.parse::<f64>().ok()).unwrap_or(0.0);
-    (ticks(11) + ticks(12)) / 100.0
-}
-
 fn measure<G: Geometry>(
     a: &Args,
     geometry: G,
@@ -152,19 +147,19 @@ fn measure<G: Geometry>(
     let n = sim.particles().len() as f64;
     if let Some(steps) = a.bench {
         sim.run_steps(2000)?;
-        let (t, c) = (Instant::now(), cpu_seconds());
+        let (t, c) = (Instant::now(), stats::cpu_seconds().unwrap_or(0.0));
         sim.run_steps(steps)?;
         let wall = t.elapsed().as_secs_f64();
         let sim_s = steps as f64 * sim.dt();
         return Ok(Run {
             series: Default::default(),
             rate: n * steps as f64 / wall,
-            cpu_per_second: (cpu_seconds() - c) / sim_s,
+            cpu_per_second: (stats::cpu_seconds().unwrap_or(0.0) - c) / sim_s,
         });
     }
     let samples = (a.seconds / a.every).round().max(1.0) as usize;
     let mut series: [Vec<f64>; 4] = Default::default();
-    let (t, c) = (Instant::now(), cpu_seconds());
+    let (t, c) = (Instant::now(), stats::cpu_seconds().unwrap_or(0.0));
     for _ in 0..samples {
         sim.run_for(a.every)?;
         let p = sim.particles();
@@ -175,7 +170,7 @@ fn measure<G: Geometry>(
     }
     let wall = t.elapsed().as_secs_f64();
     let steps = sim.steps() as f64;
-    Ok(Run { series, rate: n * steps / wall, cpu_per_second: (cpu_seconds() - c) / sim.time() })
+    Ok(Run { series, rate: n * steps / wall, cpu_per_second: (stats::cpu_seconds().unwrap_or(0.0) - c) / sim.time() })
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {

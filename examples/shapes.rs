@@ -27,6 +27,9 @@ mod cli;
 #[allow(dead_code)]
 #[path = "common/plot.rs"]
 mod plot;
+#[allow(dead_code)]
+#[path = "common/stats.rs"]
+mod stats;
 
 use std::fmt::Write;
 use std::time::Instant;
@@ -107,20 +110,7 @@ fn parse() -> Result<Args, String> {
     if a.shapes.is_empty() {
         return Err("--shapes: expected at least one shape".into());
     }
-    let finite = a.settle.is_finite() && a.measure.is_finite() && a.batch.is_finite() && a.length.is_finite();
-    if !(finite && a.settle >= 0.0 && a.batch >= SAMPLE && a.measure >= 2.0 * a.batch && a.length > 0.0) {
-        return Err(format!(
-            "--settle must be finite and >= 0, --batch finite and >= {SAMPLE} s, --measure at least two batches \
-             ({} s), --length finite and > 0",
-            cli::show(2.0 * a.batch)
-        ));
-    }
-    if !(a.dt.is_finite() && a.dt > 0.0 && a.dt <= SAMPLE) {
-        return Err(format!(
-            "--dt: {:e} s: expected a time step in (0, {SAMPLE}] s (samples are {SAMPLE} s apart)",
-            a.dt
-        ));
-    }
+    cli::sampled_run(a.settle, a.measure, a.batch, a.length, a.dt, SAMPLE)?;
     cli::steps("--settle", a.settle, a.dt)?;
     cli::steps("--measure", a.measure, a.dt)?;
     cli::out_dir("--out", &a.out)?;
@@ -155,32 +145,6 @@ fn build(a: &Args, shape: &str) -> drumdem::Result<Simulation<LinearSpringDashpo
         .build()
 }
 
-/// This process's CPU time (user + system), s, where /proc/self/stat can be read (Linux;
-/// its clock ticks are USER_HZ = 100 per second).
-fn cpu_seconds() -> Option<f64> {
-    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
-    // Fields after the command name (which is in parentheses and may hold spaces).
-    let rest = &stat[stat.rfind(')')? + 2..];
-    let f: Vec<&str> = rest.split_whitespace().collect();
-    let utime: f64 = f.get(11)?.parse().ok()?;
-    let stime: f64 = f.get(12)?.parse().ok()?;
-    Some((utime + stime) / 100.0)
-}
-
-/// The threads a run uses: `--threads`, or all cores for 0.
-fn threads(a: &Args) -> usize {
-    if a.threads > 0 { a.threads } else { std::thread::available_parallelism().map_or(1, usize::from) }
-}
-
-/// Mean and standard error of the batch means of `x` in batches of `batch` samples.
-fn batch_mean(x: &[f64], batch: usize) -> (f64, f64) {
-    let means: Vec<f64> = x.chunks_exact(batch).map(|c| c.iter().sum::<f64>() / batch as f64).collect();
-    let k = means.len() as f64;
-    let mean = means.iter().sum::<f64>() / k;
-    let var = means.iter().map(|m| (m - mean).powi(2)).sum::<f64>() / (k - 1.0);
-    (mean, (var / k).sqrt())
-}
-
 struct Row {
     shape: String,
     grains: usize,
@@ -193,7 +157,7 @@ struct Row {
 fn run(a: &Args, shape: &str, batch: usize) -> drumdem::Result<Row> {
     let mut sim = build(a, shape)?;
     sim.run_for(a.settle)?;
-    let (cpu0, t0, wall0) = (cpu_seconds(), sim.time(), Instant::now());
+    let (cpu0, t0, wall0) = (stats::cpu_seconds(), sim.time(), Instant::now());
     let steps0 = sim.steps();
     let mut angles = Vec::new();
     let samples = (a.measure / SAMPLE).round() as usize;
@@ -202,16 +166,16 @@ fn run(a: &Args, shape: &str, batch: usize) -> drumdem::Result<Row> {
         angles.push(bed_angle_degrees(sim.grains()));
     }
     let wall = wall0.elapsed().as_secs_f64();
-    let cpu = match (cpu0, cpu_seconds()) {
+    let cpu = match (cpu0, stats::cpu_seconds()) {
         (Some(c0), Some(c1)) => c1 - c0,
-        _ => wall * threads(a) as f64,
+        _ => wall * stats::threads(a.threads) as f64,
     };
     let sphere_steps = (sim.steps() - steps0) as f64 * sim.particles().len() as f64;
     Ok(Row {
         shape: shape.to_string(),
         grains: sim.grains().len(),
         spheres: sim.particles().len(),
-        angle: batch_mean(&angles, batch),
+        angle: stats::batch_mean(&angles, batch),
         cpu_per_s: cpu / (sim.time() - t0),
         cpu_per_msphere_step: cpu / sphere_steps * 1e6,
     })
@@ -240,7 +204,7 @@ fn run_all(a: Args) -> Result<(), Box<dyn std::error::Error>> {
         a.settle,
         a.measure,
         cli::show(batch as f64 * SAMPLE),
-        threads(&a)
+        stats::threads(a.threads)
     );
     println!(
         "| shape | grains | spheres | bed angle (°) | CPU s per simulated s | CPU µs per sphere-step | per sphere vs spheres |"

@@ -83,3 +83,21 @@ pub fn help(about: &str, usage: &str, flags: &[Flag]) -> ! {
     println!("  {:<width$}  print this help and exit", "-h, --help");
     std::process::exit(0)
 }
+
+/// The flags of a drum run sampled every `sample` seconds, as the drum examples check them:
+/// `--settle` finite and ≥ 0, `--batch` finite and ≥ `sample`, `--measure` at least two
+/// batches, `--length` finite and > 0 (m), and `--dt` in (0, `sample`] s.
+pub fn sampled_run(settle: f64, measure: f64, batch: f64, length: f64, dt: f64, sample: f64) -> Result<(), String> {
+    let finite = settle.is_finite() && measure.is_finite() && batch.is_finite() && length.is_finite();
+    if !(finite && settle >= 0.0 && batch >= sample && measure >= 2.0 * batch && length > 0.0) {
+        return Err(format!(
+            "--settle must be finite and >= 0, --batch finite and >= {sample} s, --measure at least two batches \
+             ({} s), --length finite and > 0",
+            show(2.0 * batch)
+        ));
+    }
+    if !(dt.is_finite() && dt > 0.0 && dt <= sample) {
+        return Err(format!("--dt: {dt:e} s: expected a time step in (0, {sample}] s (samples are {sample} s apart)"));
+    }
+    Ok(())
+}
