@@ -3,39 +3,18 @@
 //! members of a clump never meet, and the bits are those of any thread count and of a
 //! restored checkpoint.
 
-use drumdem::geometry::{Aabb, Wall, WallClock, WallContact, WallId};
+#[path = "common/floor.rs"]
+mod common_floor;
+use common_floor::Floor;
+
+use drumdem::geometry::Aabb;
 use drumdem::math::Quat;
 use drumdem::particles::clump::ClumpTemplate;
 use drumdem::prelude::*;
 
-/// A frictional floor y = 0, still, under a box 0.1 m wide.
-#[derive(Debug, Clone, Copy)]
-struct Floor;
-
-impl Geometry for Floor {
-    fn period(&self) -> Option<f64> {
-        None
-    }
-    fn walls(&self) -> Vec<Wall> {
-        vec![Wall::new("the floor", true)]
-    }
-    fn wall_contacts(&self, x: &Vec3, r: f64, _: &WallClock, mut f: impl FnMut(WallContact)) {
-        if x.y < r {
-            f(WallContact::new(WallId(0), vec3(0.0, 1.0, 0.0), r - x.y, Vec3::zeros(), true));
-        }
-    }
-    fn bounds(&self) -> Option<Aabb> {
-        Some(Aabb { min: vec3(-0.05, 0.0, -0.05), max: vec3(0.05, 0.1, 0.05) })
-    }
-    fn validate(&self, _: f64, _: f64) -> drumdem::Result<()> {
-        Ok(())
-    }
-    fn contains(&self, x: &Vec3) -> bool {
-        x.y > 0.0
-    }
-    fn lattice_sites(&self, _: f64, _: f64, _: &Vec3) -> Option<Vec<Vec3>> {
-        None
-    }
+/// The floor y = 0 of this file's tests.
+fn floor() -> Floor {
+    Floor { bounds: Some(Aabb { min: vec3(-0.05, 0.0, -0.05), max: vec3(0.05, 0.1, 0.05) }) }
 }
 
 const D: f64 = 3e-3;
@@ -59,7 +38,7 @@ fn a_dimer_lying_on_a_floor_stays_at_rest() {
     let scale = 0.5 * D / t.equivalent_radius();
     let r = t.spheres()[0].radius * scale;
     let mut sim = SimulationBuilder::new()
-        .geometry(Floor)
+        .geometry(floor())
         .species(shaped(t))
         .add_particle(ParticleInit::at_rest(vec3(0.0, r, 0.0), 0.5 * D).with_orientation(along_z()))
         .threads(1)
@@ -169,7 +148,7 @@ fn contacts_between_clumps_balance_momentum_and_angular_momentum() {
 fn a_clump_bouncing_on_a_floor_never_gains_energy() {
     let g = 9.81;
     let mut sim = SimulationBuilder::new()
-        .geometry(Floor)
+        .geometry(floor())
         .species(shaped(ClumpTemplate::tetrahedron(1.0, 1.2).unwrap()))
         .add_particle(
             ParticleInit::at_rest(vec3(0.0, 3.0 * D, 0.0), 0.5 * D)

@@ -2,42 +2,19 @@
 //! on a flat wall, the force of a mesh contact is the closed-form spring, and no particle
 //! passes through a meshed drum turning at 30 rpm.
 
-use drumdem::geometry::{
-    Aabb, Attachment, DrumEnds, MeshWall, Meshed, TriangleMesh, Wall, WallClock, WallContact, WallId,
-};
+#[path = "common/floor.rs"]
+mod common_floor;
+use common_floor::Floor;
+
+use drumdem::geometry::{Attachment, DrumEnds, MeshWall, Meshed, TriangleMesh};
 use drumdem::prelude::*;
 
-const R: f64 = 1.5e-3;
-
-/// The plane y = 0 as one frictional wall (what the mesh below must reproduce).
-#[derive(Debug, Clone, Copy)]
-struct Floor;
-
-impl Geometry for Floor {
-    fn period(&self) -> Option<f64> {
-        None
-    }
-    fn walls(&self) -> Vec<Wall> {
-        vec![Wall::new("the floor", true)]
-    }
-    fn wall_contacts(&self, x: &Vec3, r: f64, _: &WallClock, mut f: impl FnMut(WallContact)) {
-        if x.y < r {
-            f(WallContact::new(WallId(0), vec3(0.0, 1.0, 0.0), r - x.y, Vec3::zeros(), true));
-        }
-    }
-    fn bounds(&self) -> Option<Aabb> {
-        None
-    }
-    fn validate(&self, _: f64, _: f64) -> drumdem::Result<()> {
-        Ok(())
-    }
-    fn contains(&self, _: &Vec3) -> bool {
-        true
-    }
-    fn lattice_sites(&self, _: f64, _: f64, _: &Vec3) -> Option<Vec<Vec3>> {
-        None
-    }
+/// The floor y = 0 of this file's tests (unbounded, as the mesh it is compared with).
+fn floor() -> Floor {
+    Floor { bounds: None }
 }
+
+const R: f64 = 1.5e-3;
 
 /// The plane y = 0 over [-h, h]² as `n` × `n` squares of two triangles each, diagonals
 /// alternating (vertices shared by 4 or 8 triangles).
@@ -68,7 +45,7 @@ fn rolling<G: Geometry>(g: G) -> Simulation<LinearSpringDashpot, G, AdamsBashfor
 #[test]
 fn a_sphere_rolling_across_a_flat_mesh_moves_as_on_a_flat_wall() {
     let mesh = Meshed::new(FreeSpace, MeshWall::new(flat_mesh(40, 0.05)).unwrap().attached(Attachment::Fixed)).unwrap();
-    let (mut a, mut b) = (rolling(Floor), rolling(mesh));
+    let (mut a, mut b) = (rolling(floor()), rolling(mesh));
     // 0.15 s: the sphere slides, then rolls, about 4 cm across 2.5 mm squares: over faces,
     // edges and vertices of some 40 triangles. Force, motion and spin stay the flat wall's
     // bit for bit (so the force is as continuous as the flat wall's).

@@ -2,42 +2,21 @@
 //! stops without creeping back or oscillating; the torques conserve angular momentum, obey
 //! Newton's third law and never feed energy into the rolling (constant torque).
 
+#[path = "common/floor.rs"]
+mod common_floor;
+use common_floor::Floor;
+
 use drumdem::contact::{
     CollisionScale, ConstantRollingTorque, CoulombCap, ElasticPlasticRolling, HertzMindlin, Material, PairForces,
     PairTable, evaluate_pair,
 };
-use drumdem::geometry::{Aabb, Wall, WallClock, WallContact, WallId};
+use drumdem::geometry::Aabb;
 use drumdem::prelude::*;
 use proptest::prelude::*;
 
-/// A frictional floor y = 0 (and nothing else).
-#[derive(Debug, Clone, Copy)]
-struct Floor;
-
-impl Geometry for Floor {
-    fn period(&self) -> Option<f64> {
-        None
-    }
-    fn walls(&self) -> Vec<Wall> {
-        vec![Wall::new("the floor", true)]
-    }
-    fn wall_contacts(&self, x: &Vec3, r: f64, _: &WallClock, mut f: impl FnMut(WallContact)) {
-        if x.y < r {
-            f(WallContact::new(WallId(0), vec3(0.0, 1.0, 0.0), r - x.y, Vec3::zeros(), true));
-        }
-    }
-    fn bounds(&self) -> Option<Aabb> {
-        Some(Aabb { min: vec3(-1.0, 0.0, -1.0), max: vec3(1.0, 1.0, 1.0) })
-    }
-    fn validate(&self, _: f64, _: f64) -> drumdem::Result<()> {
-        Ok(())
-    }
-    fn contains(&self, x: &Vec3) -> bool {
-        x.y >= 0.0
-    }
-    fn lattice_sites(&self, _: f64, _: f64, _: &Vec3) -> Option<Vec<Vec3>> {
-        None
-    }
+/// The floor y = 0 of this file's tests.
+fn floor() -> Floor {
+    Floor { bounds: Some(Aabb { min: vec3(-1.0, 0.0, -1.0), max: vec3(1.0, 1.0, 1.0) }) }
 }
 
 const R: f64 = 1.5e-3;
@@ -70,7 +49,7 @@ fn on_the_floor<L: ContactLaw>(
     read: impl Fn(&Particles) -> (f64, f64),
 ) -> Vec<(f64, f64, f64)> {
     let mut sim = SimulationBuilder::new()
-        .geometry(Floor)
+        .geometry(floor())
         .law(law)
         .gravity(vec3(0.0, -G, 0.0))
         .add_particle(sphere)
@@ -415,7 +394,7 @@ fn epsd2_needs_a_law_with_a_tangential_spring() {
     // A frictionless law (no tangential spring) cannot carry epsd2; epsd3's coefficient
     // must be positive.
     let err = SimulationBuilder::new()
-        .geometry(Floor)
+        .geometry(floor())
         .law(ElasticPlasticRolling::epsd2(FrictionlessOnly, 0.1))
         .add_particle(ParticleInit::at_rest(vec3(0.0, R, 0.0), R))
         .build()
@@ -486,7 +465,7 @@ fn a_stiff_rolling_spring_sets_the_time_step() {
     let sphere = ParticleInit::at_rest(vec3(0.0, R - overlap, 0.0), R).with_angular_velocity(vec3(0.0, 0.0, w0));
     let builder = |dt: f64| {
         SimulationBuilder::new()
-            .geometry(Floor)
+            .geometry(floor())
             .law(law)
             .gravity(vec3(0.0, -G, 0.0))
             .add_particle(sphere)
@@ -504,7 +483,7 @@ fn a_stiff_rolling_spring_sets_the_time_step() {
     // mu_r = 0.60: the wall's spring, t_wall / √(2.5 × 2.25 μ_r²), is longer than the twins'
     // collision, t_wall / √2.
     let t_col = |law: ElasticPlasticRolling<LinearSpringDashpot>| {
-        let b = SimulationBuilder::new().geometry(Floor).law(law).add_particle(sphere).dt(1.0);
+        let b = SimulationBuilder::new().geometry(floor()).law(law).add_particle(sphere).dt(1.0);
         match b.build().map(|_| ()).unwrap_err() {
             Error::TimeStepTooLarge { t_col, .. } => t_col,
             e => panic!("expected TimeStepTooLarge, got {e}"),
@@ -516,7 +495,7 @@ fn a_stiff_rolling_spring_sets_the_time_step() {
     assert_eq!(t_col(ElasticPlasticRolling::epsd2(table1, 1.0)), plain);
     // Two twins turn at √(k_r Σ 1/I), Σ 1/I = 2 / I: seen when the walls carry no spring.
     let twins = SimulationBuilder::new()
-        .geometry(Floor)
+        .geometry(floor())
         .law(law)
         .wall_law(ElasticPlasticRolling::new(table1, 0.0))
         .add_particle(sphere)
