@@ -1,5 +1,6 @@
 # Shared by the bench_*.sh scripts (sourced, not run).
 #
+# require_liggghts: exits with the install command where `liggghts` is not on the PATH.
 # require_count NAME...: each named variable must hold a whole number of at least 1 (REPS=0
 # would otherwise print an empty table and a median of nothing); exits with a message.
 # temp_work: makes the work directory $work and removes it when the script exits, however it
@@ -10,6 +11,12 @@
 # lattice with skin SKIN (m), in target/bench_scale/ (`throughput --warm-checkpoint` writes
 # it where absent and restores it where present).
 BENCH_DIR=target/bench_scale
+require_liggghts() {
+    if ! command -v liggghts >/dev/null; then
+        echo "liggghts not found: apt-get install -y --no-install-recommends liggghts" >&2
+        exit 1
+    fi
+}
 require_count() {
     local name
     for name in "$@"; do

@@ -17,12 +17,9 @@ cd "$(dirname "$0")/.."
 REPS=${REPS:-3}
 STEPS=${STEPS:-10000}
 N=11220
-if ! command -v liggghts >/dev/null; then
-  echo "liggghts not found: apt-get install -y --no-install-recommends liggghts" >&2
-  exit 1
-fi
 # shellcheck source=scripts/bench_lib.sh
 source scripts/bench_lib.sh
+require_liggghts
 require_count REPS STEPS
 temp_work
 cp -r peers/. "$work/"

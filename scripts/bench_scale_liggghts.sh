@@ -19,9 +19,9 @@ REPS=${REPS:-1}
 WARM=${WARM:-2000}
 STEPS=${STEPS:-3000}
 SETTLE=${SETTLE:-12000}
-command -v liggghts >/dev/null || { echo "liggghts not found: apt-get install -y liggghts" >&2; exit 1; }
 # shellcheck source=scripts/bench_lib.sh
 source scripts/bench_lib.sh
+require_liggghts
 require_count RANKS REPS WARM STEPS SETTLE
 bench_binary
 temp_work

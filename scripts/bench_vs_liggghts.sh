@@ -35,12 +35,9 @@ case "$LAW" in
   *) echo "LAW must be linear or hertz, got $LAW" >&2; exit 2 ;;
 esac
 N=11220
-if ! command -v liggghts >/dev/null; then
-  echo "liggghts not found: apt-get install -y --no-install-recommends liggghts" >&2
-  exit 1
-fi
 # shellcheck source=scripts/bench_lib.sh
 source scripts/bench_lib.sh
+require_liggghts
 require_count REPS STEPS
 temp_work
 cp -r "$PEERS"/. "$work/"
