@@ -186,9 +186,9 @@ impl Rigid {
             .for_each(|(q, l, i)| *q = crate::rigid::free_rotation(q, l, i, dt));
     }
 
-    /// The first non-finite body state, as the integrator check reports it.
-    pub(crate) fn check_finite(&self, bodies: &Particles) -> Result<()> {
-        crate::integrator::first_non_finite(bodies)?;
+    /// The first clump whose orientation or angular momentum is not finite, as the
+    /// integrators' check reports a non-finite particle.
+    pub(crate) fn check_rotation(&self, bodies: &Particles) -> Result<()> {
         for (k, (q, l)) in self.orientations.iter().zip(&self.momenta).enumerate() {
             let c = q.coords;
             if !(c.iter().all(|v| v.is_finite()) && crate::math::is_finite(l)) {
@@ -321,7 +321,11 @@ impl Clumps {
             rigid.rotate(dt);
         }
         rigid.kick(bodies, 0.5 * dt);
-        stepped.and_then(|()| rigid.check_finite(bodies))?;
+        // The bodies' translation as the sphere step checks it: by the integrator itself
+        // where it reports non-finite state, else here; then the rotation.
+        stepped
+            .and_then(|()| if I::CHECKS_FINITE { Ok(()) } else { crate::integrator::first_non_finite(bodies) })
+            .and_then(|()| rigid.check_rotation(bodies))?;
         // The members where the bodies now are: the next step's rebuild test, the observers
         // and every read-out of the spheres see them.
         rigid.place(&model.geometry, bodies, members);
