@@ -297,8 +297,9 @@ fn restore_refuses_a_pair_list_whose_rows_do_not_hold_their_pairs() {
     let m = nl.first().len();
     assert!(m > 100, "{m} listed pairs");
     let l = layout(&good[20..good.len() - 8], n);
-    // After the torques: the species column, then the list's skin, build count and rows.
-    let rows = l.torques + 24 * n + 8 + 4 * n + 8 + 8 + 8;
+    // After the torques: the species and clump-id columns, then the list's skin, build
+    // count and rows.
+    let rows = l.torques + 24 * n + 2 * (8 + 4 * n) + 8 + 8 + 8;
     let pairs = rows + 4 * (n + 1) + 8;
     let seconds = pairs + 4 * m + 8;
     let u = |x: u32| x.to_le_bytes().to_vec();
