@@ -33,12 +33,20 @@
 
 use crate::math::{Quat, Quaternion, Vec3};
 
+/// The half angle below which [`sin_cos`] takes its short series.
+const SHORT: f64 = 1e-3;
+
 /// sin x and cos x: for |x| ≤ 0.1 (every step of a simulation that resolves the rotation)
-/// by their Taylor series to x⁹ and x¹⁰, whose remainders (below 3e-19 and 3e-21) are under
-/// the last bit, so that the result is that of `sin_cos` to round-off, about 4 times as fast
-/// and the same on every platform; beyond, `sin_cos`.
+/// by their Taylor series, to x⁹ and x¹⁰ (remainders below 3e-19 and 3e-21) or, for
+/// |x| ≤ [`SHORT`] (a step's sub-rotation below about 400 rad/s at dt = 1e-5 s), by
+/// [`short_sin_cos`]: under the last bit either way, so that the result is that of `sin_cos`
+/// to round-off, several times as fast and the same on every platform; beyond 0.1,
+/// `sin_cos`.
 #[inline(always)]
 fn sin_cos(x: f64) -> (f64, f64) {
+    if x.abs() <= SHORT {
+        return short_sin_cos(x);
+    }
     if x.abs() > 0.1 {
         return x.sin_cos();
     }
@@ -55,11 +63,28 @@ fn sin_cos(x: f64) -> (f64, f64) {
     (s, c)
 }
 
+/// sin x and cos x for |x| ≤ [`SHORT`]: the series to x⁵ and x⁴, whose relative remainders
+/// (below 2e-22 and 2e-21) are under the last bit.
+#[inline(always)]
+fn short_sin_cos(x: f64) -> (f64, f64) {
+    let x2 = x * x;
+    (x * (1.0 - x2 * (1.0 / 6.0) * (1.0 - x2 * (1.0 / 20.0))), 1.0 - x2 * 0.5 * (1.0 - x2 * (1.0 / 12.0)))
+}
+
+/// Whether every sub-rotation of a step at body-frame angular momentum of the norm of `l`
+/// with the half turns `f` takes [`short_sin_cos`] in [`sin_cos`]: each sub-step's half
+/// angle is L_bk f_k ≤ |L| max f (a rotation keeps |L_b|), with a margin for round-off.
+#[inline(always)]
+fn all_short(l: &Vec3, f: [f64; 3]) -> bool {
+    let fmax = f[0].max(f[1]).max(f[2]);
+    l.norm_squared() * (fmax * fmax) * (1.0 + 1e-9) <= SHORT * SHORT
+}
+
 /// One exact rotation about body axis `k` by `l_b[k] / I_k · h` (`half_turn` = h / 2I_k): the orientation `w` (the
 /// quaternion's x, y, z, w) turns by it (`w ← w · r`, r = (cos θ/2, sin θ/2 e_k)) and the
 /// body-frame angular momentum by its inverse, so that the space frame's stays.
 #[inline(always)]
-fn about_axis(w: &mut [f64; 4], lb: &mut Vec3, k: usize, half_turn: f64) {
+fn about_axis(w: &mut [f64; 4], lb: &mut Vec3, k: usize, half_turn: f64, sin_cos: impl Fn(f64) -> (f64, f64)) {
     let (sh, ch) = sin_cos(lb[k] * half_turn);
     // The full angle's sine and cosine from the half angle's.
     let (s, c) = (2.0 * sh * ch, 1.0 - 2.0 * sh * sh);
@@ -95,13 +120,99 @@ pub fn free_rotation(q: &Quat, l: &Vec3, moments: &Vec3, dt: f64) -> Quat {
     let q = q.quaternion();
     let mut w = [q.i, q.j, q.k, q.w];
     // Half the angle per unit L_bk of each sub-step, off the chain of dependent operations.
-    let (f1, f2, f3) = (0.25 * dt / moments.x, 0.25 * dt / moments.y, 0.5 * dt / moments.z);
-    about_axis(&mut w, &mut lb, 0, f1);
-    about_axis(&mut w, &mut lb, 1, f2);
-    about_axis(&mut w, &mut lb, 2, f3);
-    about_axis(&mut w, &mut lb, 1, f2);
-    about_axis(&mut w, &mut lb, 0, f1);
+    let f = [0.25 * dt / moments.x, 0.25 * dt / moments.y, 0.5 * dt / moments.z];
+    // The same sub-rotations, with the series each sub-step's angle takes: all the short
+    // one (straight-line code) when the bound allows it, else chosen one by one.
+    if all_short(l, f) {
+        for k in [0, 1, 2, 1, 0] {
+            about_axis(&mut w, &mut lb, k, f[k], short_sin_cos);
+        }
+    } else {
+        for k in [0, 1, 2, 1, 0] {
+            about_axis(&mut w, &mut lb, k, f[k], sin_cos);
+        }
+    }
     Quat::new_normalize(Quaternion::new(w[3], w[0], w[1], w[2]))
+}
+
+/// Bodies turned together by [`free_rotations`]: four independent chains of dependent
+/// operations in flight at once (one body's rotation is a chain of about 150), each lane the
+/// same operations in the same order as [`free_rotation`]'s, so the same bits.
+const LANES: usize = 4;
+
+/// [`about_axis`] with [`short_sin_cos`] for [`LANES`] bodies at once: lane `n` is
+/// `about_axis(w[..][n], lb[..][n], k, half_turn[n], short_sin_cos)` to the bit.
+#[inline(always)]
+fn about_axis_lanes(w: &mut [[f64; LANES]; 4], lb: &mut [[f64; LANES]; 3], k: usize, half_turn: &[f64; LANES]) {
+    let (i, j) = ((k + 1) % 3, (k + 2) % 3);
+    let mut sh = [0.0; LANES];
+    let mut ch = [0.0; LANES];
+    for n in 0..LANES {
+        (sh[n], ch[n]) = short_sin_cos(lb[k][n] * half_turn[n]);
+    }
+    for n in 0..LANES {
+        let (sh, ch) = (sh[n], ch[n]);
+        let (s, c) = (2.0 * sh * ch, 1.0 - 2.0 * sh * sh);
+        let (x, y) = (lb[i][n], lb[j][n]);
+        lb[i][n] = c * x + s * y;
+        lb[j][n] = c * y - s * x;
+        let (a0, ak, ai, aj) = (w[3][n], w[k][n], w[i][n], w[j][n]);
+        w[3][n] = a0 * ch - sh * ak;
+        w[k][n] = a0 * sh + ch * ak;
+        w[i][n] = ch * ai + sh * aj;
+        w[j][n] = ch * aj - sh * ai;
+    }
+}
+
+/// [`free_rotation`] of every body over `dt` (s): `orientations[b]` turned at the constant
+/// angular momentum `momenta[b]` (kg m²/s, space frame) with the principal moments
+/// `moments[b]` (kg m²), bitwise what `free_rotation` gives body by body, about three times
+/// as fast for many bodies (the bodies' rotations overlap in the processor).
+///
+/// ```
+/// use drumdem::math::{Quat, vec3};
+/// let l = vec![vec3(1e-9, 2e-9, 0.0); 5];
+/// let moments = vec![vec3(1e-12, 2e-12, 3e-12); 5];
+/// let mut q = vec![Quat::identity(); 5];
+/// drumdem::rigid::free_rotations(&mut q, &l, &moments, 1e-5);
+/// assert_eq!(q[4], drumdem::rigid::free_rotation(&Quat::identity(), &l[4], &moments[4], 1e-5));
+/// ```
+///
+/// # Panics
+/// If the three slices differ in length.
+pub fn free_rotations(orientations: &mut [Quat], momenta: &[Vec3], moments: &[Vec3], dt: f64) {
+    assert!(orientations.len() == momenta.len() && momenta.len() == moments.len(), "one momentum and moments per body");
+    let mut q = orientations.chunks_exact_mut(LANES);
+    let mut l = momenta.chunks_exact(LANES);
+    let mut m = moments.chunks_exact(LANES);
+    for ((q, l), m) in (&mut q).zip(&mut l).zip(&mut m) {
+        let f: [[f64; 3]; LANES] = std::array::from_fn(|n| [0.25 * dt / m[n].x, 0.25 * dt / m[n].y, 0.5 * dt / m[n].z]);
+        // Lanes together only on `free_rotation`'s straight path: no sphere, every
+        // sub-rotation short.
+        if m.iter().any(|m| m.x == m.y && m.y == m.z) || !(0..LANES).all(|n| all_short(&l[n], f[n])) {
+            for ((q, l), m) in q.iter_mut().zip(l).zip(m) {
+                *q = free_rotation(q, l, m, dt);
+            }
+            continue;
+        }
+        let mut lb = [[0.0; LANES]; 3];
+        let mut w = [[0.0; LANES]; 4];
+        for n in 0..LANES {
+            let b = q[n].inverse_transform_vector(&l[n]);
+            (lb[0][n], lb[1][n], lb[2][n]) = (b.x, b.y, b.z);
+            let c = q[n].quaternion();
+            (w[0][n], w[1][n], w[2][n], w[3][n]) = (c.i, c.j, c.k, c.w);
+        }
+        for k in [0, 1, 2, 1, 0] {
+            about_axis_lanes(&mut w, &mut lb, k, &std::array::from_fn(|n| f[n][k]));
+        }
+        for (n, q) in q.iter_mut().enumerate() {
+            *q = Quat::new_normalize(Quaternion::new(w[3][n], w[0][n], w[1][n], w[2][n]));
+        }
+    }
+    for ((q, l), m) in q.into_remainder().iter_mut().zip(l.remainder()).zip(m.remainder()) {
+        *q = free_rotation(q, l, m, dt);
+    }
 }
 
 /// The angular velocity in the space frame, rad/s: R I⁻¹ Rᵀ `l`, with R the rotation of `q`,

@@ -186,11 +186,52 @@ fn a_step_back_undoes_a_step() {
 #[test]
 fn the_short_series_is_sin_cos_to_round_off() {
     let mut worst = 0.0f64;
-    for k in -1000..=1000 {
-        let x = k as f64 * 1e-4 + 1.234e-7;
+    // Both series: to 0.1 by 1e-4, and to 1e-3 (the short one) by 1e-6.
+    let wide = (-1000..=1000).map(|k| k as f64 * 1e-4 + 1.234e-7);
+    let narrow = (-1000..=1000).map(|k| k as f64 * 1e-6 + 1.234e-10);
+    for x in wide.chain(narrow) {
         let ((s, c), (s0, c0)) = (super::sin_cos(x), x.sin_cos());
         worst = worst.max(((s - s0) / s0).abs()).max(((c - c0) / c0).abs());
     }
     assert!(worst <= 4.0 * f64::EPSILON, "{worst:e}");
     assert_eq!(super::sin_cos(0.5), 0.5f64.sin_cos());
+}
+
+#[test]
+fn the_bodies_together_turn_bitwise_as_one_by_one() {
+    use rand::{RngExt, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+    // 23 bodies: five whole groups of four and a remainder; one sphere-like body in the
+    // second group; fast spins (a sub-step's angle beyond the short series' 0.1) in the third.
+    let n = 23;
+    let mut q: Vec<Quat> = (0..n)
+        .map(|_| {
+            Quat::from_scaled_axis(vec3(
+                rng.random_range(-3.0..3.0),
+                rng.random_range(-3.0..3.0),
+                rng.random_range(-3.0..3.0),
+            ))
+        })
+        .collect();
+    let mut m: Vec<Vec3> = (0..n)
+        .map(|_| vec3(rng.random_range(1.0..3.0), rng.random_range(1.0..3.0), rng.random_range(1.0..3.0)))
+        .collect();
+    m[5] = vec3(2.0, 2.0, 2.0);
+    let mut l: Vec<Vec3> = (0..n)
+        .map(|_| vec3(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0)))
+        .collect();
+    for l in &mut l[8..12] {
+        *l *= 1e4;
+    }
+    m[9].z = 1e-3;
+    let dt = 1e-3;
+    let one_by_one: Vec<Quat> = (0..n).map(|b| free_rotation(&q[b], &l[b], &m[b], dt)).collect();
+    free_rotations(&mut q, &l, &m, dt);
+    for b in 0..n {
+        assert_eq!(q[b].coords.map(f64::to_bits), one_by_one[b].coords.map(f64::to_bits), "body {b}");
+    }
+    // The fast ones did leave the short series.
+    assert!(l[9].norm() * dt / m[9].z > 0.2);
+    let mut none: Vec<Quat> = Vec::new();
+    free_rotations(&mut none, &[], &[], dt);
 }

@@ -178,12 +178,26 @@ impl Rigid {
         (&mut self.momenta, &b.torques).into_par_iter().with_min_len(MIN_LEN).for_each(|(l, t)| *l += t * h);
     }
 
-    /// A free rotation of every body over `dt` at its current L.
-    pub(crate) fn rotate(&mut self, dt: f64) {
-        (&mut self.orientations, &self.momenta, &self.moments)
+    /// The rotation over a step `dt` at the torques `b.torques`, in one pass over the bodies:
+    /// the half kick L += τ dt/2, a free rotation over `dt` at that L, and, with
+    /// `second_kick`, the second half kick (the same operations as three passes, so the
+    /// same bits).
+    pub(crate) fn turn(&mut self, b: &Particles, dt: f64, second_kick: bool) {
+        let h = 0.5 * dt;
+        (
+            self.orientations.par_chunks_mut(MIN_LEN),
+            self.momenta.par_chunks_mut(MIN_LEN),
+            self.moments.par_chunks(MIN_LEN),
+            b.torques.par_chunks(MIN_LEN),
+        )
             .into_par_iter()
-            .with_min_len(MIN_LEN)
-            .for_each(|(q, l, i)| *q = crate::rigid::free_rotation(q, l, i, dt));
+            .for_each(|(q, l, i, t)| {
+                l.iter_mut().zip(t).for_each(|(l, t)| *l += t * h);
+                crate::rigid::free_rotations(q, l, i, dt);
+                if second_kick {
+                    l.iter_mut().zip(t).for_each(|(l, t)| *l += t * h);
+                }
+            });
     }
 
     /// The first clump whose orientation or angular momentum is not finite, as the
@@ -302,8 +316,7 @@ impl Clumps {
         let model = forces.model;
         if !I::FORCES_BEFORE_MOVING {
             // Velocity Verlet: the rotation's first half kick and drift with the drift.
-            rigid.kick(bodies, 0.5 * dt);
-            rigid.rotate(dt);
+            rigid.turn(bodies, dt, false);
         }
         // Members are placed at the end of every step (and at the build and a restore);
         // only velocity Verlet has moved the bodies since.
@@ -317,10 +330,11 @@ impl Clumps {
         };
         let stepped = integrator.step(bodies, &mut field, dt);
         if I::FORCES_BEFORE_MOVING {
+            // The whole kick-rotate-kick at the torques of the step's start.
+            rigid.turn(bodies, dt, true);
+        } else {
             rigid.kick(bodies, 0.5 * dt);
-            rigid.rotate(dt);
         }
-        rigid.kick(bodies, 0.5 * dt);
         // The bodies' translation as the sphere step checks it: by the integrator itself
         // where it reports non-finite state, else here; then the rotation.
         stepped
