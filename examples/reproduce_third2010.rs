@@ -455,7 +455,7 @@ fn drift_report(periodic: &[Outcome], d_ax: Option<f64>, dir: &Path) -> Result<S
             "prediction at 300 s from D_bulk = {:.2e} m²/s{}: rms drift {:.1} mm; chance of |<dz>| >= 0.04 m for one seed {:.1e}, for at least one of three {:.1e} (the paper saw it in one of its seeds); MSD / corrected variance expected {:.3}, 10–90 % range over seeds {:.3}–{:.3} (with the periodic seeds' corrected D_ax = {d_ax:.3e})\n",
             f.d(),
             if f.tau_resolved {
-                " (the fit's own scatter for three 300 s runs of an OU drift is ±15–21 %, more for shorter runs: tests/dispersion.rs)"
+                " (the fit's own scatter for three 300 s runs of an OU drift is ±15–21 %, more for shorter runs: tests/suite/dispersion.rs)"
             } else {
                 " (the correlation time is not resolved by these windows: D_bulk is only a bound)"
             },

@@ -20,7 +20,7 @@ use crate::math::Vec3;
 /// adhesion `A`.
 ///
 /// The crate's laws are these compositions: `LinearSpringDashpot::composed` and
-/// `HertzMindlin::composed` give each as one, with the same bits (`tests/law_parts.rs`), and
+/// `HertzMindlin::composed` give each as one, with the same bits (`tests/suite/law_parts.rs`), and
 /// any other combination is one expression:
 ///
 /// ```

@@ -164,7 +164,7 @@ fn check_restitution<F: Fn(&'static str, f64, &str) -> Error>(bad: &F, e: f64) -
 /// * β = ln e / √(ln² e + π²) from the coefficient of restitution e.
 ///
 /// The closed forms of an undamped Hertz impact at speed v (tested in
-/// `tests/hertz.rs`): contact time 2.868 (m*²/(R* E*² v))^(1/5), largest overlap
+/// `tests/suite/hertz.rs`): contact time 2.868 (m*²/(R* E*² v))^(1/5), largest overlap
 /// (15 m* v²/(16 E* √R*))^(2/5), peak force 4/3 E* √R* δ_max^(3/2).
 ///
 /// ```
@@ -214,7 +214,7 @@ pub enum FrictionLimit {
     /// LIGGGHTS' `tangential history` test, for side-by-side runs with it: only the spring
     /// force k_t |**δ**_t| is compared with μ F_n; while it is below, the dashpot is added
     /// unlimited (an oblique impact at e = 0.8 reaches |**F**_t| = 17 μ F_n early in the
-    /// contact, `tests/hertz.rs`), above it the spring is truncated to the limit and the
+    /// contact, `tests/suite/hertz.rs`), above it the spring is truncated to the limit and the
     /// dashpot dropped. The law of drumdem 0.2.0, bit for bit.
     SpringOnly,
 }
@@ -247,7 +247,7 @@ impl HertzMindlin {
     /// `restitution` sets the damping through β = ln e / √(ln² e + π²), as LIGGGHTS does.
     /// The normal force never pulls (LIGGGHTS' `limitForce on`), so a collision ends before
     /// the overlap does and the realised restitution lies above `restitution`: 0.550,
-    /// 0.718 and 0.902 for 0.5, 0.7 and 0.9 (`tests/hertz.rs`).
+    /// 0.718 and 0.902 for 0.5, 0.7 and 0.9 (`tests/suite/hertz.rs`).
     pub fn new(e_star: f64, g_star: f64, restitution: f64, mu: f64) -> Self {
         let l = restitution.ln();
         let beta = l / (l * l + std::f64::consts::PI * std::f64::consts::PI).sqrt();

@@ -211,7 +211,7 @@ impl RollingModel for Epsd {
 /// damps ω_r by at most a quarter per step, inside the stability limit of every integrator
 /// here (Adams–Bashforth 3 is stable for decay rates λ dt > −6/11; a limit of a whole stop per
 /// step, λ dt = −1, chatters under it and creeps). A rolling sphere then decelerates at
-/// (5/7) μ_r g on a flat wall and stays at rest (`tests/rolling.rs`).
+/// (5/7) μ_r g on a flat wall and stays at rest (`tests/suite/rolling.rs`).
 ///
 /// ```
 /// use drumdem::prelude::*;

@@ -125,7 +125,7 @@ fn ou_g(w: f64, tau: f64) -> f64 {
 /// the counts are kept. With three runs of 300 s this
 /// fit gives D within about ±15 % (τ = 1 s) to ±21 % (τ = 3 s), one standard deviation
 /// over 200 replicas (14.5 % and 21.3 %; means 0.985 and 0.974, within 1.5 and 1.8
-/// standard errors of no bias: `tests/dispersion.rs`,
+/// standard errors of no bias: `tests/suite/dispersion.rs`,
 /// `three_runs_of_300_s_give_d_within_the_replica_scatter`).
 pub fn fit_drift_walk(points: &[DriftIncrements]) -> Option<DriftWalk> {
     let p: Vec<&DriftIncrements> =

@@ -164,7 +164,7 @@ pub struct WindowScatter {
 /// window (a random walk about the line), the least-squares slope of a window of length `w`
 /// has variance 1.2 q / w and that of the whole run 1.2 q / T (q the noise's growth rate
 /// of variance), so `se` is then also the standard error of the least-squares slope over the
-/// whole run, `T = windows · w` (checked by Monte Carlo in `tests/dispersion.rs`), in
+/// whole run, `T = windows · w` (checked by Monte Carlo in `tests/suite/dispersion.rs`), in
 /// expectation: one run's `se` from n windows is itself uncertain by about 1/√(2(n − 1)),
 /// 24 % for ten windows (compare a difference against a t distribution with n − 1 degrees of
 /// freedom). A window may end up to 1e-9 · `t_end` past `t_end` (rounding of sample times).
@@ -232,7 +232,7 @@ pub struct FitError {
 /// a central difference), and a random walk's δy_i = ∫_0^{t_i} ξ, so
 /// Var d = Σ_i q(t_i) (t_i − t_{i−1}) G_i², G_i = Σ_{j ≥ i} g_j; the factor n / (n − 1)
 /// makes up, roughly, for residuals taken from the fit itself. Points past the last whole
-/// window take its q. Over 400 synthetic runs of 240 s in 30 s windows (`tests/dispersion.rs`) the fits
+/// window take its q. Over 400 synthetic runs of 240 s in 30 s windows (`tests/suite/dispersion.rs`) the fits
 /// scatter 0.96 times this se (root mean square over the runs) with noise of steady
 /// strength and 0.94 times with noise growing in proportion to t; an equal-weight mean of
 /// the windows' D would claim 1.35 and 1.95 times the fits' scatter.

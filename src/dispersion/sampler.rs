@@ -25,7 +25,7 @@ pub struct Diffusion {
     /// True when `se` is a lower bound: the regression error of a single origin, or the
     /// spread of origins whose fit windows overlap (their slopes share one trajectory, so
     /// they scatter less than independent runs would: over 40 replicas in
-    /// `tests/dispersion.rs` the replicas' spread exceeds the reported `se` more than twice
+    /// `tests/suite/dispersion.rs` the replicas' spread exceeds the reported `se` more than twice
     /// when the windows overlap, and a reviewer's Monte Carlo found 4× at 3 s spacing and a
     /// 38 s window). Independent runs (seeds) then give the error.
     pub se_is_lower_bound: bool,

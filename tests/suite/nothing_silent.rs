@@ -4,7 +4,7 @@
 //! (an image count at `i32::MAX`, a build count at 2^64 − 1), with a structured fuzz test
 //! that edits every field of a checkpoint.
 
-#[path = "common/framing.rs"]
+#[path = "../common/framing.rs"]
 mod framing;
 use framing::frame;
 use std::panic::{AssertUnwindSafe, catch_unwind};

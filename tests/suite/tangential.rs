@@ -34,7 +34,7 @@
 //! T = 2π dt / arg z and Λ = −ln|z| · 2π / arg z, with no interpolation error. The fit's
 //! residual is checked, so a signal that is not a damped oscillation fails.
 //!
-//! `cargo test --release --test tangential -- --nocapture` prints the convergence table.
+//! `cargo test --release --test suite tangential:: -- --nocapture` prints the convergence table.
 
 use drumdem::contact::{Body, TangentialUpdate, evaluate_pair, evaluate_wall};
 use drumdem::geometry::{WallContact, WallId};
