@@ -3,9 +3,7 @@
 //! members of a clump never meet, and the bits are those of any thread count and of a
 //! restored checkpoint.
 
-#[path = "../common/floor.rs"]
-mod common_floor;
-use common_floor::Floor;
+use crate::common_floor::Floor;
 
 use drumdem::geometry::Aabb;
 use drumdem::math::Quat;

@@ -10,6 +10,10 @@
 //! `output_failure` and `examples_help` run child processes or catch panics); `refusals`
 //! is already one binary of several files.
 
+/// The flat floor that `clumps`, `mesh_walls` and `rolling` share.
+#[path = "../common/floor.rs"]
+mod common_floor;
+
 mod checkpoint;
 mod clumps;
 mod cohesion;

@@ -2,9 +2,7 @@
 //! on a flat wall, the force of a mesh contact is the closed-form spring, and no particle
 //! passes through a meshed drum turning at 30 rpm.
 
-#[path = "../common/floor.rs"]
-mod common_floor;
-use common_floor::Floor;
+use crate::common_floor::Floor;
 
 use drumdem::geometry::{Attachment, DrumEnds, MeshWall, Meshed, TriangleMesh};
 use drumdem::prelude::*;

@@ -2,9 +2,7 @@
 //! stops without creeping back or oscillating; the torques conserve angular momentum, obey
 //! Newton's third law and never feed energy into the rolling (constant torque).
 
-#[path = "../common/floor.rs"]
-mod common_floor;
-use common_floor::Floor;
+use crate::common_floor::Floor;
 
 use drumdem::contact::{
     CollisionScale, ConstantRollingTorque, CoulombCap, ElasticPlasticRolling, HertzMindlin, Material, PairForces,
