@@ -94,7 +94,10 @@ fn obeys_cap_with<L: ContactLaw>(
     let n = (a.position - b.position).normalize();
     let f_n = f.force_i.dot(&n);
     let ft = (f.force_i - n * f_n).norm();
-    let tol = |limit: f64| limit * (1.0 + 1e-12) + 1e-18;
+    // The cap to 1e-12, and the round-off of taking the normal part off the force (a few ε
+    // of |F|: with μ = 0 the cap is 0 and the law's tangential force exactly 0, but
+    // F − n (F · n) is not).
+    let tol = |limit: f64| limit * (1.0 + 1e-12) + 8.0 * f64::EPSILON * f.force_i.norm();
     let (what, value, limit) = match cap {
         Cap::Elastic { mu, kn } => ("|Ft|", ft, mu * kn * f.overlap),
         Cap::Total { mu } => ("|Ft|", ft, mu * f_n.max(0.0)),
@@ -155,7 +158,7 @@ fn every_law_obeys_its_cap(a: &Body, b: &Body, h: Vec3, mu: f64) -> Result<(), S
             CoulombCap::Elastic => mu * l.kn * f.overlap.max(0.0),
             _ => mu * f_n.max(0.0),
         };
-        if f.overlap > 0.0 && ft > limit * (1.0 + 1e-12) + 1e-18 {
+        if f.overlap > 0.0 && ft > limit * (1.0 + 1e-12) + 8.0 * f64::EPSILON * f.force_i.norm() {
             return Err(format!("epsd around {cap:?}: |Ft| = {ft:e} > {limit:e}"));
         }
     }
@@ -207,7 +210,12 @@ proptest! {
         let n = (a.position - b.position).normalize();
         let ft = f.force_i - n * f.force_i.dot(&n);
         let limit = l.mu * l.kn * f.overlap.max(0.0);
-        prop_assert!(ft.norm() <= limit * (1.0 + 1e-12) + 1e-18, "|Ft| = {} > {}", ft.norm(), limit);
+        prop_assert!(
+            ft.norm() <= limit * (1.0 + 1e-12) + 8.0 * f64::EPSILON * f.force_i.norm(),
+            "|Ft| = {} > {}",
+            ft.norm(),
+            limit
+        );
     }
 
     /// Issue 36: the Coulomb cap of every law and option bounds what it says it bounds,
