@@ -24,11 +24,16 @@ use crate::math::Vec3;
 /// ([`Particles::save_columns`], [`Particles::load_columns`]) and, when it names a ParaView
 /// array, written to every particle frame ([`Particles::vtk_columns`]). `since` is the
 /// checkpoint format version that introduced the column: a new column goes last, bumps
-/// `checkpoint::VERSION` and names it here, and reads as its type's default from older files.
+/// `checkpoint::VERSION` and names it here, and reads from older files as its `absent` value
+/// (a sphere's clump id: no clump) or, without one, its type's default (species 0).
 macro_rules! particle_columns {
+    // A column's value in a file older than the column: its `absent` value, else its type's
+    // default.
+    (@absent $ty:ty, $absent:expr) => { $absent };
+    (@absent $ty:ty) => { <$ty>::default() };
     ($(
         $(#[$doc:meta])*
-        $name:ident: $ty:ty = $init:expr, vtk: $vtk:expr, since: $since:expr;
+        $name:ident: $ty:ty = $init:expr, vtk: $vtk:expr, since: $since:expr $(, absent: $absent:expr)?;
     )*) => {
         /// Struct-of-arrays storage of the particles' state.
         ///
@@ -93,7 +98,7 @@ macro_rules! particle_columns {
                     let $name = if r.version() >= $since {
                         Column::load(r, n, stringify!($name))?
                     } else {
-                        vec![<$ty>::default(); n]
+                        vec![particle_columns!(@absent $ty $(, $absent)?); n]
                     };
                 )*
                 Ok(Particles { $($name,)* period })
@@ -141,7 +146,7 @@ particle_columns! {
     species: u16 = |q, _, _, _| q.species, vtk: Some("species"), since: 3;
     /// The rigid clump each sphere belongs to (an index into the simulation's bodies), or
     /// `u32::MAX` (`neighbour::NO_BODY`) for a lone sphere.
-    bodies: u32 = |_, _, _, _| u32::MAX, vtk: None, since: 5;
+    bodies: u32 = |_, _, _, _| u32::MAX, vtk: None, since: 5, absent: u32::MAX;
 }
 
 /// One column as a ParaView array.

@@ -166,3 +166,28 @@ fn a_saved_speed_beyond_the_rim_rule_or_not_finite_is_refused() {
         assert_eq!(crate::geometry::Geometry::angular_velocity(&c.model.geometry), 0.0);
     }
 }
+
+#[test]
+fn format_version_4_checkpoints_restore_spheres_in_no_clump() {
+    // Version 4 had no clump column: its spheres must read as in no clump (a default of 0
+    // put every sphere in clump 0, and the pair list, which never lists two spheres of one
+    // clump, dropped every pair: a resumed drum lost its contacts and its bed went flat).
+    let b = || {
+        SimulationBuilder::new()
+            .geometry(Drum::periodic(0.02, 0.03, rpm(10.0)))
+            .fill(Fill::lattice(100))
+            .seed(7)
+            .threads(1)
+    };
+    let mut a = b().build().unwrap();
+    a.run_steps(8000).unwrap();
+    let v4 = as_v4(&a.checkpoint_bytes(), a.particles().len());
+    let mut c = b().build().unwrap();
+    c.restore_bytes(&v4).unwrap();
+    assert!(c.particles().bodies().iter().all(|&k| k == crate::neighbour::NO_BODY));
+    assert_eq!(c.state_hash(), a.state_hash());
+    c.run_steps(500).unwrap();
+    a.run_steps(500).unwrap();
+    assert!(a.contacts().len() > 50, "the test needs a bed in contact");
+    assert_eq!(c.state_hash(), a.state_hash());
+}
