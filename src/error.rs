@@ -262,6 +262,15 @@ pub enum Error {
         /// rayon's message.
         reason: String,
     },
+    /// The GPU backend (feature `gpu`) cannot run: no adapter, no f64 in its shaders, or a
+    /// failed device operation.
+    #[error("GPU backend on {adapter}: {reason}")]
+    Gpu {
+        /// The adapter (name, device type, driver), or "none".
+        adapter: String,
+        /// What failed.
+        reason: String,
+    },
     /// The `mpi` domain could not start or go on (its settings, or a step that failed on
     /// another rank).
     #[error("MPI domain: {message}")]

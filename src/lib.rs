@@ -60,6 +60,8 @@ mod engine;
 pub mod error;
 pub mod fs;
 pub mod geometry;
+#[cfg(feature = "gpu")]
+pub mod gpu;
 pub mod integrator;
 pub mod io;
 pub mod limits;
