@@ -3,6 +3,7 @@
 //! [`evaluate_wall`](crate::contact::evaluate_wall).
 
 use super::GpuDevice;
+use super::buffers::{self, Binding};
 use super::law::GpuLaw;
 use crate::contact::{Body, PairForces};
 use crate::error::Result;
@@ -10,8 +11,8 @@ use crate::geometry::WallContact;
 use crate::math::Vec3;
 
 /// The shader of both kernels.
-const SOURCE: &str = include_str!("shaders/contact.wgsl");
-/// f64 per pair contact in and out (`pairs` in `contact.wgsl`).
+const SOURCE: &str = concat!(include_str!("shaders/law.wgsl"), include_str!("shaders/contacts.wgsl"));
+/// f64 per pair contact in and out (`pairs` in `shaders/contacts.wgsl`).
 const PAIR_IN: usize = 22;
 const PAIR_OUT: usize = 13;
 /// f64 per wall contact in and out (`walls`).
@@ -30,44 +31,11 @@ pub(super) struct Kernels {
 impl Kernels {
     /// Compiles the shader; the error is wgpu's validation message.
     pub(super) fn new(device: &wgpu::Device) -> std::result::Result<Self, String> {
-        let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("drumdem contact kernels"),
-            source: wgpu::ShaderSource::Wgsl(SOURCE.into()),
-        });
-        let entry = |binding, ty| wgpu::BindGroupLayoutEntry {
-            binding,
-            visibility: wgpu::ShaderStages::COMPUTE,
-            ty: wgpu::BindingType::Buffer { ty, has_dynamic_offset: false, min_binding_size: None },
-            count: None,
-        };
-        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("drumdem contacts"),
-            entries: &[
-                entry(0, wgpu::BufferBindingType::Uniform),
-                entry(1, wgpu::BufferBindingType::Storage { read_only: true }),
-                entry(2, wgpu::BufferBindingType::Storage { read_only: false }),
-            ],
-        });
-        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("drumdem contacts"),
-            bind_group_layouts: &[Some(&layout)],
-            immediate_size: 0,
-        });
-        let pipeline = |entry_point| {
-            device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                label: Some(entry_point),
-                layout: Some(&pipeline_layout),
-                module: &module,
-                entry_point: Some(entry_point),
-                compilation_options: Default::default(),
-                cache: None,
-            })
-        };
-        let (pairs, walls) = (pipeline("pairs"), pipeline("walls"));
-        if let Some(e) = pollster::block_on(scope.pop()) {
-            return Err(format!("the contact kernels do not compile: {e}"));
-        }
+        use Binding::*;
+        let (layout, mut kernels) =
+            buffers::pipelines(device, "contact kernels", SOURCE, &[Uniform, Read, ReadWrite], &["pairs", "walls"])?;
+        let walls = kernels.pop().expect("two kernels");
+        let pairs = kernels.pop().expect("two kernels");
         Ok(Kernels { layout, pairs, walls })
     }
 }
@@ -182,35 +150,18 @@ impl GpuDevice {
         if count == 0 {
             return Ok(Vec::new());
         }
-        let device = &self.device;
-        let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let oom = device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
-        let uniform =
-            buffer_with(device, &self.queue, "law", &law.params().bytes(dt, count as u32), wgpu::BufferUsages::UNIFORM);
-        let input = buffer_with(device, &self.queue, "inputs", &to_bytes(input), wgpu::BufferUsages::STORAGE);
-        let size = (count * out_per * 8) as u64;
-        let output = device.create_buffer(&wgpu::BufferDescriptor {
+        let scopes = self.scopes();
+        let uniform = self.upload("law", &law.params().bytes(dt, count as u32), wgpu::BufferUsages::UNIFORM);
+        let input = self.upload("inputs", &buffers::f64_bytes(input), wgpu::BufferUsages::STORAGE);
+        let output = self.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("outputs"),
-            size,
+            size: (count * out_per * 8) as u64,
             usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
             mapped_at_creation: false,
         });
-        let readback = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("readback"),
-            size,
-            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-        let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("contacts"),
-            layout: &self.kernels.layout,
-            entries: &[
-                wgpu::BindGroupEntry { binding: 0, resource: uniform.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 1, resource: input.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 2, resource: output.as_entire_binding() },
-            ],
-        });
-        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("contacts") });
+        let group = self.bind(&self.kernels.layout, &[&uniform, &input, &output]);
+        let mut encoder =
+            self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("contacts") });
         {
             let mut pass =
                 encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: None, timestamp_writes: None });
@@ -218,52 +169,6 @@ impl GpuDevice {
             pass.set_bind_group(0, &group, &[]);
             pass.dispatch_workgroups((count as u32).div_ceil(GROUP), 1, 1);
         }
-        encoder.copy_buffer_to_buffer(&output, 0, &readback, 0, size);
-        self.queue.submit([encoder.finish()]);
-        let (sender, receiver) = std::sync::mpsc::channel();
-        readback.map_async(wgpu::MapMode::Read, .., move |r| {
-            let _ = sender.send(r);
-        });
-        device
-            .poll(wgpu::PollType::wait_indefinitely())
-            .map_err(|e| self.error(format!("waiting for the device: {e}")))?;
-        if let Some(e) = pollster::block_on(oom.pop()) {
-            return Err(self.error(format!("out of device memory: {e}")));
-        }
-        if let Some(e) = pollster::block_on(scope.pop()) {
-            return Err(self.error(format!("a dispatch failed: {e}")));
-        }
-        match receiver.recv() {
-            Ok(Ok(())) => {}
-            Ok(Err(e)) => return Err(self.error(format!("reading the results back: {e}"))),
-            Err(_) => return Err(self.error("reading the results back: the device never answered")),
-        }
-        let view = readback.get_mapped_range(..).map_err(|e| self.error(format!("reading the results back: {e}")))?;
-        let out = view.chunks_exact(8).map(|b| f64::from_le_bytes(b.try_into().expect("8 bytes"))).collect();
-        drop(view);
-        readback.unmap();
-        Ok(out)
+        Ok(self.finish(encoder, &[(&output, count * out_per)], scopes)?.pop().expect("one buffer"))
     }
-}
-
-fn to_bytes(values: &[f64]) -> Vec<u8> {
-    values.iter().flat_map(|x| x.to_le_bytes()).collect()
-}
-
-/// A buffer of `usage` holding `bytes`, written by the queue before the next submission.
-fn buffer_with(
-    device: &wgpu::Device,
-    queue: &wgpu::Queue,
-    label: &str,
-    bytes: &[u8],
-    usage: wgpu::BufferUsages,
-) -> wgpu::Buffer {
-    let buffer = device.create_buffer(&wgpu::BufferDescriptor {
-        label: Some(label),
-        size: bytes.len() as u64,
-        usage: usage | wgpu::BufferUsages::COPY_DST,
-        mapped_at_creation: false,
-    });
-    queue.write_buffer(&buffer, 0, bytes);
-    buffer
 }

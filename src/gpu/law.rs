@@ -29,7 +29,7 @@ pub trait GpuLaw: ContactLaw + sealed::Sealed {
     fn with_spring(spring: Vec3) -> Self::History;
 }
 
-/// The law's block of the shaders' uniform buffer (`struct Law` of `contact.wgsl`).
+/// The law's block of the shaders' uniform buffer (`struct Law` of `shaders/law.wgsl`).
 #[doc(hidden)]
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LawParams {

@@ -31,9 +31,14 @@
 //! # Ok::<(), drumdem::Error>(())
 //! ```
 
+mod buffers;
 mod contacts;
+mod forces;
 mod law;
+#[cfg(test)]
+mod tests;
 
+pub use forces::DrumForces;
 pub use law::GpuLaw;
 #[doc(hidden)]
 pub use law::LawParams;
@@ -47,6 +52,7 @@ pub struct GpuDevice {
     queue: wgpu::Queue,
     name: String,
     kernels: contacts::Kernels,
+    forces: forces::ForceKernels,
 }
 
 impl std::fmt::Debug for GpuDevice {
@@ -102,8 +108,10 @@ impl GpuDevice {
         };
         let (device, queue) = pollster::block_on(adapter.request_device(&descriptor))
             .map_err(|e| Error::Gpu { adapter: name.clone(), reason: format!("cannot open the device: {e}") })?;
-        let kernels = contacts::Kernels::new(&device).map_err(|reason| Error::Gpu { adapter: name.clone(), reason })?;
-        Ok(GpuDevice { device, queue, name, kernels })
+        let compiled = |reason| Error::Gpu { adapter: name.clone(), reason };
+        let kernels = contacts::Kernels::new(&device).map_err(compiled)?;
+        let forces = forces::ForceKernels::new(&device).map_err(compiled)?;
+        Ok(GpuDevice { device, queue, name, kernels, forces })
     }
 
     /// The adapter's name, device type and driver, as the errors name it.

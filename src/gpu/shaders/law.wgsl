@@ -1,5 +1,5 @@
-// The single-contact kernels of drumdem's GPU backend, in f64: one sphere pair or one sphere
-// against a wall per invocation. They repeat the arithmetic of `src/contact/kernel.rs`,
+// The contact arithmetic of drumdem's GPU backend, in f64, shared by its kernels (the
+// modules are this file followed by an entry file: contacts.wgsl, forces.wgsl). It repeats the arithmetic of `src/contact/kernel.rs`,
 // `normal.rs` and `tangential.rs` operation by operation (the CPU's own order of every sum and
 // product; no builtin `dot`, `cross` or `min`, whose order or NaN rule the driver chooses), so
 // that a driver that does not fuse a multiply and an add gives the CPU's bits.
@@ -33,10 +33,6 @@ struct Law {
     count: u32,
 }
 
-@group(0) @binding(0) var<uniform> law: Law;
-@group(0) @binding(1) var<storage, read> inputs: array<f64>;
-@group(0) @binding(2) var<storage, read_write> outputs: array<f64>;
-
 fn dot3(a: vec3<f64>, b: vec3<f64>) -> f64 {
     return (a.x * b.x + a.y * b.y) + a.z * b.z;
 }
@@ -53,16 +49,6 @@ fn at_most_one(q: f64) -> f64 {
 // max(x, 0) as Rust's f64::max for a non-zero or NaN x: 0 when x is NaN.
 fn at_least_zero(x: f64) -> f64 {
     return select(f64(0.0), x, x > f64(0.0));
-}
-
-fn load3(base: u32) -> vec3<f64> {
-    return vec3<f64>(inputs[base], inputs[base + 1u], inputs[base + 2u]);
-}
-
-fn store3(base: u32, v: vec3<f64>) {
-    outputs[base] = v.x;
-    outputs[base + 1u] = v.y;
-    outputs[base + 2u] = v.z;
 }
 
 // `project_spring`: the spring rotated into the plane normal to n, its length kept.
@@ -82,7 +68,7 @@ struct Normal {
 
 // The normal part's force of a touching contact: overlap `delta`, normal velocity `vn`,
 // effective mass `m`, effective radius `rs`.
-fn normal_force(delta: f64, vn: f64, m: f64, rs: f64) -> Normal {
+fn normal_force(law: Law, delta: f64, vn: f64, m: f64, rs: f64) -> Normal {
     if law.normal == 0u {
         let elastic = law.n0 * delta;
         let cn = law.n1 * sqrt(m);
@@ -96,12 +82,12 @@ fn normal_force(delta: f64, vn: f64, m: f64, rs: f64) -> Normal {
 }
 
 // The force of a frictionless contact (an end plate).
-fn frictionless_force(delta: f64, vn: f64, m: f64, rs: f64) -> f64 {
+fn frictionless_force(law: Law, delta: f64, vn: f64, m: f64, rs: f64) -> f64 {
     if law.normal == 0u {
         let cn = law.n2 * sqrt(law.n0 * m);
         return at_least_zero(law.n0 * delta - cn * vn);
     }
-    return normal_force(delta, vn, m, rs).total;
+    return normal_force(law, delta, vn, m, rs).total;
 }
 
 struct Tangential {
@@ -110,7 +96,7 @@ struct Tangential {
 }
 
 // `HistorySpring::force`: the tangential force on body i and the advanced spring.
-fn tangential_force(n: vec3<f64>, v: vec3<f64>, delta: f64, m: f64, rs: f64, normal: Normal, spring0: vec3<f64>) -> Tangential {
+fn tangential_force(law: Law, n: vec3<f64>, v: vec3<f64>, delta: f64, m: f64, rs: f64, normal: Normal, spring0: vec3<f64>) -> Tangential {
     let vt = v - n * dot3(v, n);
     var kt: f64;
     var ct: f64;
@@ -162,40 +148,28 @@ fn tangential_force(n: vec3<f64>, v: vec3<f64>, delta: f64, m: f64, rs: f64, nor
     return Tangential(ft, stuck);
 }
 
-// One pair per invocation. Input (22 f64): d = x_i - x_j (3), r_i, r_j, m_i, m_j, v_i, v_j,
-// w_i, w_j (3 each), the spring (3). Output (13 f64): the force on i, the torques on i and j
-// (3 each), the overlap, the spring after the step (3); the forces zero and the spring reset
-// when the spheres do not touch.
-@compute @workgroup_size(64)
-fn pairs(@builtin(global_invocation_id) gid: vec3<u32>) {
-    let c = gid.x;
-    if c >= law.count {
-        return;
-    }
-    let b = c * 22u;
-    let o = c * 13u;
-    let d = load3(b);
-    let ri = inputs[b + 3u];
-    let rj = inputs[b + 4u];
-    let mi = inputs[b + 5u];
-    let mj = inputs[b + 6u];
-    let vi = load3(b + 7u);
-    let vj = load3(b + 10u);
-    let wi = load3(b + 13u);
-    let wj = load3(b + 16u);
-    let spring0 = load3(b + 19u);
+// A pair's contact: the force on i, the torques on i and j, the overlap, the advanced spring
+// (reset when apart), whether the spheres touch.
+struct PairResult {
+    force: vec3<f64>,
+    torque_i: vec3<f64>,
+    torque_j: vec3<f64>,
+    overlap: f64,
+    spring: vec3<f64>,
+    touching: bool,
+}
+
+// `contact::kernel::pair_kernel`: d = x_i - x_j (the minimum image), radii, masses,
+// velocities, spins, the spring.
+fn pair_contact(law: Law, d: vec3<f64>, ri: f64, rj: f64, mi: f64, mj: f64, vi: vec3<f64>, vj: vec3<f64>,
+                wi: vec3<f64>, wj: vec3<f64>, spring0: vec3<f64>) -> PairResult {
     let sum = ri + rj;
     let d2 = dot3(d, d);
     let dist = sqrt(d2);
     let overlap = sum - dist;
     let zero = vec3<f64>(f64(0.0));
     if !(d2 < sum * sum) {
-        store3(o, zero);
-        store3(o + 3u, zero);
-        store3(o + 6u, zero);
-        outputs[o + 9u] = overlap;
-        store3(o + 10u, zero);
-        return;
+        return PairResult(zero, zero, zero, overlap, zero, false);
     }
     var n = vec3<f64>(f64(1.0), f64(0.0), f64(0.0));
     if dist > f64(0.0) {
@@ -206,53 +180,35 @@ fn pairs(@builtin(global_invocation_id) gid: vec3<u32>) {
     let v = (vi - vj) - cross3(wi * ai + wj * aj, n);
     let m = mi * mj / (mi + mj);
     let rs = f64(1.0) / (f64(1.0) / ri + f64(1.0) / rj);
-    let normal = normal_force(overlap, dot3(v, n), m, rs);
-    let t = tangential_force(n, v, overlap, m, rs, normal, spring0);
+    let normal = normal_force(law, overlap, dot3(v, n), m, rs);
+    let t = tangential_force(law, n, v, overlap, m, rs, normal, spring0);
     let f = n * normal.total + t.force;
     let nxf = cross3(n, f);
-    store3(o, f);
-    store3(o + 3u, nxf * -ai);
-    store3(o + 6u, nxf * -aj);
-    outputs[o + 9u] = overlap;
-    store3(o + 10u, t.spring);
+    return PairResult(f, nxf * -ai, nxf * -aj, overlap, t.spring, true);
 }
 
-// One wall contact per invocation. Input (19 f64): the normal from the wall into the sphere
-// (3), the overlap, the wall's velocity at the contact (3), r, m, v, w (3 each), the spring
-// (3), 1 for a frictional wall (else 0). Output (9 f64): the force and torque on the sphere,
-// the spring after the step (3 each).
-@compute @workgroup_size(64)
-fn walls(@builtin(global_invocation_id) gid: vec3<u32>) {
-    let c = gid.x;
-    if c >= law.count {
-        return;
-    }
-    let b = c * 19u;
-    let o = c * 9u;
-    let n = load3(b);
-    let overlap = inputs[b + 3u];
-    let wall_velocity = load3(b + 4u);
-    let r = inputs[b + 7u];
-    let mass = inputs[b + 8u];
-    let v = load3(b + 9u);
-    let w = load3(b + 12u);
-    let spring0 = load3(b + 15u);
-    let frictional = inputs[b + 18u] != f64(0.0);
+// A wall contact's force and torque on the sphere and its advanced spring.
+struct WallResult {
+    force: vec3<f64>,
+    torque: vec3<f64>,
+    spring: vec3<f64>,
+}
+
+// `contact::kernel::wall_kernel`: the wall's normal into the sphere, the overlap, the wall's
+// velocity at the contact, whether it is frictional; the sphere's radius, mass, velocity,
+// spin and spring.
+fn wall_contact(law: Law, n: vec3<f64>, overlap: f64, wall_velocity: vec3<f64>, frictional: bool, r: f64,
+                mass: f64, v: vec3<f64>, w: vec3<f64>, spring0: vec3<f64>) -> WallResult {
     let a = r - f64(0.5) * overlap;
     let vrel = (v - wall_velocity) - cross3(w * a, n);
     // The wall's radius is infinite: R* = 1 / (1/r + 1/inf), as the CPU forms it.
     let rs = f64(1.0) / (f64(1.0) / r + law.wall_inverse_radius);
     let vn = dot3(vrel, n);
     if !frictional {
-        store3(o, n * frictionless_force(overlap, vn, mass, rs));
-        store3(o + 3u, vec3<f64>(f64(0.0)));
-        store3(o + 6u, spring0);
-        return;
+        return WallResult(n * frictionless_force(law, overlap, vn, mass, rs), vec3<f64>(f64(0.0)), spring0);
     }
-    let normal = normal_force(overlap, vn, mass, rs);
-    let t = tangential_force(n, vrel, overlap, mass, rs, normal, spring0);
+    let normal = normal_force(law, overlap, vn, mass, rs);
+    let t = tangential_force(law, n, vrel, overlap, mass, rs, normal, spring0);
     let f = n * normal.total + t.force;
-    store3(o, f);
-    store3(o + 3u, cross3(n, f) * -a);
-    store3(o + 6u, t.spring);
+    return WallResult(f, cross3(n, f) * -a, t.spring);
 }

@@ -1,0 +1,123 @@
+//! The device's force pass against the CPU engine's, on the paper's spun-up beds: every
+//! particle's force and torque and every spring, bit for bit (on a driver that does not fuse
+//! multiply–add: lavapipe in CI).
+
+use super::GpuDevice;
+use super::law::GpuLaw;
+use crate::contact::{CoulombCap, HertzMindlin, LinearSpringDashpot, Material, TangentialUpdate};
+use crate::geometry::{Drum, Ends, rpm};
+use crate::integrator::AdamsBashforth3;
+use crate::io::read_lammps_data;
+use crate::math::Vec3;
+use crate::particles::Fill;
+use crate::simulation::{Simulation, SimulationBuilder};
+
+fn device() -> GpuDevice {
+    GpuDevice::new().unwrap_or_else(|e| panic!("the GPU tests need a Vulkan adapter with f64: {e}"))
+}
+
+fn spun_up<L: GpuLaw, E: Ends>(file: &str, law: L, drum: Drum<E>) -> Simulation<L, Drum<E>, AdamsBashforth3> {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("peers/data").join(file);
+    let atoms = read_lammps_data(&path).expect("the shipped spun-up state");
+    SimulationBuilder::new()
+        .law(law)
+        .geometry(drum)
+        .threads(1)
+        .density(atoms[0].density)
+        .add_particles(atoms.iter().map(|a| a.init))
+        .build()
+        .expect("the reference drum")
+}
+
+fn bits(v: &[Vec3]) -> Vec<[u64; 3]> {
+    v.iter().map(|x| [x.x.to_bits(), x.y.to_bits(), x.z.to_bits()]).collect()
+}
+
+/// Runs `warm` CPU steps (so that springs build up), then for steps without a rebuild
+/// compares the device's force pass on the state before the step with what the CPU's step
+/// evaluated; at least `compared` such steps.
+fn compare<L: GpuLaw, E: Ends>(
+    gpu: &GpuDevice,
+    name: &str,
+    mut sim: Simulation<L, Drum<E>, AdamsBashforth3>,
+    warm: u64,
+    compared: usize,
+    springs: usize,
+) {
+    sim.run_steps(warm).unwrap();
+    let mut done = 0;
+    let mut touching = 0;
+    for _ in 0..4 * compared {
+        let on_gpu = gpu.drum_forces(&sim).expect("the force pass on the device");
+        let (first, second) = (sim.contacts.neighbours.first().to_vec(), sim.contacts.neighbours.second().to_vec());
+        let ids = sim.particles.ids.clone();
+        sim.step().unwrap();
+        let same_list = sim.contacts.neighbours.first() == first.as_slice()
+            && sim.contacts.neighbours.second() == second.as_slice()
+            && sim.particles.ids == ids;
+        if !same_list {
+            continue; // the step rebuilt the list first: the device saw the old one
+        }
+        let p = &sim.particles;
+        let n = p.len();
+        for (what, cpu, dev) in [("force", &p.forces, &on_gpu.forces), ("torque", &p.torques, &on_gpu.torques)] {
+            let (c, d) = (bits(cpu), bits(dev));
+            if let Some(i) = (0..n).find(|&i| c[i] != d[i]) {
+                panic!("{name}, step {}: particle {i}'s {what}: CPU {:?}, GPU {:?}", sim.step, cpu[i], dev[i]);
+            }
+        }
+        let cpu_pairs: Vec<Vec3> = sim.contacts.pair_history.iter().map(L::spring).collect();
+        assert_eq!(bits(&cpu_pairs), bits(&on_gpu.pair_springs), "{name}: pair springs");
+        let slots = sim.contacts.wall_slots;
+        let shell = sim.contacts.slot_of[Drum::<E>::SHELL.0 as usize] as usize;
+        let cpu_walls: Vec<Vec3> = (0..n).map(|i| L::spring(&sim.contacts.wall_history[i * slots + shell])).collect();
+        assert_eq!(bits(&cpu_walls), bits(&on_gpu.wall_springs), "{name}: shell springs");
+        touching = cpu_pairs.iter().filter(|s| **s != Vec3::zeros()).count();
+        done += 1;
+        if done == compared {
+            break;
+        }
+    }
+    assert_eq!(done, compared, "{name}: too few steps without a rebuild");
+    assert!(touching > springs, "{name}: only {touching} pairs with a spring");
+    eprintln!("{name}: {compared} steps bitwise, {touching} springs, {} particles", sim.particles.len());
+}
+
+#[test]
+fn the_capped_drum_s_forces_on_the_device_are_the_cpus() {
+    let gpu = device();
+    let drum = Drum::capped(0.05, 0.152, rpm(10.0));
+    compare(
+        &gpu,
+        "capped, Table 1",
+        spun_up("state_spun_walls.data", LinearSpringDashpot::table1(), drum),
+        100,
+        3,
+        10_000,
+    );
+}
+
+#[test]
+fn the_periodic_drum_s_forces_on_the_device_are_the_cpus() {
+    let gpu = device();
+    let drum = Drum::periodic(0.05, 0.152, rpm(10.0));
+    let law = LinearSpringDashpot { cap: CoulombCap::TotalNormal, ..LinearSpringDashpot::table1() }
+        .with_tangential(TangentialUpdate::Explicit);
+    compare(&gpu, "periodic, mu F_n, explicit", spun_up("state_spun_pbc.data", law, drum), 100, 3, 10_000);
+}
+
+#[test]
+fn hertz_mindlin_forces_on_the_device_are_the_cpus() {
+    let gpu = device();
+    let glass = Material::new("glass", 5e6, 0.3, 0.6, 0.7);
+    let law = HertzMindlin::mixed(&glass, &glass).unwrap();
+    let sim = SimulationBuilder::new()
+        .law(law)
+        .geometry(Drum::capped(0.03, 0.03, rpm(30.0)))
+        .fill(Fill::lattice(2000))
+        .dt(2e-6)
+        .threads(1)
+        .build()
+        .unwrap();
+    compare(&gpu, "Hertz-Mindlin, lattice fill", sim, 20_000, 3, 1_000);
+}
