@@ -202,11 +202,11 @@ pub struct AdamsBashforth3 {
     /// Per particle: pairs [a, a, v, v, α, α]; slot `newer` of each pair holds the value
     /// at step n−1, the other slot the value at n−2 (a ring of two, so a step writes three
     /// vectors instead of shifting six).
-    history: Vec<[Vec3; 6]>,
+    pub(crate) history: Vec<[Vec3; 6]>,
     /// Steps taken since the last reset (saturates at 2).
-    level: u8,
+    pub(crate) level: u8,
     /// Which slot (0 or 1) of each pair holds step n−1.
-    newer: u8,
+    pub(crate) newer: u8,
 }
 
 impl AdamsBashforth3 {

@@ -276,6 +276,16 @@ impl<L: ContactLaw> Engine<L> {
         self.pending_displacement = None;
     }
 
+    /// Forgets the last evaluation's touching lists (the GPU backend advanced the histories
+    /// since): the next pass clears every history whose pair does not touch, not only those
+    /// that stopped touching since its list. The same bits where every pair that does not
+    /// touch has a cleared history, as after any evaluation.
+    #[cfg_attr(not(feature = "gpu"), allow(dead_code))]
+    pub(crate) fn forget_touching(&mut self) {
+        self.invalidate();
+        self.lists_valid = false;
+    }
+
     /// Re-plans the blocks for the current threading, once a pair list exists.
     pub(crate) fn replan(&mut self, nl: &NeighbourList, n: usize) {
         if nl.reference().is_some() {

@@ -65,7 +65,16 @@ pub(super) fn pipelines(
         })
         .collect();
     if let Some(e) = pollster::block_on(scope.pop()) {
-        return Err(format!("the {label} do not compile: {e}"));
+        let info = pollster::block_on(module.get_compilation_info());
+        let messages: Vec<String> = info
+            .messages
+            .iter()
+            .map(|m| match &m.location {
+                Some(at) => format!("line {}:{}: {}", at.line_number, at.line_position, m.message),
+                None => m.message.clone(),
+            })
+            .collect();
+        return Err(format!("the {label} do not compile: {e}; {}", messages.join("; ")));
     }
     Ok((layout, pipelines))
 }
@@ -78,6 +87,16 @@ pub(super) fn f64_bytes(values: &[f64]) -> Vec<u8> {
 /// The little-endian bytes of `values`.
 pub(super) fn u32_bytes(values: &[u32]) -> Vec<u8> {
     values.iter().flat_map(|x| x.to_le_bytes()).collect()
+}
+
+/// The f64 of little-endian `bytes`.
+pub(super) fn f64s(bytes: &[u8]) -> Vec<f64> {
+    bytes.chunks_exact(8).map(|b| f64::from_le_bytes(b.try_into().expect("8 bytes"))).collect()
+}
+
+/// The u32 of little-endian `bytes`.
+pub(super) fn u32s(bytes: &[u8]) -> Vec<u32> {
+    bytes.chunks_exact(4).map(|b| u32::from_le_bytes(b.try_into().expect("4 bytes"))).collect()
 }
 
 /// Workgroups of 64 for `count` invocations, as a grid of at most the device's limit per
@@ -116,35 +135,38 @@ impl GpuDevice {
         self.device.create_bind_group(&wgpu::BindGroupDescriptor { label: None, layout, entries: &entries })
     }
 
-    /// Submits `encoder` with copies of the first `lens[k]` f64 of `buffers[k]` to the host,
-    /// waits, and returns them; device errors (validation, memory) become [`Error::Gpu`](crate::Error::Gpu).
+    /// Submits `encoder` with copies of the first `bytes[k]` bytes of `buffers[k]` (a
+    /// multiple of 4) to the host, waits, and returns them; device errors (validation,
+    /// memory) become [`Error::Gpu`](crate::Error::Gpu).
     pub(super) fn finish(
         &self,
         mut encoder: wgpu::CommandEncoder,
         buffers: &[(&wgpu::Buffer, usize)],
         scopes: (wgpu::ErrorScopeGuard, wgpu::ErrorScopeGuard),
-    ) -> Result<Vec<Vec<f64>>> {
+    ) -> Result<Vec<Vec<u8>>> {
         let device = &self.device;
         let readbacks: Vec<_> = buffers
             .iter()
-            .map(|&(buffer, len)| {
-                let size = (len.max(1) * 8) as u64;
+            .map(|&(buffer, bytes)| {
+                let size = bytes.max(8) as u64;
                 let readback = device.create_buffer(&wgpu::BufferDescriptor {
                     label: Some("readback"),
                     size,
                     usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
                     mapped_at_creation: false,
                 });
-                encoder.copy_buffer_to_buffer(buffer, 0, &readback, 0, (len * 8) as u64);
+                if bytes > 0 {
+                    encoder.copy_buffer_to_buffer(buffer, 0, &readback, 0, bytes as u64);
+                }
                 readback
             })
             .collect();
         self.queue.submit([encoder.finish()]);
         let (sender, receiver) = std::sync::mpsc::channel();
-        for (k, readback) in readbacks.iter().enumerate() {
+        for readback in &readbacks {
             let sender = sender.clone();
             readback.map_async(wgpu::MapMode::Read, .., move |r| {
-                let _ = sender.send((k, r));
+                let _ = sender.send(r);
             });
         }
         drop(sender);
@@ -160,20 +182,18 @@ impl GpuDevice {
         }
         for _ in 0..readbacks.len() {
             match receiver.recv() {
-                Ok((_, Ok(()))) => {}
-                Ok((_, Err(e))) => return Err(self.error(format!("reading the results back: {e}"))),
+                Ok(Ok(())) => {}
+                Ok(Err(e)) => return Err(self.error(format!("reading the results back: {e}"))),
                 Err(_) => return Err(self.error("reading the results back: the device never answered")),
             }
         }
         let mut out = Vec::with_capacity(readbacks.len());
-        for (readback, &(_, len)) in readbacks.iter().zip(buffers) {
+        for (readback, &(_, bytes)) in readbacks.iter().zip(buffers) {
             let view =
                 readback.get_mapped_range(..).map_err(|e| self.error(format!("reading the results back: {e}")))?;
-            let values: Vec<f64> =
-                view.chunks_exact(8).take(len).map(|b| f64::from_le_bytes(b.try_into().expect("8 bytes"))).collect();
+            out.push(view[..bytes].to_vec());
             drop(view);
             readback.unmap();
-            out.push(values);
         }
         Ok(out)
     }

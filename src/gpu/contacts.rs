@@ -169,6 +169,6 @@ impl GpuDevice {
             pass.set_bind_group(0, &group, &[]);
             pass.dispatch_workgroups((count as u32).div_ceil(GROUP), 1, 1);
         }
-        Ok(self.finish(encoder, &[(&output, count * out_per)], scopes)?.pop().expect("one buffer"))
+        Ok(buffers::f64s(&self.finish(encoder, &[(&output, 8 * count * out_per)], scopes)?[0]))
     }
 }

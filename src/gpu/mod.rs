@@ -33,15 +33,17 @@
 
 mod buffers;
 mod contacts;
-mod forces;
+mod drum;
 mod law;
+mod step;
 #[cfg(test)]
 mod tests;
 
-pub use forces::DrumForces;
+pub use drum::DrumForces;
 pub use law::GpuLaw;
 #[doc(hidden)]
 pub use law::LawParams;
+pub use step::GpuRun;
 
 use crate::error::{Error, Result};
 
@@ -52,7 +54,7 @@ pub struct GpuDevice {
     queue: wgpu::Queue,
     name: String,
     kernels: contacts::Kernels,
-    forces: forces::ForceKernels,
+    drum: drum::DrumKernels,
 }
 
 impl std::fmt::Debug for GpuDevice {
@@ -96,12 +98,23 @@ impl GpuDevice {
             });
         }
         let limits = adapter.limits();
+        // The drum's step binds 12 storage buffers (WebGPU's default allows 8).
+        if limits.max_storage_buffers_per_shader_stage < 12 {
+            return Err(Error::Gpu {
+                adapter: name,
+                reason: format!(
+                    "the adapter binds {} storage buffers per shader stage; the drum's step needs 12",
+                    limits.max_storage_buffers_per_shader_stage
+                ),
+            });
+        }
         let descriptor = wgpu::DeviceDescriptor {
             label: Some("drumdem"),
             required_features: wgpu::Features::SHADER_F64,
             required_limits: wgpu::Limits {
                 max_storage_buffer_binding_size: limits.max_storage_buffer_binding_size,
                 max_buffer_size: limits.max_buffer_size,
+                max_storage_buffers_per_shader_stage: limits.max_storage_buffers_per_shader_stage,
                 ..wgpu::Limits::default()
             },
             ..Default::default()
@@ -110,8 +123,8 @@ impl GpuDevice {
             .map_err(|e| Error::Gpu { adapter: name.clone(), reason: format!("cannot open the device: {e}") })?;
         let compiled = |reason| Error::Gpu { adapter: name.clone(), reason };
         let kernels = contacts::Kernels::new(&device).map_err(compiled)?;
-        let forces = forces::ForceKernels::new(&device).map_err(compiled)?;
-        Ok(GpuDevice { device, queue, name, kernels, forces })
+        let drum = drum::DrumKernels::new(&device).map_err(compiled)?;
+        Ok(GpuDevice { device, queue, name, kernels, drum })
     }
 
     /// The adapter's name, device type and driver, as the errors name it.

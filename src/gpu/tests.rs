@@ -121,3 +121,111 @@ fn hertz_mindlin_forces_on_the_device_are_the_cpus() {
         .unwrap();
     compare(&gpu, "Hertz-Mindlin, lattice fill", sim, 20_000, 3, 1_000);
 }
+
+/// `steps` steps on the device (the CPU taking the rebuilds) against `steps` on the CPU, from
+/// the same state: the same state hash, the same forces and springs.
+fn run_both<L: GpuLaw, E: Ends>(
+    gpu: &GpuDevice,
+    name: &str,
+    make: impl Fn() -> Simulation<L, Drum<E>, AdamsBashforth3>,
+    steps: u64,
+) {
+    let (mut cpu, mut dev) = (make(), make());
+    let builds = cpu.contacts.neighbours.builds();
+    let t0 = std::time::Instant::now();
+    cpu.run_steps(steps).unwrap();
+    let t_cpu = t0.elapsed().as_secs_f64();
+    let t0 = std::time::Instant::now();
+    let run = gpu.run_steps(&mut dev, steps).unwrap();
+    assert_eq!(run.device_steps + run.cpu_steps, steps, "{name}: {run:?}");
+    assert!(run.device_steps > steps * 3 / 4, "{name}: {run:?}");
+    let t_dev = t0.elapsed().as_secs_f64();
+    assert_eq!(dev.step, cpu.step, "{name}: steps");
+    assert_eq!(bits(&dev.particles.forces), bits(&cpu.particles.forces), "{name}: forces");
+    let springs =
+        |s: &Simulation<L, Drum<E>, AdamsBashforth3>| s.contacts.pair_history.iter().map(L::spring).collect::<Vec<_>>();
+    assert_eq!(bits(&springs(&dev)), bits(&springs(&cpu)), "{name}: pair springs");
+    assert_eq!(dev.state_hash(), cpu.state_hash(), "{name}: state hash after {steps} steps");
+    let rebuilt = cpu.contacts.neighbours.builds() - builds;
+    eprintln!(
+        "{name}: {steps} steps ({run:?}), {rebuilt} builds, the same hash {:016x}; CPU {t_cpu:.2} s, device {t_dev:.2} s",
+        cpu.state_hash()
+    );
+}
+
+#[test]
+fn steps_on_the_device_are_the_cpus_bit_for_bit() {
+    let gpu = device();
+    run_both(
+        &gpu,
+        "capped, Table 1",
+        || spun_up("state_spun_walls.data", LinearSpringDashpot::table1(), Drum::capped(0.05, 0.152, rpm(10.0))),
+        300,
+    );
+    run_both(
+        &gpu,
+        "periodic, Table 1",
+        || spun_up("state_spun_pbc.data", LinearSpringDashpot::table1(), Drum::periodic(0.05, 0.152, rpm(10.0))),
+        300,
+    );
+}
+
+#[test]
+fn observers_see_the_device_s_steps() {
+    use crate::simulation::{Frame, Observer};
+    struct Log(std::sync::Arc<std::sync::Mutex<Vec<(u64, u64)>>>);
+    impl Observer for Log {
+        fn observe(&mut self, frame: &Frame<'_>) {
+            let h = frame.particles.positions.iter().fold(0u64, |h, x| h.rotate_left(5) ^ x.z.to_bits());
+            self.0.lock().unwrap().push((frame.step, h));
+        }
+    }
+    let gpu = device();
+    let make = || spun_up("state_spun_walls.data", LinearSpringDashpot::table1(), Drum::capped(0.05, 0.152, rpm(10.0)));
+    let (mut cpu, mut dev) = (make(), make());
+    let (a, b) = (std::sync::Arc::default(), std::sync::Arc::default());
+    cpu.attach(37, Log(std::sync::Arc::clone(&a))).unwrap();
+    dev.attach(37, Log(std::sync::Arc::clone(&b))).unwrap();
+    cpu.run_steps(120).unwrap();
+    gpu.run_steps(&mut dev, 120).unwrap();
+    let (a, b) = (a.lock().unwrap().clone(), b.lock().unwrap().clone());
+    assert_eq!(a.iter().map(|x| x.0).collect::<Vec<_>>(), vec![0, 37, 74, 111]);
+    assert_eq!(a, b, "the observers saw other states");
+}
+
+#[test]
+fn a_step_that_trips_the_guard_fails_as_on_the_cpu() {
+    // The spun-up bed's deepest contacts are a few per cent of a radius: a guard at 2 %
+    // trips within a few hundred steps. The device stops there and the CPU replays the
+    // submission, so the error (step, particles, overlap) is the CPU's.
+    let gpu = device();
+    let make = || {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("peers/data/state_spun_walls.data");
+        let atoms = read_lammps_data(&path).unwrap();
+        SimulationBuilder::new()
+            .law(LinearSpringDashpot::table1())
+            .geometry(Drum::capped(0.05, 0.152, rpm(10.0)))
+            .threads(1)
+            .max_overlap_fraction(0.02)
+            .density(atoms[0].density)
+            .add_particles(atoms.iter().map(|a| a.init))
+            .build()
+    };
+    let (mut cpu, mut dev) = match (make(), make()) {
+        (Ok(a), Ok(b)) => (a, b),
+        (Err(e), _) | (_, Err(e)) => panic!("the scene: {e}"),
+    };
+    let on_cpu = cpu.run_steps(2000).expect_err("the guard trips on the CPU");
+    // The same steps in two calls: the first ends before the error, and says the device
+    // took most of its steps; the second trips the guard.
+    let run = gpu.run_steps(&mut dev, 500).expect("500 steps before the guard trips");
+    assert!(run.device_steps > 400 && run.replayed_steps == 0, "{run:?}");
+    let replays = super::step::REPLAYS.load(std::sync::atomic::Ordering::Relaxed);
+    let on_dev = gpu.run_steps(&mut dev, 1500).expect_err("the guard trips on the device");
+    let replayed = super::step::REPLAYS.load(std::sync::atomic::Ordering::Relaxed) - replays;
+    assert!(replayed >= 1, "the device did not see the guard trip: the CPU took the step");
+    assert_eq!(on_cpu.to_string(), on_dev.to_string());
+    assert!(matches!(on_cpu, crate::error::Error::ExcessiveOverlap { .. }), "{on_cpu}");
+    assert_eq!(dev.state_hash(), cpu.state_hash(), "the state at the error");
+    eprintln!("both: {on_cpu}");
+}
