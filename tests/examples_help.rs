@@ -40,8 +40,8 @@ fn every_example_lists_its_flags_with_defaults_on_help() {
         }
         let name = path.file_stem().unwrap().to_str().unwrap().to_string();
         let exe = dir.join(format!("{name}{}", std::env::consts::EXE_SUFFIX));
-        if name == "mpi_halo" && !exe.exists() {
-            println!("mpi_halo: not built (feature mpi)");
+        if (name == "mpi_halo" || name == "gpu_bench") && !exe.exists() {
+            println!("{name}: not built (feature mpi or gpu)");
             continue;
         }
         assert!(exe.exists(), "{} is built with the tests", exe.display());

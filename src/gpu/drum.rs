@@ -77,6 +77,8 @@ pub(super) struct DeviceDrum {
     pub(super) group: wgpu::BindGroup,
     /// The shell's history slot and the slots per particle.
     pub(super) shell: (usize, usize),
+    /// Bytes of device memory the buffers hold.
+    pub(super) bytes: u64,
 }
 
 impl GpuDevice {
@@ -186,6 +188,24 @@ impl GpuDevice {
         let images = self.upload("images", &images, U::STORAGE);
         let displacement = self.upload("displacement", &vec![0u8; n * 8], U::STORAGE);
         let control = self.upload("control", &buffers::u32_bytes(&[0, 0, 0, u32::from(newer)]), U::STORAGE);
+        let held = [
+            &pair_law,
+            &wall_law,
+            &drum_block,
+            &particles,
+            &pairs,
+            &incidence,
+            &pair_springs,
+            &results,
+            &wall,
+            &totals,
+            &fixed,
+            &history,
+            &images,
+            &displacement,
+            &control,
+        ];
+        let bytes = held.iter().map(|b| b.size()).sum();
         let group = self.bind(
             &self.drum.layout,
             &[
@@ -218,6 +238,7 @@ impl GpuDevice {
             control,
             group,
             shell: (shell, slots),
+            bytes,
         })
     }
 

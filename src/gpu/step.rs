@@ -29,6 +29,9 @@ pub struct GpuRun {
     /// Steps the CPU took again after the device found a contact past the overlap guard or a
     /// non-finite state (the device's results dropped).
     pub replayed_steps: u64,
+    /// The most device memory the run's buffers held at once, bytes (a new list is a new
+    /// upload).
+    pub device_bytes: u64,
 }
 
 /// Submissions the CPU replayed, for the tests (an error drops the [`GpuRun`]).
@@ -94,6 +97,7 @@ impl GpuDevice {
             }
             let ring = (sim.integrator.history.as_slice(), sim.integrator.newer);
             let d = self.upload_drum(sim, Some(ring))?;
+            run.device_bytes = run.device_bytes.max(d.bytes);
             let mut done = 0;
             let outcome = loop {
                 let batch = (left - done).min(BATCH).min(self.steps_to_observer(sim, done));

@@ -229,3 +229,23 @@ fn a_step_that_trips_the_guard_fails_as_on_the_cpu() {
     assert_eq!(dev.state_hash(), cpu.state_hash(), "the state at the error");
     eprintln!("both: {on_cpu}");
 }
+
+#[test]
+fn a_checkpoint_of_a_device_run_continues_on_the_cpu_and_back() {
+    let gpu = device();
+    let make = || spun_up("state_spun_pbc.data", LinearSpringDashpot::table1(), Drum::periodic(0.05, 0.152, rpm(10.0)));
+    let mut reference = make();
+    reference.run_steps(240).unwrap();
+    // 120 steps on the device, checkpointed, restored into a fresh simulation, 60 on the CPU,
+    // checkpointed again, restored, 60 more on the device: the CPU's run of 240.
+    let mut dev = make();
+    gpu.run_steps(&mut dev, 120).unwrap();
+    let mut cpu = make();
+    cpu.restore_bytes(&dev.checkpoint_bytes()).unwrap();
+    cpu.run_steps(60).unwrap();
+    let mut back = make();
+    back.restore_bytes(&cpu.checkpoint_bytes()).unwrap();
+    let run = gpu.run_steps(&mut back, 60).unwrap();
+    assert!(run.device_steps > 40, "{run:?}");
+    assert_eq!(back.state_hash(), reference.state_hash());
+}
