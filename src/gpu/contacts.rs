@@ -48,7 +48,8 @@ impl GpuDevice {
     /// image); species are ignored (one law for every pair).
     ///
     /// # Errors
-    /// [`Error::Gpu`] when `histories` is not as long as `pairs` or when a device operation
+    /// [`Error::Gpu`](crate::error::Error::Gpu) when `histories` is not as long as `pairs` or
+    /// when a device operation
     /// fails.
     pub fn evaluate_pairs<L: GpuLaw>(
         &self,

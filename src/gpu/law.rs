@@ -17,8 +17,10 @@ mod sealed {
     pub trait Sealed {}
 }
 
-/// A contact law the GPU kernels evaluate (see the [module](self) for which): sealed, so the
-/// set grows with the kernels.
+/// A contact law the GPU kernels evaluate: [`LinearSpringDashpot`], [`HertzMindlin`] and
+/// the compositions [`Contact`] of [`LinearNormal`] or [`HertzNormal`] with
+/// [`ConstantStiffness`] or [`MindlinStiffness`] without rolling or adhesion (every Coulomb
+/// form, both spring updates). Sealed, so the set grows with the kernels.
 pub trait GpuLaw: ContactLaw + sealed::Sealed {
     /// The kernels' parameters of this law.
     #[doc(hidden)]

@@ -47,9 +47,11 @@ struct Control {
 }
 
 impl GpuDevice {
-    /// Advances `sim` by `n` steps, on the device where it can (see [`module`](self)): the
-    /// same state, bit for bit, as `sim.run_steps(n)` on a driver that does not fuse
-    /// multiply–add (lavapipe; `tests/gpu.rs` and the unit tests compare state hashes). Between
+    /// Advances `sim` by `n` steps, on the device where it can (the CPU takes AB3's first two
+    /// steps, each step that rebuilds the pair list, and replays a submission that tripped the
+    /// overlap guard or went non-finite): the same state, bit for bit, as `sim.run_steps(n)`
+    /// on a driver that does not fuse multiply–add (lavapipe; the unit tests in
+    /// `src/gpu/tests.rs` compare state hashes). Between
     /// two builds of the pair list the state stays on the device; it is downloaded into `sim`
     /// for each rebuild, each step an observer is due (the observers then run as on the CPU)
     /// and at the end. Returns which processor took how many steps. On an error (that of the
