@@ -186,7 +186,7 @@ impl GpuDevice {
         let history = self.upload("history", &f64s(&ring), U::STORAGE);
         let images: Vec<u8> = p.images.iter().flat_map(|k| k.to_le_bytes()).collect();
         let images = self.upload("images", &images, U::STORAGE);
-        let displacement = self.upload("displacement", &vec![0u8; n * 8], U::STORAGE);
+        let displacement = self.upload("partial maxima", &vec![0u8; n.div_ceil(64) * 8], U::STORAGE);
         let control = self.upload("control", &buffers::u32_bytes(&[0, 0, 0, u32::from(newer)]), U::STORAGE);
         let held = [
             &pair_law,

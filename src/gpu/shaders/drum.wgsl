@@ -55,8 +55,9 @@ struct Drum {
 @group(0) @binding(11) var<storage, read_write> history: array<f64>;
 // Per particle, its periodic image count.
 @group(0) @binding(12) var<storage, read_write> images: array<i32>;
-// Per particle, its squared displacement since the list was built, m^2.
-@group(0) @binding(13) var<storage, read_write> displacement: array<f64>;
+// Per workgroup of `gather_update`, its particles' largest squared displacement since the
+// list was built, m^2 (the first level of the reduction `finish_step` ends).
+@group(0) @binding(13) var<storage, read_write> partial: array<f64>;
 // 0: a new list is due (stop); 1: trouble (stop); 2: steps done; 3: AB3's newer slot.
 @group(0) @binding(14) var<storage, read_write> control: array<atomic<u32>, 4>;
 
@@ -294,14 +295,37 @@ fn wrap(z: f64, image: i32) -> Wrapped {
     return Wrapped(w, image + ki, true);
 }
 
+var<workgroup> block_largest: array<f64, 64>;
+
 // One particle per invocation: its force and torque, then AB3's update (the CPU's
-// `ab3_update` at full order), the wrap, the displacement since the build.
+// `ab3_update` at full order), the wrap, the displacement since the build; the workgroup's
+// largest displacement into `partial`.
 @compute @workgroup_size(64)
-fn gather_update(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
+fn gather_update(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>,
+                 @builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) t: u32) {
     let i = index_of(gid, groups);
-    if i >= drum.particles || stopped() {
-        return;
+    var d = f64(0.0);
+    if i < drum.particles && !stopped() {
+        d = update_particle(i);
     }
+    block_largest[t] = d;
+    workgroupBarrier();
+    for (var half = 32u; half > 0u; half >>= 1u) {
+        if t < half {
+            let other = block_largest[t + half];
+            block_largest[t] = select(block_largest[t], other, other > block_largest[t]);
+        }
+        workgroupBarrier();
+    }
+    let block = wid.x + wid.y * groups.x;
+    if t == 0u && block < (drum.particles + 63u) / 64u {
+        partial[block] = block_largest[0];
+    }
+}
+
+// Particle i's step: its totals, AB3, the wrap; returns its squared displacement since the
+// build.
+fn update_particle(i: u32) -> f64 {
     let s = totals_of(i);
     store_totals(i, s);
     let p1 = atomicLoad(&control[3]);
@@ -354,20 +378,20 @@ fn gather_update(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_wor
     let u = vec3<f64>(x.x, x.y, x.z + f64(image) * period);
     let reference = vec3<f64>(fixed[fb], fixed[fb + 1u], fixed[fb + 2u]);
     let e = u - reference;
-    displacement[i] = dot3(e, e);
+    return dot3(e, e);
 }
 
 var<workgroup> largest: array<f64, 64>;
 
-// One workgroup: the largest displacement (a maximum, so in any order the same), whether the
-// next step needs a new list, the step count and AB3's slot.
+// One workgroup: the largest displacement over the workgroups' maxima (a maximum, so in any
+// order the same), whether the next step needs a new list, the step count and AB3's slot.
 @compute @workgroup_size(64)
 fn finish_step(@builtin(local_invocation_index) t: u32) {
     let stop = stopped();
     var m = f64(0.0);
     if !stop {
-        for (var i = t; i < drum.particles; i += 64u) {
-            let d = displacement[i];
+        for (var k = t; k < (drum.particles + 63u) / 64u; k += 64u) {
+            let d = partial[k];
             m = select(m, d, d > m);
         }
     }
