@@ -154,3 +154,25 @@ fn histories_of_the_wrong_length_are_refused() {
     assert!(e.to_string().contains("10 contacts but 9 histories"), "{e}");
     assert!(gpu.evaluate_pairs(&LinearSpringDashpot::table1(), &[], &mut [], 1e-5).unwrap().is_empty());
 }
+
+/// Without a Vulkan driver the error says so, names no adapter and the packages to install
+/// (the test runs itself again with the loader pointed at a driver file that does not exist).
+#[test]
+fn without_a_driver_the_error_names_the_packages() {
+    const NAME: &str = "without_a_driver_the_error_names_the_packages";
+    if std::env::var_os("DRUMDEM_GPU_TEST_NO_DRIVER").is_some() {
+        let text = GpuDevice::new().expect_err("no driver, no device").to_string();
+        assert!(text.starts_with("GPU backend on none: no Vulkan adapter"), "{text}");
+        assert!(text.contains("libvulkan1") && text.contains("mesa-vulkan-drivers"), "{text}");
+        return;
+    }
+    let out = std::process::Command::new(std::env::current_exe().unwrap())
+        .args(["--exact", NAME, "--test-threads", "1"])
+        .env("DRUMDEM_GPU_TEST_NO_DRIVER", "1")
+        .env("VK_DRIVER_FILES", "/nonexistent/icd.json")
+        .env("VK_ICD_FILENAMES", "/nonexistent/icd.json")
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success() && stdout.contains("1 passed"), "{stdout}\n{}", String::from_utf8_lossy(&out.stderr));
+}
