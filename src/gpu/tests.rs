@@ -249,3 +249,15 @@ fn a_checkpoint_of_a_device_run_continues_on_the_cpu_and_back() {
     assert!(run.device_steps > 40, "{run:?}");
     assert_eq!(back.state_hash(), reference.state_hash());
 }
+
+#[test]
+fn two_device_runs_give_the_same_hash() {
+    let gpu = device();
+    let make = || spun_up("state_spun_pbc.data", LinearSpringDashpot::table1(), Drum::periodic(0.05, 0.152, rpm(10.0)));
+    let (mut a, mut b) = (make(), make());
+    gpu.run_steps(&mut a, 150).unwrap();
+    let second = GpuDevice::new().unwrap();
+    let run = second.run_steps(&mut b, 150).unwrap();
+    assert!(run.device_steps > 140, "{run:?}");
+    assert_eq!(a.state_hash(), b.state_hash());
+}
