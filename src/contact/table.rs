@@ -173,12 +173,12 @@ impl<L: ContactLaw> PairTable<L> {
     }
 
     /// Every entry, row-major ((n + 1)² laws; one law for a table refused for its size).
-    pub(super) fn entries(&self) -> &[L] {
+    pub(crate) fn entries(&self) -> &[L] {
         &self.laws
     }
 
     /// The species count n the entries cover (clamped: see `requested`).
-    pub(super) fn covered(&self) -> usize {
+    pub(crate) fn covered(&self) -> usize {
         self.count
     }
 

@@ -151,6 +151,12 @@ impl GpuDevice {
         if count == 0 {
             return Ok(Vec::new());
         }
+        if law.table().1.len() > 1 {
+            return Err(self.error(
+                "a pair table needs the particles' species: the single-contact kernels take one law \
+                 (the drum's kernels take tables)",
+            ));
+        }
         let scopes = self.scopes();
         let uniform = self.upload("law", &law.params().bytes(dt, count as u32), wgpu::BufferUsages::UNIFORM);
         let input = self.upload("inputs", &buffers::f64_bytes(input), wgpu::BufferUsages::STORAGE);

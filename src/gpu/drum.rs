@@ -17,7 +17,7 @@ const SOURCE: &str = concat!(include_str!("shaders/law.wgsl"), include_str!("sha
 const PARTICLE: usize = 11;
 /// f64 per pair of the results the gather reads.
 const PAIR_RESULT: usize = 10;
-/// Bytes of `struct Drum` in the shader: 10 f64, 3 u32, padded to 8.
+/// Bytes of `struct Drum` in the shader: 10 f64, 4 u32.
 const DRUM_BYTES: usize = 96;
 
 /// The drum kernels.
@@ -32,7 +32,7 @@ pub(super) struct DrumKernels {
 impl DrumKernels {
     pub(super) fn new(device: &wgpu::Device) -> std::result::Result<Self, String> {
         use Binding::*;
-        let mut bindings = vec![Uniform, Uniform, Uniform, ReadWrite, Read, Read, ReadWrite, ReadWrite, ReadWrite];
+        let mut bindings = vec![Read, Read, Uniform, ReadWrite, Read, Read, ReadWrite, ReadWrite, ReadWrite];
         bindings.extend([ReadWrite, Read, ReadWrite, ReadWrite, ReadWrite, ReadWrite]);
         let entries = ["pair_forces", "gather", "gather_update", "finish_step"];
         let (layout, mut kernels) = buffers::pipelines(device, "drum kernels", SOURCE, &bindings, &entries)?;
@@ -136,11 +136,20 @@ impl GpuDevice {
         let wall_springs: Vec<f64> =
             (0..n).flat_map(|i| flat(L::spring(&contacts.wall_history[i * slots + shell]))).collect();
         let reference = nl.reference();
-        let mut fixed = Vec::with_capacity(5 * n);
+        let mut fixed = Vec::with_capacity(6 * n);
         for i in 0..n {
             let r = reference.map_or(Vec3::repeat(f64::INFINITY), |r| r[i]);
-            fixed.extend_from_slice(&[r.x, r.y, r.z, p.inv_masses[i], p.inv_inertias[i]]);
+            fixed.extend_from_slice(&[r.x, r.y, r.z, p.inv_masses[i], p.inv_inertias[i], f64::from(p.species[i])]);
         }
+        let (side, pair_table) = model.law.table();
+        let (wall_side, wall_table) = model.wall_law.table();
+        if wall_side != side {
+            return Err(self.error(format!(
+                "the wall law's table has side {wall_side}, the pair law's {side}: the kernels index both alike"
+            )));
+        }
+        let table_bytes =
+            |t: &[super::law::LawParams]| -> Vec<u8> { t.iter().flat_map(|l| l.bytes(sim.dt, 0)).collect() };
         let (ring, newer) = match ring {
             Some((h, newer)) => (h.iter().flat_map(|h| h.iter().flat_map(|v| flat(*v))).collect(), newer),
             None => (vec![0.0; 18 * n], 0),
@@ -165,15 +174,14 @@ impl GpuDevice {
             uniform[8 * k..8 * k + 8].copy_from_slice(&x.to_le_bytes());
         }
         let periodic = u32::from(drum.period().is_some());
-        for (k, x) in [periodic, n as u32, m as u32].iter().enumerate() {
+        for (k, x) in [periodic, n as u32, m as u32, side].iter().enumerate() {
             uniform[80 + 4 * k..84 + 4 * k].copy_from_slice(&x.to_le_bytes());
         }
 
         use wgpu::BufferUsages as U;
-        let dt = sim.dt;
         let f64s = buffers::f64_bytes;
-        let pair_law = self.upload("pair law", &model.law.params().bytes(dt, m as u32), U::UNIFORM);
-        let wall_law = self.upload("wall law", &model.wall_law.params().bytes(dt, n as u32), U::UNIFORM);
+        let pair_law = self.upload("pair laws", &table_bytes(&pair_table), U::STORAGE);
+        let wall_law = self.upload("wall laws", &table_bytes(&wall_table), U::STORAGE);
         let drum_block = self.upload("drum", &uniform, U::UNIFORM);
         let particles = self.upload("particles", &f64s(&state), U::STORAGE);
         let pairs = self.upload("pairs", &buffers::u32_bytes(&pairs), U::STORAGE);

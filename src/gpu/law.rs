@@ -10,7 +10,7 @@
 use crate::contact::adhesion::NoAdhesion;
 use crate::contact::normal::{HertzNormal, LinearNormal, NormalModel};
 use crate::contact::tangential::{ConstantStiffness, CoulombForm, HistorySpring, MindlinStiffness, SpringStiffness};
-use crate::contact::{Contact, ContactLaw, HertzMindlin, LinearSpringDashpot, NoRolling, TangentialUpdate};
+use crate::contact::{Contact, ContactLaw, HertzMindlin, LinearSpringDashpot, NoRolling, PairTable, TangentialUpdate};
 use crate::math::Vec3;
 
 mod sealed {
@@ -29,6 +29,12 @@ pub trait GpuLaw: ContactLaw + sealed::Sealed {
     fn spring(history: &Self::History) -> Vec3;
     /// The history whose tangential spring is `spring` (m).
     fn with_spring(spring: Vec3) -> Self::History;
+    /// The table the drum kernels index by species: its side and its entries, row-major (one
+    /// law: side 1).
+    #[doc(hidden)]
+    fn table(&self) -> (u32, Vec<LawParams>) {
+        (1, vec![self.params()])
+    }
 }
 
 /// The law's block of the shaders' uniform buffer (`struct Law` of `shaders/law.wgsl`).
@@ -145,6 +151,28 @@ impl GpuLaw for HertzMindlin {
     }
     fn with_spring(spring: Vec3) -> Vec3 {
         spring
+    }
+}
+
+impl<L: GpuLaw> sealed::Sealed for PairTable<L> {}
+/// A law per species pair: on the device, in the drum's kernels ([`GpuDevice::drum_forces`](super::GpuDevice::drum_forces),
+/// [`GpuDevice::run_steps`](super::GpuDevice::run_steps)); the single-contact kernels refuse it.
+impl<L: GpuLaw> GpuLaw for PairTable<L> {
+    fn params(&self) -> LawParams {
+        self.entries()[0].params()
+    }
+    fn spring(history: &Self::History) -> Vec3 {
+        L::spring(history)
+    }
+    fn with_spring(spring: Vec3) -> Self::History {
+        L::with_spring(spring)
+    }
+    /// (n + 1)² entries for n species, the walls' row and column last; one entry for a table
+    /// refused for its size (`PairTable::index`'s clamp).
+    fn table(&self) -> (u32, Vec<LawParams>) {
+        let entries = self.entries();
+        let side = if entries.len() == 1 { 1 } else { self.covered() + 1 };
+        (side as u32, entries.iter().map(GpuLaw::params).collect())
     }
 }
 

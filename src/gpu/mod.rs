@@ -98,12 +98,12 @@ impl GpuDevice {
             });
         }
         let limits = adapter.limits();
-        // The drum's step binds 12 storage buffers (WebGPU's default allows 8).
-        if limits.max_storage_buffers_per_shader_stage < 12 {
+        // The drum's step binds 14 storage buffers (WebGPU's default allows 8).
+        if limits.max_storage_buffers_per_shader_stage < 14 {
             return Err(Error::Gpu {
                 adapter: name,
                 reason: format!(
-                    "the adapter binds {} storage buffers per shader stage; the drum's step needs 12",
+                    "the adapter binds {} storage buffers per shader stage; the drum's step needs 14",
                     limits.max_storage_buffers_per_shader_stage
                 ),
             });

@@ -261,3 +261,34 @@ fn two_device_runs_give_the_same_hash() {
     assert!(run.device_steps > 140, "{run:?}");
     assert_eq!(a.state_hash(), b.state_hash());
 }
+
+#[test]
+fn a_pair_table_runs_on_the_device_with_the_cpus_bits() {
+    use crate::contact::PairTable;
+    let gpu = device();
+    let paper = LinearSpringDashpot::table1();
+    let table = PairTable::new(2, paper)
+        .pair(0, 1, LinearSpringDashpot { kn: 1200.0, mu: 0.3, ..paper })
+        .pair(1, 1, LinearSpringDashpot { eta_n: 0.3, ..paper })
+        .wall(1, LinearSpringDashpot { mu: 0.5, ..paper });
+    let make = || {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("peers/data/state_spun_walls.data");
+        let atoms = read_lammps_data(&path).unwrap();
+        SimulationBuilder::new()
+            .law(table.clone())
+            .geometry(Drum::capped(0.05, 0.152, rpm(10.0)))
+            .threads(1)
+            .density(atoms[0].density)
+            .add_particles(atoms.iter().enumerate().map(|(k, a)| a.init.with_species((k % 2) as u16)))
+            .build()
+            .unwrap()
+    };
+    compare(&gpu, "two species, a pair table", make(), 100, 3, 10_000);
+    run_both(&gpu, "two species, a pair table", make, 300);
+    // The single-contact kernels take one law: a table is refused, not read as its first
+    // entry.
+    let a = crate::contact::Body::new(Vec3::zeros(), Vec3::zeros(), Vec3::zeros(), 1e-3, 1e-5);
+    let b = crate::contact::Body::new(Vec3::new(1.9e-3, 0.0, 0.0), Vec3::zeros(), Vec3::zeros(), 1e-3, 1e-5);
+    let e = gpu.evaluate_pairs(&table, &[(a, b)], &mut [Vec3::zeros()], 1e-5).unwrap_err();
+    assert!(e.to_string().contains("a pair table needs the particles' species"), "{e}");
+}

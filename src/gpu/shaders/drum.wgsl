@@ -27,10 +27,13 @@ struct Drum {
     periodic: u32,
     particles: u32,
     pairs: u32,
+    // The side of the law tables (species + 1; 1 for one law).
+    law_side: u32,
 }
 
-@group(0) @binding(0) var<uniform> pair_law: Law;
-@group(0) @binding(1) var<uniform> wall_law: Law;
+// The laws by species pair, row-major, the walls' row and column last (`PairTable`).
+@group(0) @binding(0) var<storage, read> pair_laws: array<Law>;
+@group(0) @binding(1) var<storage, read> wall_laws: array<Law>;
 @group(0) @binding(2) var<uniform> drum: Drum;
 // Per particle, 11 f64: x (3), v (3), w (3), r, m.
 @group(0) @binding(3) var<storage, read_write> particles: array<f64>;
@@ -48,7 +51,7 @@ struct Drum {
 @group(0) @binding(8) var<storage, read_write> wall_springs: array<f64>;
 // Per particle, 6 f64: its force and torque.
 @group(0) @binding(9) var<storage, read_write> totals: array<f64>;
-// Per particle, 5 f64: its position when the list was built (unwrapped), 1/m, 1/I.
+// Per particle, 6 f64: its position when the list was built (unwrapped), 1/m, 1/I, species.
 @group(0) @binding(10) var<storage, read> fixed: array<f64>;
 // Per particle, AB3's ring (18 f64): a, a, v, v, alpha, alpha; slot `newer` of each pair holds
 // step n-1.
@@ -68,6 +71,19 @@ fn stopped() -> bool {
 fn trouble() {
     atomicOr(&control[1], 1u);
 }
+
+// `contact::table::entry_index`: species beyond the table (the walls) read its last row.
+fn law_index(a: u32, b: u32) -> u32 {
+    let n = drum.law_side - 1u;
+    return min(a, n) * drum.law_side + min(b, n);
+}
+
+fn species_of(i: u32) -> u32 {
+    return u32(fixed[i * 6u + 5u]);
+}
+
+// The walls' species (`Kinematics::WALL_SPECIES`).
+const WALL_SPECIES: u32 = 65535u;
 
 fn particle3(i: u32, at: u32) -> vec3<f64> {
     let b = i * 11u + at;
@@ -110,7 +126,7 @@ fn pair_forces(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workg
             d.z += l;
         }
     }
-    let r = pair_contact(pair_law, d, particles[i * 11u + 9u], particles[j * 11u + 9u], particles[i * 11u + 10u],
+    let r = pair_contact(pair_laws[law_index(species_of(i), species_of(j))], d, particles[i * 11u + 9u], particles[j * 11u + 9u], particles[i * 11u + 10u],
                          particles[j * 11u + 10u], particle3(i, 3u), particle3(j, 3u), particle3(i, 6u),
                          particle3(j, 6u), spring_at(0u, q));
     let b = q * 10u;
@@ -135,9 +151,9 @@ fn pair_forces(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workg
 }
 
 // A frictionless end plate's force on the sphere (its torque is zero).
-fn plate(n: vec3<f64>, overlap: f64, r: f64, m: f64, v: vec3<f64>, w: vec3<f64>) -> WallResult {
+fn plate(law: Law, n: vec3<f64>, overlap: f64, r: f64, m: f64, v: vec3<f64>, w: vec3<f64>) -> WallResult {
     let zero = vec3<f64>(f64(0.0));
-    return wall_contact(wall_law, n, overlap, zero, false, r, m, v, w, zero);
+    return wall_contact(law, n, overlap, zero, false, r, m, v, w, zero);
 }
 
 struct Totals {
@@ -170,6 +186,7 @@ fn totals_of(i: u32) -> Totals {
     let w = particle3(i, 6u);
     let r = particles[i * 11u + 9u];
     let m = particles[i * 11u + 10u];
+    let wall_law = wall_laws[law_index(species_of(i), WALL_SPECIES)];
     // The shell (`Drum::wall_contacts`).
     let big_r = drum.radius;
     let rho2 = x.x * x.x + x.y * x.y;
@@ -208,7 +225,7 @@ fn totals_of(i: u32) -> Totals {
             if low > drum.max_overlap * r {
                 trouble();
             }
-            let c = plate(vec3<f64>(f64(0.0), f64(0.0), f64(1.0)), low, r, m, v, w);
+            let c = plate(wall_law, vec3<f64>(f64(0.0), f64(0.0), f64(1.0)), low, r, m, v, w);
             f += c.force;
             t += c.torque;
         }
@@ -217,7 +234,7 @@ fn totals_of(i: u32) -> Totals {
             if high > drum.max_overlap * r {
                 trouble();
             }
-            let c = plate(vec3<f64>(f64(0.0), f64(0.0), f64(-1.0)), high, r, m, v, w);
+            let c = plate(wall_law, vec3<f64>(f64(0.0), f64(0.0), f64(-1.0)), high, r, m, v, w);
             f += c.force;
             t += c.torque;
         }
@@ -330,7 +347,7 @@ fn update_particle(i: u32) -> f64 {
     store_totals(i, s);
     let p1 = atomicLoad(&control[3]);
     let p2 = 1u - p1;
-    let fb = i * 5u;
+    let fb = i * 6u;
     let a = s.force * fixed[fb + 3u];
     let alpha = s.torque * fixed[fb + 4u];
     var x = particle3(i, 0u);
