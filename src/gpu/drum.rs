@@ -196,6 +196,7 @@ impl GpuDevice {
         let images = self.upload("images", &images, U::STORAGE);
         let displacement = self.upload("partial maxima", &vec![0u8; n.div_ceil(64) * 8], U::STORAGE);
         let control = self.upload("control", &buffers::u32_bytes(&[0, 0, 0, u32::from(newer)]), U::STORAGE);
+        // Every buffer, in binding order: bound as one group, and counted.
         let held = [
             &pair_law,
             &wall_law,
@@ -214,26 +215,7 @@ impl GpuDevice {
             &control,
         ];
         let bytes = held.iter().map(|b| b.size()).sum();
-        let group = self.bind(
-            &self.drum.layout,
-            &[
-                &pair_law,
-                &wall_law,
-                &drum_block,
-                &particles,
-                &pairs,
-                &incidence,
-                &pair_springs,
-                &results,
-                &wall,
-                &totals,
-                &fixed,
-                &history,
-                &images,
-                &displacement,
-                &control,
-            ],
-        );
+        let group = self.bind(&self.drum.layout, &held);
         Ok(DeviceDrum {
             n,
             m,

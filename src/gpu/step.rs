@@ -9,7 +9,7 @@ use super::buffers;
 use super::drum::{DeviceDrum, vec3s};
 use super::law::GpuLaw;
 use crate::error::Result;
-use crate::geometry::{Drum, Ends, Geometry};
+use crate::geometry::{Drum, Ends};
 use crate::integrator::AdamsBashforth3;
 use crate::math::Vec3;
 use crate::simulation::Simulation;
@@ -221,11 +221,8 @@ impl GpuDevice {
         }
         sim.integrator.newer = newer;
         sim.engine.forget_touching();
-        let omega = sim.model.geometry.angular_velocity();
         for _ in 0..done {
-            sim.step += 1;
-            sim.time = sim.step as f64 * sim.dt;
-            sim.phase += omega * sim.dt;
+            sim.advance_clock();
         }
         Ok(true)
     }

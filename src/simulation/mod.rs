@@ -257,11 +257,17 @@ impl<L: ContactLaw, G: Geometry, I: Integrator> Simulation<L, G, I> {
             return stepped;
         }
         // Also after an overlap found by a fused force-and-update pass: the step is complete.
-        self.step += 1;
-        self.time = self.step as f64 * dt;
-        self.phase += self.model.geometry.angular_velocity() * dt;
+        self.advance_clock();
         stepped?;
         self.notify()
+    }
+
+    /// The clock after a step: the step count, t = step · dt, the shell's angle += Ω dt (also
+    /// for the steps the GPU backend takes).
+    pub(crate) fn advance_clock(&mut self) {
+        self.step += 1;
+        self.time = self.step as f64 * self.dt;
+        self.phase += self.model.geometry.angular_velocity() * self.dt;
     }
 
     /// Advances by `seconds` of simulated time (s, finite and ≥ 0; rounded to whole steps).

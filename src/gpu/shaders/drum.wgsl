@@ -312,7 +312,22 @@ fn wrap(z: f64, image: i32) -> Wrapped {
     return Wrapped(w, image + ki, true);
 }
 
-var<workgroup> block_largest: array<f64, 64>;
+var<workgroup> largest: array<f64, 64>;
+
+// The largest of the workgroup's 64 values `d` (invocation `t` gives its own), the same for
+// every invocation; called by every invocation of the workgroup (it holds barriers).
+fn workgroup_largest(t: u32, d: f64) -> f64 {
+    largest[t] = d;
+    workgroupBarrier();
+    for (var half = 32u; half > 0u; half >>= 1u) {
+        if t < half {
+            let other = largest[t + half];
+            largest[t] = select(largest[t], other, other > largest[t]);
+        }
+        workgroupBarrier();
+    }
+    return largest[0];
+}
 
 // One particle per invocation: its force and torque, then AB3's update (the CPU's
 // `ab3_update` at full order), the wrap, the displacement since the build; the workgroup's
@@ -325,18 +340,10 @@ fn gather_update(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_wor
     if i < drum.particles && !stopped() {
         d = update_particle(i);
     }
-    block_largest[t] = d;
-    workgroupBarrier();
-    for (var half = 32u; half > 0u; half >>= 1u) {
-        if t < half {
-            let other = block_largest[t + half];
-            block_largest[t] = select(block_largest[t], other, other > block_largest[t]);
-        }
-        workgroupBarrier();
-    }
+    let m = workgroup_largest(t, d);
     let block = wid.x + wid.y * groups.x;
     if t == 0u && block < (drum.particles + 63u) / 64u {
-        partial[block] = block_largest[0];
+        partial[block] = m;
     }
 }
 
@@ -398,8 +405,6 @@ fn update_particle(i: u32) -> f64 {
     return dot3(e, e);
 }
 
-var<workgroup> largest: array<f64, 64>;
-
 // One workgroup: the largest displacement over the workgroups' maxima (a maximum, so in any
 // order the same), whether the next step needs a new list, the step count and AB3's slot.
 @compute @workgroup_size(64)
@@ -412,20 +417,12 @@ fn finish_step(@builtin(local_invocation_index) t: u32) {
             m = select(m, d, d > m);
         }
     }
-    largest[t] = m;
-    workgroupBarrier();
-    for (var half = 32u; half > 0u; half >>= 1u) {
-        if t < half {
-            let other = largest[t + half];
-            largest[t] = select(largest[t], other, other > largest[t]);
-        }
-        workgroupBarrier();
-    }
+    let most = workgroup_largest(t, m);
     if t == 0u && !stop {
         atomicAdd(&control[2], 1u);
         let newer = atomicLoad(&control[3]);
         atomicStore(&control[3], 1u - newer);
-        if largest[0] > drum.rebuild_above {
+        if most > drum.rebuild_above {
             atomicStore(&control[0], 1u);
         }
     }
